@@ -9,6 +9,9 @@ study:
   eval_max_duration_s: 2.0
   image_size: 64
   tracks: 32
+  embed_points: 24       # trunk embeddings per embodiment for the projection figure
+  embed_k: 5
+  world_samples: 2
 # Encoders sized so their targets match model/smoke's world head shapes.
 targets:
   dino: {image_size: [64, 64]}

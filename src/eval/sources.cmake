@@ -9,3 +9,5 @@ list(APPEND EGOWAM_CLI_SOURCES
   tools/egowam/verbs_study.cpp)
 list(APPEND EGOWAM_SOURCES
   src/eval/study.cpp)
+list(APPEND EGOWAM_TORCH_SOURCES
+  src/eval/analysis.cpp)

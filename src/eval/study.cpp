@@ -14,6 +14,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/eval/analysis.h"
 #include "egowam/eval/plot.h"
 #include "egowam/eval/rollout.h"
 #include "egowam/sim/collect.h"
@@ -27,17 +28,18 @@ namespace {
 
 const std::vector<StudyArm>& all_arms() {
   static const std::vector<StudyArm> arms = {
-      {"bc_robot", "BC (robot only)", "none", ""},
-      {"bc_wild", "BC + wild human", "none", "wild"},
-      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild"},
-      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild"},
-      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild"},
-      {"bc_unaligned", "BC + unaligned human", "none", "unaligned"},
-      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned"},
-      {"bc_indomain", "BC + in-domain human", "none", "indomain"},
-      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain"},
-      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain"},
-      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain"},
+      {"bc_robot", "BC (robot only)", "none", "", false},
+      {"bc_wild", "BC + wild human", "none", "wild", false},
+      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false},
+      {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true},
+      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false},
+      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false},
+      {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false},
+      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false},
+      {"bc_indomain", "BC + in-domain human", "none", "indomain", false},
+      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false},
+      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false},
+      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false},
   };
   return arms;
 }
@@ -46,10 +48,10 @@ const std::vector<StudyArm>& all_arms() {
 struct Plan {
   Config config;
   std::string dir, task;
-  int robot_episodes, indomain_episodes, wild_episodes, unaligned_episodes;
-  int eval_episodes, eval_videos, image_size, tracks;
-  double eval_max_duration_s;
-  uint64_t seed;
+  int robot_episodes = 0, indomain_episodes = 0, wild_episodes = 0, unaligned_episodes = 0;
+  int eval_episodes = 0, eval_videos = 0, image_size = 0, tracks = 0;
+  double eval_max_duration_s = 0;
+  uint64_t seed = 0;
   std::vector<std::string> splits{"id", "ood"};
 
   std::string dataset(const std::string& name) const { return fs::join(fs::join(dir, "data"), name); }
@@ -61,7 +63,8 @@ struct Plan {
 };
 
 Plan make_plan(const StudyOptions& options) {
-  Plan p{Config::load(options.preset)};
+  Plan p;
+  p.config = Config::load(options.preset);
   p.config.apply_overrides(options.overrides);
   const Config& c = p.config;
   p.task = options.task;
@@ -122,6 +125,7 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
   c.set("model.world.head", arm.head);
   c.set("targets.pixel.weights", p.encoder("vae"));
   c.set("targets.dino.weights", p.encoder("dino"));
+  if (arm.pretrained_head) c.set("model.world.init_from", train::latest_checkpoint(p.run("pixel_pretrain")));
   return c;
 }
 
@@ -132,6 +136,32 @@ bool run_complete(const Plan& p, const StudyArm& arm, int64_t steps) {
   return name.find("step_") == 0 && std::stoll(name.substr(5)) >= steps;
 }
 
+// Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
+// on the world loss alone over the robot data and every human regime of the study.
+void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
+  const std::string dir = p.run("pixel_pretrain");
+  const int64_t steps = p.config.get<int64_t>("study.pixel_pretrain_steps", p.config.get<int64_t>("train.steps", 1000));
+  StudyArm arm{"pixel_pretrain", "pixel video-prediction pretraining", "pixel", "", false};
+  if (run_complete(p, arm, steps)) return;
+  if (fs::exists(fs::join(fs::join(dir, "checkpoints"), "latest"))) {
+    train::resume(dir, {"train.stop_after=0"});
+    return;
+  }
+  if (fs::exists(dir)) std::filesystem::remove_all(dir);
+  Config c = p.config;
+  c.set("train.data.robot", p.dataset("robot"));
+  YAML::Node human_dirs(YAML::NodeType::Sequence);
+  for (const auto& h : humans) human_dirs.push_back(p.dataset("human_" + h));
+  if (human_dirs.size() > 0) c.set_node("train.data.human", human_dirs);
+  c.set("train.steps", steps);
+  c.set("model.world.head", "pixel");
+  c.set("model.action_weight", 0.0);
+  c.set("targets.pixel.weights", p.encoder("vae"));
+  log_info("study: pixel video-prediction pretraining for Pixel-PT (", steps, " steps)");
+  train::train(c, dir);
+}
+
+
 std::string fmt(double v, int precision = 2) {
   std::ostringstream out;
   out << std::fixed << std::setprecision(precision) << v;
@@ -141,7 +171,34 @@ std::string fmt(double v, int precision = 2) {
 struct ArmResult {
   StudyArm arm;
   std::map<std::string, nlohmann::json> split;  // split -> summary.json
+  nlohmann::json analysis;                      // analysis/<arm>.json (embedding, world samples)
 };
+
+// Trunk-embedding projection (co-trained arms) and world-head samples (WAM arms) of one arm,
+// computed once into analysis/<arm>.json and figures/{embed,world}_<arm>.png.
+nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
+  const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
+  if (fs::exists(path)) return nlohmann::json::parse(fs::read_text(path));
+  const std::string figures = fs::join(p.dir, "figures");
+  fs::ensure_dir(figures);
+  fs::ensure_dir(fs::join(p.dir, "analysis"));
+  nlohmann::json j = nlohmann::json::object();
+  if (!arm.human.empty()) {
+    auto e = embedding_projection(p.run(arm.name), p.config.get<int64_t>("study.embed_points", 200),
+                                  p.config.get<int>("study.embed_k", 10), fs::join(figures, "embed_" + arm.name + ".png"),
+                                  p.seed);
+    j["embedding"] = {{"points_per_embodiment", e.points_per_embodiment}, {"k", e.k},
+                      {"other_fraction", e.other_fraction}, {"mixing", e.mixing},
+                      {"explained", {e.explained[0], e.explained[1]}}, {"figure", "figures/embed_" + arm.name + ".png"}};
+  }
+  if (arm.head != "none") {
+    double mse = world_samples(p.run(arm.name), p.config.get<int>("study.world_samples", 4),
+                               fs::join(figures, "world_" + arm.name + ".png"), p.seed);
+    j["world"] = {{"mse", mse}, {"figure", "figures/world_" + arm.name + ".png"}};
+  }
+  fs::write_text_atomic(path, j.dump(2) + "\n");
+  return j;
+}
 
 // Whether the interval of a beats b's (non-overlapping 95 % score intervals).
 std::string compare(const nlohmann::json& a, const nlohmann::json& b) {
@@ -205,6 +262,30 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   }
   plot_lines(fs::join(figures, "action_loss.png"), {"action loss per arm", "step", "action loss", true}, curves);
   md << "\n![action loss](figures/action_loss.png)\n";
+
+  // Inside the models: embodiment mixing of trunk embeddings, world-head samples.
+  md << "\n## Trunk embeddings\n\nMean of the trunk's action-token outputs for "
+     << p.config.get<int64_t>("study.embed_points", 200) << " training samples per embodiment (spread evenly over "
+     << "the frames, no augmentation), projected by PCA. k-NN mixing: the fraction of each point's k nearest "
+     << "neighbours (full space) from the other embodiment, divided by its value under random labels "
+     << "(1 = fully mixed, 0 = separated).\n\n| arm | k | other-embodiment neighbours | mixing |\n|---|---|---|---|\n";
+  for (const auto& r : results) {
+    if (!r.analysis.contains("embedding")) continue;
+    const auto& e = r.analysis["embedding"];
+    md << "| " << r.arm.label << " | " << e["k"].get<int>() << " | " << fmt(e["other_fraction"], 3) << " | "
+       << fmt(e["mixing"], 3) << " |\n";
+  }
+  for (const auto& r : results)
+    if (r.analysis.contains("embedding"))
+      md << "\n![" << r.arm.name << " embeddings](" << r.analysis["embedding"]["figure"].get<std::string>() << ")\n";
+  md << "\n## World-head samples\n\nTraining samples of each embodiment, the head's sample (" 
+     << p.config.get<int64_t>("model.world.steps", 10) << " integration steps) next to its target; "
+     << "MSE in the target's units.\n\n";
+  for (const auto& r : results) {
+    if (!r.analysis.contains("world")) continue;
+    md << "- " << r.arm.label << ": MSE " << fmt(r.analysis["world"]["mse"], 4) << "\n\n  !["
+       << r.arm.name << " world samples](" << r.analysis["world"]["figure"].get<std::string>() << ")\n";
+  }
 
   // The paper's findings, judged on the 95 % score intervals of this run.
   std::map<std::string, const ArmResult*> by_name;
@@ -308,6 +389,8 @@ StudyResult run_study(const StudyOptions& options) {
 
   // 3. Train every arm (resuming an interrupted one), 4. evaluate on every split.
   const int64_t steps = p.config.get<int64_t>("train.steps", 1000);
+  if (std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; }))
+    ensure_pixel_pretrain(p, humans);
   std::vector<ArmResult> results;
   for (const auto& arm : arms) {
     if (run_complete(p, arm, steps)) {
@@ -319,7 +402,7 @@ StudyResult run_study(const StudyOptions& options) {
       log_info("study: training arm ", arm.name, " (", arm.label, ")");
       train::train(arm_config(p, arm), p.run(arm.name));
     }
-    ArmResult r{arm, {}};
+    ArmResult r{arm, {}, nlohmann::json::object()};
     for (const auto& split : p.splits) {
       std::string out = p.eval(arm.name, split);
       std::string summary = fs::join(out, "summary.json");
@@ -339,6 +422,7 @@ StudyResult run_study(const StudyOptions& options) {
       }
       r.split[split] = nlohmann::json::parse(fs::read_text(summary));
     }
+    r.analysis = analyse_arm(p, arm);
     results.push_back(r);
   }
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -3,18 +3,39 @@
 #include <nlohmann/json.hpp>
 
 #include "egowam/core/fs.h"
+#include "egowam/io/safetensors.h"
 #include "egowam/model/wam.h"
 
 namespace egowam::model {
+namespace {
+
+// Format version 1 kept weights in a torch::serialize archive (weights.pt).
+std::map<std::string, torch::Tensor> read_version1_weights(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    fail(path, ": cannot read checkpoint weights: ", e.msg());
+  }
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& key : archive.keys()) {
+    torch::Tensor t;
+    if (archive.try_read(key, t, false) || archive.try_read(key, t, true)) out[key] = t;
+  }
+  return out;
+}
+
+}  // namespace
 
 void save_checkpoint(const std::string& dir, const torch::nn::Module& module, const Config& config,
                      const data::NormalizerStats& stats) {
   fs::AtomicPath out(dir);
   fs::ensure_dir(out.tmp());
-  torch::serialize::OutputArchive archive;
-  for (const auto& item : module.named_parameters(true)) archive.write(item.key(), item.value().detach().cpu());
-  for (const auto& item : module.named_buffers(true)) archive.write(item.key(), item.value().cpu(), true);
-  archive.save_to(fs::join(out.tmp(), "weights.pt"));
+  std::map<std::string, torch::Tensor> tensors;
+  for (const auto& item : module.named_parameters(true)) tensors[item.key()] = item.value().detach();
+  for (const auto& item : module.named_buffers(true)) tensors[item.key()] = item.value().detach();
+  io::save_safetensors(fs::join(out.tmp(), kWeightsFile), tensors,
+                       {{"format", kCheckpointFormat}, {"version", std::to_string(kCheckpointVersion)}});
   config.save(fs::join(out.tmp(), "config.yaml"));
   stats.save(fs::join(out.tmp(), "stats.json"));
   nlohmann::json meta = {{"format", kCheckpointFormat},
@@ -31,25 +52,31 @@ void save_checkpoint(const std::string& dir, const torch::nn::Module& module, co
 }
 
 void load_weights(const std::string& dir, torch::nn::Module& module, const std::string& prefix) {
-  const std::string path = fs::join(dir, "weights.pt");
-  check(fs::exists(path), path, ": checkpoint weights not found");
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path);
-  } catch (const c10::Error& e) {
-    fail(path, ": cannot read checkpoint weights: ", e.msg());
+  std::string path = fs::join(dir, kWeightsFile);
+  std::map<std::string, torch::Tensor> saved;
+  if (!fs::exists(path) && fs::exists(fs::join(dir, "weights.pt"))) {
+    path = fs::join(dir, "weights.pt");
+    saved = read_version1_weights(path);
+  } else {
+    check(fs::exists(path), path, ": checkpoint weights not found");
+    std::map<std::string, std::string> metadata;
+    saved = io::load_safetensors(path, &metadata);
+    check(metadata["format"] == kCheckpointFormat, path, ": metadata 'format' is '", metadata["format"],
+          "', expected '", kCheckpointFormat, "'");
   }
   torch::NoGradGuard no_grad;
-  auto copy = [&](const std::string& name, torch::Tensor& dst, bool is_buffer) {
+  auto copy = [&](const std::string& name, torch::Tensor& dst) {
     if (name.rfind(prefix, 0) != 0) return;
-    torch::Tensor src;
-    check(archive.try_read(name, src, is_buffer), path, ": checkpoint has no tensor '", name, "'");
-    check(src.sizes() == dst.sizes(), path, ": tensor '", name, "' has shape ", src.sizes(), ", the model expects ",
-          dst.sizes());
-    dst.copy_(src);
+    auto it = saved.find(name);
+    check(it != saved.end(), path, ": checkpoint has no tensor '", name, "'");
+    check(it->second.sizes() == dst.sizes(), path, ": tensor '", name, "' has shape ", it->second.sizes(),
+          ", the model expects ", dst.sizes());
+    check(it->second.scalar_type() == dst.scalar_type(), path, ": tensor '", name, "' has dtype ",
+          it->second.scalar_type(), ", the model expects ", dst.scalar_type());
+    dst.copy_(it->second);
   };
-  for (auto& item : module.named_parameters(true)) copy(item.key(), item.value(), false);
-  for (auto& item : module.named_buffers(true)) copy(item.key(), item.value(), true);
+  for (auto& item : module.named_parameters(true)) copy(item.key(), item.value());
+  for (auto& item : module.named_buffers(true)) copy(item.key(), item.value());
 }
 
 Config load_checkpoint_config(const std::string& dir) {

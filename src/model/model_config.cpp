@@ -81,6 +81,7 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   WorldSpec& w = m.world;
   read(config, "model.world.head", w.head);
   read(config, "model.world.lambda", w.lambda);
+  read(config, "model.action_weight", w.action_weight);
   read(config, "model.world.init_from", w.init_from);
   read(config, "model.world.width", w.width);
   read(config, "model.world.depth", w.depth);
@@ -144,6 +145,7 @@ void ModelConfig::validate() const {
     for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
     fail(s, ": config key 'model.world.head' = '", world.head, "' is not a world head (known: ", known, ")");
   }
+  check(world.action_weight >= 0, s, ": config key 'model.action_weight' = ", world.action_weight, " must be >= 0");
   if (world.head == "none") return;
   check(world.lambda >= 0, s, ": config key 'model.world.lambda' = ", world.lambda, " must be >= 0");
   check_positive(s, "model.world.depth", world.depth);

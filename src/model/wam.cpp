@@ -105,7 +105,7 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
     }
   }
   terms["action"] = action_total;
-  torch::Tensor total = action_total;
+  torch::Tensor total = config_.world.action_weight == 1.0 ? action_total : config_.world.action_weight * action_total;
   if (world_total.defined()) {
     terms["world"] = world_total;
     total = total + config_.world.lambda * world_total;

@@ -16,6 +16,27 @@
 
 namespace egowam::train {
 
+std::map<std::string, std::vector<data::EpisodeEntry>> training_episodes(const Config& config) {
+  check(config.has("train.data"), config.source(), ": missing config key 'train.data' (embodiment -> dataset dirs)");
+  std::map<std::string, std::vector<data::EpisodeEntry>> out;
+  for (const auto& item : config.root()["train"]["data"]) {
+    std::string embodiment = item.first.as<std::string>();
+    std::vector<std::string> dirs;
+    if (item.second.IsSequence()) {
+      dirs = item.second.as<std::vector<std::string>>();
+    } else {
+      dirs.push_back(item.second.as<std::string>());
+    }
+    data::Dataset dataset = data::Dataset::open(dirs);
+    auto entries = dataset.episodes_of(embodiment, "train");
+    check(!entries.empty(), dataset.description(), ": no 'train' episodes of embodiment '", embodiment,
+          "' (train.data.", embodiment, ")");
+    out[embodiment] = entries;
+  }
+  return out;
+}
+
+
 LoaderOptions LoaderOptions::from_config(const Config& config, const std::vector<std::string>& embodiments) {
   LoaderOptions o;
   for (const auto& e : embodiments) o.batch_size[e] = config.get<int64_t>("train.batch." + e, 8);

@@ -13,6 +13,7 @@
 #include "egowam/data/stats.h"
 #include "egowam/eval/plot.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/safetensors.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/wam.h"
@@ -50,27 +51,6 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
 namespace {
 
 namespace stdfs = std::filesystem;
-
-// Embodiment -> its training episodes, from train.data.<embodiment>: [dataset dirs].
-std::map<std::string, std::vector<data::EpisodeEntry>> training_episodes(const Config& config) {
-  check(config.has("train.data"), config.source(), ": missing config key 'train.data' (embodiment -> dataset dirs)");
-  std::map<std::string, std::vector<data::EpisodeEntry>> out;
-  for (const auto& item : config.root()["train"]["data"]) {
-    std::string embodiment = item.first.as<std::string>();
-    std::vector<std::string> dirs;
-    if (item.second.IsSequence()) {
-      dirs = item.second.as<std::vector<std::string>>();
-    } else {
-      dirs.push_back(item.second.as<std::string>());
-    }
-    data::Dataset dataset = data::Dataset::open(dirs);
-    auto entries = dataset.episodes_of(embodiment, "train");
-    check(!entries.empty(), dataset.description(), ": no 'train' episodes of embodiment '", embodiment,
-          "' (train.data.", embodiment, ")");
-    out[embodiment] = entries;
-  }
-  return out;
-}
 
 data::NormalizerStats compute_training_stats(const Config& config,
                                              const std::map<std::string, std::vector<data::EpisodeEntry>>& episodes,
@@ -140,17 +120,17 @@ struct Ema {
     for (const auto& p : module.named_parameters(true)) shadow[i++].second.mul_(decay).add_(p.value().detach(), 1 - decay);
   }
   void save(const std::string& path) const {
-    torch::serialize::OutputArchive archive;
-    for (const auto& [name, t] : shadow) archive.write(name, t.cpu());
-    archive.save_to(path);
+    std::map<std::string, torch::Tensor> tensors(shadow.begin(), shadow.end());
+    io::save_safetensors(path, tensors, {{"format", "egowam-ema"}});
   }
   void load(const std::string& path) {
-    torch::serialize::InputArchive archive;
-    archive.load_from(path);
+    const auto saved = io::load_safetensors(path);
     for (auto& [name, t] : shadow) {
-      torch::Tensor saved;
-      check(archive.try_read(name, saved), path, ": EMA weights lack '", name, "'");
-      t.copy_(saved);
+      auto it = saved.find(name);
+      check(it != saved.end(), path, ": EMA weights lack '", name, "'");
+      check(it->second.sizes() == t.sizes(), path, ": EMA tensor '", name, "' has shape ", it->second.sizes(),
+            ", the model expects ", t.sizes());
+      t.copy_(it->second);
     }
   }
 };
@@ -197,7 +177,7 @@ class Run {
     } catch (const c10::Error& e) {
       fail(optimizer_path, ": cannot read optimiser state: ", e.msg());
     }
-    if (ema_.decay > 0) ema_.load(fs::join(ckpt, "ema.pt"));
+    if (ema_.decay > 0) ema_.load(fs::join(ckpt, "ema.safetensors"));
     int64_t step = load_generator_state(fs::join(ckpt, "trainer_state.pt"));
     log_info("train: resumed ", dir_, " at step ", step, " from ", ckpt);
     return step;
@@ -210,7 +190,7 @@ class Run {
     model::save_checkpoint(out.tmp(), *wam_, config_, stats_);
     torch::save(*optimizer_, fs::join(out.tmp(), "optimizer.pt"));
     save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step);
-    if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), "ema.pt"));
+    if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), "ema.safetensors"));
     out.commit();
     fs::write_text_atomic(fs::join(checkpoints, "latest"), step_name(step) + "\n");
     // Keep the newest keep_checkpoints folders.

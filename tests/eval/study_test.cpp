@@ -41,6 +41,21 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
     EXPECT_FALSE(image.empty()) << figure;
   }
   EXPECT_NE(report.find("## Findings"), std::string::npos);
+  // Inside the models: embeddings of every co-trained arm, world samples of every WAM arm.
+  for (const auto& arm : study_arms("core")) {
+    if (!arm.human.empty()) {
+      cv::Mat image = cv::imread(fs::join(dir, "figures/embed_" + arm.name + ".png"));
+      EXPECT_FALSE(image.empty()) << arm.name;
+      std::regex row("\\| " + std::regex_replace(arm.label, std::regex("[+()]"), "\\$&") +
+                     " \\| [0-9]+ \\| [01]\\.[0-9]{3} \\| [0-9]\\.[0-9]{3} \\|");
+      EXPECT_TRUE(std::regex_search(report, row)) << arm.label << "\n" << report;
+    }
+    if (arm.head != "none") {
+      cv::Mat image = cv::imread(fs::join(dir, "figures/world_" + arm.name + ".png"));
+      EXPECT_FALSE(image.empty()) << arm.name;
+      EXPECT_GE(image.cols, 64 * 3) << arm.name;
+    }
+  }
 
   // The rerun reuses every stage: no checkpoint, cache or summary is rewritten.
   auto stamp = [&](const std::string& path) { return stdfs::last_write_time(fs::join(dir, path)); };
@@ -66,7 +81,7 @@ TEST(Study, UnknownArmIsAnErrorListingTheArms) {
     EXPECT_NE(std::string(e.what()).find("wam_flow3d_wild"), std::string::npos);
   }
   EXPECT_EQ(study_arms("core").size(), 7u);
-  EXPECT_EQ(study_arms("all").size(), 11u);
+  EXPECT_EQ(study_arms("all").size(), 12u);
 }
 
 }  // namespace

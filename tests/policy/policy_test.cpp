@@ -7,7 +7,9 @@
 #include <filesystem>
 
 #include "../model/fixture.h"
+#include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/io/safetensors.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/wam.h"
 
@@ -69,11 +71,34 @@ class PolicyTest : public model::testing::ModelTest {
 };
 
 TEST_F(PolicyTest, CheckpointFolderIsComplete) {
-  for (const char* file : {"weights.pt", "config.yaml", "stats.json", "meta.json"})
+  for (const char* file : {"weights.safetensors", "config.yaml", "stats.json", "meta.json"})
     EXPECT_TRUE(fs::exists(fs::join(dir_, file))) << file;
   // Saving again replaces the folder atomically.
   model::save_checkpoint(dir_, *wam_, config_, stats_);
-  EXPECT_TRUE(fs::exists(fs::join(dir_, "weights.pt")));
+  EXPECT_TRUE(fs::exists(fs::join(dir_, "weights.safetensors")));
+
+  // The weights are a plain safetensors file: every parameter under its dotted name, bit-exact.
+  std::map<std::string, std::string> metadata;
+  auto saved = io::load_safetensors(fs::join(dir_, "weights.safetensors"), &metadata);
+  EXPECT_EQ(metadata["format"], model::kCheckpointFormat);
+  EXPECT_EQ(metadata["version"], std::to_string(model::kCheckpointVersion));
+  size_t parameters = 0;
+  for (const auto& p : wam_->named_parameters(true)) {
+    ++parameters;
+    ASSERT_TRUE(saved.count(p.key())) << p.key();
+    EXPECT_TRUE(torch::equal(saved[p.key()], p.value().detach())) << p.key();
+  }
+  EXPECT_GE(saved.size(), parameters);
+
+  // A safetensors file that is not an egowam checkpoint is refused, naming the file.
+  io::save_safetensors(fs::join(dir_, "weights.safetensors"), saved, {{"format", "pt"}});
+  try {
+    Policy::load(dir_);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("weights.safetensors"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'pt'"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(PolicyTest, PolicyHasNoWorldHeadParameters) {

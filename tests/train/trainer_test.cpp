@@ -141,12 +141,12 @@ TEST_F(TrainerTest, CheckpointRoundTripGivesIdenticalActionsAndBadCheckpointsFai
   std::string broken = run_dir("broken");
   stdfs::copy(run_dir("policy"), broken, stdfs::copy_options::recursive);
   std::string latest = latest_checkpoint(broken);
-  stdfs::resize_file(latest + "/weights.pt", 100);
+  stdfs::resize_file(latest + "/weights.safetensors", 100);
   try {
     resume(broken);
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("weights.pt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("weights.safetensors"), std::string::npos) << e.what();
   }
   // A checkpoint of another model size is refused with the tensor named.
   Config other = Config::load(latest_checkpoint(run_dir("policy")) + "/config.yaml");

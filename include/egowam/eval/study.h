@@ -16,6 +16,9 @@ struct StudyArm {
   std::string label;   ///< e.g. "WAM-3D-Flow + wild human"
   std::string head;    ///< none | pixel | dino | flow3d
   std::string human;   ///< "" (robot only) | indomain | wild | unaligned
+  /// Pixel-PT: the world head starts from runs/pixel_pretrain, a world-loss-only
+  /// (model.action_weight = 0) pixel run on every frame of the study's data.
+  bool pretrained_head = false;
 };
 
 /// The arms of `selection`: "core", "all", or a comma list of arm names.

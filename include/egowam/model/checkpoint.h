@@ -1,10 +1,10 @@
 #pragma once
 // Checkpoint folder (written atomically: it appears complete or not at all):
-//   weights.pt   torch::serialize archive, one tensor per dotted parameter/buffer name
-//   config.yaml  the resolved config the model was built from
-//   stats.json   the normaliser (data::NormalizerStats) used for its inputs and outputs
-//   meta.json    format, version, world head, parameter counts per part
-// The training issue extends it (optimiser state, step) later.
+//   weights.safetensors  one tensor per dotted parameter/buffer name, metadata format + version
+//   config.yaml          the resolved config the model was built from
+//   stats.json           the normaliser (data::NormalizerStats) used for its inputs and outputs
+//   meta.json            format, version, world head, parameter counts per part
+// The trainer adds optimizer.pt, trainer_state.pt (RNG, step) and ema.safetensors beside them.
 #include <torch/torch.h>
 
 #include <string>
@@ -15,16 +15,18 @@
 namespace egowam::model {
 
 inline constexpr const char* kCheckpointFormat = "egowam-checkpoint";
-inline constexpr int kCheckpointVersion = 1;
+inline constexpr int kCheckpointVersion = 2;  // 2: weights as safetensors (1: weights.pt)
+inline constexpr const char* kWeightsFile = "weights.safetensors";
 
 /// Writes a checkpoint of `module` (a Wam) to folder `dir`, replacing it atomically.
 void save_checkpoint(const std::string& dir, const torch::nn::Module& module, const Config& config,
                      const data::NormalizerStats& stats);
 
 /// Copies every parameter and buffer of `module` whose name starts with `prefix` from
-/// dir/weights.pt; tensors in the file that the module lacks (e.g. the world head when
+/// dir/weights.safetensors; tensors in the file that the module lacks (e.g. the world head when
 /// building a policy) are skipped. Throws egowam::Error naming the file and the key on a
-/// missing tensor or a shape mismatch.
+/// missing tensor, a shape or dtype mismatch, or a file that is not an egowam checkpoint.
+/// Version-1 checkpoints (weights.pt, a torch archive) are still read.
 void load_weights(const std::string& dir, torch::nn::Module& module, const std::string& prefix = "");
 
 /// The checkpoint's resolved config (dir/config.yaml).

@@ -50,6 +50,9 @@ struct ActionHeadSpec {
 struct WorldSpec {
   std::string head = "none";  // none | pixel | dino | flow3d
   double lambda = 1.0;
+  /// Weight of the action loss in the total (model.action_weight): 0 trains the world head
+  /// alone, the video-prediction pretraining of Pixel-PT.
+  double action_weight = 1.0;
   std::string init_from;      // checkpoint folder whose world_head.* weights initialise the head (Pixel-PT)
   int64_t width = 128, depth = 2, heads = 4;
   double mlp_ratio = 4.0;

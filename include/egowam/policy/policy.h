@@ -51,7 +51,7 @@ struct PolicyOptions {
 
 class Policy {
  public:
-  /// Loads `checkpoint_dir` (weights.pt, config.yaml, stats.json); the world head is not
+  /// Loads `checkpoint_dir` (weights.safetensors, config.yaml, stats.json); the world head is not
   /// built and its weights are not read. Throws egowam::Error naming the file on problems.
   static Policy load(const std::string& checkpoint_dir, const PolicyOptions& options = {});
   Policy(Policy&&) noexcept;

@@ -40,6 +40,10 @@ struct LoaderOptions {
   static LoaderOptions from_config(const Config& config, const std::vector<std::string>& embodiments);
 };
 
+/// Embodiment -> its 'train' episodes, from train.data.<embodiment> (a dataset dir or a list);
+/// throws naming the dataset when an embodiment has none.
+std::map<std::string, std::vector<data::EpisodeEntry>> training_episodes(const Config& config);
+
 /// One sampled training example before batching (exposed for tests).
 struct SampleRef {
   int64_t episode = 0;  // index into the embodiment's episode list

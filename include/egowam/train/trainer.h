@@ -8,7 +8,7 @@
 //   metrics.csv          step, loss terms, grad_norm, lr, samples_per_s, loader_wait_s
 //   events.out.tfevents.* TensorBoard scalars (same values)
 //   checkpoints/step_<N>/ model checkpoint (model/checkpoint.h) + optimizer.pt,
-//                        trainer_state.pt (step, RNG), ema.pt (when EMA is on)
+//                        trainer_state.pt (step, RNG), ema.safetensors (when EMA is on)
 //   checkpoints/latest   name of the newest complete checkpoint
 //   loss.png             loss curves, written at the end
 // Torch-free header: the CLI includes it.

@@ -1,0 +1,46 @@
+#pragma once
+// Looking inside a trained run, for the study's report:
+//   - trunk embeddings of training samples of each embodiment, projected to 2-D by PCA and
+//     coloured by embodiment (the paper's UMAP figure), with a k-NN embodiment-mixing measure;
+//   - world-head samples next to their ground truth (the world head is dropped at inference,
+//     so this is the only place its predictions are seen).
+// Both read the run's newest checkpoint and its config (datasets, caches, encoder weights).
+// Torch-free header: the study and the CLI include it.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace egowam::eval {
+
+struct EmbeddingSummary {
+  int64_t points_per_embodiment = 0;
+  int k = 0;
+  /// Mean fraction of each point's k nearest neighbours (full embedding space, Euclidean)
+  /// that belong to another embodiment.
+  double other_fraction = 0;
+  /// other_fraction divided by its value under random embodiment labels (same counts):
+  /// 1 = embodiments fully mixed, 0 = fully separated.
+  double mixing = 0;
+  /// Variance fractions of the two principal components drawn.
+  double explained[2] = {0, 0};
+  std::string figure;
+};
+
+/// Embeds `points` training samples per embodiment (spread evenly over the run's training
+/// frames, no augmentation) with the trunk of the newest checkpoint of `run_dir`: the
+/// mean of its action-token outputs. Writes the 2-D PCA scatter to `png` and returns the
+/// k-NN mixing. Throws egowam::Error when the run has fewer than two embodiments.
+EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points, int k, const std::string& png,
+                                      uint64_t seed = 0);
+
+/// For a run with a world head: `samples` training samples per embodiment, each a row of
+/// the head's sampled prediction next to its target, written to `png`:
+///   flow3d: the ego frame at t with each query's 3D flow projected as an arrow, target
+///           green, prediction red (intrinsics fitted to the queries' pixels and 3D points);
+///   pixel:  frame at t+T | VAE decode of the target latent | decode of the prediction;
+///   dino:   frame at t+T | target features as PCA-RGB | prediction in the same basis.
+/// Returns the mean squared error of prediction against target over the samples drawn
+/// (in the target's units); throws for a run whose head is `none`.
+double world_samples(const std::string& run_dir, int samples, const std::string& png, uint64_t seed = 0);
+
+}  // namespace egowam::eval

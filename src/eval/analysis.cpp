@@ -1,0 +1,283 @@
+#include "egowam/eval/analysis.h"
+
+#include <torch/torch.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "egowam/core/config.h"
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/data/stats.h"
+#include "egowam/eval/plot.h"
+#include "egowam/io/episode_store.h"
+#include "egowam/model/checkpoint.h"
+#include "egowam/model/model_config.h"
+#include "egowam/model/wam.h"
+#include "egowam/targets/frames.h"
+#include "egowam/targets/pixel_vae.h"
+#include "egowam/train/loader.h"
+#include "egowam/train/trainer.h"
+
+namespace egowam::eval {
+namespace {
+
+constexpr int kScale = 3;  // 64 px frames drawn at 192 px
+
+// A run's newest checkpoint, its model and a loader over its training data (no augmentation).
+struct LoadedRun {
+  Config config;
+  std::string checkpoint;
+  model::Wam wam = nullptr;
+  std::unique_ptr<train::CoTrainLoader> loader;
+
+  LoadedRun(const std::string& run_dir, bool with_world_head, int64_t batch) {
+    checkpoint = train::latest_checkpoint(run_dir);
+    config = model::load_checkpoint_config(checkpoint);
+    wam = model::Wam(model::ModelConfig::from_config(config), with_world_head);
+    model::load_weights(checkpoint, *wam);
+    wam->eval();
+    auto episodes = train::training_episodes(config);
+    std::vector<std::string> embodiments;
+    for (const auto& [e, _] : episodes) embodiments.push_back(e);
+    auto options = train::LoaderOptions::from_config(config, embodiments);
+    options.augment = false;
+    if (!with_world_head) options.world = "none";
+    for (auto& [_, b] : options.batch_size) b = batch;
+    auto stats = data::NormalizerStats::load(fs::join(checkpoint, "stats.json"));
+    loader = std::make_unique<train::CoTrainLoader>(episodes, data::chunk_specs_for(config, embodiments), stats,
+                                                    options);
+  }
+
+  // `n` samples of an embodiment spread evenly over its training frames.
+  std::vector<train::SampleRef> spread(const std::string& embodiment, int64_t n) const {
+    const auto& source = loader->source(embodiment);
+    std::vector<train::SampleRef> refs;
+    for (int64_t i = 0; i < n; ++i) refs.push_back(source.locate((2 * i + 1) * source.num_samples() / (2 * n)));
+    return refs;
+  }
+};
+
+cv::Mat to_bgr(const torch::Tensor& chw01) {  // [3, H, W] in [0, 1] -> BGR, scaled up
+  auto hwc = (chw01.clamp(0, 1) * 255).round().to(torch::kUInt8).permute({1, 2, 0}).contiguous();
+  cv::Mat rgb(static_cast<int>(hwc.size(0)), static_cast<int>(hwc.size(1)), CV_8UC3, hwc.data_ptr<uint8_t>());
+  cv::Mat bgr, big;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  cv::resize(bgr, big, cv::Size(), kScale, kScale, cv::INTER_NEAREST);
+  return big;
+}
+
+void write_png(const std::string& path, const cv::Mat& image) {
+  fs::AtomicPath out(path);
+  check(cv::imwrite(out.tmp() + ".png", image), path, ": cannot write PNG");
+  std::filesystem::rename(out.tmp() + ".png", out.tmp());
+  out.commit();
+}
+
+// Pinhole intrinsics fitted by least squares to u = fx x/z + cx, v = fy y/z + cy.
+std::array<double, 4> fit_intrinsics(const torch::Tensor& uv, const torch::Tensor& xyz) {  // [M, 2], [M, 3]
+  auto z = xyz.select(1, 2);
+  auto ok = z > 1e-3;
+  std::array<double, 4> k{1, 0, 1, 0};
+  for (int axis = 0; axis < 2; ++axis) {
+    auto a = (xyz.select(1, axis) / z.clamp_min(1e-3)).masked_select(ok).to(torch::kDouble);
+    auto b = uv.select(1, axis).masked_select(ok).to(torch::kDouble);
+    if (a.numel() < 2) continue;
+    double ma = a.mean().item<double>(), mb = b.mean().item<double>();
+    double var = (a - ma).pow(2).sum().item<double>();
+    double f = var > 1e-12 ? ((a - ma) * (b - mb)).sum().item<double>() / var : 1.0;
+    k[2 * axis] = f;
+    k[2 * axis + 1] = mb - f * ma;
+  }
+  return k;
+}
+
+void draw_flow(cv::Mat& canvas, const torch::Tensor& uv, const torch::Tensor& xyz, const torch::Tensor& flow,
+               const torch::Tensor& mask, const std::array<double, 4>& k, const cv::Scalar& color) {
+  for (int64_t q = 0; q < uv.size(0); ++q) {
+    if (mask.defined() && mask[q].item<float>() < 0.5f) continue;
+    auto end = (xyz[q] + flow[q]).to(torch::kDouble);
+    double z = end[2].item<double>();
+    if (z < 1e-3) continue;
+    cv::Point2d a(uv[q][0].item<double>() * kScale, uv[q][1].item<double>() * kScale);
+    cv::Point2d b((k[0] * end[0].item<double>() / z + k[1]) * kScale, (k[2] * end[1].item<double>() / z + k[3]) * kScale);
+    cv::arrowedLine(canvas, a, b, color, 1, cv::LINE_AA, 0, 0.25);
+  }
+}
+
+// Features [N, D] as a sqrt(N) x sqrt(N) RGB image in a PCA basis fitted on `basis_of`.
+torch::Tensor pca_rgb(const torch::Tensor& features, const torch::Tensor& basis_of) {
+  auto mean = basis_of.mean(0, true);
+  auto v = std::get<2>(torch::linalg::svd(basis_of - mean, false, c10::nullopt)).slice(0, 0, 3).t();  // [D, 3]
+  auto ref = torch::matmul(basis_of - mean, v);
+  auto lo = std::get<0>(ref.min(0, true)), hi = std::get<0>(ref.max(0, true));
+  auto pc = (torch::matmul(features - mean, v) - lo) / (hi - lo + 1e-8);
+  const int64_t side = static_cast<int64_t>(std::lround(std::sqrt(static_cast<double>(features.size(0)))));
+  check(side * side == features.size(0), "world samples: dino target has ", features.size(0),
+        " patch tokens, not a square grid");
+  return pc.t().reshape({3, side, side});
+}
+
+cv::Mat fit_to(const cv::Mat& image, const cv::Size& size) {
+  cv::Mat out;
+  cv::resize(image, out, size, 0, 0, cv::INTER_NEAREST);
+  return out;
+}
+
+void label(cv::Mat& panel, const std::string& text) {
+  cv::putText(panel, text, cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+  cv::putText(panel, text, cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+}
+
+}  // namespace
+
+EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points, int k, const std::string& png,
+                                      uint64_t seed) {
+  check(points > k && k > 0, "embedding projection: need points > k > 0, got points ", points, ", k ", k);
+  torch::NoGradGuard no_grad;
+  LoadedRun run(run_dir, /*with_world_head=*/false, points);
+  const auto embodiments = run.loader->embodiments();
+  check(embodiments.size() >= 2, run_dir, ": embedding projection needs two embodiments, the run has ",
+        embodiments.size());
+  std::vector<torch::Tensor> embeddings;
+  std::vector<int64_t> labels;
+  for (size_t e = 0; e < embodiments.size(); ++e) {
+    auto batch = run.loader->source(embodiments[e]).make_batch(run.spread(embodiments[e], points), seed);
+    embeddings.push_back(run.wam->encode(batch).action.mean(1));  // [points, D]
+    labels.insert(labels.end(), static_cast<size_t>(points), static_cast<int64_t>(e));
+  }
+  auto x = torch::cat(embeddings).to(torch::kDouble);  // [n, D]
+  const int64_t n = x.size(0);
+  auto label_t = torch::tensor(labels);
+
+  // k-NN mixing in the full space (self excluded).
+  auto d = torch::cdist(x, x);
+  d.fill_diagonal_(std::numeric_limits<double>::infinity());
+  auto nn = std::get<1>(d.topk(k, 1, /*largest=*/false));          // [n, k]
+  auto other = (label_t.index({nn}) != label_t.unsqueeze(1)).to(torch::kDouble);
+  EmbeddingSummary s;
+  s.points_per_embodiment = points;
+  s.k = k;
+  s.other_fraction = other.mean().item<double>();
+  // Under random labels a neighbour of a point of embodiment e is from another one with
+  // probability (n - n_e) / (n - 1); equal counts per embodiment.
+  const double expected = double(n - points) / double(n - 1);
+  s.mixing = s.other_fraction / expected;
+
+  // 2-D PCA for the picture.
+  auto centred = x - x.mean(0, true);
+  auto svd = torch::linalg::svd(centred, false, c10::nullopt);
+  auto sv2 = std::get<1>(svd).pow(2);
+  const double total = sv2.sum().item<double>();
+  s.explained[0] = total > 0 ? sv2[0].item<double>() / total : 0;
+  s.explained[1] = total > 0 && sv2.size(0) > 1 ? sv2[1].item<double>() / total : 0;
+  auto pc = torch::matmul(centred, std::get<2>(svd).slice(0, 0, 2).t());  // [n, 2]
+  std::vector<ScatterSeries> series;
+  for (size_t e = 0; e < embodiments.size(); ++e) {
+    ScatterSeries ser;
+    ser.name = embodiments[e];
+    for (int64_t i = 0; i < n; ++i)
+      if (labels[i] == static_cast<int64_t>(e)) {
+        ser.x.push_back(pc[i][0].item<double>());
+        ser.y.push_back(pc[i][1].item<double>());
+      }
+    series.push_back(ser);
+  }
+  std::ostringstream title;
+  title << std::fixed << std::setprecision(2) << "trunk embeddings (PCA " << 100 * s.explained[0] << "% / "
+        << 100 * s.explained[1] << "%), " << k << "-NN mixing " << s.mixing;
+  plot_scatter(png, title.str(), series);
+  s.figure = png;
+  return s;
+}
+
+double world_samples(const std::string& run_dir, int samples, const std::string& png, uint64_t seed) {
+  check(samples > 0, "world samples: need at least one sample, got ", samples);
+  torch::NoGradGuard no_grad;
+  LoadedRun run(run_dir, /*with_world_head=*/true, samples);
+  const std::string head = run.config.get<std::string>("model.world.head", "none");
+  check(head != "none" && run.wam->has_world_head(), run_dir, ": model.world.head is '", head,
+        "': no world head to sample");
+  targets::PixelVae vae = nullptr;
+  if (head == "pixel") vae = targets::load_pixel_vae(run.config.get<std::string>("targets.pixel.weights", ""));
+  const int64_t steps = run.config.get<int64_t>("model.world.steps", 10);
+  torch::manual_seed(seed);
+  std::vector<cv::Mat> rows;
+  double se = 0;
+  int64_t counted = 0;
+  for (const auto& embodiment : run.loader->embodiments()) {
+    auto refs = run.spread(embodiment, samples);
+    auto batch = run.loader->source(embodiment).make_batch(refs, seed);
+    if (!batch.world.target.defined()) continue;
+    auto target = batch.world.target;
+    auto pred = run.wam->sample_world(batch, torch::randn_like(target), steps);
+    const auto& source = run.loader->source(embodiment);
+    for (int i = 0; i < samples; ++i) {
+      if (batch.world.valid.defined() && batch.world.valid[i].item<float>() < 0.5f) continue;
+      se += (pred[i] - target[i]).pow(2).mean().item<double>();
+      ++counted;
+      std::vector<cv::Mat> panels;
+      if (head == "flow3d") {
+        cv::Mat canvas = to_bgr(batch.ego[i]);
+        check(batch.world.query_xyz.defined(), run_dir, ": flow3d samples need the queries' 3D positions");
+        auto k = fit_intrinsics(batch.world.query_uv[i], batch.world.query_xyz[i]);
+        auto mask = batch.world.point_mask.defined() ? batch.world.point_mask[i] : torch::Tensor();
+        draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], target[i], mask, k, cv::Scalar(60, 200, 60));
+        draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], pred[i], mask, k, cv::Scalar(40, 40, 230));
+        label(canvas, embodiment + " t: target green, predicted red");
+        panels.push_back(canvas);
+      } else {
+        const auto& entry = source.entry(refs[i].episode);
+        io::EpisodeReader reader(entry.path, /*read_tracks=*/false);
+        const int64_t tf = source.future_frame(refs[i].episode, refs[i].t);
+        auto rgb = reader.rgb("ego", tf);
+        cv::Mat future = to_bgr(targets::frame_to_tensor(rgb.data(), reader.height("ego"), reader.width("ego"),
+                                                         reader.height("ego"), reader.width("ego")));
+        label(future, embodiment + " t+T");
+        panels.push_back(future);
+        cv::Mat a, b;
+        if (head == "pixel") {
+          a = to_bgr((vae->decode(target[i].unsqueeze(0))[0] + 1) / 2);
+          b = to_bgr((vae->decode(pred[i].unsqueeze(0))[0] + 1) / 2);
+        } else {
+          a = to_bgr(pca_rgb(target[i], target[i]));
+          b = to_bgr(pca_rgb(pred[i], target[i]));
+        }
+        a = fit_to(a, future.size());
+        b = fit_to(b, future.size());
+        label(a, head == "pixel" ? "target (decoded)" : "target PCA");
+        label(b, head == "pixel" ? "predicted (decoded)" : "predicted PCA");
+        panels.push_back(a);
+        panels.push_back(b);
+      }
+      cv::Mat row;
+      cv::hconcat(panels, row);
+      rows.push_back(row);
+    }
+  }
+  check(!rows.empty(), run_dir, ": no training sample has a valid world target");
+  // Flow rows are one panel wide: lay them out in a grid of `samples` columns.
+  cv::Mat image;
+  if (head == "flow3d") {
+    std::vector<cv::Mat> lines;
+    for (size_t r = 0; r < rows.size(); r += samples) {
+      std::vector<cv::Mat> line(rows.begin() + r, rows.begin() + std::min(rows.size(), r + samples));
+      while (static_cast<int>(line.size()) < samples) line.push_back(cv::Mat::zeros(rows[0].size(), rows[0].type()));
+      cv::Mat l;
+      cv::hconcat(line, l);
+      lines.push_back(l);
+    }
+    cv::vconcat(lines, image);
+  } else {
+    cv::vconcat(rows, image);
+  }
+  write_png(png, image);
+  return se / static_cast<double>(counted);
+}
+
+}  // namespace egowam::eval
