@@ -211,6 +211,8 @@ DatasetWriter::DatasetWriter(std::string dir, DatasetWriterOptions options)
     }
   }
   fs::ensure_dir(episodes_dir);
+  // Target caches (targets/<kind>/ep_*.h5) describe the old episodes: drop them with them.
+  if (options_.overwrite) std::filesystem::remove_all(fs::join(dir_, "targets"));
 }
 
 DatasetWriter::~DatasetWriter() {

@@ -14,6 +14,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/data/dataset.h"
 #include "egowam/eval/analysis.h"
 #include "egowam/eval/plot.h"
 #include "egowam/eval/rollout.h"
@@ -90,8 +91,12 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
                     const std::string& scenes, int episodes, uint64_t seed) {
   std::string dir = p.dataset(name);
   if (fs::exists(fs::join(dir, "manifest.json"))) {
-    log_info("study: dataset ", name, " complete, skipped");
-    return;
+    const int64_t have = data::Dataset::open({dir}).size();
+    if (have == episodes) {
+      log_info("study: dataset ", name, " complete, skipped");
+      return;
+    }
+    log_warn("study: dataset ", name, " has ", have, " episodes, the preset asks for ", episodes, ": collecting anew");
   }
   sim::CollectOptions o;
   o.task = p.task;

@@ -64,6 +64,7 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   read(config, "model.vision.tokens", m.vision.tokens);
   read(config, "model.vision.groups", m.vision.groups);
   read(config, "model.vision.heads", m.vision.heads);
+  read(config, "model.vision.max_pool", m.vision.max_pool);
   read(config, "model.proprio.tokens", m.proprio.tokens);
   read(config, "model.proprio.hidden", m.proprio.hidden);
   read(config, "model.trunk.width", m.trunk.width);

@@ -72,7 +72,7 @@ torch::Tensor VisionStemImpl::features(const torch::Tensor& images) {
               images.sizes());
   auto x = (images - mean_) / std_;                                       // [B, 3, H, W]
   x = torch::relu(norm1_->forward(conv1_->forward(x)));                   // [B, w, H/2, W/2]
-  x = torch::max_pool2d(x, 3, 2, 1);                                      // [B, w, H/4, W/4]
+  if (options.max_pool()) x = torch::max_pool2d(x, 3, 2, 1);             // [B, w, H/4, W/4]
   return stages_->forward(x);                                             // [B, 8w, H/32, W/32]
 }
 

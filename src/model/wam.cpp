@@ -11,7 +11,8 @@ WamImpl::WamImpl(ModelConfig config, bool with_world_head) : config_(std::move(c
   auto vision = [&] {
     return VisionStem(VisionStemOptions(config_.vision.base_width, config_.vision.tokens, d)
                           .groups(config_.vision.groups)
-                          .heads(config_.vision.heads));
+                          .heads(config_.vision.heads)
+                          .max_pool(config_.vision.max_pool));
   };
   ego_stem_ = register_module("stem_ego", vision());
   for (const auto& e : config_.embodiments) {

@@ -182,13 +182,18 @@ TEST_F(DatasetTest, UnfinishedWriterLeavesNoManifest) {
 TEST_F(DatasetTest, ExistingDatasetNeedsOverwrite) {
   std::string dir = make("ds", 2, 0);
   EXPECT_THROW(DatasetWriter writer(dir), Error);
+  // A target cache of the old episodes (same file names as the new ones will have).
+  fs::ensure_dir(fs::join(dir, "targets/flow3d"));
+  fs::write_text_atomic(fs::join(dir, "targets/flow3d/ep_000000.h5"), "old");
   DatasetWriterOptions options;
   options.overwrite = true;
   {
     DatasetWriter writer(dir, options);
-    // The old manifest is gone as soon as an overwrite starts, and so are its episodes.
+    // The old manifest is gone as soon as an overwrite starts, and so are its episodes and
+    // their target caches (which would otherwise pass for the new episodes' caches).
     EXPECT_FALSE(stdfs::exists(fs::join(dir, kManifestName)));
     EXPECT_FALSE(stdfs::exists(fs::join(dir, "episodes/ep_000001.h5")));
+    EXPECT_FALSE(stdfs::exists(fs::join(dir, "targets/flow3d/ep_000000.h5")));
     writer.add(make_synthetic_episode("human", 5, tiny()));
     writer.finish();
   }

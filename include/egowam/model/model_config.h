@@ -22,6 +22,7 @@ struct VisionSpec {
   int64_t tokens = 16;      // learned queries per image
   int64_t groups = 8;       // GroupNorm groups
   int64_t heads = 4;        // heads of the query cross-attention
+  bool max_pool = true;     // ResNet's max-pool after the stem conv (false: 2x finer feature map)
 };
 
 struct ProprioSpec {

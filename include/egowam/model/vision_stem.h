@@ -21,6 +21,9 @@ struct VisionStemOptions {
   TORCH_ARG(int64_t, groups) = 8;
   /// Heads of the query cross-attention. Default: 4
   TORCH_ARG(int64_t, heads) = 4;
+  /// The max-pool after the stem conv (ResNet's). Without it the feature map is H/16 x W/16:
+  /// a 64 px image keeps a 4x4 map instead of 2x2, for finer localisation. Default: true
+  TORCH_ARG(bool, max_pool) = true;
 };
 
 class VisionStemImpl : public torch::nn::Module {
@@ -28,7 +31,8 @@ class VisionStemImpl : public torch::nn::Module {
   explicit VisionStemImpl(const VisionStemOptions& options);
   /// images [B, 3, H, W] RGB in [0, 1] -> tokens [B, tokens, width].
   torch::Tensor forward(const torch::Tensor& images);
-  /// The ResNet feature map: [B, 3, H, W] -> [B, 8 base_width, H/32, W/32].
+  /// The ResNet feature map: [B, 3, H, W] -> [B, 8 base_width, H/32, W/32] (H/16, W/16
+  /// without the max-pool).
   torch::Tensor features(const torch::Tensor& images);
   VisionStemOptions options;
 

@@ -67,7 +67,11 @@ void CupOnSaucer::update(const World& world) {
   const Eigen::Matrix4d saucer = world.body_pose(world.body("saucer"));
   const double bottom = cup(2, 3) - layout_.cup_half_height;
   const double xy_to_saucer = (cup.block<2, 1>(0, 3) - saucer.block<2, 1>(0, 3)).norm();
-  const bool lifted = bottom > layout_.table_height + 0.02;
+  // Lifted counts only while the cup is held: a cup knocked into the air is not a grasp.
+  const int cup_body = world.body("cup");
+  const bool held = world.in_contact(cup_body, "left_") || world.in_contact(cup_body, "right_") ||
+                    world.in_contact(cup_body, "hand_");
+  const bool lifted = held && bottom > layout_.table_height + 0.02;
   if (stage_ == 0 && lifted) stage_ = 1;
   if (stage_ == 1 && lifted && xy_to_saucer < 0.04) stage_ = 2;
   if (stage_ == 2 && success(world)) stage_ = 3;

@@ -1,7 +1,7 @@
 #pragma once
 // cup-on-saucer: a cup at a randomised pose is placed upright on a saucer at a randomised
-// position. Stages: grasped (lifted off the table), over-saucer, placed (upright on the
-// saucer and released).
+// position. Stages: grasped (lifted off the table while jaws or fingers touch it),
+// over-saucer, placed (upright on the saucer and released).
 #include <Eigen/Core>
 
 #include "egowam/sim/tasks/task.h"
