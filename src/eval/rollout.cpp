@@ -14,6 +14,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/data/action_chunk.h"
 #include "egowam/policy/policy.h"
 #include "egowam/sim/env.h"
 #include "egowam/sim/simulation.h"
@@ -88,6 +89,36 @@ nlohmann::json summary_json(const EvalSummary& s) {
           {"seconds", s.seconds}};
 }
 
+// The policy's proprio layout (data.rotation) from an observation's ego-frame poses.
+std::vector<float> policy_proprio(const sim::Observation& obs, data::RotationRep rep) {
+  if (rep == data::RotationRep::kYpr) {
+    auto p = obs.proprio();
+    return {p.begin(), p.end()};
+  }
+  data::ArmsTarget arms;
+  arms.T_cam_ee_left = geo::SE3::from_matrix_unchecked(obs.T_cam_ee[0]);
+  arms.T_cam_ee_right = geo::SE3::from_matrix_unchecked(obs.T_cam_ee[1]);
+  arms.gripper_left = obs.gripper[0];
+  arms.gripper_right = obs.gripper[1];
+  std::vector<float> out(static_cast<size_t>(data::step_dims(rep)));
+  data::encode_step(arms, rep, out.data());
+  return out;
+}
+
+// A chunk in the policy's layout as the simulator's 14-D ypr steps.
+std::vector<float> simulator_chunk(const policy::ActionChunk& chunk, data::RotationRep rep) {
+  if (rep == data::RotationRep::kYpr) return chunk.values;
+  std::vector<float> out;
+  out.reserve(static_cast<size_t>(chunk.steps) * sim::kActionDims);
+  for (int64_t i = 0; i < chunk.steps; ++i) {
+    auto arms = data::decode_step(chunk.values.data() + i * chunk.dims, rep, "policy chunk step");
+    auto step = sim::SimEnv::encode({arms.T_cam_ee_left.matrix(), arms.T_cam_ee_right.matrix()},
+                                    {arms.gripper_left, arms.gripper_right});
+    out.insert(out.end(), step.begin(), step.end());
+  }
+  return out;
+}
+
 }  // namespace
 
 EvalSummary summarise(std::vector<EpisodeResult> episodes, uint64_t bound_seed) {
@@ -126,9 +157,9 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
   const double horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
   const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
-  check(config.get<std::string>("data.rotation", "ypr") == "ypr", checkpoint_dir,
-        ": the simulator executes 14-D ypr actions; this checkpoint uses data.rotation = ",
-        config.get<std::string>("data.rotation", "ypr"));
+  // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
+  const data::RotationRep rotation = data::parse_rotation_rep(config.get<std::string>("data.rotation", "ypr"),
+                                                              fs::join(checkpoint_dir, "config.yaml") + ": data.rotation");
 
   policy::PolicyOptions policy_options;
   policy_options.seed = options.policy_seed;
@@ -164,10 +195,9 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
       if (wrist) {
         p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};
       }
-      auto proprio = obs.proprio();
-      p.proprio.assign(proprio.begin(), proprio.end());
+      p.proprio = policy_proprio(obs, rotation);
       policy::ActionChunk chunk = policy.act(p);
-      obs = env.step(chunk.values, static_cast<int>(chunk.steps), horizon_s, execute_s);
+      obs = env.step(simulator_chunk(chunk, rotation), static_cast<int>(chunk.steps), horizon_s, execute_s);
       ++r.chunks;
       if (video) video->add(video_frame(obs));
     }

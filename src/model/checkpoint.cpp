@@ -2,8 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
+
 #include "egowam/core/fs.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/model/model_config.h"
 #include "egowam/model/wam.h"
 
 namespace egowam::model {
@@ -36,7 +39,15 @@ void save_checkpoint(const std::string& dir, const torch::nn::Module& module, co
   for (const auto& item : module.named_buffers(true)) tensors[item.key()] = item.value().detach();
   io::save_safetensors(fs::join(out.tmp(), kWeightsFile), tensors,
                        {{"format", kCheckpointFormat}, {"version", std::to_string(kCheckpointVersion)}});
-  config.save(fs::join(out.tmp(), "config.yaml"));
+  // A DINO ego encoder travels with the checkpoint, so inference needs no other file.
+  Config saved_config = config;
+  if (config.get<std::string>("model.vision.ego_encoder", "resnet") == "dino") {
+    const std::string weights = ModelConfig::from_config(config).vision.dino_weights;
+    std::filesystem::copy_file(weights, fs::join(out.tmp(), kEgoEncoderFile),
+                               std::filesystem::copy_options::overwrite_existing);
+    saved_config.set("model.vision.dino_weights", std::string(kEgoEncoderFile));
+  }
+  saved_config.save(fs::join(out.tmp(), "config.yaml"));
   stats.save(fs::join(out.tmp(), "stats.json"));
   nlohmann::json meta = {{"format", kCheckpointFormat},
                          {"version", kCheckpointVersion},

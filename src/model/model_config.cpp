@@ -1,6 +1,10 @@
 #include "egowam/model/model_config.h"
 
 #include <algorithm>
+#include <filesystem>
+
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
 
 #include "egowam/model/world_heads/registry.h"
 
@@ -65,6 +69,15 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   read(config, "model.vision.groups", m.vision.groups);
   read(config, "model.vision.heads", m.vision.heads);
   read(config, "model.vision.max_pool", m.vision.max_pool);
+  read(config, "model.vision.ego_encoder", m.vision.ego_encoder);
+  read(config, "model.vision.dino_weights", m.vision.dino_weights);
+  read(config, "model.vision.dino_heads", m.vision.dino_heads);
+  read(config, "model.vision.freeze", m.vision.freeze);
+  if (!m.vision.dino_weights.empty() && m.vision.dino_weights.front() != '/') {
+    const std::string beside =
+        fs::join(std::filesystem::path(config.source()).parent_path().string(), m.vision.dino_weights);
+    if (fs::exists(beside)) m.vision.dino_weights = beside;
+  }
   read(config, "model.proprio.tokens", m.proprio.tokens);
   read(config, "model.proprio.hidden", m.proprio.hidden);
   read(config, "model.trunk.width", m.trunk.width);
@@ -124,6 +137,12 @@ void ModelConfig::validate() const {
   check_positive(s, "model.future_tokens", future_tokens);
   check_positive(s, "model.vision.base_width", vision.base_width);
   check_positive(s, "model.vision.tokens", vision.tokens);
+  check(vision.ego_encoder == "resnet" || vision.ego_encoder == "dino", s, ": config key 'model.vision.ego_encoder' = '",
+        vision.ego_encoder, "' must be resnet or dino");
+  if (vision.ego_encoder == "dino")
+    check(!vision.dino_weights.empty() && fs::exists(vision.dino_weights), s,
+          ": config key 'model.vision.dino_weights' = '", vision.dino_weights,
+          "': no such file (ego_encoder dino needs HF-named DINOv2 safetensors)");
   check(vision.groups > 0 && vision.base_width % vision.groups == 0, s, ": config key 'model.vision.base_width' = ",
         vision.base_width, " is not divisible by 'model.vision.groups' = ", vision.groups);
   check_positive(s, "model.proprio.tokens", proprio.tokens);

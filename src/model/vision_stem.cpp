@@ -43,18 +43,27 @@ TORCH_MODULE(BasicBlock);
 
 VisionStemImpl::VisionStemImpl(const VisionStemOptions& options_) : options(options_) {
   const int64_t w = options.base_width(), g = options.groups(), d = options.width();
-  conv1_ = register_module("conv1", conv(3, w, 7, 2));
-  norm1_ = register_module("norm1", group_norm(g, w));
-  stages_ = torch::nn::Sequential();
   int64_t in = w;
-  const int64_t widths[4] = {w, 2 * w, 4 * w, 8 * w};
-  const int64_t strides[4] = {1, 2, 2, 2};
-  for (int s = 0; s < 4; ++s) {
-    stages_->push_back(BasicBlock(in, widths[s], strides[s], g));
-    stages_->push_back(BasicBlock(widths[s], widths[s], 1, g));
-    in = widths[s];
+  if (options.encoder() == "dino") {
+    TORCH_CHECK(!options.dino_weights().empty(), "vision stem: encoder 'dino' needs dino_weights");
+    vit_ = register_module("vit", targets::load_vit(options.dino_weights(), options.dino_heads()));
+    if (options.freeze())
+      for (auto& p : vit_->parameters()) p.requires_grad_(false);
+    in = vit_->options.dim();
+  } else {
+    TORCH_CHECK(options.encoder() == "resnet", "vision stem: unknown encoder '", options.encoder(), "'");
+    conv1_ = register_module("conv1", conv(3, w, 7, 2));
+    norm1_ = register_module("norm1", group_norm(g, w));
+    stages_ = torch::nn::Sequential();
+    const int64_t widths[4] = {w, 2 * w, 4 * w, 8 * w};
+    const int64_t strides[4] = {1, 2, 2, 2};
+    for (int s = 0; s < 4; ++s) {
+      stages_->push_back(BasicBlock(in, widths[s], strides[s], g));
+      stages_->push_back(BasicBlock(widths[s], widths[s], 1, g));
+      in = widths[s];
+    }
+    register_module("stages", stages_);
   }
-  register_module("stages", stages_);
   proj_ = register_module("proj", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, d, 1)));
   queries_ = register_parameter("queries", torch::randn({options.tokens(), d}) * 0.02);
   norm_q_ = register_module("norm_q", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
@@ -71,6 +80,15 @@ torch::Tensor VisionStemImpl::features(const torch::Tensor& images) {
   TORCH_CHECK(images.dim() == 4 && images.size(1) == 3, "vision stem expects [B, 3, H, W] images, got ",
               images.sizes());
   auto x = (images - mean_) / std_;                                       // [B, 3, H, W]
+  if (vit_) {
+    auto run = [&] {
+      auto o = vit_->forward_features(x);                                 // patches [B, gh gw, D]
+      return o.patches.transpose(1, 2).reshape({x.size(0), -1, o.grid_h, o.grid_w});
+    };
+    if (!options.freeze()) return run();
+    torch::NoGradGuard no_grad;
+    return run();
+  }
   x = torch::relu(norm1_->forward(conv1_->forward(x)));                   // [B, w, H/2, W/2]
   if (options.max_pool()) x = torch::max_pool2d(x, 3, 2, 1);             // [B, w, H/4, W/4]
   return stages_->forward(x);                                             // [B, 8w, H/32, W/32]

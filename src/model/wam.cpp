@@ -8,15 +8,17 @@ namespace egowam::model {
 WamImpl::WamImpl(ModelConfig config, bool with_world_head) : config_(std::move(config)) {
   config_.validate();
   const int64_t d = config_.trunk.width;
-  auto vision = [&] {
-    return VisionStem(VisionStemOptions(config_.vision.base_width, config_.vision.tokens, d)
-                          .groups(config_.vision.groups)
-                          .heads(config_.vision.heads)
-                          .max_pool(config_.vision.max_pool));
+  auto vision = [&](bool ego) {
+    VisionStemOptions o(config_.vision.base_width, config_.vision.tokens, d);
+    o.groups(config_.vision.groups).heads(config_.vision.heads).max_pool(config_.vision.max_pool);
+    if (ego && config_.vision.ego_encoder == "dino")
+      o.encoder("dino").dino_weights(config_.vision.dino_weights).dino_heads(config_.vision.dino_heads)
+          .freeze(config_.vision.freeze);
+    return VisionStem(o);
   };
-  ego_stem_ = register_module("stem_ego", vision());
+  ego_stem_ = register_module("stem_ego", vision(true));
   for (const auto& e : config_.embodiments) {
-    if (e.wrist_cameras > 0) wrist_stems_.emplace(e.name, register_module("stem_wrist_" + e.name, vision()));
+    if (e.wrist_cameras > 0) wrist_stems_.emplace(e.name, register_module("stem_wrist_" + e.name, vision(false)));
     proprio_stems_.emplace(
         e.name, register_module("stem_proprio_" + e.name,
                                 ProprioStem(ProprioStemOptions(e.proprio_dim, config_.proprio.tokens, d)

@@ -17,6 +17,9 @@ namespace egowam::model {
 inline constexpr const char* kCheckpointFormat = "egowam-checkpoint";
 inline constexpr int kCheckpointVersion = 2;  // 2: weights as safetensors (1: weights.pt)
 inline constexpr const char* kWeightsFile = "weights.safetensors";
+/// With model.vision.ego_encoder = dino: the ViT's safetensors, copied beside the weights
+/// (the saved config names it relative to the checkpoint folder).
+inline constexpr const char* kEgoEncoderFile = "ego_encoder.safetensors";
 
 /// Writes a checkpoint of `module` (a Wam) to folder `dir`, replacing it atomically.
 void save_checkpoint(const std::string& dir, const torch::nn::Module& module, const Config& config,

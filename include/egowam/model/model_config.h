@@ -23,6 +23,13 @@ struct VisionSpec {
   int64_t groups = 8;       // GroupNorm groups
   int64_t heads = 4;        // heads of the query cross-attention
   bool max_pool = true;     // ResNet's max-pool after the stem conv (false: 2x finer feature map)
+  // Ego-camera backbone: "resnet", or "dino" (a DINOv2 ViT from dino_weights, HF-named
+  // safetensors; a relative path is tried against the config file's folder first, so a
+  // checkpoint's own copy is found). Wrist stems are always ResNets.
+  std::string ego_encoder = "resnet";
+  std::string dino_weights;
+  int64_t dino_heads = 6;
+  bool freeze = true;       // dino: keep the ViT frozen
 };
 
 struct ProprioSpec {

@@ -2,9 +2,14 @@
 // Vision stem (HPT): a ResNet-18 layout with GroupNorm (stem conv 7x7/2, max-pool, four
 // stages of two basic blocks at widths w, 2w, 4w, 8w, strides 1, 2, 2, 2), whose feature map
 // is turned into a fixed number of tokens by learned queries cross-attending to it.
+// Optionally the backbone is a DINOv2-architecture ViT loaded from HF-named safetensors
+// (targets/vit.h), frozen or fine-tuned: its patch tokens form the feature map instead.
 #include <torch/torch.h>
 
+#include <string>
+
 #include "egowam/model/attention.h"
+#include "egowam/targets/vit.h"
 
 namespace egowam::model {
 
@@ -24,6 +29,14 @@ struct VisionStemOptions {
   /// The max-pool after the stem conv (ResNet's). Without it the feature map is H/16 x W/16:
   /// a 64 px image keeps a 4x4 map instead of 2x2, for finer localisation. Default: true
   TORCH_ARG(bool, max_pool) = true;
+  /// "resnet" or "dino" (the ViT in `dino_weights`). Default: resnet
+  TORCH_ARG(std::string, encoder) = "resnet";
+  /// HF-named DINOv2 safetensors for encoder "dino".
+  TORCH_ARG(std::string, dino_weights) = "";
+  /// Attention heads of that ViT when its metadata lacks num_attention_heads. Default: 6
+  TORCH_ARG(int64_t, dino_heads) = 6;
+  /// Keep the ViT frozen (no gradient; only the projection and queries train). Default: true
+  TORCH_ARG(bool, freeze) = true;
 };
 
 class VisionStemImpl : public torch::nn::Module {
@@ -31,8 +44,8 @@ class VisionStemImpl : public torch::nn::Module {
   explicit VisionStemImpl(const VisionStemOptions& options);
   /// images [B, 3, H, W] RGB in [0, 1] -> tokens [B, tokens, width].
   torch::Tensor forward(const torch::Tensor& images);
-  /// The ResNet feature map: [B, 3, H, W] -> [B, 8 base_width, H/32, W/32] (H/16, W/16
-  /// without the max-pool).
+  /// The backbone's feature map: ResNet [B, 3, H, W] -> [B, 8 base_width, H/32, W/32]
+  /// (H/16, W/16 without the max-pool); ViT -> [B, D_vit, H/patch, W/patch].
   torch::Tensor features(const torch::Tensor& images);
   VisionStemOptions options;
 
@@ -45,6 +58,7 @@ class VisionStemImpl : public torch::nn::Module {
   Attention attn_ = nullptr;
   torch::nn::Linear fc1_ = nullptr, fc2_ = nullptr;
   torch::Tensor mean_, std_;  // ImageNet normalisation [1, 3, 1, 1]
+  targets::Vit vit_ = nullptr;  // encoder "dino"
 };
 TORCH_MODULE(VisionStem);
 
