@@ -7,7 +7,7 @@ model:
   embodiments:
     robot: {proprio_dim: 14, wrist_cameras: 2}
     human: {proprio_dim: 14, wrist_cameras: 0}
-  vision: {base_width: 8, tokens: 4, groups: 4, heads: 4}
+  vision: {base_width: 8, tokens: 4, groups: 4, heads: 4, max_pool: false}  # 4x4 feature map at 64 px
   proprio: {tokens: 1, hidden: 64}
   trunk: {width: 64, depth: 3, heads: 4, mlp_ratio: 4.0, dropout: 0.0, drop_path: 0.0}
   action_head: {width: 64, depth: 1, heads: 4, steps: 10, tau_min: 0.001}
