@@ -1,6 +1,6 @@
 # Training preset `sim-small`: batch 32 robot + 32 human, sized for a 2-core CPU.
 train:
-  steps: 2000
+  steps: 1500
   lr: 3.0e-4
   warmup_steps: 50
   min_lr_ratio: 0.1

@@ -171,6 +171,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   env_options.image_size = options.image_size;
   env_options.wrist = wrist;
   env_options.max_duration_s = options.max_duration_s;
+  env_options.placement = options.placement;
   sim::SimEnv env(env_options);
 
   if (!out_dir.empty()) fs::ensure_dir(fs::join(out_dir, "videos"));

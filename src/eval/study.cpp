@@ -52,6 +52,7 @@ struct Plan {
   int robot_episodes = 0, indomain_episodes = 0, wild_episodes = 0, unaligned_episodes = 0;
   int eval_episodes = 0, eval_videos = 0, image_size = 0, tracks = 0;
   double eval_max_duration_s = 0;
+  double placement = 1.0;  // study.placement: object placement range scale for data and evaluation
   uint64_t seed = 0;
   std::vector<std::string> splits{"id", "ood"};
 
@@ -80,6 +81,8 @@ Plan make_plan(const StudyOptions& options) {
   p.eval_max_duration_s = c.get<double>("study.eval_max_duration_s", 20.0);
   p.image_size = c.get<int>("study.image_size", 64);
   p.tracks = c.get<int>("study.tracks", 256);
+  p.placement = c.get<double>("study.placement", 1.0);
+  check(p.placement >= 0 && p.placement <= 1, c.source(), ": study.placement = ", p.placement, " must be in [0, 1]");
   p.seed = c.get<uint64_t>("seed", 0);
   check(p.robot_episodes > 0, c.source(), ": study.robot_episodes = ", p.robot_episodes, " must be positive");
   check(p.eval_episodes > 0, c.source(), ": study.eval_episodes = ", p.eval_episodes, " must be positive");
@@ -92,11 +95,14 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
   std::string dir = p.dataset(name);
   if (fs::exists(fs::join(dir, "manifest.json"))) {
     const int64_t have = data::Dataset::open({dir}).size();
-    if (have == episodes) {
+    const std::string settings = fs::join(dir, "collect.json");
+    const double placement = fs::exists(settings) ? nlohmann::json::parse(fs::read_text(settings)).value("placement", 1.0) : 1.0;
+    if (have == episodes && placement == p.placement) {
       log_info("study: dataset ", name, " complete, skipped");
       return;
     }
-    log_warn("study: dataset ", name, " has ", have, " episodes, the preset asks for ", episodes, ": collecting anew");
+    log_warn("study: dataset ", name, " has ", have, " episodes at placement ", placement, ", the preset asks for ",
+             episodes, " at ", p.placement, ": collecting anew");
   }
   sim::CollectOptions o;
   o.task = p.task;
@@ -110,6 +116,7 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
   o.record.image_size = p.image_size;
   o.record.wrist = embodiment == "robot";
   o.record.tracks.num_points = p.tracks;
+  o.placement = p.placement;
   auto summary = sim::collect(o);
   log_info("study: dataset ", name, ": ", summary.successes, " episodes, ", summary.failures, " failed demos dropped, ",
            std::setprecision(3), summary.seconds_per_episode(), " s/episode");
@@ -419,6 +426,7 @@ StudyResult run_study(const StudyOptions& options) {
         o.videos = p.eval_videos;
         o.image_size = p.image_size;
         o.max_duration_s = p.eval_max_duration_s;
+        o.placement = p.placement;
         o.bound_seed = derive_seed(p.seed, arm.name + "/" + split);
         auto s = evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
         log_info("study: ", arm.name, " ", format_summary(s));

@@ -32,6 +32,7 @@ CollectSummary collect(const CollectOptions& o) {
     spec.scenes = o.scenes;
     spec.seed = o.seed + static_cast<uint64_t>(attempt);
     spec.image_max = std::max(64, o.record.image_size);
+    spec.placement = o.placement;
     DemoResult result = record_demonstration(spec, o.record);
     // Failed demonstrations are counted and never written.
     if (!result.success) {
@@ -56,6 +57,7 @@ CollectSummary collect(const CollectOptions& o) {
                                    {"scenes", o.scenes},
                                    {"seed", o.seed},
                                    {"episodes", o.episodes},
+                                   {"placement", o.placement},
                                    {"image_size", o.record.image_size},
                                    {"wrist", o.record.wrist},
                                    {"depth", o.record.depth},

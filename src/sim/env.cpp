@@ -38,7 +38,9 @@ SimEnv::SimEnv(EnvOptions options) : options_(options) {}
 SimEnv::~SimEnv() = default;
 
 Observation SimEnv::reset(const std::string& task, const std::string& split, uint64_t seed) {
-  return reset(split_episode(task, split, seed));
+  EpisodeSpec spec = split_episode(task, split, seed);
+  spec.placement = options_.placement;
+  return reset(spec);
 }
 
 Observation SimEnv::reset(const EpisodeSpec& spec_in) {

@@ -37,6 +37,8 @@ Simulation::Simulation(const EpisodeSpec& spec, double fps) : spec_(spec), fps_(
   std::mt19937_64 layout_rng(derive_seed(spec.seed, "sim/layout/" + spec.task));
   SceneSpec scene = sample_scene(spec.embodiment, spec.scenes, spec.novel_scene, scene_rng);
   scene.image_max = spec.image_max;
+  check(spec.placement >= 0 && spec.placement <= 1, "sim: placement scale must be in [0, 1], got ", spec.placement);
+  scene.placement = spec.placement;
   task_ = make_task(spec.task);
   task_->populate(scene, spec.novel_objects, layout_rng);
   world_ = std::make_unique<World>(scene);

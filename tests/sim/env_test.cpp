@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "egowam/core/error.h"
+#include "egowam/data/action_chunk.h"
 #include "egowam/sim/env.h"
+#include "egowam/sim/tasks/cup_on_saucer.h"
 
 namespace egowam::sim {
 namespace {
@@ -51,6 +55,63 @@ TEST(SimEnv, ReplayingDemonstrationActionsSucceeds) {
   EXPECT_TRUE(env.success());
   EXPECT_EQ(env.stage(), 3);
   EXPECT_DOUBLE_EQ(env.score(), 1.0);
+}
+
+// The same, at the rate and resolution a policy acts: each re-plan takes the chunk the data
+// pipeline cuts at the current frame (k = 16 over the robot's 1.5 s horizon) and executes
+// half of it. This is the ceiling of what behaviour cloning on these chunks can reach.
+TEST(SimEnv, ReplayingTrainingChunksAtThePolicyRateSucceeds) {
+  data::ChunkSpec spec;
+  spec.k = 16;
+  spec.horizon_s = 1.5;
+  int successes = 0;
+  const int episodes = 4;
+  for (uint64_t seed : split_seeds("id", episodes)) {
+    EpisodeSpec es = split_episode("cup-on-saucer", "id", seed);
+    RecordOptions record;
+    record.image_size = 16;
+    record.wrist = false;
+    record.tracks.num_points = 0;
+    const DemoResult demo = record_demonstration(es, record);
+    ASSERT_TRUE(demo.success);
+    const data::EpisodePoses poses(demo.episode, "demo");
+    EnvOptions options;
+    options.image_size = 16;
+    options.wrist = false;
+    options.max_duration_s = 15;
+    SimEnv env(options);
+    Observation obs = env.reset("cup-on-saucer", "id", seed);
+    const int64_t last = poses.num_valid_frames(spec) - 1;
+    while (!env.done()) {
+      const int64_t t = std::min<int64_t>(obs.frame, last);
+      obs = env.step(poses.action_chunk(t, spec), spec.k, spec.horizon_s, spec.horizon_s / 2);
+    }
+    successes += env.success() ? 1 : 0;
+  }
+  std::cout << "training-chunk replay: " << successes << "/" << episodes << " succeed\n";
+  EXPECT_GE(successes, episodes - 1);
+}
+
+// study.placement / --placement: the same draws, scaled about the ranges' centres.
+TEST(SimEnv, PlacementScaleShrinksTheLayoutAboutItsCentre) {
+  auto cup_at = [](uint64_t seed, double placement) {
+    EpisodeSpec spec = split_episode("cup-on-saucer", "id", seed);
+    spec.placement = placement;
+    spec.image_max = 64;
+    Simulation sim(spec);
+    return dynamic_cast<const CupOnSaucer&>(sim.task()).layout().cup;
+  };
+  const Eigen::Vector3d centre(0.34, -0.15, 0);
+  for (uint64_t seed : split_seeds("id", 3)) {
+    const Eigen::Vector3d full = cup_at(seed, 1.0), half = cup_at(seed, 0.5), none = cup_at(seed, 0.0);
+    EXPECT_NEAR(none.x(), centre.x(), 1e-12);
+    EXPECT_NEAR(none.y(), centre.y(), 1e-12);
+    EXPECT_NEAR(half.x() - centre.x(), 0.5 * (full.x() - centre.x()), 1e-12);
+    EXPECT_NEAR(half.y() - centre.y(), 0.5 * (full.y() - centre.y()), 1e-12);
+  }
+  EpisodeSpec bad = split_episode("cup-on-saucer", "id", 1);
+  bad.placement = 1.5;
+  EXPECT_THROW(Simulation{bad}, Error);
 }
 
 TEST(SimEnv, RejectsMalformedChunks) {

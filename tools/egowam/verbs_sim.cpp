@@ -20,6 +20,9 @@ VerbRegistrar collect_verb("collect", "record scripted demonstrations in the sim
   app.add_option("--out", o->out, "output dataset folder")->required();
   app.add_option("--seed", o->seed, "base seed (attempt i uses seed + i)")->capture_default_str();
   app.add_option("--image-size", o->record.image_size, "ego and wrist image size (square)")->capture_default_str();
+  app.add_option("--placement", o->placement, "object placement range scale about its centre (0..1)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--tracks", o->record.tracks.num_points, "ground-truth track points (0: none)")->capture_default_str();
   app.add_option("--track-query-every", o->record.tracks.query_every, "frames between track query frames")
       ->capture_default_str();

@@ -22,6 +22,8 @@ struct EvalOptions {
   int videos = 2;
   int image_size = 64;
   double max_duration_s = 20.0;
+  /// Object placement range scale of the split's episodes (sim EpisodeSpec::placement).
+  double placement = 1.0;
   uint64_t policy_seed = 0;
   /// Seed of the UMA bound's auxiliary uniform draw (reported with the bound).
   uint64_t bound_seed = 0;

@@ -23,6 +23,8 @@ struct CollectOptions {
   uint64_t seed = 0;
   /// Give up after this many attempts per requested episode. Default: 3.
   int max_attempts_per_episode = 3;
+  /// Object placement range scale (EpisodeSpec::placement). Default: 1.
+  double placement = 1.0;
   RecordOptions record;
 };
 

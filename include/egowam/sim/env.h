@@ -47,6 +47,8 @@ struct EnvOptions {
   double fps = 30.0;
   /// Episode time limit in seconds. Default: 20.
   double max_duration_s = 20.0;
+  /// Object placement range scale of reset(task, split, seed) (EpisodeSpec::placement).
+  double placement = 1.0;
 };
 
 class SimEnv {

@@ -46,6 +46,7 @@ struct SceneSpec {
   double ambient = 0.3;
   std::vector<ObjectSpec> objects;  // task objects and distractors
   int image_max = 256;              // off-screen buffer size (max render width/height)
+  double placement = 1.0;           // task placement range scale (EpisodeSpec::placement)
   double timestep = 1.0 / 480.0;    // physics step (16 per 30 Hz control step)
 };
 

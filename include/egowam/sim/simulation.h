@@ -24,6 +24,9 @@ struct EpisodeSpec {
   bool novel_scene = false;          // ood: novel appearance and table heights
   uint64_t seed = 0;
   int image_max = 256;               // off-screen buffer size
+  /// Scale of the task's randomised object placement around its centre: 1 = the full ranges,
+  /// 0 = every object at its range centre (the same random draws either way).
+  double placement = 1.0;
 };
 
 /// The episode spec of evaluation episode `seed` of a split: "id" (seen objects and lab

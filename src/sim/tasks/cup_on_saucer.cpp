@@ -39,16 +39,18 @@ void CupOnSaucer::populate(SceneSpec& scene, bool novel_objects, std::mt19937_64
     L.cup_radius = 0.03;
     L.cup_half_height = 0.045;
   }
-  // Cup on the right of the workspace, saucer on the left, never overlapping.
-  L.cup = Eigen::Vector3d(uniform(rng, 0.30, 0.38), uniform(rng, -0.20, -0.10), L.table_height + L.cup_half_height);
-  L.saucer = Eigen::Vector3d(uniform(rng, 0.30, 0.38), uniform(rng, 0.0, 0.08), L.table_height + L.saucer_half_height);
+  // Cup on the right of the workspace, saucer on the left, never overlapping; the ranges
+  // shrink about their centres with scene.placement.
+  auto place = [&](double lo, double hi) { return 0.5 * (lo + hi) + scene.placement * (uniform(rng, lo, hi) - 0.5 * (lo + hi)); };
+  L.cup = Eigen::Vector3d(place(0.30, 0.38), place(-0.20, -0.10), L.table_height + L.cup_half_height);
+  L.saucer = Eigen::Vector3d(place(0.30, 0.38), place(0.0, 0.08), L.table_height + L.saucer_half_height);
   ObjectSpec cup;
   cup.name = "cup";
   cup.shape = "cylinder";
   cup.size = Eigen::Vector3d(L.cup_radius, L.cup_half_height, 0);
   cup.rgba = cup_rgba;
   cup.pos = L.cup;
-  cup.yaw = uniform(rng, -3.14, 3.14);
+  cup.yaw = scene.placement * uniform(rng, -3.14, 3.14);
   cup.mass = 0.08;
   ObjectSpec saucer;
   saucer.name = "saucer";
