@@ -42,6 +42,6 @@ for target in npy st; do
   set -e
   execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -Eo '[0-9]+$' || true)
   [ -z "$execs" ] && execs=$(grep -Eo '#[0-9]+' "$log" | tail -1 | tr -d '#')
-  crashes=$(ls "$out"/crash_${target}_* 2>/dev/null | wc -l)
+  crashes=$(find "$out" -maxdepth 1 -name "crash_${target}_*" | wc -l)  # (ls would fail under pipefail)
   echo "fuzz $target: ${secs}s, executions ${execs:-?}, crashes $crashes, exit $rc (log $log)"
 done
