@@ -92,6 +92,37 @@ TEST(SimEnv, ReplayingTrainingChunksAtThePolicyRateSucceeds) {
   EXPECT_GE(successes, episodes - 1);
 }
 
+// What a policy sees at reset is what the demonstrations recorded at their first frame (same
+// seed): ego and wrist images byte for byte, and the proprio of the recorded poses.
+TEST(SimEnv, FirstObservationMatchesTheRecordedDemonstration) {
+  const uint64_t seed = split_seeds("id", 2)[1];
+  EpisodeSpec spec = split_episode("cup-on-saucer", "id", seed);
+  spec.image_max = 64;
+  RecordOptions record;
+  record.image_size = 32;
+  record.wrist = true;
+  record.tracks.num_points = 0;
+  const DemoResult demo = record_demonstration(spec, record);
+  EnvOptions options;
+  options.image_size = 32;
+  options.wrist = true;
+  SimEnv env(options);
+  const Observation obs = env.reset(spec);
+  const size_t frame = 32u * 32u * 3u;
+  auto first = [&](const std::string& camera) {
+    const auto& rgb = demo.episode.cameras.at(camera).rgb;
+    return std::vector<uint8_t>(rgb.begin(), rgb.begin() + static_cast<std::ptrdiff_t>(frame));
+  };
+  EXPECT_EQ(obs.ego_rgb, first("ego"));
+  EXPECT_EQ(obs.wrist_left_rgb, first("wrist_left"));
+  EXPECT_EQ(obs.wrist_right_rgb, first("wrist_right"));
+  const Eigen::Matrix4d T_cam_world = demo.episode.cameras.at("ego").T_world_cam[0].inverse();
+  const auto recorded = SimEnv::encode({T_cam_world * demo.episode.T_world_ee_left[0], T_cam_world * demo.episode.T_world_ee_right[0]},
+                                       {demo.episode.gripper[0], demo.episode.gripper[1]});
+  const auto proprio = obs.proprio();
+  for (size_t i = 0; i < proprio.size(); ++i) EXPECT_NEAR(proprio[i], recorded[i], 1e-4) << i;
+}
+
 // study.placement / --placement: the same draws, scaled about the ranges' centres.
 TEST(SimEnv, PlacementScaleShrinksTheLayoutAboutItsCentre) {
   auto cup_at = [](uint64_t seed, double placement) {
