@@ -21,16 +21,33 @@ torch::Tensor load_ego_frames(const std::vector<std::string>& dirs, int size, in
   check(size > 0 && max_frames > 0 && stride > 0, "load_ego_frames: size ", size, ", max_frames ", max_frames,
         ", stride ", stride, " must be positive");
   data::Dataset dataset = data::Dataset::open(dirs);
+  // Every stride-th frame of every episode is a candidate; when there are more than
+  // max_frames, an evenly spaced subset of them over all datasets (not the first ones, which
+  // would all come from the first dataset).
+  int64_t candidates = 0;
+  for (const auto& entry : dataset.episodes()) candidates += (entry.length + stride - 1) / stride;
+  const double step = candidates > max_frames ? double(candidates) / double(max_frames) : 1.0;
   std::vector<torch::Tensor> frames;
+  int64_t index = 0;       // candidate index
+  double next = 0;         // next candidate to take
   for (const auto& entry : dataset.episodes()) {
-    io::EpisodeReader reader(entry.path, /*read_tracks=*/false);
-    if (!reader.has_camera("ego")) continue;
-    const int h = reader.height("ego"), w = reader.width("ego");
-    for (int64_t t = 0; t < reader.length() && static_cast<int64_t>(frames.size()) < max_frames; t += stride) {
-      std::vector<uint8_t> rgb = reader.rgb("ego", t);
-      frames.push_back(frame_to_tensor(rgb.data(), h, w, size, size));
+    const int64_t count = (entry.length + stride - 1) / stride;
+    if (next >= double(index + count)) {
+      index += count;
+      continue;
     }
-    if (static_cast<int64_t>(frames.size()) >= max_frames) break;
+    io::EpisodeReader reader(entry.path, /*read_tracks=*/false);
+    if (!reader.has_camera("ego")) {
+      index += count;
+      continue;
+    }
+    const int h = reader.height("ego"), w = reader.width("ego");
+    for (int64_t c = 0; c < count; ++c, ++index) {
+      if (double(index) < next || static_cast<int64_t>(frames.size()) >= max_frames) continue;
+      std::vector<uint8_t> rgb = reader.rgb("ego", c * stride);
+      frames.push_back(frame_to_tensor(rgb.data(), h, w, size, size));
+      next += step;
+    }
   }
   if (frames.empty()) fail(dataset.description(), ": no ego frames to train on");
   return torch::stack(frames);  // [F, 3, size, size]

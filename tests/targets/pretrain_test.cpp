@@ -7,6 +7,7 @@
 #include "egowam/core/config.h"
 #include "egowam/core/fs.h"
 #include "egowam/data/synthetic.h"
+#include "egowam/targets/frames.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
 
@@ -26,6 +27,29 @@ std::string tiny_dataset() {
     return d;
   }();
   return dir;
+}
+
+// The encoders train on every dataset of the study: capped frame sets are spread over all of
+// them, not the first dataset's first frames.
+TEST(Pretrain, CappedFramesComeFromEveryDataset) {
+  const auto root = std::filesystem::temp_directory_path() / "egowam_pretrain_frames";
+  std::filesystem::remove_all(root);
+  data::SyntheticOptions opt;
+  opt.length = 16;
+  opt.height = 16;
+  opt.width = 16;
+  opt.wrist_cameras = false;
+  const std::string a = (root / "a").string(), b = (root / "b").string();
+  data::write_synthetic_dataset(a, 3, 0, 1, opt, true);
+  data::write_synthetic_dataset(b, 0, 3, 2, opt, true);
+  const torch::Tensor all_b = load_ego_frames({b}, 16, 1000);  // [48, 3, 16, 16]
+  const torch::Tensor capped = load_ego_frames({a, b}, 16, 24);
+  ASSERT_EQ(capped.size(0), 24);
+  int64_t from_b = 0;
+  for (int64_t i = 0; i < capped.size(0); ++i)
+    if ((all_b - capped[i]).abs().flatten(1).sum(1).min().item<double>() == 0) ++from_b;
+  EXPECT_EQ(from_b, 12);  // 96 candidates, every 4th: half from each dataset
+  std::filesystem::remove_all(root);
 }
 
 TEST(Pretrain, VaeReconstructionLossDrops) {

@@ -7,7 +7,8 @@
 
 namespace egowam::targets {
 
-/// Up to `max_frames` ego frames (every `stride`-th frame of every episode, in manifest order)
+/// Up to `max_frames` ego frames (every `stride`-th frame of every episode; when there are more,
+/// an evenly spaced subset over all episodes of all datasets, so each dataset is represented)
 /// of the datasets in `dirs`, resized (area) to size x size: [F, 3, size, size] float in [0, 1].
 /// Throws naming the datasets when they hold no ego frames.
 torch::Tensor load_ego_frames(const std::vector<std::string>& dirs, int size, int64_t max_frames, int stride = 1);
