@@ -229,7 +229,7 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
         auto mask = batch.world.point_mask.defined() ? batch.world.point_mask[i] : torch::Tensor();
         draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], target[i], mask, k, cv::Scalar(60, 200, 60));
         draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], pred[i], mask, k, cv::Scalar(40, 40, 230));
-        label(canvas, embodiment + " t: target green, predicted red");
+        label(canvas, embodiment + ": green tgt, red pred");
         panels.push_back(canvas);
       } else {
         const auto& entry = source.entry(refs[i].episode);
