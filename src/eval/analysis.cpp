@@ -7,7 +7,6 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "egowam/core/config.h"
@@ -20,6 +19,7 @@
 #include "egowam/model/model_config.h"
 #include "egowam/model/wam.h"
 #include "egowam/targets/frames.h"
+#include "egowam/targets/picture.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/train/loader.h"
 #include "egowam/train/trainer.h"
@@ -63,21 +63,7 @@ struct LoadedRun {
   }
 };
 
-cv::Mat to_bgr(const torch::Tensor& chw01) {  // [3, H, W] in [0, 1] -> BGR, scaled up
-  auto hwc = (chw01.clamp(0, 1) * 255).round().to(torch::kUInt8).permute({1, 2, 0}).contiguous();
-  cv::Mat rgb(static_cast<int>(hwc.size(0)), static_cast<int>(hwc.size(1)), CV_8UC3, hwc.data_ptr<uint8_t>());
-  cv::Mat bgr, big;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  cv::resize(bgr, big, cv::Size(), kScale, kScale, cv::INTER_NEAREST);
-  return big;
-}
-
-void write_png(const std::string& path, const cv::Mat& image) {
-  fs::AtomicPath out(path);
-  check(cv::imwrite(out.tmp() + ".png", image), path, ": cannot write PNG");
-  std::filesystem::rename(out.tmp() + ".png", out.tmp());
-  out.commit();
-}
+cv::Mat to_bgr(const torch::Tensor& chw01) { return targets::tensor_to_bgr(chw01, kScale); }
 
 // Pinhole intrinsics fitted by least squares to u = fx x/z + cx, v = fy y/z + cy.
 std::array<double, 4> fit_intrinsics(const torch::Tensor& uv, const torch::Tensor& xyz) {  // [M, 2], [M, 3]
@@ -110,17 +96,12 @@ void draw_flow(cv::Mat& canvas, const torch::Tensor& uv, const torch::Tensor& xy
   }
 }
 
-// Features [N, D] as a sqrt(N) x sqrt(N) RGB image in a PCA basis fitted on `basis_of`.
-torch::Tensor pca_rgb(const torch::Tensor& features, const torch::Tensor& basis_of) {
-  auto mean = basis_of.mean(0, true);
-  auto v = std::get<2>(torch::linalg::svd(basis_of - mean, false, c10::nullopt)).slice(0, 0, 3).t();  // [D, 3]
-  auto ref = torch::matmul(basis_of - mean, v);
-  auto lo = std::get<0>(ref.min(0, true)), hi = std::get<0>(ref.max(0, true));
-  auto pc = (torch::matmul(features - mean, v) - lo) / (hi - lo + 1e-8);
+// Features [N, D] on a square patch grid as PCA-RGB in the basis of `basis_of`.
+torch::Tensor square_pca_rgb(const torch::Tensor& features, const torch::Tensor& basis_of) {
   const int64_t side = static_cast<int64_t>(std::lround(std::sqrt(static_cast<double>(features.size(0)))));
   check(side * side == features.size(0), "world samples: dino target has ", features.size(0),
         " patch tokens, not a square grid");
-  return pc.t().reshape({3, side, side});
+  return targets::pca_rgb(features, basis_of, side, side);
 }
 
 cv::Mat fit_to(const cv::Mat& image, const cv::Size& size) {
@@ -245,8 +226,8 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
           a = to_bgr((vae->decode(target[i].unsqueeze(0))[0] + 1) / 2);
           b = to_bgr((vae->decode(pred[i].unsqueeze(0))[0] + 1) / 2);
         } else {
-          a = to_bgr(pca_rgb(target[i], target[i]));
-          b = to_bgr(pca_rgb(pred[i], target[i]));
+          a = to_bgr(square_pca_rgb(target[i], target[i]));
+          b = to_bgr(square_pca_rgb(pred[i], target[i]));
         }
         a = fit_to(a, future.size());
         b = fit_to(b, future.size());
@@ -276,7 +257,7 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
   } else {
     cv::vconcat(rows, image);
   }
-  write_png(png, image);
+  targets::write_png(png, image);
   return se / static_cast<double>(counted);
 }
 

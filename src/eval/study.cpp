@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <map>
 #include <set>
@@ -141,38 +142,46 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
   return c;
 }
 
-bool run_complete(const Plan& p, const StudyArm& arm, int64_t steps) {
-  std::string latest = fs::join(fs::join(p.run(arm.name), "checkpoints"), "latest");
+bool run_complete(const Plan& p, const std::string& run, int64_t steps) {
+  std::string latest = fs::join(fs::join(p.run(run), "checkpoints"), "latest");
   if (!fs::exists(latest)) return false;
   std::string name = fs::read_text(latest);
   return name.find("step_") == 0 && std::stoll(name.substr(5)) >= steps;
 }
 
+// Trains runs/<run> to `steps` unless it is there: resumes one with a checkpoint, restarts
+// one without (from the config `make_config` builds).
+void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std::function<Config()>& make_config,
+                const std::string& what) {
+  const std::string dir = p.run(run);
+  if (run_complete(p, run, steps)) {
+    log_info("study: ", what, " trained, skipped");
+  } else if (fs::exists(fs::join(fs::join(dir, "checkpoints"), "latest"))) {
+    train::resume(dir, {"train.stop_after=0"});
+  } else {
+    if (fs::exists(dir)) std::filesystem::remove_all(dir);  // started, no checkpoint
+    log_info("study: training ", what);
+    train::train(make_config(), dir);
+  }
+}
+
 // Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
 // on the world loss alone over the robot data and every human regime of the study.
 void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
-  const std::string dir = p.run("pixel_pretrain");
   const int64_t steps = p.config.get<int64_t>("study.pixel_pretrain_steps", p.config.get<int64_t>("train.steps", 1000));
-  StudyArm arm{"pixel_pretrain", "pixel video-prediction pretraining", "pixel", "", false};
-  if (run_complete(p, arm, steps)) return;
-  if (fs::exists(fs::join(fs::join(dir, "checkpoints"), "latest"))) {
-    train::resume(dir, {"train.stop_after=0"});
-    return;
-  }
-  if (fs::exists(dir)) std::filesystem::remove_all(dir);
-  Config c = p.config;
-  c.set("train.data.robot", p.dataset("robot"));
-  YAML::Node human_dirs(YAML::NodeType::Sequence);
-  for (const auto& h : humans) human_dirs.push_back(p.dataset("human_" + h));
-  if (human_dirs.size() > 0) c.set_node("train.data.human", human_dirs);
-  c.set("train.steps", steps);
-  c.set("model.world.head", "pixel");
-  c.set("model.action_weight", 0.0);
-  c.set("targets.pixel.weights", p.encoder("vae"));
-  log_info("study: pixel video-prediction pretraining for Pixel-PT (", steps, " steps)");
-  train::train(c, dir);
+  ensure_run(p, "pixel_pretrain", steps, [&] {
+    Config c = p.config;
+    c.set("train.data.robot", p.dataset("robot"));
+    YAML::Node human_dirs(YAML::NodeType::Sequence);
+    for (const auto& h : humans) human_dirs.push_back(p.dataset("human_" + h));
+    if (human_dirs.size() > 0) c.set_node("train.data.human", human_dirs);
+    c.set("train.steps", steps);
+    c.set("model.world.head", "pixel");
+    c.set("model.action_weight", 0.0);
+    c.set("targets.pixel.weights", p.encoder("vae"));
+    return c;
+  }, "the pixel video-prediction pretraining for Pixel-PT");
 }
-
 
 std::string fmt(double v, int precision = 2) {
   std::ostringstream out;
@@ -405,15 +414,7 @@ StudyResult run_study(const StudyOptions& options) {
     ensure_pixel_pretrain(p, humans);
   std::vector<ArmResult> results;
   for (const auto& arm : arms) {
-    if (run_complete(p, arm, steps)) {
-      log_info("study: arm ", arm.name, " trained, skipped");
-    } else if (fs::exists(fs::join(fs::join(p.run(arm.name), "checkpoints"), "latest"))) {
-      train::resume(p.run(arm.name), {"train.stop_after=0"});
-    } else {
-      if (fs::exists(p.run(arm.name))) std::filesystem::remove_all(p.run(arm.name));  // started, no checkpoint
-      log_info("study: training arm ", arm.name, " (", arm.label, ")");
-      train::train(arm_config(p, arm), p.run(arm.name));
-    }
+    ensure_run(p, arm.name, steps, [&] { return arm_config(p, arm); }, "arm " + arm.name + " (" + arm.label + ")");
     ArmResult r{arm, {}, nlohmann::json::object()};
     for (const auto& split : p.splits) {
       std::string out = p.eval(arm.name, split);

@@ -15,6 +15,7 @@
 #include "egowam/targets/cache.h"
 #include "egowam/targets/flow3d.h"
 #include "egowam/targets/frames.h"
+#include "egowam/targets/picture.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
 
@@ -27,23 +28,6 @@ cv::Mat frame_bgr(const CameraStream& cam, int64_t t, int scale) {
   cv::Mat bgr, big;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
   cv::resize(bgr, big, cv::Size(cam.width * scale, cam.height * scale), 0, 0, cv::INTER_NEAREST);
-  return big;
-}
-
-void write_png(const std::string& path, const cv::Mat& image) {
-  fs::AtomicPath out(path);
-  const std::string tmp = out.tmp() + ".png";
-  if (!cv::imwrite(tmp, image)) fail(path, ": cannot write PNG");
-  std::filesystem::rename(tmp, out.tmp());
-  out.commit();
-}
-
-cv::Mat tensor_to_bgr(const torch::Tensor& chw01, int scale) {  // [3, H, W] in [0, 1]
-  auto hwc = (chw01.clamp(0, 1) * 255).to(torch::kUInt8).permute({1, 2, 0}).contiguous();
-  cv::Mat rgb(static_cast<int>(hwc.size(0)), static_cast<int>(hwc.size(1)), CV_8UC3, hwc.data_ptr<uint8_t>());
-  cv::Mat bgr, big;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  cv::resize(bgr, big, cv::Size(bgr.cols * scale, bgr.rows * scale), 0, 0, cv::INTER_NEAREST);
   return big;
 }
 
@@ -110,12 +94,7 @@ std::vector<std::string> viz_targets(const Config& config, const std::string& ep
     auto std = torch::tensor({0.229f, 0.224f, 0.225f}).view({1, 3, 1, 1});
     VitOutput o = vit->forward_features((x - mean) / std);
     auto f = o.patches[0];                         // [P, D]
-    auto centred = f - f.mean(0, true);
-    auto svd = torch::linalg::svd(centred, false, c10::nullopt);
-    auto v = std::get<2>(svd).slice(0, 0, 3).t();  // [D, 3]
-    auto pc = torch::matmul(centred, v);           // [P, 3]
-    auto lo = std::get<0>(pc.min(0, true)), hi = std::get<0>(pc.max(0, true));
-    auto rgb = ((pc - lo) / (hi - lo + 1e-8)).t().reshape({3, o.grid_h, o.grid_w});
+    auto rgb = pca_rgb(f, f, o.grid_h, o.grid_w);  // [3, Gh, Gw]
     cv::Mat pca = tensor_to_bgr(rgb, 1), pca_big, both;
     cv::resize(pca, pca_big, cv::Size(cam.width * scale, cam.height * scale), 0, 0, cv::INTER_NEAREST);
     cv::hconcat(frame_bgr(cam, t_future, scale), pca_big, both);

@@ -10,24 +10,34 @@
 namespace egowam::sim {
 namespace {
 
+// The scripted demonstration of an id episode, without tracks.
+DemoResult record_id_demo(const EpisodeSpec& spec, int image_size, bool wrist) {
+  RecordOptions record;
+  record.image_size = image_size;
+  record.wrist = wrist;
+  record.tracks.num_points = 0;
+  return record_demonstration(spec, record);
+}
+
+SimEnv make_env(int image_size, bool wrist, double max_duration_s = 20) {
+  EnvOptions options;
+  options.image_size = image_size;
+  options.wrist = wrist;
+  options.max_duration_s = max_duration_s;
+  return SimEnv(options);
+}
+
 // Replaying a demonstration's own recorded poses and grippers as ego-frame action chunks
 // through reset/step completes the task.
 TEST(SimEnv, ReplayingDemonstrationActionsSucceeds) {
   const uint64_t seed = split_seeds("id", 3)[2];
   EpisodeSpec spec = split_episode("cup-on-saucer", "id", seed);
   spec.image_max = 64;
-  RecordOptions record;
-  record.image_size = 16;
-  record.wrist = false;
-  record.tracks.num_points = 0;
-  const DemoResult demo = record_demonstration(spec, record);
+  const DemoResult demo = record_id_demo(spec, 16, false);
   ASSERT_TRUE(demo.success);
   const Episode& ep = demo.episode;
 
-  EnvOptions options;
-  options.image_size = 16;
-  options.wrist = false;
-  SimEnv env(options);
+  SimEnv env = make_env(16, false);
   Observation obs = env.reset("cup-on-saucer", "id", seed);
   EXPECT_EQ(env.stage(), 0);
   EXPECT_EQ(obs.ego_rgb.size(), 16u * 16u * 3u);
@@ -67,19 +77,10 @@ TEST(SimEnv, ReplayingTrainingChunksAtThePolicyRateSucceeds) {
   int successes = 0;
   const int episodes = 4;
   for (uint64_t seed : split_seeds("id", episodes)) {
-    EpisodeSpec es = split_episode("cup-on-saucer", "id", seed);
-    RecordOptions record;
-    record.image_size = 16;
-    record.wrist = false;
-    record.tracks.num_points = 0;
-    const DemoResult demo = record_demonstration(es, record);
+    const DemoResult demo = record_id_demo(split_episode("cup-on-saucer", "id", seed), 16, false);
     ASSERT_TRUE(demo.success);
     const data::EpisodePoses poses(demo.episode, "demo");
-    EnvOptions options;
-    options.image_size = 16;
-    options.wrist = false;
-    options.max_duration_s = 15;
-    SimEnv env(options);
+    SimEnv env = make_env(16, false, 15);
     Observation obs = env.reset("cup-on-saucer", "id", seed);
     const int64_t last = poses.num_valid_frames(spec) - 1;
     while (!env.done()) {
@@ -98,15 +99,8 @@ TEST(SimEnv, FirstObservationMatchesTheRecordedDemonstration) {
   const uint64_t seed = split_seeds("id", 2)[1];
   EpisodeSpec spec = split_episode("cup-on-saucer", "id", seed);
   spec.image_max = 64;
-  RecordOptions record;
-  record.image_size = 32;
-  record.wrist = true;
-  record.tracks.num_points = 0;
-  const DemoResult demo = record_demonstration(spec, record);
-  EnvOptions options;
-  options.image_size = 32;
-  options.wrist = true;
-  SimEnv env(options);
+  const DemoResult demo = record_id_demo(spec, 32, true);
+  SimEnv env = make_env(32, true);
   const Observation obs = env.reset(spec);
   const size_t frame = 32u * 32u * 3u;
   auto first = [&](const std::string& camera) {

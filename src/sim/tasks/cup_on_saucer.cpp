@@ -11,6 +11,11 @@ namespace {
 const Eigen::Vector4d kSeenCups[] = {{0.85, 0.15, 0.12, 1}, {0.92, 0.9, 0.85, 1}, {0.95, 0.75, 0.1, 1}};
 const Eigen::Vector4d kNovelCups[] = {{0.1, 0.35, 0.85, 1}, {0.15, 0.7, 0.3, 1}, {0.55, 0.2, 0.7, 1}};
 
+// Whether the robot's jaws or arm links, or the human's hands, touch `body`.
+bool touched(const World& world, int body) {
+  return world.in_contact(body, "left_") || world.in_contact(body, "right_") || world.in_contact(body, "hand_");
+}
+
 }  // namespace
 
 std::unique_ptr<Task> make_task(const std::string& name) {
@@ -70,10 +75,7 @@ void CupOnSaucer::update(const World& world) {
   const double bottom = cup(2, 3) - layout_.cup_half_height;
   const double xy_to_saucer = (cup.block<2, 1>(0, 3) - saucer.block<2, 1>(0, 3)).norm();
   // Lifted counts only while the cup is held: a cup knocked into the air is not a grasp.
-  const int cup_body = world.body("cup");
-  const bool held = world.in_contact(cup_body, "left_") || world.in_contact(cup_body, "right_") ||
-                    world.in_contact(cup_body, "hand_");
-  const bool lifted = held && bottom > layout_.table_height + 0.02;
+  const bool lifted = touched(world, world.body("cup")) && bottom > layout_.table_height + 0.02;
   if (stage_ == 0 && lifted) stage_ = 1;
   if (stage_ == 1 && lifted && xy_to_saucer < 0.04) stage_ = 2;
   if (stage_ == 2 && success(world)) stage_ = 3;
@@ -89,8 +91,7 @@ bool CupOnSaucer::success(const World& world) const {
   const bool upright = cup(2, 2) > std::cos(15.0 * M_PI / 180.0);
   const bool on_saucer = xy < layout_.saucer_radius - 0.02 && std::abs(bottom - saucer_top) < 0.01;
   // Released: neither jaws nor fingers touch the cup.
-  const bool released = !world.in_contact(cup_body, "left_") && !world.in_contact(cup_body, "right_") &&
-                        !world.in_contact(cup_body, "hand_");
+  const bool released = !touched(world, cup_body);
   return upright && on_saucer && released;
 }
 
