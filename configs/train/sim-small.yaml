@@ -1,6 +1,6 @@
 # Training preset `sim-small`: batch 32 robot + 32 human, sized for a 2-core CPU.
 train:
-  steps: 1500
+  steps: 3000
   lr: 3.0e-4
   warmup_steps: 50
   min_lr_ratio: 0.1
@@ -9,7 +9,7 @@ train:
   grad_clip: 1.0
   ema_decay: 0.0
   log_every: 20
-  checkpoint_every: 500
+  checkpoint_every: 1000
   keep_checkpoints: 2
   device: cpu
   batch: {robot: 32, human: 32}

@@ -396,22 +396,33 @@ StudyResult run_study(const StudyOptions& options) {
   }
   if (heads.count("dino") && !fs::exists(p.encoder("dino"))) {
     auto report = targets::pretrain_dino(encoder_config, datasets, p.encoder("dino"));
-    log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss());
+    log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss(),
+             report.collapse().empty() ? "" : "; the teacher collapsed (" + report.collapse() + ")");
   }
   Config target_config = p.config;
   target_config.set("targets.pixel.weights", p.encoder("vae"));
   target_config.set("targets.dino.weights", p.encoder("dino"));
-  for (const auto& dir : datasets) {
+  // Encoder targets only where an arm trains on them: the robot's data with every head, a
+  // human regime's with its arms' heads (the Pixel-PT pretraining reads pixel on all of them).
+  const bool pixel_pretrain = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
+  auto needs = [&](const std::string& head, const std::string& human) {
+    if (head == "pixel" && pixel_pretrain) return true;
+    return std::any_of(arms.begin(), arms.end(),
+                       [&](const StudyArm& a) { return a.head == head && (human.empty() || a.human == human); });
+  };
+  std::vector<std::string> regimes{""};  // "" = the robot's data
+  regimes.insert(regimes.end(), humans.begin(), humans.end());
+  for (const auto& human : regimes) {
     std::vector<std::string> kinds;
-    if (heads.count("pixel")) kinds.push_back("pixel");
-    if (heads.count("dino")) kinds.push_back("dino");
+    for (const char* head : {"pixel", "dino"})
+      if (needs(head, human)) kinds.push_back(head);
+    const std::string dir = p.dataset(human.empty() ? "robot" : "human_" + human);
     if (!kinds.empty()) targets::prepare_targets(target_config, dir, kinds);  // skips up-to-date files
   }
 
   // 3. Train every arm (resuming an interrupted one), 4. evaluate on every split.
   const int64_t steps = p.config.get<int64_t>("train.steps", 1000);
-  if (std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; }))
-    ensure_pixel_pretrain(p, humans);
+  if (pixel_pretrain) ensure_pixel_pretrain(p, humans);
   std::vector<ArmResult> results;
   for (const auto& arm : arms) {
     ensure_run(p, arm.name, steps, [&] { return arm_config(p, arm); }, "arm " + arm.name + " (" + arm.label + ")");

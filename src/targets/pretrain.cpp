@@ -14,6 +14,7 @@
 #include "egowam/targets/frames.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
+#include "egowam/train/schedule.h"
 
 namespace egowam::targets {
 namespace {
@@ -98,6 +99,17 @@ double PretrainReport::last_loss() const {
   return mean_of(losses, losses.size() - std::min(n, losses.size()), losses.size());
 }
 
+std::string PretrainReport::collapse() const {
+  if (teacher_entropy.empty() || prototypes < 2) return "";
+  const size_t n = std::max<size_t>(1, teacher_entropy.size() / 10);
+  const size_t begin = teacher_entropy.size() - std::min(n, teacher_entropy.size());
+  const double h = mean_of(teacher_entropy, begin, teacher_entropy.size());
+  const double h_batch = mean_of(teacher_batch_entropy, begin, teacher_batch_entropy.size());
+  if (h > 0.9 * std::log(static_cast<double>(prototypes))) return "uniform";
+  if (h_batch < std::log(2.0)) return "one-hot";
+  return "";
+}
+
 PretrainReport pretrain_vae(const Config& config, const std::vector<std::string>& dataset_dirs,
                             const std::string& out_path) {
   const Config c = config.sub("targets.pretrain_vae");
@@ -163,6 +175,14 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
   const int64_t steps = c.get<int64_t>("steps", 300), batch = c.get<int64_t>("batch", 16);
   const int64_t out_dim = c.get<int64_t>("out_dim", 512);
   check(steps > 0 && batch > 0, src, ": steps = ", steps, " and batch = ", batch, " must be positive");
+  // DINO's schedules: linear lr warm-up then cosine decay; the teacher's EMA rate rises from
+  // `ema` to 1 on a cosine; gradients clipped by norm.
+  train::ScheduleOptions lr_schedule;
+  lr_schedule.lr = c.get<double>("lr", 5e-4);
+  lr_schedule.warmup_steps = c.get<int64_t>("warmup_steps", steps / 10);
+  lr_schedule.total_steps = steps;
+  lr_schedule.min_lr_ratio = c.get<double>("min_lr_ratio", 0.01);
+  const double clip = c.get<double>("grad_clip", 3.0);
   const uint64_t seed = c.get<uint64_t>("seed", 0);
   seed_torch(derive_seed(seed, "pretrain-dino"));
 
@@ -185,15 +205,19 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
   for (auto& p : teacher_head->parameters()) p.set_requires_grad(false);
   std::vector<torch::Tensor> params = student->parameters();
   for (auto& p : student_head->parameters()) params.push_back(p);
-  torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(c.get<double>("lr", 5e-4))
+  torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(lr_schedule.lr)
                                             .weight_decay(c.get<double>("weight_decay", 0.04)));
   auto center = torch::zeros({1, out_dim});  // [1, K]
   Augment augment{std::mt19937_64(derive_seed(seed, "pretrain-dino/augment"))};
 
   PretrainReport report;
   report.weights_path = out_path;
+  report.prototypes = out_dim;
   Progress progress("pretrain-dino", steps, "step");
   for (int64_t step = 0; step < steps; ++step) {
+    const double lr = train::learning_rate(lr_schedule, step);
+    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    const double momentum = 1.0 - (1.0 - ema) * 0.5 * (1.0 + std::cos(M_PI * double(step) / double(steps)));
     auto index = torch::randint(frames.size(0), {batch}, torch::kLong);
     std::vector<std::vector<torch::Tensor>> views(2 + local_crops);
     for (int64_t b = 0; b < batch; ++b) {
@@ -209,7 +233,11 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
     {
       torch::NoGradGuard no_grad;
       teacher_logits = teacher_head(teacher->forward_features(globals).cls);    // [2B, K]
-      teacher_probs = torch::softmax((teacher_logits - center) / teacher_temp, -1).chunk(2);
+      auto probs = torch::softmax((teacher_logits - center) / teacher_temp, -1);  // [2B, K]
+      auto entropy = [](const torch::Tensor& p) { return -(p * torch::log(p.clamp_min(1e-12))).sum(-1); };
+      report.teacher_entropy.push_back(entropy(probs).mean().item<double>());
+      report.teacher_batch_entropy.push_back(entropy(probs.mean(0)).item<double>());
+      teacher_probs = probs.chunk(2);
     }
     // Student on every crop.
     std::vector<torch::Tensor> student_logp;
@@ -233,18 +261,20 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
     loss = loss / static_cast<double>(pairs);
     optimizer.zero_grad();
     loss.backward();
+    if (clip > 0) torch::nn::utils::clip_grad_norm_(params, clip);
     optimizer.step();
     {
       torch::NoGradGuard no_grad;
       // EMA teacher and centre.
       auto sp = student->parameters(), tp = teacher->parameters();
-      for (size_t i = 0; i < sp.size(); ++i) tp[i].mul_(ema).add_(sp[i].detach(), 1.0 - ema);
+      for (size_t i = 0; i < sp.size(); ++i) tp[i].mul_(momentum).add_(sp[i].detach(), 1.0 - momentum);
       auto shp = student_head->parameters(), thp = teacher_head->parameters();
-      for (size_t i = 0; i < shp.size(); ++i) thp[i].mul_(ema).add_(shp[i].detach(), 1.0 - ema);
+      for (size_t i = 0; i < shp.size(); ++i) thp[i].mul_(momentum).add_(shp[i].detach(), 1.0 - momentum);
       center.mul_(center_momentum).add_(teacher_logits.mean(0, true), 1.0 - center_momentum);
     }
     report.losses.push_back(loss.item<double>());
-    progress.tick(1, "loss " + fmt(report.losses.back()));
+    progress.tick(1, "loss " + fmt(report.losses.back()) + " H " + fmt(report.teacher_entropy.back()) + " H(mean) " +
+                         fmt(report.teacher_batch_entropy.back()));
   }
   progress.finish();
   teacher->eval();
@@ -254,7 +284,17 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
                         {"layer_norm_eps", "1e-6"},
                         {"image_size", std::to_string(global_size)}});
   save_config_beside(config, out_path);
-  log_info("pretrain-dino: loss ", fmt(report.first_loss()), " -> ", fmt(report.last_loss()), "; wrote ", out_path);
+  const size_t tail = std::max<size_t>(1, report.teacher_entropy.size() / 10);
+  log_info("pretrain-dino: loss ", fmt(report.first_loss()), " -> ", fmt(report.last_loss()),
+           "; teacher entropy per image ", fmt(mean_of(report.teacher_entropy, report.teacher_entropy.size() - tail,
+                                                       report.teacher_entropy.size())),
+           " of ln K = ", fmt(std::log(double(out_dim))), ", of the batch mean ",
+           fmt(mean_of(report.teacher_batch_entropy, report.teacher_batch_entropy.size() - tail,
+                       report.teacher_batch_entropy.size())),
+           "; wrote ", out_path);
+  if (!report.collapse().empty())
+    log_warn("pretrain-dino: the teacher has collapsed (", report.collapse(),
+             "): its features carry little about the image; lower targets.pretrain_dino.lr or train longer");
   return report;
 }
 

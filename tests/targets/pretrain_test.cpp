@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "egowam/core/config.h"
@@ -72,19 +73,43 @@ TEST(Pretrain, DinoSelfDistillationLossDropsAndWritesALoadableViT) {
   Config config = Config::from_string(R"(
 targets:
   pretrain_dino: {dim: 32, depth: 2, heads: 2, mlp_dim: 64, patch: 8, head_hidden: 64, head_bottleneck: 32,
-                  out_dim: 64, global_size: 32, local_size: 16, local_crops: 2, steps: 40, batch: 8, lr: 2.0e-3,
+                  out_dim: 64, global_size: 32, local_size: 16, local_crops: 2, steps: 80, batch: 8, lr: 2.0e-3,
                   ema: 0.9, seed: 0}
 )", "test");
   const auto out = (std::filesystem::temp_directory_path() / "egowam_pretrain_dino.safetensors").string();
   PretrainReport report = pretrain_dino(config, {tiny_dataset()}, out);
-  ASSERT_EQ(report.losses.size(), 40u);
+  ASSERT_EQ(report.losses.size(), 80u);
   EXPECT_LT(report.last_loss(), 0.8 * report.first_loss()) << report.first_loss() << " -> " << report.last_loss();
+  // Neither collapse: the teacher is sharp per image yet spreads its images over prototypes.
+  ASSERT_EQ(report.teacher_entropy.size(), 80u);
+  EXPECT_EQ(report.collapse(), "") << "entropy " << report.teacher_entropy.back() << ", of the batch mean "
+                                   << report.teacher_batch_entropy.back();
   Vit vit = load_vit(out);
   EXPECT_EQ(vit->options.heads(), 2);
   EXPECT_EQ(vit->options.pos_grid(), 4);
   torch::NoGradGuard no_grad;
   VitOutput o = vit->forward_features(torch::zeros({1, 3, 32, 48}));
   EXPECT_EQ(o.patches.sizes(), (std::vector<int64_t>{1, 24, 32}));
+}
+
+// The collapse verdict reads the last 10 % of steps against ln K (uniform) and ln 2 (one-hot).
+TEST(Pretrain, CollapseIsJudgedFromTheTeachersEntropies) {
+  PretrainReport r;
+  r.prototypes = 512;
+  const double ln_k = std::log(512.0);
+  auto fill = [&](double early, double late, double early_batch, double late_batch) {
+    r.teacher_entropy.assign(90, early);
+    r.teacher_batch_entropy.assign(90, early_batch);
+    r.teacher_entropy.insert(r.teacher_entropy.end(), 10, late);
+    r.teacher_batch_entropy.insert(r.teacher_batch_entropy.end(), 10, late_batch);
+  };
+  fill(2.0, 0.99 * ln_k, 4.0, ln_k);
+  EXPECT_EQ(r.collapse(), "uniform");
+  fill(2.0, 0.05, 4.0, 0.2);
+  EXPECT_EQ(r.collapse(), "one-hot");
+  fill(0.99 * ln_k, 1.5, 0.2, 4.0);  // collapsed early, healthy at the end
+  EXPECT_EQ(r.collapse(), "");
+  EXPECT_EQ(PretrainReport().collapse(), "");  // the VAE's report has no entropies
 }
 
 }  // namespace

@@ -20,6 +20,15 @@ struct PretrainReport {
   std::string weights_path;
   double first_loss() const;  // mean of the first 10% of steps
   double last_loss() const;   // mean of the last 10% of steps
+
+  // DINO only, one per step, in nats: the teacher's mean per-image entropy (ln K when its
+  // output is uniform) and the entropy of its batch-mean distribution (near 0 when every
+  // image lands on the same prototype). A healthy run has the first well below ln K and the
+  // second well above 0.
+  std::vector<double> teacher_entropy, teacher_batch_entropy;
+  int64_t prototypes = 0;  // K
+  /// "uniform", "one-hot" or "" (not collapsed), judged on the last 10% of steps.
+  std::string collapse() const;
 };
 
 /// Trains the pixel VAE on the ego frames of `dataset_dirs` with the `targets.vae.*` and
