@@ -117,6 +117,53 @@ void label(cv::Mat& panel, const std::string& text) {
 
 }  // namespace
 
+EmbeddingSummary embodiment_alignment(const std::vector<double>& values, int64_t dim, const std::vector<int64_t>& labels,
+                                      const std::vector<double>& progress, int k) {
+  const int64_t n = static_cast<int64_t>(labels.size());
+  check(dim > 0 && static_cast<int64_t>(values.size()) == n * dim && static_cast<int64_t>(progress.size()) == n,
+        "embodiment alignment: ", values.size(), " values, ", n, " labels and ", progress.size(),
+        " progress values do not describe n x dim = ", n, " x ", dim);
+  check(n > k && k > 0, "embodiment alignment: need n > k > 0, got n ", n, ", k ", k);
+  auto x = torch::from_blob(const_cast<double*>(values.data()), {n, dim}, torch::kDouble).clone();
+  auto label = torch::tensor(labels);
+  auto phase = torch::tensor(progress, torch::kDouble);
+  auto uniq = std::get<0>(torch::_unique(label));
+  check(uniq.numel() >= 2, "embodiment alignment: needs two embodiments, the labels hold ", uniq.numel());
+
+  // Fraction of each point's k nearest neighbours (self excluded) from another embodiment,
+  // and that fraction under random labels with the same counts: (n - n_e) / (n - 1).
+  auto neighbour_mixing = [&](const torch::Tensor& points, double* other_fraction) {
+    auto d = torch::cdist(points, points);
+    d.fill_diagonal_(std::numeric_limits<double>::infinity());
+    auto nn = std::get<1>(d.topk(k, 1, /*largest=*/false));  // [n, k]
+    auto other = (label.index({nn}) != label.unsqueeze(1)).to(torch::kDouble).mean(1);  // [n]
+    auto same_count = (label.unsqueeze(1) == label.unsqueeze(0)).to(torch::kDouble).sum(1);  // n_e per point
+    auto expected = (double(n) - same_count) / double(n - 1);
+    *other_fraction = other.mean().item<double>();
+    return *other_fraction / expected.mean().item<double>();
+  };
+  EmbeddingSummary s;
+  s.k = k;
+  s.mixing = neighbour_mixing(x, &s.other_fraction);
+  auto centred = x.clone();
+  for (int64_t i = 0; i < uniq.numel(); ++i) {
+    auto rows = label == uniq[i];
+    centred.index_put_({rows}, x.index({rows}) - x.index({rows}).mean(0, true));
+  }
+  double unused = 0;
+  s.centred_mixing = neighbour_mixing(centred, &unused);
+
+  // Progress gap to the nearest other-embodiment neighbour, relative to all cross pairs.
+  auto cross = label.unsqueeze(1) != label.unsqueeze(0);  // [n, n]
+  auto d = torch::cdist(centred, centred).masked_fill(cross.logical_not(), std::numeric_limits<double>::infinity());
+  auto nearest = d.argmin(1);
+  const double gap = (phase - phase.index({nearest})).abs().mean().item<double>();
+  auto pair_gap = (phase.unsqueeze(1) - phase.unsqueeze(0)).abs();
+  const double chance = pair_gap.masked_select(cross).mean().item<double>();
+  s.phase_gap = chance > 0 ? gap / chance : 0;
+  return s;
+}
+
 EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points, int k, const std::string& png,
                                       uint64_t seed) {
   check(points > k && k > 0, "embedding projection: need points > k > 0, got points ", points, ", k ", k);
@@ -127,28 +174,21 @@ EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points
         embodiments.size());
   std::vector<torch::Tensor> embeddings;
   std::vector<int64_t> labels;
+  std::vector<double> progress;
   for (size_t e = 0; e < embodiments.size(); ++e) {
-    auto batch = run.loader->source(embodiments[e]).make_batch(run.spread(embodiments[e], points), seed);
+    const auto& source = run.loader->source(embodiments[e]);
+    const auto refs = run.spread(embodiments[e], points);
+    for (const auto& r : refs)
+      progress.push_back(double(r.t) / double(std::max<int64_t>(1, source.entry(r.episode).length - 1)));
+    auto batch = source.make_batch(refs, seed);
     embeddings.push_back(run.wam->encode(batch).action.mean(1));  // [points, D]
     labels.insert(labels.end(), static_cast<size_t>(points), static_cast<int64_t>(e));
   }
-  auto x = torch::cat(embeddings).to(torch::kDouble);  // [n, D]
+  auto x = torch::cat(embeddings).to(torch::kDouble).contiguous();  // [n, D]
   const int64_t n = x.size(0);
-  auto label_t = torch::tensor(labels);
-
-  // k-NN mixing in the full space (self excluded).
-  auto d = torch::cdist(x, x);
-  d.fill_diagonal_(std::numeric_limits<double>::infinity());
-  auto nn = std::get<1>(d.topk(k, 1, /*largest=*/false));          // [n, k]
-  auto other = (label_t.index({nn}) != label_t.unsqueeze(1)).to(torch::kDouble);
-  EmbeddingSummary s;
+  EmbeddingSummary s = embodiment_alignment(std::vector<double>(x.data_ptr<double>(), x.data_ptr<double>() + x.numel()),
+                                            x.size(1), labels, progress, k);
   s.points_per_embodiment = points;
-  s.k = k;
-  s.other_fraction = other.mean().item<double>();
-  // Under random labels a neighbour of a point of embodiment e is from another one with
-  // probability (n - n_e) / (n - 1); equal counts per embodiment.
-  const double expected = double(n - points) / double(n - 1);
-  s.mixing = s.other_fraction / expected;
 
   // 2-D PCA for the picture.
   auto centred = x - x.mean(0, true);
@@ -171,7 +211,8 @@ EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points
   }
   std::ostringstream title;
   title << std::fixed << std::setprecision(2) << "trunk embeddings (PCA " << 100 * s.explained[0] << "% / "
-        << 100 * s.explained[1] << "%), " << k << "-NN mixing " << s.mixing;
+        << 100 * s.explained[1] << "%), " << k << "-NN mixing " << s.mixing << ", centred " << s.centred_mixing
+        << ", phase gap " << s.phase_gap;
   plot_scatter(png, title.str(), series);
   s.figure = png;
   return s;

@@ -210,6 +210,7 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
                                   p.seed);
     j["embedding"] = {{"points_per_embodiment", e.points_per_embodiment}, {"k", e.k},
                       {"other_fraction", e.other_fraction}, {"mixing", e.mixing},
+                      {"centred_mixing", e.centred_mixing}, {"phase_gap", e.phase_gap},
                       {"explained", {e.explained[0], e.explained[1]}}, {"figure", "figures/embed_" + arm.name + ".png"}};
   }
   if (arm.head != "none") {
@@ -289,12 +290,18 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
      << p.config.get<int64_t>("study.embed_points", 200) << " training samples per embodiment (spread evenly over "
      << "the frames, no augmentation), projected by PCA. k-NN mixing: the fraction of each point's k nearest "
      << "neighbours (full space) from the other embodiment, divided by its value under random labels "
-     << "(1 = fully mixed, 0 = separated).\n\n| arm | k | other-embodiment neighbours | mixing |\n|---|---|---|---|\n";
+     << "(1 = fully mixed, 0 = separated). The trunk is given an embodiment embedding, so raw mixing is near 0 by "
+     << "construction; centred mixing is the same measure after subtracting each embodiment's mean embedding, and "
+     << "the phase gap compares the task progress (frame / episode length) of each sample and its nearest "
+     << "other-embodiment neighbour (centred) with the gap between random cross-embodiment pairs (0 = same "
+     << "point of the task, 1 = chance).\n\n| arm | k | other-embodiment neighbours | mixing | centred mixing | "
+     << "phase gap |\n|---|---|---|---|---|---|\n";
   for (const auto& r : results) {
     if (!r.analysis.contains("embedding")) continue;
     const auto& e = r.analysis["embedding"];
+    auto value = [&](const char* key) { return e.contains(key) ? fmt(e[key], 3) : std::string("-"); };
     md << "| " << r.arm.label << " | " << e["k"].get<int>() << " | " << fmt(e["other_fraction"], 3) << " | "
-       << fmt(e["mixing"], 3) << " |\n";
+       << fmt(e["mixing"], 3) << " | " << value("centred_mixing") << " | " << value("phase_gap") << " |\n";
   }
   for (const auto& r : results)
     if (r.analysis.contains("embedding"))

@@ -24,7 +24,22 @@ struct EmbeddingSummary {
   /// Variance fractions of the two principal components drawn.
   double explained[2] = {0, 0};
   std::string figure;
+  /// The trunk sees an embodiment embedding and per-embodiment stems, so `mixing` is near 0
+  /// by construction. Two probes that look past a constant embodiment offset:
+  /// `centred_mixing` is `mixing` after subtracting each embodiment's mean embedding, and
+  /// `phase_gap` is the mean |progress_i - progress_j| (progress = frame / last frame of the
+  /// episode, in [0, 1]) between each point and its nearest neighbour of another embodiment
+  /// (centred), divided by that gap averaged over all cross-embodiment pairs: 0 = the nearest
+  /// other-embodiment sample is at the same point of the task, 1 = no better than chance.
+  double centred_mixing = 0;
+  double phase_gap = 0;
 };
+
+/// The measures of EmbeddingSummary (other_fraction, mixing, centred_mixing, phase_gap) for
+/// `n` embeddings stored row-major in `x` ([n, dim]) with embodiment labels and progress in
+/// [0, 1]; needs two labels and n > k.
+EmbeddingSummary embodiment_alignment(const std::vector<double>& x, int64_t dim, const std::vector<int64_t>& labels,
+                                      const std::vector<double>& progress, int k);
 
 /// Embeds `points` training samples per embodiment (spread evenly over the run's training
 /// frames, no augmentation) with the trunk of the newest checkpoint of `run_dir`: the
