@@ -71,15 +71,17 @@ std::string bench_sim(const SimBenchOptions& o) {
     report << "| collect " << d.embodiment << " (" << o.image_size << "px, tracks 64) | "
            << 60.0 * o.collect_episodes / s << " episodes/min (" << frames / s << " frames/s) |\n";
   }
-  // Success rates: demonstrations without rendering over many seeds.
+  // Success rates: demonstrations without rendering over many seeds, per task.
+  for (const std::string& task : task_names())
   for (const Demo& d : demos) {
     RecordOptions record;
     record.images = false;
     record.tracks.num_points = 0;
     int ok = 0;
-    Progress progress(std::string("bench sim ") + d.embodiment + "/" + d.style, o.success_seeds, "ep");
+    Progress progress("bench sim " + task + " " + d.embodiment + "/" + d.style, o.success_seeds, "ep");
     for (int i = 0; i < o.success_seeds; ++i) {
       EpisodeSpec spec;
+      spec.task = task;
       spec.embodiment = d.embodiment;
       spec.style = d.style;
       spec.scenes = d.scenes;
@@ -87,7 +89,7 @@ std::string bench_sim(const SimBenchOptions& o) {
       ok += record_demonstration(spec, record).success;
       progress.tick(1, "ok " + std::to_string(ok));
     }
-    report << "| success " << d.embodiment << "/" << d.style << " (" << d.scenes << ") | " << ok << "/"
+    report << "| success " << task << " " << d.embodiment << "/" << d.style << " (" << d.scenes << ") | " << ok << "/"
            << o.success_seeds << " = " << 100.0 * ok / o.success_seeds << " % |\n";
   }
   // Reachability: how many right-hand poses of each human style the robot's right arm can

@@ -202,8 +202,10 @@ std::string build_mjcf(const SceneSpec& spec) {
     x << " <geom name='" << o.name << "' type='" << o.shape << "' size='" << size_of(o) << "' rgba='" << v4(o.rgba)
       << "'";
     if (o.free) x << " mass='" << o.mass << "'";
+    if (o.solref > 0) x << " solref='" << o.solref << " 1'";
     x << "/>\n</body>\n";
   }
+  x << spec.task_mjcf;
   x << "</worldbody>\n";
   if (spec.embodiment == "robot") {
     x << "<actuator>\n";

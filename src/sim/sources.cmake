@@ -6,9 +6,13 @@ list(APPEND EGOWAM_SOURCES
   src/sim/world.cpp
   src/sim/robot.cpp
   src/sim/human.cpp
+  src/sim/tasks/task.cpp
   src/sim/tasks/cup_on_saucer.cpp
+  src/sim/tasks/bag_grocery.cpp
   src/sim/demonstrators/trajectory.cpp
+  src/sim/demonstrators/demo_common.cpp
   src/sim/demonstrators/cup_on_saucer_demo.cpp
+  src/sim/demonstrators/bag_grocery_demo.cpp
   src/sim/simulation.cpp
   src/sim/tracks.cpp
   src/sim/recorder.cpp)

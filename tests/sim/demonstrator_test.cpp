@@ -14,10 +14,12 @@ RecordOptions fast_options() {
   return o;
 }
 
-int successes(const std::string& embodiment, const std::string& style, const std::string& scenes, int n) {
+int successes(const std::string& embodiment, const std::string& style, const std::string& scenes, int n,
+              const std::string& task = "cup-on-saucer") {
   int ok = 0;
   for (int s = 0; s < n; ++s) {
     EpisodeSpec spec;
+    spec.task = task;
     spec.embodiment = embodiment;
     spec.style = style;
     spec.scenes = scenes;
@@ -25,7 +27,7 @@ int successes(const std::string& embodiment, const std::string& style, const std
     spec.image_max = 16;
     DemoResult r = record_demonstration(spec, fast_options());
     ok += r.success;
-    if (!r.success) std::cerr << embodiment << "/" << style << " seed " << spec.seed << " stage " << r.stage << "\n";
+    if (!r.success) std::cerr << task << " " << embodiment << "/" << style << " seed " << spec.seed << " stage " << r.stage << "\n";
   }
   return ok;
 }
@@ -33,6 +35,11 @@ int successes(const std::string& embodiment, const std::string& style, const std
 TEST(Demonstrator, RobotSucceeds) { EXPECT_GE(successes("robot", "default", "lab", 20), 18); }
 TEST(Demonstrator, HumanSucceeds) { EXPECT_GE(successes("human", "default", "wild", 20), 18); }
 TEST(Demonstrator, HumanUnalignedSucceeds) { EXPECT_GE(successes("human", "unaligned", "wild", 20), 18); }
+TEST(Demonstrator, RobotLoadsTheBag) { EXPECT_GE(successes("robot", "default", "lab", 20, "bag-grocery"), 18); }
+TEST(Demonstrator, HumanLoadsTheBag) { EXPECT_GE(successes("human", "default", "wild", 20, "bag-grocery"), 18); }
+TEST(Demonstrator, HumanUnalignedLoadsTheBag) {
+  EXPECT_GE(successes("human", "unaligned", "wild", 20, "bag-grocery"), 18);
+}
 
 }  // namespace
 }  // namespace egowam::sim

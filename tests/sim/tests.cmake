@@ -2,7 +2,8 @@ egowam_add_test(sim
   tests/sim/kinematics_test.cpp
   tests/sim/recorder_test.cpp
   tests/sim/tracks_test.cpp
-  tests/sim/env_test.cpp)
+  tests/sim/env_test.cpp
+  tests/sim/bag_grocery_test.cpp)
 
 # Demonstrator success over 20 seeds per demonstrator takes minutes on a small CPU: its own
 # executable, labelled `slow` (not part of the `unit` CI run).

@@ -12,7 +12,7 @@ namespace {
 VerbRegistrar collect_verb("collect", "record scripted demonstrations in the simulator into a dataset",
                            [](CLI::App& app) {
   auto o = std::make_shared<sim::CollectOptions>();
-  app.add_option("--task", o->task, "task name (cup-on-saucer)")->capture_default_str();
+  app.add_option("--task", o->task, "task name (cup-on-saucer, bag-grocery)")->capture_default_str();
   app.add_option("--embodiment", o->embodiment, "robot | human")->capture_default_str();
   app.add_option("--style", o->style, "demonstrator style: default | unaligned (human)")->capture_default_str();
   app.add_option("--scenes", o->scenes, "scene distribution: lab | wild")->capture_default_str();

@@ -30,6 +30,7 @@ struct ObjectSpec {
   double yaw = 0;
   double mass = 0.1;
   bool free = true;
+  double solref = 0;  // contact time constant (s); 0 = the scene default (stiff)
 };
 
 /// Appearance and layout of one scene, independent of the task's object placement.
@@ -45,6 +46,7 @@ struct SceneSpec {
   double light_diffuse = 0.7;
   double ambient = 0.3;
   std::vector<ObjectSpec> objects;  // task objects and distractors
+  std::string task_mjcf;            // extra worldbody MJCF of a task (articulated fixtures)
   int image_max = 256;              // off-screen buffer size (max render width/height)
   double placement = 1.0;           // task placement range scale (EpisodeSpec::placement)
   double timestep = 1.0 / 480.0;    // physics step (16 per 30 Hz control step)

@@ -11,19 +11,7 @@ namespace {
 const Eigen::Vector4d kSeenCups[] = {{0.85, 0.15, 0.12, 1}, {0.92, 0.9, 0.85, 1}, {0.95, 0.75, 0.1, 1}};
 const Eigen::Vector4d kNovelCups[] = {{0.1, 0.35, 0.85, 1}, {0.15, 0.7, 0.3, 1}, {0.55, 0.2, 0.7, 1}};
 
-// Whether the robot's jaws or arm links, or the human's hands, touch `body`.
-bool touched(const World& world, int body) {
-  return world.in_contact(body, "left_") || world.in_contact(body, "right_") || world.in_contact(body, "hand_");
-}
-
 }  // namespace
-
-std::unique_ptr<Task> make_task(const std::string& name) {
-  if (name == "cup-on-saucer") return std::make_unique<CupOnSaucer>();
-  fail("sim: unknown task '", name, "' (known: cup-on-saucer)");
-}
-
-std::vector<std::string> task_names() { return {"cup-on-saucer"}; }
 
 void CupOnSaucer::populate(SceneSpec& scene, bool novel_objects, std::mt19937_64& rng) {
   CupOnSaucerLayout& L = layout_;

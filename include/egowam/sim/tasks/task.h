@@ -33,8 +33,11 @@ class Task {
   int stage_ = 0;
 };
 
-/// Tasks by name: "cup-on-saucer". Throws egowam::Error listing the names otherwise.
+/// Tasks by name: "cup-on-saucer", "bag-grocery". Throws egowam::Error listing the names otherwise.
 std::unique_ptr<Task> make_task(const std::string& name);
 std::vector<std::string> task_names();
+
+/// Whether the robot's jaws or arm links, or the human's hands, touch `body`.
+bool touched(const World& world, int body);
 
 }  // namespace egowam::sim

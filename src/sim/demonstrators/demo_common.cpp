@@ -1,0 +1,86 @@
+#include "demo_common.h"
+
+#include <cmath>
+
+#include "egowam/core/error.h"
+#include "egowam/sim/demonstrators/trajectory.h"
+#include "egowam/sim/scene.h"
+
+namespace egowam::sim::demo {
+
+Eigen::Matrix4d robot_ready(int arm) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T(0, 3) = 0.22;
+  T(1, 3) = arm == 0 ? kArmBaseY : -kArmBaseY;
+  T(2, 3) = kArmBaseZ + 0.25;
+  return T;
+}
+
+HeadMotion::HeadMotion(const Eigen::Vector3d& eye, std::mt19937_64& rng) : eye_(eye) {
+  for (int i = 0; i < 9; ++i) {
+    freq_[i] = uniform(rng, 0.15, 0.6);
+    phase_[i] = uniform(rng, 0, 2 * M_PI);
+  }
+}
+
+Eigen::Matrix4d HeadMotion::pose(double t) const {
+  auto wave = [&](int i) { return std::sin(2 * M_PI * freq_[i] * t + phase_[i]); };
+  const Eigen::Vector3d sway(0.015 * wave(0), 0.02 * wave(1), 0.012 * wave(2));
+  const Eigen::Vector3d jitter(0.02 * wave(3), 0.025 * wave(4), 0.01 * wave(5));
+  Eigen::Vector3d target = looks_.front().second;
+  for (size_t i = 1; i < looks_.size(); ++i) {
+    if (t < looks_[i].first - kTurn_s) break;
+    const double s = min_jerk((t - (looks_[i].first - kTurn_s)) / kTurn_s);
+    target = (1 - s) * looks_[i - 1].second + s * looks_[i].second;
+    if (s < 1) break;
+  }
+  return look_at(eye_ + sway, target + jitter, 0.05 * wave(6));
+}
+
+GraspStyle grasp_style(const std::string& embodiment, const std::string& style, double radius, double half_height) {
+  GraspStyle g;
+  if (embodiment == "robot") {
+    check(style == "default", "sim: unknown demonstrator style '", style, "' for robot (known: default)");
+    g.R.setIdentity();
+    g.approach = Eigen::Vector3d::UnitX();
+    g.offset.setZero();
+    g.z = std::max(0.03, 0.8 * half_height);
+    return g;
+  }
+  check(style == "default" || style == "unaligned", "sim: unknown demonstrator style '", style,
+        "' for human (known: default, unaligned)");
+  const double sign = style == "default" ? 1.0 : -1.0;  // unaligned: fingers point back
+  g.R.col(0) = sign * Eigen::Vector3d::UnitX();
+  g.R.col(1) = -sign * Eigen::Vector3d::UnitZ();
+  g.R.col(2) = Eigen::Vector3d::UnitY();
+  g.approach = Eigen::Vector3d::UnitY();
+  g.offset = -(radius + 0.013) * Eigen::Vector3d::UnitY();
+  g.z = std::max(0.047, half_height);  // the palm's lower edge stays off the table
+  g.twists = style == "unaligned";
+  return g;
+}
+
+}  // namespace egowam::sim::demo
+
+namespace egowam::sim {
+
+std::unique_ptr<Demonstrator> make_demonstrator(const Task& task, const std::string& embodiment,
+                                                const std::string& style, std::mt19937_64& rng) {
+  check(embodiment == "robot" || embodiment == "human", "sim: embodiment must be robot or human, got '",
+        embodiment, "'");
+  if (const auto* cup = dynamic_cast<const CupOnSaucer*>(&task))
+    return demo::make_cup_on_saucer_demo(cup->layout(), embodiment, style, rng);
+  if (const auto* bag = dynamic_cast<const BagGrocery*>(&task))
+    return demo::make_bag_grocery_demo(bag->layout(), embodiment, style, rng);
+  fail("sim: no scripted demonstrator for task '", task.name(), "'");
+}
+
+}  // namespace egowam::sim
+
+namespace egowam::sim::demo {
+
+double transport_twist(const GraspStyle& g, std::mt19937_64& rng, double lo, double hi) {
+  return g.twists ? M_PI * uniform(rng, lo, hi) : 0.0;
+}
+
+}  // namespace egowam::sim::demo

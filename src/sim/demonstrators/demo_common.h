@@ -1,0 +1,60 @@
+#pragma once
+// Pieces the scripted demonstrators share: the robot's ready pose, a wearer's head motion,
+// and how each embodiment and style grasps an upright object (cup, can, box).
+#include <Eigen/Geometry>
+
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "egowam/sim/demonstrators/demonstrator.h"
+#include "egowam/sim/tasks/bag_grocery.h"
+#include "egowam/sim/tasks/cup_on_saucer.h"
+#include "egowam/sim/world.h"
+
+namespace egowam::sim::demo {
+
+// The demonstrators of each task (make_demonstrator dispatches on the task).
+std::unique_ptr<Demonstrator> make_cup_on_saucer_demo(const CupOnSaucerLayout& layout, const std::string& embodiment,
+                                                      const std::string& style, std::mt19937_64& rng);
+std::unique_ptr<Demonstrator> make_bag_grocery_demo(const BagGroceryLayout& layout, const std::string& embodiment,
+                                                    const std::string& style, std::mt19937_64& rng);
+
+/// Ready pose of a robot arm: gripper pointing forward (+x), above the table edge.
+Eigen::Matrix4d robot_ready(int arm);
+
+/// Smooth head motion of a wearer: a base viewpoint with slow sinusoidal sway, looking at a
+/// target that moves between the sub-tasks' points of interest (look()) with glances around.
+class HeadMotion {
+ public:
+  HeadMotion(const Eigen::Vector3d& eye, std::mt19937_64& rng);
+  void look(double t_s, const Eigen::Vector3d& target) { looks_.push_back({t_s, target}); }
+  Eigen::Matrix4d pose(double t) const;
+
+ private:
+  static constexpr double kTurn_s = 0.45;
+  Eigen::Vector3d eye_;
+  double freq_[9], phase_[9];
+  std::vector<std::pair<double, Eigen::Vector3d>> looks_;
+};
+
+/// How a hand or gripper holds an upright object of `radius` and `half_height`:
+///   robot "default": front grasp, jaws closing along world y, approach along +x;
+///   human "default": sideways grasp, the palm faces +y against the object, fingers round its front;
+///   human "unaligned": the same side, fingers pointing back at the wearer (forearm pronated),
+///   and a wrist twist about the object's axis in transport: as robot end-effector targets
+///   these orientations lie outside the arm's reach.
+struct GraspStyle {
+  Eigen::Matrix3d R;         // target orientation while holding
+  Eigen::Vector3d approach;  // unit direction of the final approach
+  Eigen::Vector3d offset;    // target origin relative to the object's centre at grasp
+  double z = 0;              // target height above the table at grasp
+  bool twists = false;       // whether transport twists the wrist (unaligned)
+};
+GraspStyle grasp_style(const std::string& embodiment, const std::string& style, double radius, double half_height);
+
+/// Twist angle of an unaligned transport, uniform in [lo, hi] half-turns (0 for other styles).
+double transport_twist(const GraspStyle& g, std::mt19937_64& rng, double lo = 0.6, double hi = 0.9);
+
+}  // namespace egowam::sim::demo
