@@ -1,5 +1,7 @@
 #include "egowam/core/config.h"
 
+#include "egowam/core/log.h"
+
 #include <cstdlib>
 #include <filesystem>
 #include <set>
@@ -115,6 +117,10 @@ void Config::apply_override(const std::string& assignment) {
     value = YAML::Node(text);
   }
   if (!value || value.IsNull()) value = YAML::Node(text);
+  // A misspelt key would be set and then read by nothing, silently: say so.
+  if (!has(key))
+    log_warn(source_, ": override ", key, "=", text, " sets a key the config does not have; if it is misspelt, ",
+             "nothing will read it");
   set_node(key, value);
 }
 

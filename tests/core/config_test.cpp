@@ -19,6 +19,21 @@ TEST(Config, DottedOverridesParseYamlScalarsAndCreateMaps) {
   EXPECT_EQ(config.get<std::vector<int>>("data.sizes"), (std::vector<int>{32, 16}));
 }
 
+// An override of a key the config lacks still applies, with a warning naming it: a misspelt
+// key is otherwise read by nothing, silently.
+TEST(Config, OverridingAnAbsentKeyWarnsAndNamesIt) {
+  Config config = Config::from_string("train: {lr: 0.001}\nmodel: {vision: {max_pool: true}}\n", "preset.yaml");
+  testing::internal::CaptureStderr();
+  config.apply_overrides({"train.lr=3e-4", "model.vision.max_pool=false"});
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  testing::internal::CaptureStderr();
+  config.apply_override("model.vision.max_pol=false");
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("preset.yaml"), std::string::npos) << err;
+  EXPECT_NE(err.find("model.vision.max_pol=false"), std::string::npos) << err;
+  EXPECT_FALSE(config.get<bool>("model.vision.max_pol"));
+}
+
 TEST(Config, CopiesAreIndependent) {
   Config original = Config::from_string("model: {embodiments: {robot: 1, human: 2}}\n");
   Config copy = original;
