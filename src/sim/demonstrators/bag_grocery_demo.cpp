@@ -12,13 +12,11 @@
 namespace egowam::sim {
 namespace {
 
-class BagGroceryDemo : public Demonstrator {
+class BagGroceryDemo : public demo::ScriptedDemo {
  public:
   BagGroceryDemo(const BagGroceryLayout& L, const std::string& embodiment, const std::string& style,
                  std::mt19937_64& rng)
-      : robot_(embodiment == "robot"),
-        head_(Eigen::Vector3d(-0.16 + uniform(rng, -0.03, 0.03), uniform(rng, -0.05, 0.05), L.table_height + 0.55),
-              rng) {
+      : ScriptedDemo(embodiment == "robot", L.table_height, rng) {
     const double speed = robot_ ? 1.0 : 1.5;
     auto dt = [&](double seconds) { return seconds / speed * uniform(rng, 0.85, 1.15); };
     const double pause = uniform(rng, 0.0, 0.3);
@@ -89,20 +87,6 @@ class BagGroceryDemo : public Demonstrator {
     head_.look(T.end_s(), Eigen::Vector3d(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table));
     duration_s_ = std::max(arm_[0].end_s(), T.end_s());
   }
-
-  Command command(double t) const override {
-    Command c;
-    for (int a = 0; a < 2; ++a) arm_[a].sample(t, c.T_world_target[a], c.grip[a]);
-    c.T_world_head = robot_ ? robot_head_pose() : head_.pose(t);
-    return c;
-  }
-  double duration_s() const override { return duration_s_; }
-
- private:
-  bool robot_;
-  std::array<Trajectory, 2> arm_;
-  demo::HeadMotion head_;
-  double duration_s_ = 0;
 };
 
 }  // namespace

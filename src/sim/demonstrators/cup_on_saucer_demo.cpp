@@ -14,15 +14,12 @@ namespace egowam::sim {
 namespace {
 
 Eigen::Matrix4d pose_at(const Eigen::Matrix3d& R, const Eigen::Vector3d& p) { return make_pose(R, p); }
-using demo::HeadMotion;
 
-class CupOnSaucerDemo : public Demonstrator {
+class CupOnSaucerDemo : public demo::ScriptedDemo {
  public:
   CupOnSaucerDemo(const CupOnSaucerLayout& L, const std::string& embodiment, const std::string& style,
                   std::mt19937_64& rng)
-      : head_(Eigen::Vector3d(-0.16 + uniform(rng, -0.03, 0.03), uniform(rng, -0.05, 0.05), L.table_height + 0.55),
-              rng) {
-    robot_ = embodiment == "robot";
+      : ScriptedDemo(embodiment == "robot", L.table_height, rng) {
     const double speed = robot_ ? 1.0 : 1.5;
     auto dt = [&](double seconds) { return seconds / speed * uniform(rng, 0.85, 1.15); };
     const double pause = uniform(rng, 0.0, 0.3);
@@ -85,20 +82,8 @@ class CupOnSaucerDemo : public Demonstrator {
     head_.look(t_released + 0.3, glance());
   }
 
-  Command command(double t) const override {
-    Command c;
-    for (int a = 0; a < 2; ++a) arm_[a].sample(t, c.T_world_target[a], c.grip[a]);
-    c.T_world_head = robot_ ? robot_head_pose() : head_.pose(t);
-    return c;
-  }
-  double duration_s() const override { return duration_s_; }
-
  private:
-  bool robot_;
-  std::array<Trajectory, 2> arm_;
   std::array<Eigen::Matrix4d, 2> rest_;
-  HeadMotion head_;
-  double duration_s_ = 0;
 };
 
 }  // namespace

@@ -37,6 +37,17 @@ Eigen::Matrix4d HeadMotion::pose(double t) const {
   return look_at(eye_ + sway, target + jitter, 0.05 * wave(6));
 }
 
+ScriptedDemo::ScriptedDemo(bool robot, double table_height, std::mt19937_64& rng)
+    : robot_(robot),
+      head_(Eigen::Vector3d(-0.16 + uniform(rng, -0.03, 0.03), uniform(rng, -0.05, 0.05), table_height + 0.55), rng) {}
+
+Command ScriptedDemo::command(double t) const {
+  Command c;
+  for (int a = 0; a < 2; ++a) arm_[a].sample(t, c.T_world_target[a], c.grip[a]);
+  c.T_world_head = robot_ ? robot_head_pose() : head_.pose(t);
+  return c;
+}
+
 GraspStyle grasp_style(const std::string& embodiment, const std::string& style, double radius, double half_height) {
   GraspStyle g;
   if (embodiment == "robot") {

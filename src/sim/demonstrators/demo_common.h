@@ -3,12 +3,14 @@
 // and how each embodiment and style grasps an upright object (cup, can, box).
 #include <Eigen/Geometry>
 
+#include <array>
 #include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "egowam/sim/demonstrators/demonstrator.h"
+#include "egowam/sim/demonstrators/trajectory.h"
 #include "egowam/sim/tasks/bag_grocery.h"
 #include "egowam/sim/tasks/cup_on_saucer.h"
 #include "egowam/sim/world.h"
@@ -37,6 +39,22 @@ class HeadMotion {
   Eigen::Vector3d eye_;
   double freq_[9], phase_[9];
   std::vector<std::pair<double, Eigen::Vector3d>> looks_;
+};
+
+/// A demonstrator scripted as two keyframed trajectories (0 left, 1 right) plus, for a human,
+/// a moving head; the robot's head is its fixed mount.
+class ScriptedDemo : public Demonstrator {
+ public:
+  /// Draws the wearer's base viewpoint over a table at `table_height` (robot: drawn, unused).
+  ScriptedDemo(bool robot, double table_height, std::mt19937_64& rng);
+  Command command(double t) const override;
+  double duration_s() const override { return duration_s_; }
+
+ protected:
+  bool robot_;
+  std::array<Trajectory, 2> arm_;
+  HeadMotion head_;
+  double duration_s_ = 0;
 };
 
 /// How a hand or gripper holds an upright object of `radius` and `half_height`:
