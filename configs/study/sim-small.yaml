@@ -1,6 +1,7 @@
-# Study preset `sim-small`: the core arms for one task on a 2-core CPU. 100 robot demos are
-# what robot-only BC needed to leave 0 % here; wild human data is 2:1 (the paper's ~10:1
-# would be 1000 episodes, past the 90-minute budget with every arm trained).
+# Study preset `sim-small`: the core arms for one task on a 2-core CPU. With 100 robot demos and
+# 3000 steps per arm (configs/train/sim-small.yaml) robot-only BC lands at 20-45 % id; wild human
+# data is 2:1 (the paper's ~10:1 would be 1000 episodes). Measured: over 2 hours for the core
+# arms on 2 cores, past the 90-minute target (bench/RESULTS.md).
 study:
   robot_episodes: 100
   human_indomain_episodes: 100

@@ -1,4 +1,5 @@
-# Training preset `sim-small`: batch 32 robot + 32 human, sized for a 2-core CPU.
+# Training preset `sim-small`: batch 32 robot + 32 human, sized for a 2-core CPU. Robot-only BC
+# needs ~3000 steps here (1500: 0-10 % id; 3000: 20-45 %).
 train:
   steps: 3000
   lr: 3.0e-4
