@@ -17,9 +17,7 @@ class BagGroceryDemo : public demo::ScriptedDemo {
   BagGroceryDemo(const BagGroceryLayout& L, const std::string& embodiment, const std::string& style,
                  std::mt19937_64& rng)
       : ScriptedDemo(embodiment == "robot", L.table_height, rng) {
-    const double speed = robot_ ? 1.0 : 1.5;
-    auto dt = [&](double seconds) { return seconds / speed * uniform(rng, 0.85, 1.15); };
-    const double pause = uniform(rng, 0.0, 0.3);
+    auto dt = [&](double seconds) { return duration(seconds, rng); };
     const double table = L.table_height;
     const Eigen::Vector3d up = Eigen::Vector3d::UnitZ(), forward = Eigen::Vector3d::UnitX();
     // Rest poses: the robot's ready pose; a human's hands beside the table.
@@ -41,7 +39,7 @@ class BagGroceryDemo : public demo::ScriptedDemo {
       const Eigen::Vector3d end = start + (L.lid_travel + 0.012) * forward;
       Trajectory& T = arm_[0];
       T.add(0.0, rest[0], 0);
-      T.add(pause + dt(0.3), rest[0], grip);
+      T.add(pause_ + dt(0.3), rest[0], grip);
       T.add(dt(0.7), make_pose(R, start + 0.06 * up), grip);
       T.add(dt(0.5), make_pose(R, start), grip);
       T.add(dt(1.2), make_pose(R, end), grip);
@@ -57,7 +55,7 @@ class BagGroceryDemo : public demo::ScriptedDemo {
     const double drop = 0.06;  // item bottom above the bin floor when released
     Trajectory& T = arm_[1];
     T.add(0.0, rest[1], 0);
-    T.add(pause + dt(0.3), rest[1], 0);
+    T.add(pause_ + dt(0.3), rest[1], 0);
     head_.look(0.0, L.items[2].pos);
     for (int k = 0; k < 3; ++k) {
       const GroceryItem& item = L.items[2 - k];

@@ -20,9 +20,7 @@ class CupOnSaucerDemo : public demo::ScriptedDemo {
   CupOnSaucerDemo(const CupOnSaucerLayout& L, const std::string& embodiment, const std::string& style,
                   std::mt19937_64& rng)
       : ScriptedDemo(embodiment == "robot", L.table_height, rng) {
-    const double speed = robot_ ? 1.0 : 1.5;
-    auto dt = [&](double seconds) { return seconds / speed * uniform(rng, 0.85, 1.15); };
-    const double pause = uniform(rng, 0.0, 0.3);
+    auto dt = [&](double seconds) { return duration(seconds, rng); };
     const double table = L.table_height;
     const double saucer_top = L.saucer.z() + L.saucer_half_height;
     const demo::GraspStyle g = demo::grasp_style(embodiment, style, L.cup_radius, L.cup_half_height);
@@ -54,7 +52,7 @@ class CupOnSaucerDemo : public demo::ScriptedDemo {
 
     Trajectory& T = arm_[1];
     T.add(0.0, rest_[1], 0);
-    T.add(pause + dt(0.3), rest_[1], 0);
+    T.add(pause_ + dt(0.3), rest_[1], 0);
     T.add(dt(0.7), pose_at(R_grasp, pre + Eigen::Vector3d(0, 0, 0.08)), 0);
     T.add(dt(0.6), pose_at(R_grasp, pre), 0);
     T.add(dt(0.8), pose_at(R_grasp, grasp), 0);

@@ -39,7 +39,8 @@ Eigen::Matrix4d HeadMotion::pose(double t) const {
 
 ScriptedDemo::ScriptedDemo(bool robot, double table_height, std::mt19937_64& rng)
     : robot_(robot),
-      head_(Eigen::Vector3d(-0.16 + uniform(rng, -0.03, 0.03), uniform(rng, -0.05, 0.05), table_height + 0.55), rng) {}
+      head_(Eigen::Vector3d(-0.16 + uniform(rng, -0.03, 0.03), uniform(rng, -0.05, 0.05), table_height + 0.55), rng),
+      pause_(uniform(rng, 0.0, 0.3)) {}
 
 Command ScriptedDemo::command(double t) const {
   Command c;

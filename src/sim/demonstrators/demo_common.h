@@ -11,6 +11,7 @@
 
 #include "egowam/sim/demonstrators/demonstrator.h"
 #include "egowam/sim/demonstrators/trajectory.h"
+#include "egowam/sim/scene.h"
 #include "egowam/sim/tasks/bag_grocery.h"
 #include "egowam/sim/tasks/cup_on_saucer.h"
 #include "egowam/sim/world.h"
@@ -45,15 +46,21 @@ class HeadMotion {
 /// a moving head; the robot's head is its fixed mount.
 class ScriptedDemo : public Demonstrator {
  public:
-  /// Draws the wearer's base viewpoint over a table at `table_height` (robot: drawn, unused).
+  /// Draws the wearer's base viewpoint over a table at `table_height` (robot: drawn, unused)
+  /// and the start pause.
   ScriptedDemo(bool robot, double table_height, std::mt19937_64& rng);
   Command command(double t) const override;
   double duration_s() const override { return duration_s_; }
 
  protected:
+  /// A segment of nominal robot length `seconds`: humans move 1.5x faster, with +-15 % timing noise.
+  double duration(double seconds, std::mt19937_64& rng) const {
+    return seconds / (robot_ ? 1.0 : 1.5) * uniform(rng, 0.85, 1.15);
+  }
   bool robot_;
   std::array<Trajectory, 2> arm_;
   HeadMotion head_;
+  double pause_ = 0;  // idle time before the first motion
   double duration_s_ = 0;
 };
 
