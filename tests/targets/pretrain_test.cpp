@@ -15,16 +15,21 @@
 namespace egowam::targets {
 namespace {
 
+// Synthetic episodes of 16 frames of size x size, ego camera only.
+data::SyntheticOptions square_frames(int size) {
+  data::SyntheticOptions opt;
+  opt.length = 16;
+  opt.height = size;
+  opt.width = size;
+  opt.wrist_cameras = false;
+  return opt;
+}
+
 std::string tiny_dataset() {
   static const std::string dir = [] {
     const auto d = (std::filesystem::temp_directory_path() / "egowam_pretrain_test_ds").string();
     std::filesystem::remove_all(d);
-    data::SyntheticOptions opt;
-    opt.length = 16;
-    opt.height = 32;
-    opt.width = 32;
-    opt.wrist_cameras = false;
-    data::write_synthetic_dataset(d, 2, 2, 7, opt, true);
+    data::write_synthetic_dataset(d, 2, 2, 7, square_frames(32), true);
     return d;
   }();
   return dir;
@@ -35,11 +40,7 @@ std::string tiny_dataset() {
 TEST(Pretrain, CappedFramesComeFromEveryDataset) {
   const auto root = std::filesystem::temp_directory_path() / "egowam_pretrain_frames";
   std::filesystem::remove_all(root);
-  data::SyntheticOptions opt;
-  opt.length = 16;
-  opt.height = 16;
-  opt.width = 16;
-  opt.wrist_cameras = false;
+  const data::SyntheticOptions opt = square_frames(16);
   const std::string a = (root / "a").string(), b = (root / "b").string();
   data::write_synthetic_dataset(a, 3, 0, 1, opt, true);
   data::write_synthetic_dataset(b, 0, 3, 2, opt, true);
