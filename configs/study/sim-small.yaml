@@ -21,4 +21,4 @@ targets:
   pretrain_dino: {steps: 300, dim: 96, patch: 16}
 model:
   world:
-    dino: {tokens: 16, dim: 96}
+    dino: {tokens: 16, dim: 96, wide_width: 128, wide_heads: 4}  # the 384-wide head cost 0.32 s/step, 128: 0.23 s

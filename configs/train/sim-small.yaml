@@ -1,5 +1,5 @@
-# Training preset `sim-small`: batch 32 robot + 32 human, sized for a 2-core CPU. Robot-only BC
-# needs ~3000 steps here (1500: 0-10 % id; 3000: 20-45 %).
+# Training preset `sim-small`: batch 32 robot + 16 human, sized for a 2-core CPU (the robot half
+# sets the step count: robot-only BC needs ~3000 steps here, 1500: 0-10 % id, 3000: 20-45 %).
 train:
   steps: 3000
   lr: 3.0e-4
@@ -13,6 +13,6 @@ train:
   checkpoint_every: 1000
   keep_checkpoints: 2
   device: cpu
-  batch: {robot: 32, human: 32}
+  batch: {robot: 32, human: 16}
   loader: {workers: 2, depth: 4}
   augment: {enabled: true, shift_px: 4, jitter: 0.1}
