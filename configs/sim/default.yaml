@@ -6,6 +6,5 @@ sim:
   track_points: 64        # ground-truth 3D track points per episode
   track_query_every: 30   # frames between track query frames
   eval:
-    max_duration_s: 20
     seeds_id: 50          # first N of the fixed id seed list
     seeds_ood: 50         # first N of the fixed ood seed list

@@ -6,6 +6,5 @@ study:
   human_unaligned_episodes: 1000
   eval_episodes: 50
   eval_videos: 4
-  eval_max_duration_s: 20.0
   image_size: 224
   tracks: 1024

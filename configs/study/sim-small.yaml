@@ -9,7 +9,6 @@ study:
   human_unaligned_episodes: 200
   eval_episodes: 20
   eval_videos: 2
-  eval_max_duration_s: 15.0
   embed_points: 200
   embed_k: 10
   world_samples: 4

@@ -18,6 +18,7 @@
 #include "egowam/policy/policy.h"
 #include "egowam/sim/env.h"
 #include "egowam/sim/simulation.h"
+#include "egowam/sim/tasks/task.h"
 
 namespace egowam::eval {
 namespace {
@@ -170,7 +171,8 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   sim::EnvOptions env_options;
   env_options.image_size = options.image_size;
   env_options.wrist = wrist;
-  env_options.max_duration_s = options.max_duration_s;
+  env_options.max_duration_s =
+      options.max_duration_s > 0 ? options.max_duration_s : sim::make_task(options.task)->time_limit_s();
   env_options.placement = options.placement;
   sim::SimEnv env(env_options);
 

@@ -79,7 +79,7 @@ Plan make_plan(const StudyOptions& options) {
   p.unaligned_episodes = c.get<int>("study.human_unaligned_episodes", p.wild_episodes);
   p.eval_episodes = c.get<int>("study.eval_episodes", 20);
   p.eval_videos = c.get<int>("study.eval_videos", 1);
-  p.eval_max_duration_s = c.get<double>("study.eval_max_duration_s", 20.0);
+  p.eval_max_duration_s = c.get<double>("study.eval_max_duration_s", 0.0);  // <= 0: the task's limit
   p.image_size = c.get<int>("study.image_size", 64);
   p.tracks = c.get<int>("study.tracks", 256);
   p.placement = c.get<double>("study.placement", 1.0);
@@ -118,6 +118,7 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
   o.record.wrist = embodiment == "robot";
   o.record.tracks.num_points = p.tracks;
   o.placement = p.placement;
+  o.workers = 0;  // every core; the dataset does not depend on it
   auto summary = sim::collect(o);
   log_info("study: dataset ", name, ": ", summary.successes, " episodes, ", summary.failures, " failed demos dropped, ",
            std::setprecision(3), summary.seconds_per_episode(), " s/episode");

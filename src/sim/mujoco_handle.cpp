@@ -1,12 +1,16 @@
 #include "egowam/sim/mujoco_handle.h"
 
 #include <cstring>
+#include <mutex>
 
 #include "egowam/core/error.h"
 
 namespace egowam::sim {
 
 ModelPtr load_model_from_xml(const std::string& xml, const std::string& label) {
+  // One compile at a time: MuJoCo 2.2 does not document mj_loadXML as thread-safe.
+  static std::mutex compile_mutex;
+  std::lock_guard<std::mutex> lock(compile_mutex);
   // mjVFS holds fixed-size name tables (megabytes): keep it on the heap.
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());

@@ -5,10 +5,19 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "egowam/core/error.h"
 
 namespace egowam::sim {
+namespace {
+// Context creation and teardown one at a time: mjr_makeContext loads the process-wide GL
+// function table. Rendering itself runs concurrently, each renderer in its own OSMesa context.
+std::mutex& context_mutex() {
+  static std::mutex m;
+  return m;
+}
+}  // namespace
 
 struct Renderer::Gl {
   OSMesaContext context = nullptr;
@@ -20,6 +29,7 @@ Renderer::Renderer(const mjModel* model, int max_width, int max_height)
   check(model->vis.global.offwidth >= max_width && model->vis.global.offheight >= max_height,
         "sim: renderer needs an off-screen buffer of ", max_width, "x", max_height, ", model has ",
         model->vis.global.offwidth, "x", model->vis.global.offheight);
+  std::lock_guard<std::mutex> lock(context_mutex());
   gl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
   check(gl_->context != nullptr, "sim: OSMesaCreateContextExt failed");
   gl_->buffer.resize(static_cast<size_t>(max_width) * max_height * 4);
@@ -35,6 +45,7 @@ Renderer::Renderer(const mjModel* model, int max_width, int max_height)
 }
 
 Renderer::~Renderer() {
+  std::lock_guard<std::mutex> lock(context_mutex());
   OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, max_width_, max_height_);
   mjr_freeContext(&context_);
   mjv_freeScene(&scene_);

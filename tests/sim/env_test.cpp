@@ -5,6 +5,7 @@
 #include "egowam/core/error.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/sim/env.h"
+#include "egowam/sim/demonstrators/demonstrator.h"
 #include "egowam/sim/tasks/cup_on_saucer.h"
 
 namespace egowam::sim {
@@ -164,6 +165,25 @@ TEST(SimEnv, ProprioRoundTripsThroughTheActionLayout) {
   for (int a = 0; a < 2; ++a)
     EXPECT_LT((next.T_cam_ee[a].block<3, 1>(0, 3) - obs.T_cam_ee[a].block<3, 1>(0, 3)).norm(), 0.01);
   EXPECT_EQ(next.frame, 30);
+}
+
+// Each task's default evaluation time limit leaves the robot demonstrator at least half again
+// its duration on the split's first episodes, and bag-grocery's is the longer one.
+TEST(SimEnv, TaskTimeLimitsCoverTheRobotDemonstrations) {
+  for (const std::string task : task_names()) {
+    const double limit = make_task(task)->time_limit_s();
+    double longest = 0;
+    for (uint64_t seed : split_seeds("id", 8)) {
+      EpisodeSpec spec = split_episode(task, "id", seed);
+      spec.image_max = 16;
+      Simulation sim(spec);
+      std::mt19937_64 rng(seed);
+      longest = std::max(longest, make_demonstrator(sim.task(), "robot", "default", rng)->duration_s());
+    }
+    EXPECT_GE(limit, 1.5 * longest) << task << ": limit " << limit << " s, longest robot demo " << longest << " s";
+    EXPECT_LE(limit, 3.0 * longest) << task;
+  }
+  EXPECT_GT(make_task("bag-grocery")->time_limit_s(), make_task("cup-on-saucer")->time_limit_s());
 }
 
 }  // namespace

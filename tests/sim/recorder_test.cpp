@@ -1,5 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "egowam/data/dataset.h"
+#include "egowam/io/episode_store.h"
+#include "egowam/sim/collect.h"
 #include "egowam/sim/recorder.h"
 
 namespace egowam::sim {
@@ -89,6 +96,46 @@ TEST(Recorder, HumanEpisodeHasMovingHeadAndNoWrists) {
   for (size_t t = 0; t < static_cast<size_t>(ep.length()); ++t) grip_max = std::max(grip_max, ep.gripper[2 * t + 1]);
   EXPECT_GT(grip_max, 0.6f);
   EXPECT_LT(ep.gripper.back(), 0.3f);
+}
+
+// Collection with several workers writes the same dataset as with one: the same seeds, in the
+// same order, byte-identical images and trajectories (each worker has its own simulator and
+// OSMesa context).
+TEST(Collect, WorkerCountDoesNotChangeTheDataset) {
+  namespace stdfs = std::filesystem;
+  const std::string dir = (stdfs::temp_directory_path() / ("egowam_collect_" + std::to_string(getpid()))).string();
+  stdfs::remove_all(dir);
+  std::vector<std::vector<Episode>> runs;
+  for (int workers : {1, 3}) {
+    CollectOptions o;
+    o.embodiment = "human";
+    o.scenes = "wild";
+    o.episodes = 5;
+    o.seed = 40;
+    o.workers = workers;
+    o.out = dir + "/w" + std::to_string(workers);
+    o.record = small_options();
+    o.record.wrist = false;
+    const CollectSummary summary = collect(o);
+    EXPECT_EQ(summary.successes, 5);
+    std::vector<Episode> episodes;
+    const data::Dataset dataset = data::Dataset::open(o.out);
+    for (const auto& e : dataset.episodes()) episodes.push_back(io::read_episode(e.path));
+    runs.push_back(std::move(episodes));
+  }
+  ASSERT_EQ(runs[0].size(), 5u);
+  ASSERT_EQ(runs[1].size(), 5u);
+  for (size_t i = 0; i < runs[0].size(); ++i) {
+    const Episode &a = runs[0][i], &b = runs[1][i];
+    EXPECT_EQ(a.meta.seed, b.meta.seed) << "episode " << i;
+    ASSERT_EQ(a.length(), b.length()) << "episode " << i;
+    EXPECT_EQ(a.cameras.at("ego").rgb, b.cameras.at("ego").rgb) << "episode " << i;
+    EXPECT_EQ(a.gripper, b.gripper) << "episode " << i;
+    EXPECT_EQ(a.T_world_ee_right, b.T_world_ee_right) << "episode " << i;
+    EXPECT_EQ(a.tracks->xyz_world, b.tracks->xyz_world) << "episode " << i;
+  }
+  EXPECT_NE(runs[0][0].cameras.at("ego").rgb, runs[0][1].cameras.at("ego").rgb);
+  stdfs::remove_all(dir);
 }
 
 }  // namespace

@@ -19,7 +19,7 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
   app.add_option("--execute-s", o->execute_s, "seconds of each chunk executed before re-planning (0: half the horizon)");
   app.add_option("--videos", o->videos, "rollout videos for the first N episodes");
   app.add_option("--image-size", o->image_size, "observation size (must match training)");
-  app.add_option("--max-duration-s", o->max_duration_s, "episode time limit");
+  app.add_option("--max-duration-s", o->max_duration_s, "episode time limit (0: the task's, 15 s cup-on-saucer, 30 s bag-grocery)");
   app.add_option("--placement", o->placement, "object placement range scale (as the training data was collected)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--seed", o->policy_seed, "policy noise seed");

@@ -27,6 +27,8 @@ VerbRegistrar collect_verb("collect", "record scripted demonstrations in the sim
   app.add_option("--track-query-every", o->record.tracks.query_every, "frames between track query frames")
       ->capture_default_str();
   app.add_flag("--depth", o->record.depth, "also record ego depth");
+  app.add_option("--workers", o->workers, "demonstrations recorded at once (0: every core); the dataset does not depend on it")
+      ->capture_default_str();
   app.add_flag("--overwrite", o->overwrite, "replace an existing dataset in --out");
   app.callback([o] { sim::collect(*o); });
 });

@@ -21,7 +21,8 @@ struct EvalOptions {
   /// Rollout videos for the first `videos` episodes (MP4, ego view | wrist views).
   int videos = 2;
   int image_size = 64;
-  double max_duration_s = 20.0;
+  /// Episode time limit; <= 0: the task's default (sim::Task::time_limit_s()).
+  double max_duration_s = 0;
   /// Object placement range scale of the split's episodes (sim EpisodeSpec::placement).
   double placement = 1.0;
   uint64_t policy_seed = 0;

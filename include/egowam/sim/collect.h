@@ -25,6 +25,9 @@ struct CollectOptions {
   int max_attempts_per_episode = 3;
   /// Object placement range scale (EpisodeSpec::placement). Default: 1.
   double placement = 1.0;
+  /// Demonstrations recorded at once, one thread each with its own simulator and renderer.
+  /// The dataset does not depend on it (episodes are written in seed order). 0: every core.
+  int workers = 1;
   RecordOptions record;
 };
 
@@ -35,7 +38,8 @@ struct CollectSummary {
   double seconds_per_episode() const { return seconds / std::max(1, successes + failures); }
 };
 
-/// Collects `options.episodes` successful demonstrations into `options.out`.
+/// Collects `options.episodes` successful demonstrations into `options.out`: the successes
+/// among seeds seed, seed + 1, ... in seed order.
 CollectSummary collect(const CollectOptions& options);
 
 }  // namespace egowam::sim

@@ -22,6 +22,7 @@ class CupOnSaucer : public Task {
   std::string name() const override { return "cup-on-saucer"; }
   void populate(SceneSpec& scene, bool novel_objects, std::mt19937_64& rng) override;
   std::vector<std::string> stage_names() const override { return {"grasped", "over-saucer", "placed"}; }
+  double time_limit_s() const override { return 15.0; }  // robot demos run ~7 s
   void update(const World& world) override;
   bool success(const World& world) const override;
   const CupOnSaucerLayout& layout() const { return layout_; }

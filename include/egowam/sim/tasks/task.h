@@ -28,6 +28,8 @@ class Task {
   double score() const { return static_cast<double>(stage_) / stage_names().size(); }
   /// Whether the task is complete in the current state.
   virtual bool success(const World& world) const = 0;
+  /// Evaluation episodes' default time limit: about twice the robot demonstrator's duration.
+  virtual double time_limit_s() const = 0;
 
  protected:
   int stage_ = 0;
