@@ -10,6 +10,8 @@ int configure_runtime(int threads) {
   return at::get_num_threads();
 }
 
+int runtime_threads() { return at::get_num_threads(); }
+
 void seed_torch(uint64_t seed) { torch::manual_seed(seed); }
 
 uint64_t derive_seed(uint64_t base, std::string_view tag) {

@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
@@ -90,6 +91,20 @@ Plan make_plan(const StudyOptions& options) {
   return p;
 }
 
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Appends one stage that did work to <study>/timings.json: the study's compute time summed over
+// invocations (a resumed stage adds its second part; skipped stages add nothing).
+void record_stage(const Plan& p, const std::string& stage, double seconds) {
+  const std::string path = fs::join(p.dir, "timings.json");
+  nlohmann::json j = fs::exists(path) ? nlohmann::json::parse(fs::read_text(path)) : nlohmann::json::object();
+  if (!j.contains("stages")) j["stages"] = nlohmann::json::array();
+  j["stages"].push_back({{"stage", stage}, {"seconds", seconds}});
+  fs::write_text_atomic(path, j.dump(2) + "\n");
+}
+
 // Collects a dataset unless its manifest (written last) is there.
 void ensure_dataset(const Plan& p, const std::string& name, const std::string& embodiment, const std::string& style,
                     const std::string& scenes, int episodes, uint64_t seed) {
@@ -120,6 +135,7 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
   o.placement = p.placement;
   o.workers = 0;  // every core; the dataset does not depend on it
   auto summary = sim::collect(o);
+  record_stage(p, "collect " + name, summary.seconds);
   log_info("study: dataset ", name, ": ", summary.successes, " episodes, ", summary.failures, " failed demos dropped, ",
            std::setprecision(3), summary.seconds_per_episode(), " s/episode");
 }
@@ -157,13 +173,17 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
   const std::string dir = p.run(run);
   if (run_complete(p, run, steps)) {
     log_info("study: ", what, " trained, skipped");
-  } else if (fs::exists(fs::join(fs::join(dir, "checkpoints"), "latest"))) {
+    return;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  if (fs::exists(fs::join(fs::join(dir, "checkpoints"), "latest"))) {
     train::resume(dir, {"train.stop_after=0"});
   } else {
     if (fs::exists(dir)) std::filesystem::remove_all(dir);  // started, no checkpoint
     log_info("study: training ", what);
     train::train(make_config(), dir);
   }
+  record_stage(p, "train " + run, seconds_since(start));
 }
 
 // Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
@@ -201,6 +221,7 @@ struct ArmResult {
 nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
   if (fs::exists(path)) return nlohmann::json::parse(fs::read_text(path));
+  const auto start = std::chrono::steady_clock::now();
   const std::string figures = fs::join(p.dir, "figures");
   fs::ensure_dir(figures);
   fs::ensure_dir(fs::join(p.dir, "analysis"));
@@ -220,6 +241,7 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
     j["world"] = {{"mse", mse}, {"figure", "figures/world_" + arm.name + ".png"}};
   }
   fs::write_text_atomic(path, j.dump(2) + "\n");
+  record_stage(p, "analyse " + arm.name, seconds_since(start));
   return j;
 }
 
@@ -286,6 +308,35 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   plot_lines(fs::join(figures, "action_loss.png"), {"action loss per arm", "step", "action loss", true}, curves);
   md << "\n![action loss](figures/action_loss.png)\n";
 
+  // Compute: every stage's time, summed over the invocations that did work.
+  const std::string timings = fs::join(p.dir, "timings.json");
+  if (fs::exists(timings)) {
+    std::vector<std::pair<std::string, double>> stages;  // first-run order
+    for (const auto& s : nlohmann::json::parse(fs::read_text(timings)).value("stages", nlohmann::json::array())) {
+      const std::string name = s.at("stage");
+      auto it = std::find_if(stages.begin(), stages.end(), [&](const auto& e) { return e.first == name; });
+      if (it == stages.end()) stages.emplace_back(name, s.at("seconds").get<double>());
+      else it->second += s.at("seconds").get<double>();
+    }
+    std::map<std::string, double> by_kind;  // "collect", "pretrain", "prepare", "train", "eval", "analyse"
+    double total = 0;
+    for (const auto& [name, sec] : stages) {
+      by_kind[name.substr(0, name.find(' '))] += sec;
+      total += sec;
+    }
+    md << "\n## Compute\n\nStage times from `timings.json`, summed over the invocations that ran them (stages a "
+       << "rerun skipped add nothing); this invocation: " << runtime_threads() << " intra-op threads, "
+       << std::thread::hardware_concurrency() << " cores. Total: "
+       << format_duration(total) << " (";
+    bool first = true;
+    for (const auto& [kind, sec] : by_kind) {
+      md << (first ? "" : ", ") << kind << " " << format_duration(sec);
+      first = false;
+    }
+    md << ").\n\n| stage | time |\n|---|---|\n";
+    for (const auto& [name, sec] : stages) md << "| " << name << " | " << format_duration(sec) << " |\n";
+  }
+
   // Inside the models: embodiment mixing of trunk embeddings, world-head samples.
   md << "\n## Trunk embeddings\n\nMean of the trunk's action-token outputs for "
      << p.config.get<int64_t>("study.embed_points", 200) << " training samples per embodiment (spread evenly over "
@@ -321,11 +372,34 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   for (const auto& r : results) by_name[r.arm.name] = &r;
   auto has = [&](const char* n) { return by_name.count(n) > 0; };
   auto sj = [&](const char* n, const std::string& split) { return by_name.at(n)->split.at(split); };
+  // "Strongest" / "weakest" among the arms present: contradicted when another arm's interval
+  // lies on the wrong side, supported when it separates from every other, else not separable.
+  auto extreme = [&](const char* name, const std::vector<std::string>& others, const std::string& split,
+                     bool strongest) {
+    std::string above, separated_from_all = "supports";
+    int compared = 0;
+    for (const auto& o : others) {
+      if (!by_name.count(o) || o == name) continue;
+      ++compared;
+      const std::string c = strongest ? compare(sj(name, split), sj(o.c_str(), split))
+                                      : compare(sj(o.c_str(), split), sj(name, split));
+      if (c == "contradicts") above += (above.empty() ? "" : ", ") + by_name.at(o)->arm.label;
+      if (c != "supports") separated_from_all = "cannot separate";
+    }
+    if (compared == 0) return std::string("not run");
+    if (!above.empty()) return "contradicts (" + above + (strongest ? " above" : " below") + ")";
+    return separated_from_all;
+  };
+  const std::vector<std::string> wild_arms = {"bc_wild", "wam_pixel_wild", "wam_pixelpt_wild", "wam_dino_wild",
+                                              "wam_flow3d_wild"};
   md << "\n## Findings (judged on non-overlapping 95 % score intervals)\n\n";
   for (const auto& split : p.splits) {
-    if (has("wam_flow3d_wild") && has("bc_wild")) {
-      md << "- " << split << ": WAM co-training beats BC co-training with wild human data (3D flow vs BC): "
-         << compare(sj("wam_flow3d_wild", split), sj("bc_wild", split)) << ".\n";
+    if (has("bc_wild")) {
+      for (const char* wam : {"wam_dino_wild", "wam_flow3d_wild"}) {
+        if (!has(wam)) continue;
+        md << "- " << split << ": WAM co-training beats BC co-training with wild human data (" << by_name.at(wam)->arm.label
+           << " vs BC + wild): " << compare(sj(wam, split), sj("bc_wild", split)) << ".\n";
+      }
     }
     if (has("bc_unaligned") && has("bc_robot")) {
       md << "- " << split << ": unaligned human data drags BC below robot-only: "
@@ -337,11 +411,30 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
          << ".\n";
     }
   }
-  if (has("wam_dino_wild") && has("wam_flow3d_wild") && has("wam_pixel_wild")) {
-    md << "- DINO strongest OOD (vs 3D flow): " << compare(sj("wam_dino_wild", "ood"), sj("wam_flow3d_wild", "ood"))
-       << "; 3D flow strongest ID (vs DINO): " << compare(sj("wam_flow3d_wild", "id"), sj("wam_dino_wild", "id"))
-       << "; pixel weakest (3D flow vs pixel, id): " << compare(sj("wam_flow3d_wild", "id"), sj("wam_pixel_wild", "id"))
-       << ".\n";
+  if (has("wam_dino_wild")) md << "- DINO strongest OOD (among the wild co-trained arms): " << extreme("wam_dino_wild", wild_arms, "ood", true) << ".\n";
+  if (has("wam_flow3d_wild")) md << "- 3D flow strongest ID (among the wild co-trained arms): " << extreme("wam_flow3d_wild", wild_arms, "id", true) << ".\n";
+  if (has("wam_pixel_wild")) {
+    md << "- Pixel transfers weakest (id, among the WAM arms): "
+       << extreme("wam_pixel_wild", {"wam_dino_wild", "wam_flow3d_wild"}, "id", false) << ".\n";
+  }
+  // Not one of the paper's findings, but the baseline every co-training claim rests on.
+  if (has("bc_robot")) {
+    for (const auto& split : p.splits) {
+      std::vector<std::string> below, above;
+      for (const auto& o : wild_arms) {
+        if (!has(o.c_str())) continue;
+        const std::string c = compare(sj(o.c_str(), split), sj("bc_robot", split));
+        if (c == "contradicts") below.push_back(by_name.at(o)->arm.label);
+        if (c == "supports") above.push_back(by_name.at(o)->arm.label);
+      }
+      auto list = [](const std::vector<std::string>& v) {
+        std::string out;
+        for (const auto& x : v) out += (out.empty() ? "" : ", ") + x;
+        return out.empty() ? std::string("none") : out;
+      };
+      md << "- " << split << " (not a paper finding): wild co-trained arms above robot-only BC: " << list(above)
+         << "; below it: " << list(below) << ".\n";
+    }
   }
   md << "\nNumbers are as measured in this run; 'cannot separate' means the 95 % intervals overlap.\n";
   std::string path = fs::join(p.dir, "report.md");
@@ -399,11 +492,15 @@ StudyResult run_study(const StudyOptions& options) {
   for (const auto& h : humans) datasets.push_back(p.dataset("human_" + h));
   Config encoder_config = p.config;
   if (heads.count("pixel") && !fs::exists(p.encoder("vae"))) {
+    const auto t0 = std::chrono::steady_clock::now();
     auto report = targets::pretrain_vae(encoder_config, datasets, p.encoder("vae"));
+    record_stage(p, "pretrain vae", seconds_since(t0));
     log_info("study: VAE loss ", report.first_loss(), " -> ", report.last_loss());
   }
   if (heads.count("dino") && !fs::exists(p.encoder("dino"))) {
+    const auto t0 = std::chrono::steady_clock::now();
     auto report = targets::pretrain_dino(encoder_config, datasets, p.encoder("dino"));
+    record_stage(p, "pretrain dino", seconds_since(t0));
     log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss(),
              report.collapse().empty() ? "" : "; the teacher collapsed (" + report.collapse() + ")");
   }
@@ -424,8 +521,12 @@ StudyResult run_study(const StudyOptions& options) {
     std::vector<std::string> kinds;
     for (const char* head : {"pixel", "dino"})
       if (needs(head, human)) kinds.push_back(head);
-    const std::string dir = p.dataset(human.empty() ? "robot" : "human_" + human);
-    if (!kinds.empty()) targets::prepare_targets(target_config, dir, kinds);  // skips up-to-date files
+    const std::string name = human.empty() ? "robot" : "human_" + human;
+    const std::string dir = p.dataset(name);
+    if (kinds.empty()) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto prepared = targets::prepare_targets(target_config, dir, kinds);  // skips up-to-date files
+    if (prepared.computed + prepared.stale > 0) record_stage(p, "prepare " + name, seconds_since(t0));
   }
 
   // 3. Train every arm (resuming an interrupted one), 4. evaluate on every split.
@@ -449,6 +550,7 @@ StudyResult run_study(const StudyOptions& options) {
         o.placement = p.placement;
         o.bound_seed = derive_seed(p.seed, arm.name + "/" + split);
         auto s = evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
+        record_stage(p, "eval " + arm.name + "/" + split, s.seconds);
         log_info("study: ", arm.name, " ", format_summary(s));
       } else {
         log_info("study: eval ", arm.name, "/", split, " complete, skipped");

@@ -143,27 +143,34 @@ int64_t EmbodimentSource::future_frame(int64_t episode, int64_t t) const {
 
 namespace {
 
-// uint8 [H, W, 3] -> float [3, H, W] in [0, 1].
-torch::Tensor image_tensor(std::vector<uint8_t>&& rgb, int64_t h, int64_t w) {
-  auto hwc = torch::from_blob(rgb.data(), {h, w, 3}, torch::kUInt8);
-  return hwc.permute({2, 0, 1}).to(torch::kFloat32).div(255.0).contiguous();
-}
-
 struct Augment {
-  int64_t dx = 0, dy = 0;  // crop offset into the padded image, in [0, 2 * shift]
-  double brightness = 1, contrast = 1;
+  int64_t dx = 0, dy = 0;  // crop offset into the edge-padded image, in [0, 2 * shift]
+  int shift = 0;           // padding; 0: no shift
+  float brightness = 1, contrast = 1;
 };
 
-// Pads by `shift` (edge replicate), crops at the offset, jitters brightness and contrast.
-torch::Tensor augment_image(const torch::Tensor& image, const Augment& a, int shift) {  // [3, H, W]
-  torch::Tensor out = image;
-  if (shift > 0) {
-    namespace F = torch::nn::functional;
-    auto padded = F::pad(image.unsqueeze(0), F::PadFuncOptions({shift, shift, shift, shift}).mode(torch::kReplicate));
-    out = padded.squeeze(0).narrow(1, a.dy, image.size(1)).narrow(2, a.dx, image.size(2));
+// uint8 [H, W, 3] -> float [3, H, W] in [0, 1] at `out`: the crop at (dx, dy) of the image
+// padded by `shift` (edge replicate), its brightness and contrast jittered about its mean and
+// clamped to [0, 1]. Plain loops on purpose: per-image ATen ops (replication pad parallelises
+// over channels) started OpenMP teams from every loader thread and took ~40 % of a 2-core step.
+void augmented_image(const std::vector<uint8_t>& rgb, int64_t h, int64_t w, const Augment& a, float* out) {
+  const int64_t n = h * w;
+  double sum = 0;
+  for (int64_t y = 0; y < h; ++y) {
+    const int64_t sy = std::clamp<int64_t>(y + a.dy - a.shift, 0, h - 1);
+    for (int64_t x = 0; x < w; ++x) {
+      const int64_t sx = std::clamp<int64_t>(x + a.dx - a.shift, 0, w - 1);
+      const uint8_t* p = &rgb[3 * (sy * w + sx)];
+      for (int64_t c = 0; c < 3; ++c) {
+        const float v = p[c] / 255.0f;
+        out[c * n + y * w + x] = v;
+        sum += v;
+      }
+    }
   }
-  auto mean = out.mean();
-  return ((out * a.brightness - mean * a.brightness) * a.contrast + mean * a.brightness).clamp(0.0, 1.0).contiguous();
+  const float mean = static_cast<float>(sum / (3 * n));
+  for (int64_t i = 0; i < 3 * n; ++i)
+    out[i] = std::clamp(a.brightness * ((out[i] - mean) * a.contrast + mean), 0.0f, 1.0f);
 }
 
 }  // namespace
@@ -177,7 +184,14 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   std::uniform_int_distribution<int64_t> shift_draw(0, 2 * options_.shift_px);
   std::uniform_real_distribution<double> jitter_draw(1.0 - options_.jitter, 1.0 + options_.jitter);
 
-  std::vector<torch::Tensor> egos, wrists;
+  auto ego = torch::empty({B, 3, H, W});  // [B, 3, H, W]
+  torch::Tensor wrist_images;              // [B, 2, 3, h, w]
+  int64_t wh = 0, ww = 0;
+  if (wrist) {
+    wh = episodes_.front()->reader.height("wrist_left");
+    ww = episodes_.front()->reader.width("wrist_left");
+    wrist_images = torch::empty({B, 2, 3, wh, ww});
+  }
   auto actions = torch::empty({B, k, D});  // [B, k, D] normalised
   auto proprio = torch::empty({B, D});     // [B, D] normalised
   bool flow = options_.world == "flow3d";
@@ -206,43 +220,48 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     const int64_t t = refs[b].t;
     Augment a;
     if (options_.augment) {
+      a.shift = options_.shift_px;
       a.dx = shift_draw(rng);
       a.dy = shift_draw(rng);
-      a.brightness = jitter_draw(rng);
-      a.contrast = jitter_draw(rng);
-    } else {
-      a.dx = a.dy = options_.shift_px;
+      a.brightness = static_cast<float>(jitter_draw(rng));
+      a.contrast = static_cast<float>(jitter_draw(rng));
     }
-    int shift = options_.augment ? options_.shift_px : 0;
-    egos.push_back(augment_image(image_tensor(ep.reader.rgb("ego", t), H, W), a, shift));
+    augmented_image(ep.reader.rgb("ego", t), H, W, a, ego.data_ptr<float>() + b * 3 * H * W);
     if (wrist) {
-      auto left = augment_image(image_tensor(ep.reader.rgb("wrist_left", t), ep.reader.height("wrist_left"),
-                                             ep.reader.width("wrist_left")), a, shift);
-      auto right = augment_image(image_tensor(ep.reader.rgb("wrist_right", t), ep.reader.height("wrist_right"),
-                                              ep.reader.width("wrist_right")), a, shift);
-      wrists.push_back(torch::stack({left, right}));  // [2, 3, h, w]
+      const char* names[2] = {"wrist_left", "wrist_right"};
+      for (int64_t c = 0; c < 2; ++c) {
+        check(ep.reader.height(names[c]) == wh && ep.reader.width(names[c]) == ww, entries_[refs[b].episode].path, ": ",
+              names[c], " image ", ep.reader.height(names[c]), "x", ep.reader.width(names[c]), " differs from ", wh, "x", ww);
+        augmented_image(ep.reader.rgb(names[c], t), wh, ww, a, wrist_images.data_ptr<float>() + (b * 2 + c) * 3 * wh * ww);
+      }
     }
-    ep.poses.action_chunk(t, spec_, actions[b].data_ptr<float>());
-    action_range_.normalize(actions[b].data_ptr<float>(), k);
-    ep.poses.proprio(t, spec_.rotation, proprio[b].data_ptr<float>());
-    proprio_range_.normalize(proprio[b].data_ptr<float>(), 1);
+    float* action_row = actions.data_ptr<float>() + b * k * D;
+    float* proprio_row = proprio.data_ptr<float>() + b * D;
+    ep.poses.action_chunk(t, spec_, action_row);
+    action_range_.normalize(action_row, k);
+    ep.poses.proprio(t, spec_.rotation, proprio_row);
+    proprio_range_.normalize(proprio_row, 1);
     if (flow && ep.tracks) {
       targets::Flow3dOptions fo;
       fo.num_queries = static_cast<int>(M);
       fo.seed = rng();
       auto target = targets::compute_flow3d(*ep.tracks, t, future_frame(refs[b].episode, t), fo);
       // The image was shifted by (shift - dx, shift - dy): move the query pixels with it.
-      double du = shift - a.dx, dv = shift - a.dy;
+      const float du = static_cast<float>(a.shift - a.dx), dv = static_cast<float>(a.shift - a.dy);
+      float* uv = flow_uv.data_ptr<float>() + b * M * 2;
+      float* flow_row = flow_target.data_ptr<float>() + b * M * 3;
+      float* xyz = flow_xyz.data_ptr<float>() + b * M * 3;
+      float* mask = flow_mask.data_ptr<float>() + b * M;
       for (int64_t m = 0; m < M; ++m) {
-        flow_uv[b][m][0] = target.query_uv[2 * m] + float(du);
-        flow_uv[b][m][1] = target.query_uv[2 * m + 1] + float(dv);
+        uv[2 * m] = target.query_uv[2 * m] + du;
+        uv[2 * m + 1] = target.query_uv[2 * m + 1] + dv;
         for (int c = 0; c < 3; ++c) {
-          flow_target[b][m][c] = target.flow[3 * m + c];
-          flow_xyz[b][m][c] = target.xyz_cam[3 * m + c];
+          flow_row[3 * m + c] = target.flow[3 * m + c];
+          xyz[3 * m + c] = target.xyz_cam[3 * m + c];
         }
-        flow_mask[b][m] = target.mask[m] ? 1.0f : 0.0f;
+        mask[m] = target.mask[m] ? 1.0f : 0.0f;
       }
-      flow_valid[b] = 1.0f;
+      flow_valid.data_ptr<float>()[b] = 1.0f;
     }
     if (cached) {
       auto row = ep.cached_row.find(t);
@@ -251,16 +270,16 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
       check(shape == cached_shape, entries_[refs[b].episode].path, ": cached ", options_.world,
             " target shape differs from the first episode's");
       if (row != ep.cached_row.end()) {
-        int64_t per = cached_target[b].numel();
-        std::memcpy(cached_target[b].data_ptr<float>(), array.values.data() + row->second * per, per * sizeof(float));
-        cached_valid[b] = 1.0f;
+        const int64_t per = cached_target.numel() / B;
+        std::memcpy(cached_target.data_ptr<float>() + b * per, array.values.data() + row->second * per, per * sizeof(float));
+        cached_valid.data_ptr<float>()[b] = 1.0f;
       }
     }
   }
   model::EmbodimentBatch batch;
   batch.embodiment = embodiment_;
-  batch.ego = torch::stack(egos);  // [B, 3, H, W]
-  if (wrist) batch.wrist = torch::stack(wrists);  // [B, 2, 3, h, w]
+  batch.ego = ego;
+  if (wrist) batch.wrist = wrist_images;
   batch.proprio = proprio;
   batch.actions = actions;
   if (cached) {

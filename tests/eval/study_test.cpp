@@ -41,6 +41,14 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
     EXPECT_FALSE(image.empty()) << figure;
   }
   EXPECT_NE(report.find("## Findings"), std::string::npos);
+  EXPECT_NE(report.find("3D flow strongest ID (among the wild co-trained arms): "), std::string::npos) << report;
+  // Compute: a timed row for every stage that ran, in the order it ran.
+  for (const char* stage : {"| collect robot | ", "| collect human_wild | ", "| pretrain vae | ", "| pretrain dino | ",
+                            "| prepare robot | ", "| train bc_robot | ", "| eval bc_robot/id | ", "| train wam_flow3d_unaligned | ",
+                            "| analyse wam_flow3d_unaligned | "})
+    EXPECT_NE(report.find(stage), std::string::npos) << stage << "\n" << report;
+  EXPECT_LT(report.find("| collect robot | "), report.find("| train bc_robot | "));
+  const std::string timings = fs::read_text(fs::join(dir, "timings.json"));
   // Inside the models: embeddings of every co-trained arm, world samples of every WAM arm.
   for (const auto& arm : study_arms("core")) {
     if (!arm.human.empty()) {
@@ -69,6 +77,7 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_EQ(stamp("encoders/vae.safetensors"), vae_time);
   EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
   EXPECT_LT(second.seconds, first.seconds / 3);
+  EXPECT_EQ(fs::read_text(fs::join(dir, "timings.json")), timings);  // nothing ran, nothing added
   stdfs::remove_all(dir);
 }
 

@@ -119,6 +119,67 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
   }
 }
 
+// Augmentation crops the edge-padded image at a random offset (a shift by (shift - dx, shift - dy))
+// and moves the flow query pixels by the same offset; with zero jitter the pixel values are the
+// frame's own. The expected draws replay the loader's: dx, dy, brightness, contrast, then the
+// flow query seed.
+TEST_F(TrainerTest, AugmentationShiftsTheImageAndTheFlowQueriesTogether) {
+  Config c = config("flow3d");
+  auto dataset = data::Dataset::open(fs::join(root_, "data"));
+  auto entries = dataset.episodes_of("human", "train");
+  std::map<std::string, data::ChunkSpec> specs = data::chunk_specs_for(c, {"human"});
+  std::vector<data::EpisodeSource> sources;
+  for (const auto& e : entries) {
+    sources.push_back({e.path, "human", [p = e.path] { return io::read_episode(p, {false, false}); }});
+  }
+  auto stats = data::compute_stats(sources, specs, data::StatsOptions{}, "test");
+  LoaderOptions options = LoaderOptions::from_config(c, {"human"});
+  options.augment = true;
+  options.shift_px = 4;
+  options.jitter = 0.0;
+  EmbodimentSource source("human", entries, specs.at("human"), stats, options);
+  int shifted = 0;
+  for (int64_t i = 0; i < 6; ++i) {
+    SampleRef ref = source.locate(i * (source.num_samples() - 1) / 5);
+    const uint64_t seed = 77 + i;
+    model::EmbodimentBatch batch = source.make_batch({ref}, seed);
+    std::mt19937_64 rng(seed);
+    std::uniform_int_distribution<int64_t> shift_draw(0, 2 * options.shift_px);
+    std::uniform_real_distribution<double> jitter_draw(1.0, 1.0);
+    const int64_t dx = shift_draw(rng), dy = shift_draw(rng);
+    jitter_draw(rng);
+    jitter_draw(rng);
+    const int64_t du = options.shift_px - dx, dv = options.shift_px - dy;
+    shifted += du != 0 || dv != 0;
+
+    Episode episode = io::read_episode(entries[ref.episode].path);
+    targets::Flow3dOptions fo;
+    fo.num_queries = options.flow3d_points;
+    fo.seed = rng();
+    auto expected = targets::compute_flow3d(targets::tracks_from_episode(episode, "direct"), ref.t,
+                                            source.future_frame(ref.episode, ref.t), fo);
+    auto uv = batch.world.query_uv.contiguous();  // [1, M, 2]
+    for (int64_t m = 0; m < options.flow3d_points; ++m) {
+      EXPECT_FLOAT_EQ(uv[0][m][0].item<float>(), expected.query_uv[2 * m] + du) << "sample " << i << " point " << m;
+      EXPECT_FLOAT_EQ(uv[0][m][1].item<float>(), expected.query_uv[2 * m + 1] + dv) << "sample " << i << " point " << m;
+    }
+    const auto& ego = episode.cameras.at("ego");
+    const int64_t H = ego.height, W = ego.width;
+    const std::vector<uint8_t> frame = io::EpisodeReader(entries[ref.episode].path).rgb("ego", ref.t);  // [H, W, 3]
+    auto image = batch.ego.contiguous();  // [1, 3, H, W]
+    for (int64_t y : {int64_t(0), int64_t(3), H / 2, H - 1}) {
+      for (int64_t x : {int64_t(0), int64_t(2), W / 2, W - 1}) {
+        const int64_t sy = std::clamp<int64_t>(y - dv, 0, H - 1), sx = std::clamp<int64_t>(x - du, 0, W - 1);
+        for (int64_t ch = 0; ch < 3; ++ch) {
+          EXPECT_NEAR(image[0][ch][y][x].item<float>(), frame[(sy * W + sx) * 3 + ch] / 255.0, 1e-6)
+              << "sample " << i << " pixel " << y << "," << x << " shift " << du << "," << dv;
+        }
+      }
+    }
+  }
+  EXPECT_GE(shifted, 3);
+}
+
 TEST_F(TrainerTest, CheckpointRoundTripGivesIdenticalActionsAndBadCheckpointsFailClearly) {
   TrainResult run = train(config("none"), run_dir("policy"));
   auto episode = io::read_episode(data::Dataset::open(fs::join(root_, "data")).episodes_of("robot")[0].path);

@@ -9,6 +9,8 @@ namespace egowam {
 /// Sets LibTorch's intra-op thread count (0: all cores; LibTorch 1.13 starts with one here),
 /// which sets the OpenMP pool that Debian's OpenBLAS (openmp build) also uses. Returns the count.
 int configure_runtime(int threads);
+/// LibTorch's current intra-op thread count.
+int runtime_threads();
 
 /// Seeds torch's global generator.
 void seed_torch(uint64_t seed);

@@ -4,7 +4,7 @@
 // world head wants one, its world target. A batch is a pure function of (seed, step): the
 // sampled frames and the augmentation draws come from derive_seed(seed, "<emb>/<step>"), so a
 // resumed run sees exactly the batches of an uninterrupted one. Background workers prefetch
-// (train/prefetch.h).
+// (core/prefetch.h).
 #include <torch/torch.h>
 
 #include <map>
@@ -17,7 +17,7 @@
 #include "egowam/data/dataset.h"
 #include "egowam/data/normalizer.h"
 #include "egowam/model/batch.h"
-#include "egowam/train/prefetch.h"
+#include "egowam/core/prefetch.h"
 
 namespace egowam::train {
 

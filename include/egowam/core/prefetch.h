@@ -3,24 +3,29 @@
 // one of N worker threads, and next() hands items out in step order. Because an item depends
 // only on its step (the loader seeds its sampling from (seed, step)), a resumed run that starts
 // at step n sees exactly the batches an uninterrupted run saw. A worker's exception is rethrown
-// by next() for the step that failed.
+// by next() for the step that failed. Used by the training loader (batches) and by simulator
+// collection (demonstrations, one seed per step).
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <thread>
 #include <vector>
 
-namespace egowam::train {
+namespace egowam {
 
 template <typename T>
 class OrderedPrefetcher {
  public:
-  /// `depth`: how many steps ahead of the consumer the workers may run.
-  OrderedPrefetcher(std::function<T(int64_t)> make, int64_t first_step, int workers, int depth)
-      : make_(std::move(make)), next_claim_(first_step), next_out_(first_step), depth_(std::max(1, depth)) {
+  /// `depth`: how many steps ahead of the consumer the workers may run; `end`: the first step
+  /// never made (next() must not be called for it).
+  OrderedPrefetcher(std::function<T(int64_t)> make, int64_t first_step, int workers, int depth,
+                    int64_t end = std::numeric_limits<int64_t>::max())
+      : make_(std::move(make)), next_claim_(first_step), next_out_(first_step), end_(end), depth_(std::max(1, depth)) {
     for (int i = 0; i < std::max(1, workers); ++i) threads_.emplace_back([this] { work(); });
   }
   ~OrderedPrefetcher() {
@@ -61,7 +66,7 @@ class OrderedPrefetcher {
       {
         std::unique_lock<std::mutex> lock(mutex_);
         cv_.wait(lock, [&] { return stop_ || next_claim_ < next_out_ + depth_; });
-        if (stop_) return;
+        if (stop_ || next_claim_ >= end_) return;
         step = next_claim_++;
       }
       try {
@@ -77,7 +82,7 @@ class OrderedPrefetcher {
   }
 
   std::function<T(int64_t)> make_;
-  int64_t next_claim_, next_out_;
+  int64_t next_claim_, next_out_, end_;
   int depth_;
   bool stop_ = false;
   std::map<int64_t, T> ready_;
@@ -87,4 +92,4 @@ class OrderedPrefetcher {
   std::vector<std::thread> threads_;
 };
 
-}  // namespace egowam::train
+}  // namespace egowam

@@ -1,12 +1,13 @@
-#include "egowam/train/prefetch.h"
+#include "egowam/core/prefetch.h"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <random>
 #include <stdexcept>
 
-namespace egowam::train {
+namespace egowam {
 namespace {
 
 // Items take random time so workers finish out of order; next() must still be in step order.
@@ -34,5 +35,23 @@ TEST(OrderedPrefetcher, AWorkerErrorIsRethrownAtItsStep) {
   EXPECT_THROW(prefetch.next(), std::runtime_error);
 }
 
+// With an end step the workers make nothing at or past it, however far ahead they may run.
+TEST(OrderedPrefetcher, MakesNothingAtOrPastTheEndStep) {
+  std::atomic<int64_t> made{0}, highest{-1};
+  {
+    OrderedPrefetcher<int64_t> prefetch(
+        [&](int64_t step) {
+          ++made;
+          for (int64_t h = highest.load(); step > h && !highest.compare_exchange_weak(h, step);) {
+          }
+          return step;
+        },
+        2, /*workers=*/3, /*depth=*/16, /*end=*/7);
+    for (int64_t step = 2; step < 7; ++step) EXPECT_EQ(prefetch.next(), step);
+  }
+  EXPECT_EQ(made.load(), 5);
+  EXPECT_EQ(highest.load(), 6);
+}
+
 }  // namespace
-}  // namespace egowam::train
+}  // namespace egowam
