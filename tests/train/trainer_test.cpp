@@ -51,6 +51,24 @@ class TrainerTest : public ::testing::Test {
     return c;
   }
   static std::string run_dir(const std::string& name) { return fs::join(root_, name); }
+  // The human episodes of the flow3d config, with their chunk specs and normaliser.
+  struct HumanSource {
+    Config config;
+    std::vector<data::EpisodeEntry> entries;
+    std::map<std::string, data::ChunkSpec> specs;
+    data::NormalizerStats stats;
+  };
+  static HumanSource human_source() {
+    HumanSource h{config("flow3d"), {}, {}, {}};
+    h.entries = data::Dataset::open(fs::join(root_, "data")).episodes_of("human", "train");
+    h.specs = data::chunk_specs_for(h.config, {"human"});
+    std::vector<data::EpisodeSource> sources;
+    for (const auto& e : h.entries) {
+      sources.push_back({e.path, "human", [p = e.path] { return io::read_episode(p, {false, false}); }});
+    }
+    h.stats = data::compute_stats(sources, h.specs, data::StatsOptions{}, "test");
+    return h;
+  }
   static std::string root_;
 };
 std::string TrainerTest::root_;
@@ -81,18 +99,12 @@ TEST_F(TrainerTest, ResumeAfterAKillGivesTheLossesOfAnUninterruptedRun) {
 }
 
 TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
-  Config c = config("flow3d");
-  auto dataset = data::Dataset::open(fs::join(root_, "data"));
-  auto entries = dataset.episodes_of("human", "train");
-  std::map<std::string, data::ChunkSpec> specs = data::chunk_specs_for(c, {"human"});
-  std::vector<data::EpisodeSource> sources;
-  for (const auto& e : entries) {
-    sources.push_back({e.path, "human", [p = e.path] { return io::read_episode(p, {false, false}); }});
-  }
-  auto stats = data::compute_stats(sources, specs, data::StatsOptions{}, "test");
-  LoaderOptions options = LoaderOptions::from_config(c, {"human"});
+  HumanSource h = human_source();
+  const auto& entries = h.entries;
+  const auto& specs = h.specs;
+  LoaderOptions options = LoaderOptions::from_config(h.config, {"human"});
   options.augment = false;
-  EmbodimentSource source("human", entries, specs.at("human"), stats, options);
+  EmbodimentSource source("human", entries, specs.at("human"), h.stats, options);
 
   for (int64_t i : {int64_t(0), source.num_samples() / 2, source.num_samples() - 1}) {
     SampleRef ref = source.locate(i);
@@ -124,20 +136,14 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
 // frame's own. The expected draws replay the loader's: dx, dy, brightness, contrast, then the
 // flow query seed.
 TEST_F(TrainerTest, AugmentationShiftsTheImageAndTheFlowQueriesTogether) {
-  Config c = config("flow3d");
-  auto dataset = data::Dataset::open(fs::join(root_, "data"));
-  auto entries = dataset.episodes_of("human", "train");
-  std::map<std::string, data::ChunkSpec> specs = data::chunk_specs_for(c, {"human"});
-  std::vector<data::EpisodeSource> sources;
-  for (const auto& e : entries) {
-    sources.push_back({e.path, "human", [p = e.path] { return io::read_episode(p, {false, false}); }});
-  }
-  auto stats = data::compute_stats(sources, specs, data::StatsOptions{}, "test");
-  LoaderOptions options = LoaderOptions::from_config(c, {"human"});
+  HumanSource h = human_source();
+  const auto& entries = h.entries;
+  const auto& specs = h.specs;
+  LoaderOptions options = LoaderOptions::from_config(h.config, {"human"});
   options.augment = true;
   options.shift_px = 4;
   options.jitter = 0.0;
-  EmbodimentSource source("human", entries, specs.at("human"), stats, options);
+  EmbodimentSource source("human", entries, specs.at("human"), h.stats, options);
   int shifted = 0;
   for (int64_t i = 0; i < 6; ++i) {
     SampleRef ref = source.locate(i * (source.num_samples() - 1) / 5);
