@@ -143,6 +143,16 @@ int64_t EmbodimentSource::future_frame(int64_t episode, int64_t t) const {
 
 namespace {
 
+// A float tensor of zeros filled without ATen: torch::zeros of more than 32k elements runs a
+// parallel fill, and from a loader thread that starts an OpenMP team of its own, whose
+// spinning threads took half the CPU from the trainer (the DINO arm's [B, 16, 96] targets
+// halved its step rate on 2 cores).
+torch::Tensor serial_zeros(at::IntArrayRef shape) {
+  auto t = torch::empty(shape);
+  std::memset(t.data_ptr<float>(), 0, t.numel() * sizeof(float));
+  return t;
+}
+
 struct Augment {
   int64_t dx = 0, dy = 0;  // crop offset into the edge-padded image, in [0, 2 * shift]
   int shift = 0;           // padding; 0: no shift
@@ -198,11 +208,11 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   const int64_t M = options_.flow3d_points;
   torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid;
   if (flow) {
-    flow_target = torch::zeros({B, M, 3});  // [B, M, 3] metres, camera frame at t
-    flow_uv = torch::zeros({B, M, 2});      // [B, M, 2] pixels
-    flow_xyz = torch::zeros({B, M, 3});     // [B, M, 3]
-    flow_mask = torch::zeros({B, M});       // [B, M]
-    flow_valid = torch::zeros({B});         // [B]
+    flow_target = serial_zeros({B, M, 3});  // [B, M, 3] metres, camera frame at t
+    flow_uv = serial_zeros({B, M, 2});      // [B, M, 2] pixels
+    flow_xyz = serial_zeros({B, M, 3});     // [B, M, 3]
+    flow_mask = serial_zeros({B, M});       // [B, M]
+    flow_valid = serial_zeros({B});         // [B]
   }
   const bool cached = options_.world == "pixel" || options_.world == "dino";
   torch::Tensor cached_target, cached_valid;
@@ -212,8 +222,8 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     cached_shape.assign(array.shape.begin() + 1, array.shape.end());
     std::vector<int64_t> shape{B};
     shape.insert(shape.end(), cached_shape.begin(), cached_shape.end());
-    cached_target = torch::zeros(shape);  // [B, ...]; rows without a target stay 0 and are masked
-    cached_valid = torch::zeros({B});     // [B]
+    cached_target = serial_zeros(shape);  // [B, ...]; rows without a target stay 0 and are masked
+    cached_valid = serial_zeros({B});     // [B]
   }
   for (int64_t b = 0; b < B; ++b) {
     const auto& ep = *episodes_[refs[b].episode];
