@@ -7,7 +7,7 @@ study:
   human_indomain_episodes: 100
   human_wild_episodes: 200
   human_unaligned_episodes: 200
-  eval_episodes: 20
+  eval_episodes: 50     # 20 could not tell a 12 % policy from 0 % (bench/RESULTS.md, session 4)
   eval_videos: 2
   embed_points: 200
   embed_k: 10

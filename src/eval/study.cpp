@@ -133,7 +133,6 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
   o.record.wrist = embodiment == "robot";
   o.record.tracks.num_points = p.tracks;
   o.placement = p.placement;
-  o.workers = 0;  // every core; the dataset does not depend on it
   auto summary = sim::collect(o);
   record_stage(p, "collect " + name, summary.seconds);
   log_info("study: dataset ", name, ": ", summary.successes, " episodes, ", summary.failures, " failed demos dropped, ",
@@ -539,7 +538,16 @@ StudyResult run_study(const StudyOptions& options) {
     for (const auto& split : p.splits) {
       std::string out = p.eval(arm.name, split);
       std::string summary = fs::join(out, "summary.json");
-      if (!fs::exists(summary)) {
+      // Complete means evaluated on as many episodes as the preset asks for now.
+      int have = -1;
+      if (fs::exists(summary)) {
+        auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
+        have = j.is_object() ? j.value("episodes", -1) : -1;
+        if (have != p.eval_episodes)
+          log_warn("study: eval ", arm.name, "/", split, " has ", have, " episodes, the preset asks for ",
+                   p.eval_episodes, ": evaluating anew");
+      }
+      if (have != p.eval_episodes) {
         EvalOptions o;
         o.task = p.task;
         o.split = split;

@@ -1,6 +1,7 @@
 #include "egowam/eval/study.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -78,6 +79,16 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
   EXPECT_LT(second.seconds, first.seconds / 3);
   EXPECT_EQ(fs::read_text(fs::join(dir, "timings.json")), timings);  // nothing ran, nothing added
+
+  // More evaluation episodes: every split is evaluated anew, nothing is retrained.
+  options.overrides = {"study.eval_episodes=2"};
+  run_study(options);
+  auto episodes_of = [&](const std::string& path) {
+    return nlohmann::json::parse(fs::read_text(fs::join(dir, path)))["episodes"].get<int>();
+  };
+  EXPECT_EQ(episodes_of("eval/bc_robot_id/summary.json"), 2);
+  EXPECT_EQ(episodes_of("eval/wam_flow3d_unaligned_ood/summary.json"), 2);
+  EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
   stdfs::remove_all(dir);
 }
 

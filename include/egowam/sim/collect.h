@@ -27,7 +27,7 @@ struct CollectOptions {
   double placement = 1.0;
   /// Demonstrations recorded at once, one thread each with its own simulator and renderer.
   /// The dataset does not depend on it (episodes are written in seed order). 0: every core.
-  int workers = 1;
+  int workers = 0;
   RecordOptions record;
 };
 
