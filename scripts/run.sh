@@ -2,7 +2,7 @@
 # Installs, builds and runs the main job on its embedded default: the simulator study at the
 # `sim-small` preset (collect robot + human demos in MuJoCo, pretrain the VAE and DINO
 # encoders, prepare world targets, train the seven core BC and WAM arms, evaluate each on the
-# id/ood splits, write study/sim-small-cup-on-saucer/report.md; 1h22m measured on a 2-core
+# id/ood splits, write study/sim-small-cup-on-saucer/report.md; 1h25m measured on a 2-core
 # CPU). Resumable: a rerun skips finished stages. Extra arguments go to `egowam study`
 # (e.g. --preset smoke for a 2-minute pipeline check, --arms all).
 set -euo pipefail
