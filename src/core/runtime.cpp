@@ -5,9 +5,12 @@
 namespace egowam {
 
 int configure_runtime(int threads) {
-  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  at::set_num_threads(n);
+  at::set_num_threads(resolve_workers(threads));
   return at::get_num_threads();
+}
+
+int resolve_workers(int requested) {
+  return requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 int runtime_threads() { return at::get_num_threads(); }

@@ -9,7 +9,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
@@ -103,6 +102,15 @@ void record_stage(const Plan& p, const std::string& stage, double seconds) {
   if (!j.contains("stages")) j["stages"] = nlohmann::json::array();
   j["stages"].push_back({{"stage", stage}, {"seconds", seconds}});
   fs::write_text_atomic(path, j.dump(2) + "\n");
+}
+
+// Runs one stage that does work and records its time (not when it throws).
+template <typename F>
+auto timed(const Plan& p, const std::string& stage, F&& run) {
+  const auto start = std::chrono::steady_clock::now();
+  auto result = run();
+  record_stage(p, stage, seconds_since(start));
+  return result;
 }
 
 // Collects a dataset unless its manifest (written last) is there.
@@ -325,7 +333,7 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
     }
     md << "\n## Compute\n\nStage times from `timings.json`, summed over the invocations that ran them (stages a "
        << "rerun skipped add nothing); this invocation: " << runtime_threads() << " intra-op threads, "
-       << std::thread::hardware_concurrency() << " cores. Total: "
+       << resolve_workers(0) << " cores. Total: "
        << format_duration(total) << " (";
     bool first = true;
     for (const auto& [kind, sec] : by_kind) {
@@ -491,15 +499,13 @@ StudyResult run_study(const StudyOptions& options) {
   for (const auto& h : humans) datasets.push_back(p.dataset("human_" + h));
   Config encoder_config = p.config;
   if (heads.count("pixel") && !fs::exists(p.encoder("vae"))) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto report = targets::pretrain_vae(encoder_config, datasets, p.encoder("vae"));
-    record_stage(p, "pretrain vae", seconds_since(t0));
+    auto report =
+        timed(p, "pretrain vae", [&] { return targets::pretrain_vae(encoder_config, datasets, p.encoder("vae")); });
     log_info("study: VAE loss ", report.first_loss(), " -> ", report.last_loss());
   }
   if (heads.count("dino") && !fs::exists(p.encoder("dino"))) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto report = targets::pretrain_dino(encoder_config, datasets, p.encoder("dino"));
-    record_stage(p, "pretrain dino", seconds_since(t0));
+    auto report =
+        timed(p, "pretrain dino", [&] { return targets::pretrain_dino(encoder_config, datasets, p.encoder("dino")); });
     log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss(),
              report.collapse().empty() ? "" : "; the teacher collapsed (" + report.collapse() + ")");
   }
@@ -539,15 +545,12 @@ StudyResult run_study(const StudyOptions& options) {
       std::string out = p.eval(arm.name, split);
       std::string summary = fs::join(out, "summary.json");
       // Complete means evaluated on as many episodes as the preset asks for now.
-      int have = -1;
-      if (fs::exists(summary)) {
-        auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
-        have = j.is_object() ? j.value("episodes", -1) : -1;
-        if (have != p.eval_episodes)
+      auto j = fs::exists(summary) ? nlohmann::json::parse(fs::read_text(summary), nullptr, false) : nlohmann::json();
+      const int have = j.is_object() ? j.value("episodes", -1) : -1;
+      if (have != p.eval_episodes) {
+        if (fs::exists(summary))
           log_warn("study: eval ", arm.name, "/", split, " has ", have, " episodes, the preset asks for ",
                    p.eval_episodes, ": evaluating anew");
-      }
-      if (have != p.eval_episodes) {
         EvalOptions o;
         o.task = p.task;
         o.split = split;
@@ -560,15 +563,16 @@ StudyResult run_study(const StudyOptions& options) {
         auto s = evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
         record_stage(p, "eval " + arm.name + "/" + split, s.seconds);
         log_info("study: ", arm.name, " ", format_summary(s));
+        j = nlohmann::json::parse(fs::read_text(summary));
       } else {
         log_info("study: eval ", arm.name, "/", split, " complete, skipped");
       }
-      r.split[split] = nlohmann::json::parse(fs::read_text(summary));
+      r.split[split] = std::move(j);
     }
     r.analysis = analyse_arm(p, arm);
     results.push_back(r);
   }
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = seconds_since(start);
   StudyResult result;
   result.dir = p.dir;
   result.report = write_report(p, results, seconds);

@@ -3,12 +3,12 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
-#include <thread>
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/core/prefetch.h"
+#include "egowam/core/runtime.h"
 #include "egowam/data/dataset.h"
 
 namespace egowam::sim {
@@ -38,7 +38,7 @@ CollectSummary collect(const CollectOptions& o) {
     spec.placement = o.placement;
     return record_demonstration(spec, o.record);
   };
-  const int workers = o.workers > 0 ? o.workers : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int workers = resolve_workers(o.workers);
   // Demonstrations recorded ahead on `workers` threads, taken in seed order; at most 2 x workers
   // finished ones wait in memory.
   OrderedPrefetcher<DemoResult> results(record, 0, workers, 2 * workers, max_attempts);

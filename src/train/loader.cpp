@@ -104,6 +104,15 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<data::Epi
     check(ep.wrist == first.wrist, entries_[i].path, ": wrist cameras present = ", ep.wrist, " differs from ",
           entries_[0].path);
   }
+  // Every wrist image has the first episode's left-wrist size (make_batch packs them in one tensor).
+  for (size_t i = 0; first.wrist && i < episodes_.size(); ++i) {
+    for (const char* name : {"wrist_left", "wrist_right"}) {
+      const auto& r = episodes_[i]->reader;
+      check(r.height(name) == first.reader.height("wrist_left") && r.width(name) == first.reader.width("wrist_left"),
+            entries_[i].path, ": ", name, " image ", r.height(name), "x", r.width(name), " differs from ",
+            entries_[0].path, "'s wrist_left ", first.reader.height("wrist_left"), "x", first.reader.width("wrist_left"));
+    }
+  }
 }
 
 EmbodimentSource::~EmbodimentSource() = default;
@@ -240,8 +249,6 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     if (wrist) {
       const char* names[2] = {"wrist_left", "wrist_right"};
       for (int64_t c = 0; c < 2; ++c) {
-        check(ep.reader.height(names[c]) == wh && ep.reader.width(names[c]) == ww, entries_[refs[b].episode].path, ": ",
-              names[c], " image ", ep.reader.height(names[c]), "x", ep.reader.width(names[c]), " differs from ", wh, "x", ww);
         augmented_image(ep.reader.rgb(names[c], t), wh, ww, a, wrist_images.data_ptr<float>() + (b * 2 + c) * 3 * wh * ww);
       }
     }
