@@ -1,13 +1,15 @@
-# Study preset `sim-small`: the core arms for one task on a 2-core CPU. With 100 robot demos and
-# 3000 steps per arm (configs/train/sim-small.yaml) robot-only BC lands at 20-45 % id; wild human
-# data is 2:1 (the paper's ~10:1 would be 1000 episodes). Measured: over 2 hours for the core
-# arms on 2 cores, past the 90-minute target (bench/RESULTS.md).
+# Study preset `sim-small`: the core arms for one task on a 2-core CPU. 100 robot demos, 3000
+# steps per arm (configs/train/sim-small.yaml); wild human data is 2:1 (the paper's ~10:1 would be
+# 1000 episodes). Objects are placed in half the task's range (study.placement 0.5): at the full
+# range robot-only BC scored 10 % id (5/50), at half 24 % (12/50 with two noise seeds, 12/50 ood;
+# bench/RESULTS.md, session 5). Measured: ~1h25m for the core arms from nothing.
 study:
   robot_episodes: 100
   human_indomain_episodes: 100
   human_wild_episodes: 200
   human_unaligned_episodes: 200
-  eval_episodes: 50     # 20 could not tell a 12 % policy from 0 % (bench/RESULTS.md, session 4)
+  placement: 0.5         # object placement range scale for every dataset and both eval splits
+  eval_episodes: 50      # 20 could not tell a 12 % policy from 0 % (bench/RESULTS.md, session 4)
   eval_videos: 2
   embed_points: 200
   embed_k: 10

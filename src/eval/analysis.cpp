@@ -40,7 +40,7 @@ struct LoadedRun {
     checkpoint = train::latest_checkpoint(run_dir);
     config = model::load_checkpoint_config(checkpoint);
     wam = model::Wam(model::ModelConfig::from_config(config), with_world_head);
-    model::load_weights(checkpoint, *wam);
+    model::load_inference_weights(checkpoint, *wam);
     wam->eval();
     auto episodes = train::training_episodes(config);
     std::vector<std::string> embodiments;

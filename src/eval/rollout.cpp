@@ -78,6 +78,7 @@ nlohmann::json summary_json(const EvalSummary& s) {
   return {{"checkpoint", s.checkpoint},
           {"task", s.task},
           {"split", s.split},
+          {"weights", s.weights},
           {"episodes", s.episodes.size()},
           {"successes", s.successes},
           {"success_rate", s.success_rate},
@@ -165,6 +166,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   policy::PolicyOptions policy_options;
   policy_options.seed = options.policy_seed;
   policy_options.threads = options.threads;
+  policy_options.weights = options.weights;
   policy::Policy policy = policy::Policy::load(checkpoint_dir, policy_options);
   const bool wrist = config.get<int>("model.embodiments.robot.wrist_cameras", 0) > 0;
 
@@ -219,6 +221,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   summary.checkpoint = checkpoint_dir;
   summary.task = options.task;
   summary.split = options.split;
+  summary.weights = policy.uses_ema() ? "ema" : "raw";
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!out_dir.empty()) {
     fs::write_text_atomic(fs::join(out_dir, "episodes.csv"), results_csv(summary));

@@ -90,6 +90,33 @@ void load_weights(const std::string& dir, torch::nn::Module& module, const std::
   for (auto& item : module.named_buffers(true)) copy(item.key(), item.value());
 }
 
+InferenceWeights parse_inference_weights(const std::string& name, const std::string& what) {
+  if (name == "auto") return InferenceWeights::kAuto;
+  if (name == "raw") return InferenceWeights::kRaw;
+  if (name == "ema") return InferenceWeights::kEma;
+  fail(what, " = '", name, "': expected auto, raw or ema");
+}
+
+bool load_inference_weights(const std::string& dir, torch::nn::Module& module, InferenceWeights weights) {
+  load_weights(dir, module);
+  const std::string path = fs::join(dir, kEmaFile);
+  if (weights == InferenceWeights::kRaw || (weights == InferenceWeights::kAuto && !fs::exists(path))) return false;
+  check(fs::exists(path), path, ": EMA weights asked for but not found (train with train.ema_decay > 0)");
+  std::map<std::string, std::string> metadata;
+  const auto saved = io::load_safetensors(path, &metadata);
+  check(metadata["format"] == "egowam-ema", path, ": metadata 'format' is '", metadata["format"],
+        "', expected 'egowam-ema'");
+  torch::NoGradGuard no_grad;
+  for (auto& item : module.named_parameters(true)) {
+    auto it = saved.find(item.key());
+    check(it != saved.end(), path, ": EMA weights have no tensor '", item.key(), "'");
+    check(it->second.sizes() == item.value().sizes(), path, ": EMA tensor '", item.key(), "' has shape ",
+          it->second.sizes(), ", the model expects ", item.value().sizes());
+    item.value().copy_(it->second);
+  }
+  return true;
+}
+
 Config load_checkpoint_config(const std::string& dir) {
   const std::string path = fs::join(dir, "config.yaml");
   check(fs::exists(path), dir, ": not a checkpoint folder (no config.yaml)");

@@ -18,6 +18,7 @@ struct Policy::Impl {
   data::NormalizerStats stats;
   at::Generator generator;
   int64_t steps = 10;
+  bool ema = false;
   data::RotationRep rotation = data::RotationRep::kYpr;
 
   // [H, W, 3] uint8 -> [1, 3, h, w] float in [0, 1] at the model's image size.
@@ -48,7 +49,8 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
   Config config = model::load_checkpoint_config(dir);
   auto m = model::ModelConfig::from_config(config);
   impl->wam = model::Wam(m, /*with_world_head=*/false);
-  model::load_weights(dir, *impl->wam);
+  impl->ema = model::load_inference_weights(
+      dir, *impl->wam, model::parse_inference_weights(options.weights, "policy weights"));
   impl->wam->eval();
   impl->stats = data::NormalizerStats::load(fs::join(dir, "stats.json"));
   for (const auto& e : m.embodiments) {
@@ -117,6 +119,8 @@ ActionChunk Policy::act(const Observation& obs) {
   p.stats.at(obs.embodiment, "action").denormalize(out.values.data(), out.steps);
   return out;
 }
+
+bool Policy::uses_ema() const { return impl_->ema; }
 
 int64_t Policy::parameter_count() const { return model::parameter_count(*impl_->wam); }
 int64_t Policy::chunk_steps() const { return impl_->wam->config().chunk_k; }

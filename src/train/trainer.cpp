@@ -177,7 +177,7 @@ class Run {
     } catch (const c10::Error& e) {
       fail(optimizer_path, ": cannot read optimiser state: ", e.msg());
     }
-    if (ema_.decay > 0) ema_.load(fs::join(ckpt, "ema.safetensors"));
+    if (ema_.decay > 0) ema_.load(fs::join(ckpt, model::kEmaFile));
     int64_t step = load_generator_state(fs::join(ckpt, "trainer_state.pt"));
     log_info("train: resumed ", dir_, " at step ", step, " from ", ckpt);
     return step;
@@ -190,7 +190,7 @@ class Run {
     model::save_checkpoint(out.tmp(), *wam_, config_, stats_);
     torch::save(*optimizer_, fs::join(out.tmp(), "optimizer.pt"));
     save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step);
-    if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), "ema.safetensors"));
+    if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), model::kEmaFile));
     out.commit();
     fs::write_text_atomic(fs::join(checkpoints, "latest"), step_name(step) + "\n");
     // Keep the newest keep_checkpoints folders.

@@ -148,6 +148,52 @@ TEST_F(PolicyTest, DeterministicForSeedAndEqualToTrainingEuler) {
   for (size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(a.values[i], expected[i], 1e-5) << i;
 }
 
+TEST_F(PolicyTest, EmaWeightsReplaceTheTrainedOnesWhenPresent) {
+  PolicyOptions options;
+  options.seed = 3;
+  const auto raw = Policy::load(dir_, options).act(obs_);
+  EXPECT_FALSE(Policy::load(dir_, options).uses_ema());
+  options.weights = "ema";
+  try {
+    Policy::load(dir_, options);
+    FAIL() << "expected an error: no EMA file";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(model::kEmaFile), std::string::npos) << e.what();
+  }
+
+  // A second model's parameters as the moving average: the policy must then act like that model.
+  model::Wam other(m_);
+  std::map<std::string, torch::Tensor> average;
+  for (const auto& p : other->named_parameters(true)) average[p.key()] = p.value().detach();
+  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", "egowam-ema"}});
+  const std::string other_dir = dir_ + "_other";
+  model::save_checkpoint(other_dir, *other, config_, stats_);
+  options.weights = "auto";
+  auto with_ema = Policy::load(dir_, options);
+  EXPECT_TRUE(with_ema.uses_ema());
+  const auto ema = with_ema.act(obs_);
+  EXPECT_EQ(ema.values, Policy::load(other_dir, options).act(obs_).values);
+  EXPECT_NE(ema.values, raw.values);
+  stdfs::remove_all(other_dir);
+  options.weights = "raw";
+  EXPECT_EQ(Policy::load(dir_, options).act(obs_).values, raw.values);
+
+  // An EMA file lacking a parameter, or not marked as EMA, is refused naming the file.
+  average.erase(average.begin());
+  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", "egowam-ema"}});
+  options.weights = "auto";
+  EXPECT_THROW(Policy::load(dir_, options), Error);
+  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", "pt"}});
+  try {
+    Policy::load(dir_, options);
+    FAIL() << "expected an error: wrong format";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'pt'"), std::string::npos) << e.what();
+  }
+  options.weights = "newest";
+  EXPECT_THROW(Policy::load(dir_, options), Error);
+}
+
 TEST_F(PolicyTest, WorldPosesComposeCameraPose) {
   auto policy = Policy::load(dir_);
   auto chunk = policy.act(obs_);

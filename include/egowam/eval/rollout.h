@@ -26,6 +26,8 @@ struct EvalOptions {
   /// Object placement range scale of the split's episodes (sim EpisodeSpec::placement).
   double placement = 1.0;
   uint64_t policy_seed = 0;
+  /// auto | raw | ema (policy::PolicyOptions::weights).
+  std::string weights = "auto";
   /// Seed of the UMA bound's auxiliary uniform draw (reported with the bound).
   uint64_t bound_seed = 0;
   /// 0 leaves the process's thread setting alone.
@@ -43,6 +45,7 @@ struct EpisodeResult {
 
 struct EvalSummary {
   std::string checkpoint, task, split;
+  std::string weights;  ///< "ema" or "raw": the weights the policy ran with
   std::vector<EpisodeResult> episodes;
   int successes = 0;
   double success_rate = 0;

@@ -47,6 +47,9 @@ struct PolicyOptions {
   uint64_t seed = 0;
   /// Intra-op threads; 0 leaves the process setting alone.
   int threads = 0;
+  /// "auto": the checkpoint's EMA weights when it has them (train.ema_decay > 0), else the
+  /// trained ones; "raw": always the trained ones; "ema": the EMA weights or an error.
+  std::string weights = "auto";
 };
 
 class Policy {
@@ -68,6 +71,8 @@ class Policy {
   void reseed(uint64_t seed);
 
   int64_t parameter_count() const;
+  /// Whether the loaded weights are the EMA ones.
+  bool uses_ema() const;
   int64_t chunk_steps() const;
   int64_t action_dims() const;
   std::vector<std::string> embodiments() const;
