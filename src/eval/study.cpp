@@ -265,6 +265,7 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   md << "# Study: " << p.task << " (" << p.config.source() << ")\n\n"
      << "Robot lab demos: " << p.robot_episodes << "; human in-the-wild: " << p.wild_episodes
      << "; human unaligned: " << p.unaligned_episodes << "; in-domain human: " << p.indomain_episodes
+     << ". Object placement ranges: " << fmt(p.placement) << " of the task's (study.placement), for every dataset and split"
      << ". Evaluation: " << p.eval_episodes << " fixed seeds per split, success with one-sided 95 % lower bounds "
      << "(randomised UMA; Clopper-Pearson) and mean normalised sub-task score with a 95 % t-interval. "
      << "Training: " << p.config.get<int64_t>("train.steps", 0) << " steps per arm, same seed for every arm. "

@@ -42,6 +42,7 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
     EXPECT_FALSE(image.empty()) << figure;
   }
   EXPECT_NE(report.find("## Findings"), std::string::npos);
+  EXPECT_NE(report.find("Object placement ranges: 1.00 of the task's"), std::string::npos) << report;
   EXPECT_NE(report.find("3D flow strongest ID (among the wild co-trained arms): "), std::string::npos) << report;
   // Compute: a timed row for every stage that ran, in the order it ran.
   for (const char* stage : {"| collect robot | ", "| collect human_wild | ", "| pretrain vae | ", "| pretrain dino | ",
