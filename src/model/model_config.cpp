@@ -58,6 +58,7 @@ ModelConfig ModelConfig::from_config(const Config& config) {
       std::string prefix = "model.embodiments." + spec.name + ".";
       spec.proprio_dim = config.get<int64_t>(prefix + "proprio_dim");
       read(config, prefix + "wrist_cameras", spec.wrist_cameras);
+      read(config, prefix + "action_loss_weight", spec.action_loss_weight);
       m.embodiments.push_back(spec);
     }
   }
@@ -129,6 +130,8 @@ void ModelConfig::validate() const {
     check_positive(s, "model.embodiments." + e.name + ".proprio_dim", e.proprio_dim);
     check(e.wrist_cameras == 0 || e.wrist_cameras == 2, s, ": config key 'model.embodiments.", e.name,
           ".wrist_cameras' = ", e.wrist_cameras, " must be 0 or 2");
+    check(e.action_loss_weight >= 0, s, ": config key 'model.embodiments.", e.name, ".action_loss_weight' = ",
+          e.action_loss_weight, " must be >= 0");
   }
   check_positive(s, "model.image_size", std::min(image_height, image_width));
   check_positive(s, "model.action_dim", action_dim);

@@ -86,6 +86,26 @@ TEST_F(ModelTest, HumanBatchLeavesRobotStemsWithoutGradient) {
   EXPECT_THROW(wam->wrist_stem("human"), Error);
 }
 
+TEST_F(ModelTest, ActionLossWeightScalesOneEmbodimentsTerm) {
+  auto config = testing::smoke_config("flow3d");
+  config.apply_override("model.embodiments.human.action_loss_weight=0.25");
+  auto m = ModelConfig::from_config(config);
+  Wam wam(m);
+  auto terms = wam->loss({testing::random_batch(m, "robot", 3), testing::random_batch(m, "human", 2)});
+  EXPECT_NEAR(terms["action"].item<double>(),
+              terms["action/robot"].item<double>() + 0.25 * terms["action/human"].item<double>(), 1e-6);
+  // The world terms are not weighted.
+  EXPECT_NEAR(terms["world"].item<double>(), terms["world/robot"].item<double>() + terms["world/human"].item<double>(),
+              1e-6);
+  config.apply_override("model.embodiments.human.action_loss_weight=-1");
+  try {
+    ModelConfig::from_config(config);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("model.embodiments.human.action_loss_weight"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(ModelTest, Flow3dPointMaskExcludesUnknownPoints) {
   auto m = testing::smoke_model("flow3d");
   Wam wam(m);

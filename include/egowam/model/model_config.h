@@ -14,6 +14,9 @@ struct EmbodimentSpec {
   std::string name;          // "robot", "human", ...
   int64_t proprio_dim = 14;  // length of the normalised proprioception vector
   int64_t wrist_cameras = 0; // 0 or 2 (left, right); > 0 builds a wrist-vision stem
+  /// Weight of this embodiment's action loss in the sum over embodiments (the paper sums them
+  /// unweighted: 1); its world loss is not weighted.
+  double action_loss_weight = 1.0;
 };
 
 /// Vision stem: ResNet-18 layout with GroupNorm, tokenised by learned queries.
