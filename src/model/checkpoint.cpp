@@ -28,6 +28,18 @@ std::map<std::string, torch::Tensor> read_version1_weights(const std::string& pa
   return out;
 }
 
+// Copies saved[name] into dst after checking it exists with dst's shape and dtype; errors name `path`.
+void copy_checked(const std::string& path, const std::map<std::string, torch::Tensor>& saved, const std::string& name,
+                  torch::Tensor& dst) {
+  auto it = saved.find(name);
+  check(it != saved.end(), path, ": checkpoint has no tensor '", name, "'");
+  check(it->second.sizes() == dst.sizes(), path, ": tensor '", name, "' has shape ", it->second.sizes(),
+        ", the model expects ", dst.sizes());
+  check(it->second.scalar_type() == dst.scalar_type(), path, ": tensor '", name, "' has dtype ",
+        it->second.scalar_type(), ", the model expects ", dst.scalar_type());
+  dst.copy_(it->second);
+}
+
 }  // namespace
 
 void save_checkpoint(const std::string& dir, const torch::nn::Module& module, const Config& config,
@@ -76,18 +88,10 @@ void load_weights(const std::string& dir, torch::nn::Module& module, const std::
           "', expected '", kCheckpointFormat, "'");
   }
   torch::NoGradGuard no_grad;
-  auto copy = [&](const std::string& name, torch::Tensor& dst) {
-    if (name.rfind(prefix, 0) != 0) return;
-    auto it = saved.find(name);
-    check(it != saved.end(), path, ": checkpoint has no tensor '", name, "'");
-    check(it->second.sizes() == dst.sizes(), path, ": tensor '", name, "' has shape ", it->second.sizes(),
-          ", the model expects ", dst.sizes());
-    check(it->second.scalar_type() == dst.scalar_type(), path, ": tensor '", name, "' has dtype ",
-          it->second.scalar_type(), ", the model expects ", dst.scalar_type());
-    dst.copy_(it->second);
-  };
-  for (auto& item : module.named_parameters(true)) copy(item.key(), item.value());
-  for (auto& item : module.named_buffers(true)) copy(item.key(), item.value());
+  for (auto& item : module.named_parameters(true))
+    if (item.key().rfind(prefix, 0) == 0) copy_checked(path, saved, item.key(), item.value());
+  for (auto& item : module.named_buffers(true))
+    if (item.key().rfind(prefix, 0) == 0) copy_checked(path, saved, item.key(), item.value());
 }
 
 InferenceWeights parse_inference_weights(const std::string& name, const std::string& what) {
@@ -104,16 +108,10 @@ bool load_inference_weights(const std::string& dir, torch::nn::Module& module, I
   check(fs::exists(path), path, ": EMA weights asked for but not found (train with train.ema_decay > 0)");
   std::map<std::string, std::string> metadata;
   const auto saved = io::load_safetensors(path, &metadata);
-  check(metadata["format"] == "egowam-ema", path, ": metadata 'format' is '", metadata["format"],
-        "', expected 'egowam-ema'");
+  check(metadata["format"] == kEmaFormat, path, ": metadata 'format' is '", metadata["format"], "', expected '",
+        kEmaFormat, "'");
   torch::NoGradGuard no_grad;
-  for (auto& item : module.named_parameters(true)) {
-    auto it = saved.find(item.key());
-    check(it != saved.end(), path, ": EMA weights have no tensor '", item.key(), "'");
-    check(it->second.sizes() == item.value().sizes(), path, ": EMA tensor '", item.key(), "' has shape ",
-          it->second.sizes(), ", the model expects ", item.value().sizes());
-    item.value().copy_(it->second);
-  }
+  for (auto& item : module.named_parameters(true)) copy_checked(path, saved, item.key(), item.value());
   return true;
 }
 

@@ -96,8 +96,8 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
     auto out = encode(batch);
     auto action = action_head_->loss(batch.actions, out.action).mean();
     terms["action/" + batch.embodiment] = action;
-    const double weight = config_.embodiments[static_cast<size_t>(config_.embodiment_index(batch.embodiment))].action_loss_weight;
-    add(action_total, weight == 1.0 ? action : weight * action);
+    const double action_weight = config_.embodiment(batch.embodiment).action_loss_weight;
+    add(action_total, action_weight == 1.0 ? action : action_weight * action);
     if (world_head_ && batch.world.target.defined()) {
       auto [per_sample, weight] =
           world_head_->loss(out.future, batch.world, {batch.ego.size(2), batch.ego.size(3)});  // [B], [B]

@@ -121,7 +121,7 @@ struct Ema {
   }
   void save(const std::string& path) const {
     std::map<std::string, torch::Tensor> tensors(shadow.begin(), shadow.end());
-    io::save_safetensors(path, tensors, {{"format", "egowam-ema"}});
+    io::save_safetensors(path, tensors, {{"format", model::kEmaFormat}});
   }
   void load(const std::string& path) {
     const auto saved = io::load_safetensors(path);

@@ -165,7 +165,7 @@ TEST_F(PolicyTest, EmaWeightsReplaceTheTrainedOnesWhenPresent) {
   model::Wam other(m_);
   std::map<std::string, torch::Tensor> average;
   for (const auto& p : other->named_parameters(true)) average[p.key()] = p.value().detach();
-  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", "egowam-ema"}});
+  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", model::kEmaFormat}});
   const std::string other_dir = dir_ + "_other";
   model::save_checkpoint(other_dir, *other, config_, stats_);
   options.weights = "auto";
@@ -180,7 +180,7 @@ TEST_F(PolicyTest, EmaWeightsReplaceTheTrainedOnesWhenPresent) {
 
   // An EMA file lacking a parameter, or not marked as EMA, is refused naming the file.
   average.erase(average.begin());
-  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", "egowam-ema"}});
+  io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", model::kEmaFormat}});
   options.weights = "auto";
   EXPECT_THROW(Policy::load(dir_, options), Error);
   io::save_safetensors(fs::join(dir_, model::kEmaFile), average, {{"format", "pt"}});

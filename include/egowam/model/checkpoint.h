@@ -21,8 +21,9 @@ inline constexpr const char* kWeightsFile = "weights.safetensors";
 /// (the saved config names it relative to the checkpoint folder).
 inline constexpr const char* kEgoEncoderFile = "ego_encoder.safetensors";
 /// Written by the trainer when train.ema_decay > 0: the exponential moving average of every
-/// parameter (not buffers), metadata format "egowam-ema".
+/// parameter (not buffers), metadata format kEmaFormat.
 inline constexpr const char* kEmaFile = "ema.safetensors";
+inline constexpr const char* kEmaFormat = "egowam-ema";
 
 /// Writes a checkpoint of `module` (a Wam) to folder `dir`, replacing it atomically.
 void save_checkpoint(const std::string& dir, const torch::nn::Module& module, const Config& config,
