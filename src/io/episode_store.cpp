@@ -46,6 +46,14 @@ void check_timestamps(const std::vector<int64_t>& t_ns, const std::string& file)
       fail(file, ": key 'time/t_ns' is not strictly increasing at frame ", t, " (", t_ns[t - 1], " then ", t_ns[t], ")");
 }
 
+// pose/tracked holds 0/1 flags, [T, 2] (left, right).
+void check_tracked(const std::vector<uint8_t>& tracked, const std::string& file) {
+  for (size_t i = 0; i < tracked.size(); ++i)
+    if (tracked[i] > 1)
+      fail(file, ": key 'pose/tracked' frame ", i / 2, " (", i % 2 == 0 ? "left" : "right", ") has value ",
+           static_cast<int>(tracked[i]), ", expected 0 or 1");
+}
+
 // Sizes of the in-memory episode before anything is written.
 void check_size(size_t actual, size_t expected, const std::string& file, const std::string& key, const std::string& shape) {
   if (actual != expected)
@@ -84,6 +92,10 @@ void validate_for_write(const Episode& ep, const std::string& file) {
   check_poses(ep.T_world_ee_right, file + " (episode to write)", "pose/right/T_world_ee");
   check_size(ep.gripper.size(), T * 2, file, "gripper", "[T,2] with " + Ts);
   check_finite(ep.gripper, 2, file + " (episode to write)", "gripper");
+  if (!ep.tracked.empty()) {
+    check_size(ep.tracked.size(), T * 2, file, "pose/tracked", "[T,2] with " + Ts + " (or empty: all tracked)");
+    check_tracked(ep.tracked, file + " (episode to write)");
+  }
   if (ep.num_joints < 0) fail(file, ": episode to write: num_joints = ", ep.num_joints);
   check_size(ep.joints_q.size(), T * static_cast<size_t>(ep.num_joints), file, "joints/q",
              "[T,J] with " + Ts + ", J=" + std::to_string(ep.num_joints));
@@ -190,6 +202,11 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
       key = "gripper";
       h5::write(file, key, {T, 2}, ep.gripper.data());
       done(key);
+      if (!ep.tracked.empty()) {
+        key = "pose/tracked";
+        h5::write(file, key, {T, 2}, ep.tracked.data());
+        done(key);
+      }
       if (ep.num_joints > 0) {
         key = "joints/q";
         h5::write(file, key, {T, static_cast<hsize_t>(ep.num_joints)}, ep.joints_q.data());
@@ -349,6 +366,14 @@ void EpisodeReader::Impl::open(bool read_tracks) {
     H5::DataSet g_ds = open_series("gripper", DType::kF32, {2});
     ep.gripper = h5::read_all<float>(g_ds, path, "gripper");
     check_finite(ep.gripper, 2, path, "gripper");
+    // Optional (files before the tracked mask have none: every arm or hand tracked).
+    if (h5::exists(file, "pose/tracked")) {
+      H5::DataSet m_ds = open_series("pose/tracked", DType::kU8, {2});
+      ep.tracked = h5::read_all<uint8_t>(m_ds, path, "pose/tracked");
+      check_tracked(ep.tracked, path);
+    } else {
+      missing.push_back("pose/tracked");
+    }
 
     if (h5::exists(file, "joints/q")) {
       std::vector<hsize_t> dims;

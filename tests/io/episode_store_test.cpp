@@ -62,6 +62,10 @@ Episode make_episode(int T = 6, int H = 8, int W = 10, bool optional = true) {
     ep.gripper.push_back(1.0f - 0.1f * t);
   }
   if (optional) {
+    for (int t = 0; t < T; ++t) {
+      ep.tracked.push_back(static_cast<uint8_t>(t % 3 != 1));  // left: untracked every third frame
+      ep.tracked.push_back(1);
+    }
     ep.num_joints = 3;
     for (int i = 0; i < T * 3; ++i) ep.joints_q.push_back(0.01 * i - 0.5);
     Tracks tracks;
@@ -144,6 +148,7 @@ TEST_F(EpisodeStoreTest, RoundTripKeepsEveryKey) {
   expect_same_poses(back.T_world_ee_left, ep.T_world_ee_left);
   expect_same_poses(back.T_world_ee_right, ep.T_world_ee_right);
   EXPECT_EQ(back.gripper, ep.gripper);
+  EXPECT_EQ(back.tracked, ep.tracked);
   EXPECT_EQ(back.num_joints, 3);
   EXPECT_EQ(back.joints_q, ep.joints_q);
   ASSERT_TRUE(back.tracks.has_value());
@@ -226,8 +231,9 @@ TEST_F(EpisodeStoreTest, MissingOptionalKeysAreListed) {
   EpisodeReader reader(path("min.h5"));
   std::vector<std::string> missing = reader.missing_optional_keys();
   for (const char* key : {"camera/ego/depth", "camera/ego/segmentation", "camera/wrist_left", "camera/wrist_right",
-                          "joints/q", "tracks"})
+                          "pose/tracked", "joints/q", "tracks"})
     EXPECT_NE(std::find(missing.begin(), missing.end(), key), missing.end()) << key;
+  EXPECT_TRUE(reader.episode().tracked.empty());  // absent: every arm tracked
   EXPECT_FALSE(reader.episode().tracks.has_value());
   EXPECT_EQ(reader.episode().num_joints, 0);
   EXPECT_EQ(read_episode_meta(path("min.h5")).task, "pick_cube");
@@ -310,6 +316,45 @@ TEST_F(EpisodeStoreTest, WrongDtypeNamesKeyAndTypes) {
   });
   std::string message = read_error(p);
   EXPECT_NE(message.find("dtype.h5: key 'gripper' has dtype float64, expected float32"), std::string::npos) << message;
+}
+
+TEST_F(EpisodeStoreTest, TrackedMaskValuesAreZeroOrOne) {
+  std::string p = write_then_edit("tracked.h5", [](H5::H5File& f) {
+    H5::DataSet ds = f.openDataSet("pose/tracked");
+    std::vector<uint8_t> values(6 * 2);  // [T, 2]
+    ds.read(values.data(), H5::PredType::NATIVE_UINT8);
+    values[2 * 4 + 1] = 2;
+    ds.write(values.data(), H5::PredType::NATIVE_UINT8);
+  });
+  std::string message = read_error(p);
+  EXPECT_NE(message.find("tracked.h5: key 'pose/tracked' frame 4 (right) has value 2, expected 0 or 1"),
+            std::string::npos)
+      << message;
+}
+
+TEST_F(EpisodeStoreTest, TrackedMaskShapeIsChecked) {
+  std::string p = write_then_edit("tracked_shape.h5", [](H5::H5File& f) {
+    f.unlink("pose/tracked");
+    hsize_t dims[2] = {6, 3};
+    f.createDataSet("pose/tracked", H5::PredType::STD_U8LE, H5::DataSpace(2, dims));
+  });
+  std::string message = read_error(p);
+  EXPECT_NE(message.find("tracked_shape.h5: key 'pose/tracked' has shape [6,3], expected [6,2]"), std::string::npos)
+      << message;
+  // Writing checks the in-memory mask too: its size and its values.
+  Episode short_mask = make_episode();
+  short_mask.tracked.pop_back();
+  try {
+    write_episode(path("bad.h5"), short_mask);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'pose/tracked' has 11 values, expected 12"), std::string::npos)
+        << e.what();
+  }
+  Episode bad_value = make_episode();
+  bad_value.tracked[0] = 7;
+  EXPECT_THROW(write_episode(path("bad.h5"), bad_value), Error);
+  EXPECT_FALSE(stdfs::exists(path("bad.h5")));
 }
 
 // Overwrites element [t, r, c] of a stored [T,4,4] pose dataset.

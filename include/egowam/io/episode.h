@@ -51,8 +51,13 @@ struct Episode {
   EpisodeMeta meta;
   std::vector<int64_t> t_ns;                   // [T]
   std::map<std::string, CameraStream> cameras;  // "ego" required; "wrist_left", "wrist_right"
+  /// End-effector poses in the grasp frame of every embodiment (geometry/grasp_frame.h):
+  /// origin where the gripper or hand closes on an object, x approach, y closing axis.
   PoseList T_world_ee_left, T_world_ee_right;   // [T]
-  std::vector<float> gripper;                   // [T, 2] (left, right); 0 open, 1 closed
+  /// Commanded normalised closure, 0 = open ... 1 = closed, for every embodiment (robot: the
+  /// gripper command; sim human: the finger closure command; Aria: from fingertip distance).
+  std::vector<float> gripper;                   // [T, 2] (left, right)
+  std::vector<uint8_t> tracked;  // [T, 2] (left, right): 1 = that arm/hand pose and gripper are meaningful at the frame; empty = all tracked
   int num_joints = 0;
   std::vector<double> joints_q;                 // [T, J] robot only
   std::optional<Tracks> tracks;

@@ -9,8 +9,9 @@
 //   camera/<name>/K                   [3,3] float64
 //   camera/<name>/depth               [T,H,W] float32 (optional)
 //   camera/<name>/segmentation        [T,H,W] int32 (optional)
-//   pose/{left,right}/T_world_ee      [T,4,4] float64 row-major
-//   gripper                           [T,2] float32
+//   pose/{left,right}/T_world_ee      [T,4,4] float64 row-major, grasp frames
+//   gripper                           [T,2] float32, commanded closure 0 open ... 1 closed
+//   pose/tracked                      [T,2] uint8 0/1 (optional; absent = all tracked)
 //   joints/q                          [T,J] float64 (optional; robot)
 //   tracks/{xyz_world,visible,query_t} [T,N,3] float32, [T,N] uint8, [N] int32 (optional)
 //
