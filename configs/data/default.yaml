@@ -7,5 +7,8 @@ data:
   stats:
     q_low: 0.01   # -> -1
     q_high: 0.99  # -> +1
+    clip: 2.0     # |normalised value| bound (0: none)
+    # A dimension whose q01-q99 range is below its floor is degenerate: normalised to 0.
+    floor: {position: 0.001, rotation: 0.0087, gripper: 0.001}  # metres, radians (0.5 deg), closure
     bins: 4096          # histogram bins per pass (exact quantiles by histogram narrowing)
     buffer_values: 4194304  # values held for the final exact selection (bounded memory)

@@ -11,6 +11,7 @@ model:
   proprio: {tokens: 2, hidden: 256}
   trunk: {width: 256, depth: 16, heads: 8, mlp_ratio: 4.0, dropout: 0.1, drop_path: 0.1}
   action_head: {width: 256, depth: 4, heads: 8, steps: 10, tau_min: 0.001}
+  loss_weighting: sample  # sample: every sample counts equally | embodiment: the paper's sum of per-embodiment means
   world:
     head: none
     lambda: 1.0

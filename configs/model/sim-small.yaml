@@ -11,6 +11,7 @@ model:
   proprio: {tokens: 1, hidden: 64}
   trunk: {width: 64, depth: 3, heads: 4, mlp_ratio: 4.0, dropout: 0.0, drop_path: 0.0}
   action_head: {width: 64, depth: 1, heads: 4, steps: 10, tau_min: 0.001}
+  loss_weighting: sample  # sample: every sample counts equally | embodiment: the paper's sum of per-embodiment means
   world:
     head: none
     lambda: 1.0

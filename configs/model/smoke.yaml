@@ -10,6 +10,7 @@ model:
   proprio: {tokens: 1, hidden: 32}
   trunk: {width: 32, depth: 2, heads: 2, mlp_ratio: 2.0, dropout: 0.0, drop_path: 0.0}
   action_head: {width: 32, depth: 1, heads: 2, steps: 10, tau_min: 0.001}
+  loss_weighting: sample  # sample: every sample counts equally | embodiment: the paper's sum of per-embodiment means
   world:
     head: none
     lambda: 1.0

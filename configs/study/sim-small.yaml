@@ -8,8 +8,11 @@ study:
   human_indomain_episodes: 100
   human_wild_episodes: 200
   human_unaligned_episodes: 200
-  placement: 0.5         # object placement range scale for every dataset and both eval splits
+  placement: 0.5         # object placement range scale for every dataset and every eval split
   eval_episodes: 50      # 20 could not tell a 12 % policy from 0 % (bench/RESULTS.md, session 4)
+  splits: [id, wild, ood]  # id: the robot's lab; wild: the wild human data's scenes and cups; ood: fully novel
+  heldout_episodes: 10   # per embodiment, never trained on: the world heads' held-out variance explained
+  heldout_samples: 64
   eval_videos: 2
   embed_points: 200
   embed_k: 10

@@ -5,6 +5,9 @@ study:
   human_wild_episodes: 3
   human_unaligned_episodes: 3
   eval_episodes: 1
+  splits: [id, wild, ood]  # id: the robot's lab; wild: the wild human data's scenes and cups; ood: fully novel
+  heldout_episodes: 2   # per embodiment, never trained on: the world heads' held-out variance explained
+  heldout_samples: 8
   eval_videos: 1
   eval_max_duration_s: 2.0
   image_size: 64

@@ -9,6 +9,7 @@ train:
   grad_clip: 1.0
   ema_decay: 0.999
   log_every: 100
+  diagnostics_every: 500   # per-embodiment gradient norms and cosines (train/trainer.h)
   checkpoint_every: 5000
   keep_checkpoints: 3
   device: cuda

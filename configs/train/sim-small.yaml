@@ -10,6 +10,7 @@ train:
   grad_clip: 1.0
   ema_decay: 0.0
   log_every: 20
+  diagnostics_every: 100   # per-embodiment gradient norms and cosines (train/trainer.h): 2 extra backward passes
   checkpoint_every: 1000
   keep_checkpoints: 2
   device: cpu

@@ -9,6 +9,7 @@ train:
   grad_clip: 1.0
   ema_decay: 0.0
   log_every: 5
+  diagnostics_every: 5     # per-embodiment gradient norms and cosines (train/trainer.h)
   checkpoint_every: 0
   keep_checkpoints: 2
   device: cpu

@@ -1,6 +1,8 @@
 #include "egowam/data/normalizer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "egowam/core/error.h"
@@ -9,16 +11,40 @@
 namespace egowam::data {
 namespace {
 constexpr const char* kStatsFormat = "egowam-stats";
-constexpr int kStatsVersion = 1;
+constexpr int kStatsVersion = 2;
 }  // namespace
+
+bool QuantileRange::is_degenerate(int64_t d) const {
+  if (q99[d] - q01[d] < kMinRange) return true;
+  return d < static_cast<int64_t>(degenerate.size()) && degenerate[d] != 0;
+}
+
+void QuantileRange::mark_degenerate(const std::vector<double>& floor) {
+  check(static_cast<int64_t>(floor.size()) == dims(), "normaliser: ", floor.size(), " range floors for ", dims(),
+        " dimensions");
+  degenerate.assign(q01.size(), 0);
+  for (int64_t d = 0; d < dims(); ++d) degenerate[d] = q99[d] - q01[d] < floor[d] ? 1 : 0;
+}
+
+std::vector<int64_t> QuantileRange::degenerate_dims() const {
+  std::vector<int64_t> out;
+  for (int64_t d = 0; d < dims(); ++d)
+    if (is_degenerate(d)) out.push_back(d);
+  return out;
+}
 
 void QuantileRange::normalize(float* values, int64_t rows) const {
   const int64_t D = dims();
+  const double bound = clip > 0 ? clip : std::numeric_limits<double>::infinity();
   for (int64_t r = 0; r < rows; ++r) {
     float* row = values + r * D;
     for (int64_t d = 0; d < D; ++d) {
-      const double range = q99[d] - q01[d];
-      row[d] = range < kMinRange ? 0.0f : static_cast<float>(2.0 * (row[d] - q01[d]) / range - 1.0);
+      if (is_degenerate(d)) {
+        row[d] = 0.0f;
+        continue;
+      }
+      const double x = 2.0 * (row[d] - q01[d]) / (q99[d] - q01[d]) - 1.0;
+      row[d] = static_cast<float>(std::clamp(x, -bound, bound));
     }
   }
 }
@@ -28,9 +54,9 @@ void QuantileRange::denormalize(float* values, int64_t rows) const {
   for (int64_t r = 0; r < rows; ++r) {
     float* row = values + r * D;
     for (int64_t d = 0; d < D; ++d) {
-      const double range = q99[d] - q01[d];
-      row[d] = range < kMinRange ? static_cast<float>(q01[d])
-                                 : static_cast<float>((static_cast<double>(row[d]) + 1.0) * 0.5 * range + q01[d]);
+      row[d] = is_degenerate(d)
+                   ? static_cast<float>(0.5 * (q01[d] + q99[d]))
+                   : static_cast<float>((static_cast<double>(row[d]) + 1.0) * 0.5 * (q99[d] - q01[d]) + q01[d]);
     }
   }
 }
@@ -56,7 +82,11 @@ nlohmann::json NormalizerStats::to_json() const {
   out["embodiments"] = nlohmann::json::object();
   for (const auto& [embodiment, quantities] : ranges) {
     for (const auto& [quantity, range] : quantities) {
-      out["embodiments"][embodiment][quantity] = {{"q01", range.q01}, {"q99", range.q99}, {"count", range.count}};
+      std::vector<int> degenerate;
+      for (int64_t d = 0; d < range.dims(); ++d) degenerate.push_back(range.is_degenerate(d) ? 1 : 0);
+      out["embodiments"][embodiment][quantity] = {{"q01", range.q01},       {"q99", range.q99},
+                                                  {"count", range.count},   {"degenerate", degenerate},
+                                                  {"clip", range.clip}};
     }
   }
   return out;
@@ -69,7 +99,8 @@ NormalizerStats NormalizerStats::from_json(const nlohmann::json& json, const std
       fail(source, ": format is not '", kStatsFormat, "'");
     }
     const int version = json.at("version").get<int>();
-    if (version != kStatsVersion) fail(source, ": version = ", version, ", this build reads ", kStatsVersion);
+    if (version != 1 && version != kStatsVersion)
+      fail(source, ": version = ", version, ", this build reads 1 and ", kStatsVersion);
     if (json.contains("attributes")) {
       for (const auto& [key, value] : json.at("attributes").items()) stats.attributes[key] = value.get<std::string>();
     }
@@ -82,6 +113,18 @@ NormalizerStats NormalizerStats::from_json(const nlohmann::json& json, const std
         range.count = value.value("count", int64_t{0});
         if (range.q01.size() != range.q99.size() || range.q01.empty()) {
           fail(source, ": ", key, " has ", range.q01.size(), " q01 and ", range.q99.size(), " q99 values");
+        }
+        if (version >= 2) {
+          for (int v : value.at("degenerate").get<std::vector<int>>()) {
+            if (v != 0 && v != 1) fail(source, ": ", key, ".degenerate has value ", v, " (need 0 or 1)");
+            range.degenerate.push_back(static_cast<uint8_t>(v));
+          }
+          if (range.degenerate.size() != range.q01.size())
+            fail(source, ": ", key, ".degenerate has ", range.degenerate.size(), " values for ", range.q01.size(),
+                 " dimensions");
+          range.clip = value.at("clip").get<double>();
+          if (!(range.clip >= 0) || !std::isfinite(range.clip))
+            fail(source, ": ", key, ".clip = ", range.clip, " (need a finite value >= 0; 0: no clipping)");
         }
         for (size_t d = 0; d < range.q01.size(); ++d) {
           if (!std::isfinite(range.q01[d]) || !std::isfinite(range.q99[d]) || range.q99[d] < range.q01[d]) {

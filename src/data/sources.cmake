@@ -3,6 +3,7 @@ list(APPEND EGOWAM_SOURCES
   src/data/bench.cpp
   src/data/normalizer.cpp
   src/data/quantile.cpp
+  src/data/relabel.cpp
   src/data/stats.cpp)
 list(APPEND EGOWAM_CLI_SOURCES
   tools/egowam/verbs_data.cpp)

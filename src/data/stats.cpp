@@ -1,5 +1,6 @@
 #include "egowam/data/stats.h"
 
+#include <cmath>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -18,11 +19,34 @@ StatsOptions StatsOptions::from_config(const Config& config) {
   options.q_high = config.get<double>("data.stats.q_high", options.q_high);
   options.quantiles.bins = config.get<int>("data.stats.bins", options.quantiles.bins);
   options.quantiles.buffer_values = config.get<int64_t>("data.stats.buffer_values", options.quantiles.buffer_values);
+  options.clip = config.get<double>("data.stats.clip", options.clip);
+  options.floor_position_m = config.get<double>("data.stats.floor.position", options.floor_position_m);
+  options.floor_rotation = config.get<double>("data.stats.floor.rotation", options.floor_rotation);
+  options.floor_gripper = config.get<double>("data.stats.floor.gripper", options.floor_gripper);
   if (!(options.q_low >= 0 && options.q_low < options.q_high && options.q_high <= 1)) {
     fail(config.source(), ": data.stats.q_low = ", options.q_low, ", data.stats.q_high = ", options.q_high,
          ": need 0 <= q_low < q_high <= 1");
   }
+  if (!(options.clip >= 0) || !std::isfinite(options.clip))
+    fail(config.source(), ": data.stats.clip = ", options.clip, " must be a finite value >= 0 (0: no clipping)");
+  const std::pair<const char*, double> floors[] = {{"position", options.floor_position_m},
+                                                   {"rotation", options.floor_rotation},
+                                                   {"gripper", options.floor_gripper}};
+  for (const auto& [kind, value] : floors) {
+    if (!(value >= 0) || !std::isfinite(value))
+      fail(config.source(), ": data.stats.floor.", kind, " = ", value, " must be a finite value >= 0");
+  }
   return options;
+}
+
+std::vector<double> StatsOptions::floors(RotationRep rep) const {
+  std::vector<double> out;
+  for (int arm = 0; arm < 2; ++arm) {
+    out.insert(out.end(), 3, floor_position_m);
+    out.insert(out.end(), rotation_dims(rep), floor_rotation);
+    out.push_back(floor_gripper);
+  }
+  return out;
 }
 
 NormalizerStats compute_stats(const std::vector<EpisodeSource>& episodes, const std::map<std::string, ChunkSpec>& specs,
@@ -69,6 +93,15 @@ NormalizerStats compute_stats(const std::vector<EpisodeSource>& episodes, const 
       range.q01 = estimator->quantile(0);
       range.q99 = estimator->quantile(1);
       range.count = estimator->count();
+      range.mark_degenerate(options.floors(spec.rotation));
+      range.clip = options.clip;
+      const auto degenerate = range.degenerate_dims();
+      if (!degenerate.empty()) {
+        const auto names = step_dim_names(spec.rotation);
+        std::string list;
+        for (int64_t d : degenerate) list += (list.empty() ? "" : ", ") + names[static_cast<size_t>(d)];
+        log_info("stats ", embodiment, ": ", name, " dims below their range floor, normalised to 0: ", list);
+      }
       stats.ranges[embodiment][name] = std::move(range);
     }
     stats.attributes["horizon_s." + embodiment] = std::to_string(spec.horizon_s);
@@ -78,6 +111,10 @@ NormalizerStats compute_stats(const std::vector<EpisodeSource>& episodes, const 
   stats.attributes["dataset"] = dataset;
   stats.attributes["q_low"] = std::to_string(options.q_low);
   stats.attributes["q_high"] = std::to_string(options.q_high);
+  stats.attributes["clip"] = std::to_string(options.clip);
+  stats.attributes["floor.position"] = std::to_string(options.floor_position_m);
+  stats.attributes["floor.rotation"] = std::to_string(options.floor_rotation);
+  stats.attributes["floor.gripper"] = std::to_string(options.floor_gripper);
   return stats;
 }
 
@@ -156,15 +193,18 @@ std::string format_stats_table(const NormalizerStats& stats) {
     if (action != quantities.end()) out << "  (action rows " << action->second.count << ")";
     if (proprio != quantities.end()) out << "  (proprio rows " << proprio->second.count << ")";
     out << "\n";
-    std::snprintf(line, sizeof(line), "  %-14s %12s %12s %12s %12s\n", "dim", "action q01", "action q99",
-                  "proprio q01", "proprio q99");
+    std::snprintf(line, sizeof(line), "  %-14s %12s %12s %12s %12s  %s\n", "dim", "action q01", "action q99",
+                  "proprio q01", "proprio q99", "degenerate (range below floor -> 0)");
     out << line;
     for (int64_t d = 0; d < D; ++d) {
       const std::string name = d < static_cast<int64_t>(names.size()) ? names[d] : std::to_string(d);
       const double pq01 = proprio != quantities.end() && d < proprio->second.dims() ? proprio->second.q01[d] : NAN;
       const double pq99 = proprio != quantities.end() && d < proprio->second.dims() ? proprio->second.q99[d] : NAN;
-      std::snprintf(line, sizeof(line), "  %-14s %12.5f %12.5f %12.5f %12.5f\n", name.c_str(), action->second.q01[d],
-                    action->second.q99[d], pq01, pq99);
+      const bool pdeg = proprio != quantities.end() && d < proprio->second.dims() && proprio->second.is_degenerate(d);
+      const bool adeg = action->second.is_degenerate(d);
+      const char* mark = adeg && pdeg ? "action, proprio" : adeg ? "action" : pdeg ? "proprio" : "";
+      std::snprintf(line, sizeof(line), "  %-14s %12.5f %12.5f %12.5f %12.5f  %s\n", name.c_str(), action->second.q01[d],
+                    action->second.q99[d], pq01, pq99, mark);
       out << line;
     }
   }

@@ -36,12 +36,26 @@ struct LoadedRun {
   model::Wam wam = nullptr;
   std::unique_ptr<train::CoTrainLoader> loader;
 
-  LoadedRun(const std::string& run_dir, bool with_world_head, int64_t batch) {
+  // `data`: embodiment -> dataset folders to read instead of the run's training data (their
+  // 'train' split; embodiments the run does not have are an error, missing ones are dropped).
+  LoadedRun(const std::string& run_dir, bool with_world_head, int64_t batch,
+            const std::map<std::string, std::vector<std::string>>* data = nullptr) {
     checkpoint = train::latest_checkpoint(run_dir);
     config = model::load_checkpoint_config(checkpoint);
     wam = model::Wam(model::ModelConfig::from_config(config), with_world_head);
     model::load_inference_weights(checkpoint, *wam);
     wam->eval();
+    if (data) {
+      YAML::Node node(YAML::NodeType::Map);
+      for (const auto& [embodiment, dirs] : *data) {
+        check(config.has("train.data." + embodiment), run_dir, ": held-out data for embodiment '", embodiment,
+              "', which the run does not train on");
+        YAML::Node list(YAML::NodeType::Sequence);
+        for (const auto& d : dirs) list.push_back(d);
+        node[embodiment] = list;
+      }
+      config.set_node("train.data", node);
+    }
     auto episodes = train::training_episodes(config);
     std::vector<std::string> embodiments;
     for (const auto& [e, _] : episodes) embodiments.push_back(e);
@@ -216,6 +230,47 @@ EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points
   plot_scatter(png, title.str(), series);
   s.figure = png;
   return s;
+}
+
+std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
+                                          const std::map<std::string, std::vector<std::string>>& heldout, int samples,
+                                          int draws, uint64_t seed) {
+  check(samples > 0 && draws > 0, "world fit: need samples and draws > 0, got ", samples, ", ", draws);
+  torch::NoGradGuard no_grad;
+  LoadedRun run(run_dir, /*with_world_head=*/true, samples, &heldout);
+  check(run.wam->has_world_head(), run_dir, ": no world head to evaluate");
+  const int64_t steps = run.config.get<int64_t>("model.world.steps", 10);
+  torch::manual_seed(seed);
+  std::map<std::string, WorldFit> out;
+  for (const auto& embodiment : run.loader->embodiments()) {
+    auto batch = run.loader->source(embodiment).make_batch(run.spread(embodiment, samples), seed);
+    if (!batch.world.target.defined()) continue;
+    const auto target = batch.world.target;  // [B, ...]
+    torch::Tensor mean = torch::zeros_like(target);
+    for (int d = 0; d < draws; ++d) mean += run.wam->sample_world(batch, torch::randn_like(target), steps);
+    mean /= static_cast<double>(draws);
+    // Weights [B, ...] of the elements that count: valid samples, known flow points.
+    auto weight = torch::ones_like(target);
+    if (batch.world.valid.defined()) {
+      std::vector<int64_t> shape(target.dim(), 1);
+      shape[0] = target.size(0);
+      weight = weight * batch.world.valid.to(torch::kFloat).view(shape);
+    }
+    if (batch.world.point_mask.defined()) weight = weight * batch.world.point_mask.to(torch::kFloat).unsqueeze(-1);
+    const double n = weight.sum().item<double>();
+    if (n <= 0) continue;
+    // The target's variance about its mean over the samples, per element position.
+    auto count = weight.sum(0).clamp_min(1.0);                         // [...]
+    auto target_mean = (target * weight).sum(0) / count;               // [...]
+    WorldFit f;
+    f.elements = static_cast<int64_t>(n);
+    f.samples = static_cast<int64_t>((weight.flatten(1).sum(1) > 0).sum().item<int64_t>());
+    f.mse = ((mean - target).pow(2) * weight).sum().item<double>() / n;
+    f.variance = ((target - target_mean).pow(2) * weight).sum().item<double>() / n;
+    f.explained = f.variance > 0 ? 1.0 - f.mse / f.variance : 0.0;
+    out[embodiment] = f;
+  }
+  return out;
 }
 
 double world_samples(const std::string& run_dir, int samples, const std::string& png, uint64_t seed) {

@@ -78,6 +78,8 @@ nlohmann::json summary_json(const EvalSummary& s) {
   return {{"checkpoint", s.checkpoint},
           {"task", s.task},
           {"split", s.split},
+          {"seeds", s.seeds},
+          {"first_seed", s.episodes.empty() ? 0 : s.episodes.front().seed},
           {"weights", s.weights},
           {"episodes", s.episodes.size()},
           {"successes", s.successes},
@@ -148,13 +150,15 @@ std::string format_summary(const EvalSummary& s) {
   out << std::fixed << std::setprecision(3) << s.task << "/" << s.split << ": success " << s.successes << "/"
       << s.episodes.size() << " = " << s.success_rate << " (95% lower: UMA " << s.uma_lower << " [u=" << s.uma_u
       << "], CP " << s.cp_lower << "; CP 95% [" << s.cp_interval.lower << ", " << s.cp_interval.upper
-      << "]), score " << s.score.mean << " [" << s.score.interval.lower << ", " << s.score.interval.upper << "]";
+      << "]), score " << s.score.mean << " [" << s.score.interval.lower << ", " << s.score.interval.upper << "]"
+      << " (seeds " << (s.seeds.empty() ? "fixed" : s.seeds) << ")";
   return out.str();
 }
 
 EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& options, const std::string& out_dir) {
   check(options.episodes > 0, "eval: --episodes must be positive, got ", options.episodes);
-  check(options.split == "id" || options.split == "ood", "eval: --split must be id or ood, got '", options.split, "'");
+  check(options.split == "id" || options.split == "ood" || options.split == "wild",
+        "eval: --split must be id, wild or ood, got '", options.split, "'");
   auto start = std::chrono::steady_clock::now();
   Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
   const double horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
@@ -181,7 +185,13 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   if (!out_dir.empty()) fs::ensure_dir(fs::join(out_dir, "videos"));
   std::vector<EpisodeResult> results;
   Progress progress("eval " + options.task + "/" + options.split, options.episodes, "ep");
-  for (uint64_t seed : sim::split_seeds(options.split, options.episodes)) {
+  std::vector<uint64_t> seeds;
+  if (options.first_seed >= 0) {
+    for (int i = 0; i < options.episodes; ++i) seeds.push_back(static_cast<uint64_t>(options.first_seed) + i);
+  } else {
+    seeds = sim::split_seeds(options.split, options.episodes);
+  }
+  for (uint64_t seed : seeds) {
     EpisodeResult r;
     r.seed = seed;
     policy.reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
@@ -221,6 +231,8 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   summary.checkpoint = checkpoint_dir;
   summary.task = options.task;
   summary.split = options.split;
+  summary.seeds = options.first_seed >= 0 ? std::to_string(options.first_seed) + ":" + std::to_string(options.episodes)
+                                          : "fixed";
   summary.weights = policy.uses_ema() ? "ema" : "raw";
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!out_dir.empty()) {

@@ -16,7 +16,9 @@
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 #include "egowam/data/dataset.h"
+#include "egowam/data/relabel.h"
 #include "egowam/eval/analysis.h"
+#include "egowam/eval/bounds.h"
 #include "egowam/eval/plot.h"
 #include "egowam/eval/rollout.h"
 #include "egowam/sim/collect.h"
@@ -31,7 +33,10 @@ namespace {
 const std::vector<StudyArm>& all_arms() {
   static const std::vector<StudyArm> arms = {
       {"bc_robot", "BC (robot only)", "none", "", false},
+      {"bc_robot_s1", "BC (robot only), seed 2", "none", "", false, 1, "bc_robot"},
+      {"bc_relabel", "BC + relabelled robot (control)", "none", "relabel", false},
       {"bc_wild", "BC + wild human", "none", "wild", false},
+      {"bc_wild_s1", "BC + wild human, seed 2", "none", "wild", false, 1, "bc_wild"},
       {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false},
       {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true},
       {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false},
@@ -55,9 +60,13 @@ struct Plan {
   double eval_max_duration_s = 0;
   double placement = 1.0;  // study.placement: object placement range scale for data and evaluation
   uint64_t seed = 0;
-  std::vector<std::string> splits{"id", "ood"};
+  std::vector<std::string> splits{"id", "wild", "ood"};  // study.splits
 
   std::string dataset(const std::string& name) const { return fs::join(fs::join(dir, "data"), name); }
+  /// The dataset of a second-embodiment regime: human_<regime>, or robot_relabel.
+  std::string regime_dataset(const std::string& regime) const {
+    return dataset(regime == "relabel" ? "robot_relabel" : "human_" + regime);
+  }
   std::string encoder(const std::string& name) const { return fs::join(fs::join(dir, "encoders"), name + ".safetensors"); }
   std::string run(const std::string& arm) const { return fs::join(fs::join(dir, "runs"), arm); }
   std::string eval(const std::string& arm, const std::string& split) const {
@@ -78,6 +87,10 @@ Plan make_plan(const StudyOptions& options) {
   p.wild_episodes = c.get<int>("study.human_wild_episodes", 10 * p.robot_episodes);
   p.unaligned_episodes = c.get<int>("study.human_unaligned_episodes", p.wild_episodes);
   p.eval_episodes = c.get<int>("study.eval_episodes", 20);
+  if (c.has("study.splits")) p.splits = c.get<std::vector<std::string>>("study.splits");
+  for (const auto& s : p.splits)
+    check(s == "id" || s == "wild" || s == "ood", c.source(), ": study.splits has '", s, "' (id | wild | ood)");
+  check(!p.splits.empty() && p.splits.front() == "id", c.source(), ": study.splits must start with id");
   p.eval_videos = c.get<int>("study.eval_videos", 1);
   p.eval_max_duration_s = c.get<double>("study.eval_max_duration_s", 0.0);  // <= 0: the task's limit
   p.image_size = c.get<int>("study.image_size", 64);
@@ -147,12 +160,48 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
            std::setprecision(3), summary.seconds_per_episode(), " s/episode");
 }
 
+// The relabel control's data: as many robot lab episodes as the robot's dataset, from other
+// seeds, relabelled as embodiment 'relabel' (collected into robot_other, then copied).
+void ensure_relabel(const Plan& p) {
+  const std::string dir = p.regime_dataset("relabel");
+  const std::string settings = fs::join(dir, "collect.json");
+  if (fs::exists(fs::join(dir, data::kManifestName)) && fs::exists(settings)) {
+    const auto j = nlohmann::json::parse(fs::read_text(settings));
+    if (data::Dataset::open({dir}).size() == p.robot_episodes && j.value("placement", 1.0) == p.placement) {
+      log_info("study: dataset robot_relabel complete, skipped");
+      return;
+    }
+  }
+  ensure_dataset(p, "robot_other", "robot", "default", "lab", p.robot_episodes,
+                 derive_seed(p.seed, "study/relabel") % 1000000);
+  const auto start = std::chrono::steady_clock::now();
+  if (fs::exists(settings)) std::filesystem::remove(settings);  // incomplete until rewritten below
+  data::RelabelOptions o;
+  o.embodiment = "relabel";
+  o.overwrite = true;
+  data::relabel_dataset(p.dataset("robot_other"), dir, o);
+  // collect.json last: it marks the copy complete with the settings it was collected under.
+  fs::write_text_atomic(settings, fs::read_text(fs::join(p.dataset("robot_other"), "collect.json")));
+  record_stage(p, "relabel robot_relabel", seconds_since(start));
+}
+
 // The config of one arm: the preset plus the arm's head and data.
 Config arm_config(const Plan& p, const StudyArm& arm) {
   Config c = p.config;
   c.set("train.data.robot", p.dataset("robot"));
-  if (!arm.human.empty()) {
-    c.set("train.data.human", p.dataset("human_" + arm.human));
+  if (arm.train_seed != 0) c.set("seed", p.seed + static_cast<uint64_t>(arm.train_seed));
+  if (arm.human == "relabel") {
+    // The control: the relabelled robot episodes as a second embodiment with the robot's
+    // stems (its own copies), horizon and the human's batch size; no human data.
+    c.set("train.data.relabel", p.regime_dataset("relabel"));
+    YAML::Node two(YAML::NodeType::Map);
+    two["robot"] = YAML::Clone(p.config.root()["model"]["embodiments"]["robot"]);
+    two["relabel"] = YAML::Clone(p.config.root()["model"]["embodiments"]["robot"]);
+    c.set_node("model.embodiments", two);
+    c.set("data.horizon_s.relabel", c.get<double>("data.horizon_s.robot", 1.5));
+    c.set("train.batch.relabel", c.get<int64_t>("train.batch.human", 8));
+  } else if (!arm.human.empty()) {
+    c.set("train.data.human", p.regime_dataset(arm.human));
   } else {
     // Robot-only: the model gets only the robot's stems.
     YAML::Node robot_only(YAML::NodeType::Map);
@@ -201,7 +250,8 @@ void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
     Config c = p.config;
     c.set("train.data.robot", p.dataset("robot"));
     YAML::Node human_dirs(YAML::NodeType::Sequence);
-    for (const auto& h : humans) human_dirs.push_back(p.dataset("human_" + h));
+    for (const auto& h : humans)
+      if (h != "relabel") human_dirs.push_back(p.regime_dataset(h));
     if (human_dirs.size() > 0) c.set_node("train.data.human", human_dirs);
     c.set("train.steps", steps);
     c.set("model.world.head", "pixel");
@@ -246,6 +296,13 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
     double mse = world_samples(p.run(arm.name), p.config.get<int>("study.world_samples", 4),
                                fs::join(figures, "world_" + arm.name + ".png"), p.seed);
     j["world"] = {{"mse", mse}, {"figure", "figures/world_" + arm.name + ".png"}};
+    // The fraction of its target's variance the head explains on frames no arm trained on.
+    std::map<std::string, std::vector<std::string>> heldout{{"robot", {p.dataset("heldout_robot")}}};
+    if (!arm.human.empty() && arm.human != "relabel") heldout["human"] = {p.dataset("heldout_human_wild")};
+    const auto fit = world_fit(p.run(arm.name), heldout, p.config.get<int>("study.heldout_samples", 64), 4, p.seed);
+    for (const auto& [embodiment, f] : fit)
+      j["world"]["heldout"][embodiment] = {{"explained", f.explained}, {"mse", f.mse}, {"variance", f.variance},
+                                           {"samples", f.samples}};
   }
   fs::write_text_atomic(path, j.dump(2) + "\n");
   record_stage(p, "analyse " + arm.name, seconds_since(start));
@@ -260,15 +317,120 @@ std::string compare(const nlohmann::json& a, const nlohmann::json& b) {
   return "cannot separate";
 }
 
+// Arms trained with a second seed: each seed's successes, and both pooled with a Clopper-Pearson
+// interval and the spread between seeds.
+void write_seed_section(std::ostringstream& md, const std::vector<ArmResult>& results,
+                        const std::vector<std::string>& splits) {
+  std::map<std::string, std::vector<const ArmResult*>> groups;  // first-seed arm -> its seeds
+  for (const auto& r : results) groups[r.arm.repeats.empty() ? r.arm.name : r.arm.repeats].push_back(&r);
+  bool header = false;
+  for (const auto& [base, members] : groups) {
+    if (members.size() < 2) continue;
+    if (!header) {
+      md << "\n## Training seeds\n\nArms trained with more than one seed (same data, same evaluation seeds): "
+         << "the successes of each, pooled with a two-sided 95 % Clopper-Pearson interval, and the spread (largest "
+         << "minus smallest success rate).\n\n| arm | split | per seed | pooled | CP 95% | spread |\n|---|---|---|---|---|---|\n";
+      header = true;
+    }
+    for (const auto& split : splits) {
+      int64_t k = 0, n = 0;
+      double lo = 1, hi = 0;
+      std::string per;
+      for (const ArmResult* m : members) {
+        const auto& s = m->split.at(split);
+        const int sk = s["successes"].get<int>(), sn = s["episodes"].get<int>();
+        k += sk;
+        n += sn;
+        lo = std::min(lo, s["success_rate"].get<double>());
+        hi = std::max(hi, s["success_rate"].get<double>());
+        per += (per.empty() ? "" : ", ") + std::to_string(sk) + "/" + std::to_string(sn);
+      }
+      const Interval cp = clopper_pearson_interval(k, n);
+      md << "| " << members.front()->arm.label << " | " << split << " | " << per << " | " << k << "/" << n << " = "
+         << fmt(n > 0 ? static_cast<double>(k) / n : 0.0) << " | [" << fmt(cp.lower) << ", " << fmt(cp.upper) << "] | "
+         << fmt(hi - lo) << " |\n";
+    }
+  }
+}
+
+// Transfer diagnostics of every co-trained arm from its metrics.csv (train/trainer.h): the
+// other embodiment's gradient norm over the robot's per shared module group and the cosine
+// between their gradients, averaged over the diagnostic steps of the second half of training.
+void write_transfer_section(std::ostringstream& md, const Plan& p, const std::vector<ArmResult>& results,
+                            const std::string& figures) {
+  std::vector<LineSeries> cos_curves, ratio_curves;
+  std::ostringstream table;
+  for (const auto& r : results) {
+    if (r.arm.human.empty()) continue;
+    const std::string other = r.arm.human == "relabel" ? "relabel" : "human";
+    const auto metrics = train::read_metrics_csv(fs::join(p.run(r.arm.name), "metrics.csv"));
+    if (!metrics.count("grad_cos/shared")) continue;
+    const auto& steps = metrics.at("step");
+    const double last = steps.empty() ? 0 : steps.back();
+    std::vector<double> x, cos_shared, ratio_shared;
+    for (size_t i = 0; i < steps.size(); ++i) {
+      const double c = metrics.at("grad_cos/shared")[i];
+      if (!std::isfinite(c)) continue;
+      double ro = 0, oo = 0;
+      for (const auto& g : train::kSharedGradGroups) {
+        auto a = metrics.find("grad/robot/" + g), b = metrics.find("grad/" + other + "/" + g);
+        if (a == metrics.end() || b == metrics.end() || !std::isfinite(a->second[i]) || !std::isfinite(b->second[i])) continue;
+        ro += a->second[i] * a->second[i];
+        oo += b->second[i] * b->second[i];
+      }
+      x.push_back(steps[i]);
+      cos_shared.push_back(c);
+      ratio_shared.push_back(ro > 0 ? std::sqrt(oo / ro) : NAN);
+    }
+    if (x.empty()) continue;
+    cos_curves.push_back({r.arm.name, x, cos_shared});
+    ratio_curves.push_back({r.arm.name, x, ratio_shared});
+    for (const auto& g : train::kSharedGradGroups) {
+      auto a = metrics.find("grad/robot/" + g), b = metrics.find("grad/" + other + "/" + g);
+      auto c = metrics.find("grad_cos/" + g);
+      if (a == metrics.end() || b == metrics.end() || c == metrics.end()) continue;
+      double ratio = 0, cosine = 0;
+      int n = 0;
+      for (size_t i = 0; i < steps.size(); ++i) {
+        if (steps[i] < last / 2 || !std::isfinite(c->second[i]) || !(a->second[i] > 0)) continue;
+        ratio += b->second[i] / a->second[i];
+        cosine += c->second[i];
+        ++n;
+      }
+      if (n == 0) continue;
+      table << "| " << r.arm.label << " | " << g << " | " << fmt(ratio / n, 3) << " | " << fmt(cosine / n, 3) << " | "
+            << n << " |\n";
+    }
+  }
+  if (cos_curves.empty()) return;
+  md << "\n## Transfer diagnostics\n\nPer co-trained arm and shared module group: the norm of the other embodiment's "
+     << "share of the loss gradient over the robot's (1 = equal pull), and the cosine between the two gradients "
+     << "(0 = orthogonal, < 0 = they fight), averaged over the diagnostic steps (every train.diagnostics_every) of "
+     << "the second half of training. Per-module norms per embodiment are in each run's metrics.csv "
+     << "(grad/<embodiment>/<group>).\n\n| arm | group | norm other / robot | cosine | steps |\n|---|---|---|---|---|\n"
+     << table.str();
+  plot_lines(fs::join(figures, "grad_cos.png"), {"gradient cosine, other embodiment vs robot (shared modules)", "step",
+                                                 "cosine", false}, cos_curves);
+  plot_lines(fs::join(figures, "grad_ratio.png"), {"gradient norm, other embodiment / robot (shared modules)", "step",
+                                                   "ratio", true}, ratio_curves);
+  md << "\n![gradient cosine](figures/grad_cos.png)\n\n![gradient ratio](figures/grad_ratio.png)\n";
+}
+
 std::string write_report(const Plan& p, const std::vector<ArmResult>& results, double seconds) {
   std::ostringstream md;
   md << "# Study: " << p.task << " (" << p.config.source() << ")\n\n"
      << "Robot lab demos: " << p.robot_episodes << "; human in-the-wild: " << p.wild_episodes
      << "; human unaligned: " << p.unaligned_episodes << "; in-domain human: " << p.indomain_episodes
      << ". Object placement ranges: " << fmt(p.placement) << " of the task's (study.placement), for every dataset and split"
-     << ". Evaluation: " << p.eval_episodes << " fixed seeds per split, success with one-sided 95 % lower bounds "
+     << ". Evaluation: " << p.eval_episodes << " fixed seeds per split (sim::split_seeds: id from 1000000, ood from "
+     << "2000000, wild from 3000000; never used for calibration). Splits: id (the robot data's lab scenes), wild (the "
+     << "in-the-wild scenes and cups of the wild human data, never in the robot's), ood (fully novel: unseen cups, or "
+     << "novel tables and heights, outside the human data too). Success with one-sided 95 % lower bounds "
      << "(randomised UMA; Clopper-Pearson) and mean normalised sub-task score with a 95 % t-interval. "
-     << "Training: " << p.config.get<int64_t>("train.steps", 0) << " steps per arm, same seed for every arm. "
+     << "Training: " << p.config.get<int64_t>("train.steps", 0) << " steps per arm, seed "
+     << p.seed << " for every arm (', seed 2' arms: " << p.seed + 1 << "); loss weighting "
+     << p.config.get<std::string>("model.loss_weighting", "sample") << ", batch " << p.config.get<int64_t>("train.batch.robot", 8)
+     << " robot + " << p.config.get<int64_t>("train.batch.human", 8) << " of the other embodiment. "
      << "Wall time of this invocation: " << format_duration(seconds) << ".\n\n"
      << "| arm | split | success | UMA 95% lower | CP 95% | score | score 95% |\n"
      << "|---|---|---|---|---|---|---|\n";
@@ -315,6 +477,8 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   }
   plot_lines(fs::join(figures, "action_loss.png"), {"action loss per arm", "step", "action loss", true}, curves);
   md << "\n![action loss](figures/action_loss.png)\n";
+  write_seed_section(md, results, p.splits);
+  write_transfer_section(md, p, results, figures);
 
   // Compute: every stage's time, summed over the invocations that did work.
   const std::string timings = fs::join(p.dir, "timings.json");
@@ -366,12 +530,21 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   for (const auto& r : results)
     if (r.analysis.contains("embedding"))
       md << "\n![" << r.arm.name << " embeddings](" << r.analysis["embedding"]["figure"].get<std::string>() << ")\n";
-  md << "\n## World-head samples\n\nTraining samples of each embodiment, the head's sample (" 
+  md << "\n## World-head samples\n\nHeld-out variance explained: 1 - MSE / variance of the target, with the "
+     << "mean of 4 samples as the prediction, over frames of study.heldout_episodes episodes no arm trained on "
+     << "(robot: lab; human: wild default style, also for the unaligned arms; flow3d: known points only); 0 = no "
+     << "better than predicting the mean target. Training samples of each embodiment, the head's sample (" 
      << p.config.get<int64_t>("model.world.steps", 10) << " integration steps) next to its target; "
      << "MSE in the target's units.\n\n";
   for (const auto& r : results) {
     if (!r.analysis.contains("world")) continue;
-    md << "- " << r.arm.label << ": MSE " << fmt(r.analysis["world"]["mse"], 4) << "\n\n  !["
+    md << "- " << r.arm.label << ": MSE " << fmt(r.analysis["world"]["mse"], 4);
+    if (r.analysis["world"].contains("heldout")) {
+      md << "; held-out variance explained";
+      for (const auto& [e, f] : r.analysis["world"]["heldout"].items())
+        md << " " << e << " " << fmt(f["explained"].get<double>(), 3) << " (" << f["samples"].get<int>() << " frames)";
+    }
+    md << "\n\n  !["
        << r.arm.name << " world samples](" << r.analysis["world"]["figure"].get<std::string>() << ")\n";
   }
 
@@ -419,11 +592,27 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
          << ".\n";
     }
   }
-  if (has("wam_dino_wild")) md << "- DINO strongest OOD (among the wild co-trained arms): " << extreme("wam_dino_wild", wild_arms, "ood", true) << ".\n";
+  auto has_split = [&](const std::string& s) { return std::find(p.splits.begin(), p.splits.end(), s) != p.splits.end(); };
+  if (has("wam_dino_wild") && has_split("wild"))
+    md << "- DINO strongest on the human-covered wild split (among the wild co-trained arms): "
+       << extreme("wam_dino_wild", wild_arms, "wild", true) << ".\n";
+  if (has("wam_dino_wild") && has_split("ood")) md << "- DINO strongest OOD (among the wild co-trained arms): " << extreme("wam_dino_wild", wild_arms, "ood", true) << ".\n";
   if (has("wam_flow3d_wild")) md << "- 3D flow strongest ID (among the wild co-trained arms): " << extreme("wam_flow3d_wild", wild_arms, "id", true) << ".\n";
   if (has("wam_pixel_wild")) {
     md << "- Pixel transfers weakest (id, among the WAM arms): "
        << extreme("wam_pixel_wild", {"wam_dino_wild", "wam_flow3d_wild"}, "id", false) << ".\n";
+  }
+  // The machinery control: co-training with zero embodiment gap must not hurt.
+  if (has("bc_relabel") && has("bc_robot")) {
+    for (const auto& split : p.splits) {
+      const std::string c = compare(sj("bc_robot", split), sj("bc_relabel", split));
+      md << "- " << split << " (control, not a paper finding): co-training with relabelled robot data (zero embodiment "
+         << "gap) is not below robot-only BC: "
+         << (c == "supports" ? "FAILS (relabel below robot-only on non-overlapping intervals: the co-training machinery "
+                               "itself is wrong)"
+                             : "holds (" + c + ")")
+         << ".\n";
+    }
   }
   // Not one of the paper's findings, but the baseline every co-training claim rests on.
   if (has("bc_robot")) {
@@ -453,8 +642,10 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
 }  // namespace
 
 std::vector<StudyArm> study_arms(const std::string& selection) {
-  static const std::vector<std::string> core = {"bc_robot",        "bc_wild",      "wam_pixel_wild",      "wam_dino_wild",
-                                                "wam_flow3d_wild", "bc_unaligned", "wam_flow3d_unaligned"};
+  static const std::vector<std::string> core = {"bc_robot",        "bc_robot_s1",     "bc_relabel",
+                                                "bc_wild",         "bc_wild_s1",      "wam_pixel_wild",
+                                                "wam_dino_wild",   "wam_flow3d_wild", "bc_unaligned",
+                                                "wam_flow3d_unaligned"};
   std::vector<StudyArm> out;
   if (selection == "all") return all_arms();
   std::vector<std::string> names;
@@ -494,10 +685,21 @@ StudyResult run_study(const StudyOptions& options) {
   if (humans.count("indomain")) ensure_dataset(p, "human_indomain", "human", "default", "lab", p.indomain_episodes, derive_seed(p.seed, "study/indomain") % 1000000);
   if (humans.count("wild")) ensure_dataset(p, "human_wild", "human", "default", "wild", p.wild_episodes, derive_seed(p.seed, "study/wild") % 1000000);
   if (humans.count("unaligned")) ensure_dataset(p, "human_unaligned", "human", "unaligned", "wild", p.unaligned_episodes, derive_seed(p.seed, "study/unaligned") % 1000000);
+  if (humans.count("relabel")) ensure_relabel(p);
+  // Held-out frames for the world heads' explained variance (never trained on).
+  const bool any_head = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.head != "none"; });
+  const int heldout = p.config.get<int>("study.heldout_episodes", 10);
+  if (any_head) {
+    ensure_dataset(p, "heldout_robot", "robot", "default", "lab", heldout, derive_seed(p.seed, "study/heldout_robot") % 1000000);
+    if (humans.count("wild") || humans.count("unaligned") || humans.count("indomain"))
+      ensure_dataset(p, "heldout_human_wild", "human", "default", "wild", heldout,
+                     derive_seed(p.seed, "study/heldout_human") % 1000000);
+  }
 
   // 2. Encoders (trained on all frames of the study's data) and their target caches.
   std::vector<std::string> datasets{p.dataset("robot")};
-  for (const auto& h : humans) datasets.push_back(p.dataset("human_" + h));
+  for (const auto& h : humans)
+    if (h != "relabel") datasets.push_back(p.regime_dataset(h));  // the control trains no encoder targets
   Config encoder_config = p.config;
   if (heads.count("pixel") && !fs::exists(p.encoder("vae"))) {
     auto report =
@@ -523,11 +725,21 @@ StudyResult run_study(const StudyOptions& options) {
   };
   std::vector<std::string> regimes{""};  // "" = the robot's data
   regimes.insert(regimes.end(), humans.begin(), humans.end());
+  if (any_head) regimes.push_back("heldout");
   for (const auto& human : regimes) {
     std::vector<std::string> kinds;
     for (const char* head : {"pixel", "dino"})
-      if (needs(head, human)) kinds.push_back(head);
-    const std::string name = human.empty() ? "robot" : "human_" + human;
+      if (human == "heldout" ? heads.count(head) > 0 : needs(head, human)) kinds.push_back(head);
+    if (human == "heldout") {
+      for (const char* name : {"heldout_robot", "heldout_human_wild"}) {
+        if (kinds.empty() || !fs::exists(fs::join(p.dataset(name), data::kManifestName))) continue;
+        const auto t0 = std::chrono::steady_clock::now();
+        auto prepared = targets::prepare_targets(target_config, p.dataset(name), kinds);
+        if (prepared.computed + prepared.stale > 0) record_stage(p, std::string("prepare ") + name, seconds_since(t0));
+      }
+      continue;
+    }
+    const std::string name = human.empty() ? "robot" : human == "relabel" ? "robot_relabel" : "human_" + human;
     const std::string dir = p.dataset(name);
     if (kinds.empty()) continue;
     const auto t0 = std::chrono::steady_clock::now();

@@ -35,14 +35,21 @@ torch::Tensor ActionHeadImpl::forward(const torch::Tensor& x_tau, const torch::T
   return out_->forward(norm_->forward(x));  // [B, k, d_a]
 }
 
-torch::Tensor ActionHeadImpl::loss(const torch::Tensor& actions, const torch::Tensor& context) {
+torch::Tensor ActionHeadImpl::loss(const torch::Tensor& actions, const torch::Tensor& context,
+                                   const torch::Tensor& mask) {
   const int64_t b = actions.size(0);
   auto tau = sample_beta_tau(b, options.tau_min(), actions.options());  // [B]
   auto eps = torch::randn_like(actions);                                  // [B, k, d_a]
   auto t = tau.view({b, 1, 1});
   auto x_tau = t * eps + (1 - t) * actions;                               // [B, k, d_a]
   auto v = forward(x_tau, tau, context);
-  return (v - (eps - actions)).pow(2).mean({1, 2});                       // [B]
+  auto err = (v - (eps - actions)).pow(2);                                // [B, k, d_a]
+  if (mask.defined()) {
+    TORCH_CHECK(mask.dim() == 2 && mask.size(0) == b && mask.size(1) == actions.size(2),
+                "action mask must be [B, d_a] = [", b, ", ", actions.size(2), "], got ", mask.sizes());
+    err = err * mask.to(err.dtype()).unsqueeze(1);
+  }
+  return err.mean({1, 2});                                                // [B]
 }
 
 torch::Tensor ActionHeadImpl::sample(const torch::Tensor& context, const torch::Tensor& noise, int64_t steps) {

@@ -93,6 +93,12 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   read(config, "model.action_head.steps", m.action_head.steps);
   read(config, "model.action_head.tau_min", m.action_head.tau_min);
 
+  std::string weighting = "sample";
+  read(config, "model.loss_weighting", weighting);
+  if (weighting == "sample") m.loss_weighting = LossWeighting::kSample;
+  else if (weighting == "embodiment") m.loss_weighting = LossWeighting::kEmbodiment;
+  else fail(m.source, ": config key 'model.loss_weighting' = '", weighting, "' (sample | embodiment)");
+
   WorldSpec& w = m.world;
   read(config, "model.world.head", w.head);
   read(config, "model.world.lambda", w.lambda);

@@ -87,26 +87,51 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
 
 LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
   TORCH_CHECK(!batches.empty(), "WAM loss needs at least one batch");
-  LossTerms terms;
-  torch::Tensor action_total, world_total;
+  const bool by_sample = config_.loss_weighting == LossWeighting::kSample;
+  // Per embodiment: per-sample action losses [B] and world losses with their weights [B].
+  struct Parts {
+    std::string embodiment;
+    torch::Tensor action, world, world_weight;
+  };
+  std::vector<Parts> parts;
+  int64_t action_samples = 0;
+  torch::Tensor world_weight_total;  // [] sum of the valid world weights over every batch
   auto add = [](torch::Tensor& sum, const torch::Tensor& term) { sum = sum.defined() ? sum + term : term; };
   for (const auto& batch : batches) {
-    check(!terms.count("action/" + batch.embodiment), "WAM loss got two batches for embodiment '",
-          batch.embodiment, "'");
+    for (const auto& p : parts)
+      check(p.embodiment != batch.embodiment, "WAM loss got two batches for embodiment '", batch.embodiment, "'");
     auto out = encode(batch);
-    auto action = action_head_->loss(batch.actions, out.action).mean();
-    terms["action/" + batch.embodiment] = action;
-    const double action_weight = config_.embodiment(batch.embodiment).action_loss_weight;
-    add(action_total, action_weight == 1.0 ? action : action_weight * action);
+    Parts p{batch.embodiment, action_head_->loss(batch.actions, out.action, batch.action_mask), {}, {}};
+    action_samples += batch.size();
     if (world_head_ && batch.world.target.defined()) {
       auto [per_sample, weight] =
           world_head_->loss(out.future, batch.world, {batch.ego.size(2), batch.ego.size(3)});  // [B], [B]
       if (batch.world.valid.defined()) weight = weight * batch.world.valid.to(weight.dtype()).view({-1});
-      // Weighted mean over valid samples; with none valid the term is 0 and carries no gradient weight.
-      auto world = (per_sample * weight).sum() / weight.sum().clamp_min(1.0);
-      terms["world/" + batch.embodiment] = world;
-      add(world_total, world);
+      p.world = per_sample;
+      p.world_weight = weight;
+      add(world_weight_total, weight.sum());
     }
+    parts.push_back(std::move(p));
+  }
+  LossTerms terms;
+  torch::Tensor action_total, world_total;
+  for (const auto& p : parts) {
+    terms["action/" + p.embodiment] = p.action.mean();
+    const double w = config_.embodiment(p.embodiment).action_loss_weight;
+    // This embodiment's share of the action term under the weighting.
+    auto action = by_sample ? p.action.sum() / static_cast<double>(action_samples) : p.action.mean();
+    if (w != 1.0) action = w * action;
+    add(action_total, action);
+    torch::Tensor contribution = config_.world.action_weight == 1.0 ? action : config_.world.action_weight * action;
+    if (p.world.defined()) {
+      // Weighted mean over valid samples; with none valid the term is 0 and carries no gradient weight.
+      const auto weighted = (p.world * p.world_weight).sum();
+      terms["world/" + p.embodiment] = weighted / p.world_weight.sum().clamp_min(1.0);
+      auto world = by_sample ? weighted / world_weight_total.clamp_min(1.0) : terms["world/" + p.embodiment];
+      add(world_total, world);
+      contribution = contribution + config_.world.lambda * world;
+    }
+    terms["total/" + p.embodiment] = contribution;
   }
   terms["action"] = action_total;
   torch::Tensor total = config_.world.action_weight == 1.0 ? action_total : config_.world.action_weight * action_total;

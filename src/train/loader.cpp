@@ -64,6 +64,7 @@ struct EmbodimentSource::Episode {
   std::map<int64_t, int64_t> cached_row;             // frame t -> row of the cache
   int64_t valid = 0;
   bool wrist = false;
+  bool untracked = false;  // some frame has an untracked arm (io/episode.h `tracked`)
 
   Episode(const std::string& path, bool want_tracks)
       : reader(path, want_tracks), poses(reader.episode(), path) {}
@@ -87,6 +88,8 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<data::Epi
     auto ep = std::make_unique<Episode>(entry.path, flow);
     ep->valid = ep->poses.num_valid_frames(spec_);
     ep->wrist = ep->reader.has_camera("wrist_left") && ep->reader.has_camera("wrist_right");
+    const auto& tracked = ep->reader.episode().tracked;
+    ep->untracked = std::any_of(tracked.begin(), tracked.end(), [](uint8_t v) { return v == 0; });
     if (flow && ep->reader.episode().tracks) {
       ep->tracks = std::make_unique<targets::PointTracks>(targets::tracks_from_episode(ep->reader.episode(), entry.path));
     }
@@ -213,6 +216,13 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   }
   auto actions = torch::empty({B, k, D});  // [B, k, D] normalised
   auto proprio = torch::empty({B, D});     // [B, D] normalised
+  // An arm untracked at any frame its chunk spans is masked out of the loss, its proprio 0.
+  const bool any_untracked = std::any_of(episodes_.begin(), episodes_.end(), [](const auto& e) { return e->untracked; });
+  torch::Tensor action_mask;  // [B, D]
+  if (any_untracked) {
+    action_mask = torch::empty({B, D});
+    std::fill_n(action_mask.data_ptr<float>(), B * D, 1.0f);
+  }
   bool flow = options_.world == "flow3d";
   const int64_t M = options_.flow3d_points;
   torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid;
@@ -258,6 +268,17 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     action_range_.normalize(action_row, k);
     ep.poses.proprio(t, spec_.rotation, proprio_row);
     proprio_range_.normalize(proprio_row, 1);
+    if (ep.untracked) {
+      const auto& tracked = ep.reader.episode().tracked;  // [T, 2]
+      const int64_t last = future_frame(refs[b].episode, t);
+      for (int64_t arm = 0; arm < 2; ++arm) {
+        bool all = true;
+        for (int64_t f = t; f <= last && all; ++f) all = tracked[2 * f + arm] != 0;
+        if (all) continue;
+        std::fill_n(action_mask.data_ptr<float>() + b * D + arm * (D / 2), D / 2, 0.0f);
+        std::fill_n(proprio_row + arm * (D / 2), D / 2, 0.0f);
+      }
+    }
     if (flow && ep.tracks) {
       targets::Flow3dOptions fo;
       fo.num_queries = static_cast<int>(M);
@@ -299,6 +320,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   if (wrist) batch.wrist = wrist_images;
   batch.proprio = proprio;
   batch.actions = actions;
+  batch.action_mask = action_mask;
   if (cached) {
     batch.world.target = cached_target;
     batch.world.valid = cached_valid;

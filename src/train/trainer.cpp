@@ -2,6 +2,7 @@
 
 #include <ATen/autocast_mode.h>
 
+#include <array>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
@@ -35,6 +36,9 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.grad_clip = c.get<double>("train.grad_clip", o.grad_clip);
   o.ema_decay = c.get<double>("train.ema_decay", o.ema_decay);
   o.log_every = c.get<int64_t>("train.log_every", o.log_every);
+  o.diagnostics_every = c.get<int64_t>("train.diagnostics_every", o.diagnostics_every);
+  check(o.diagnostics_every >= 0, c.source(), ": train.diagnostics_every = ", o.diagnostics_every,
+        " must be >= 0 (0: off)");
   o.checkpoint_every = c.get<int64_t>("train.checkpoint_every", o.checkpoint_every);
   o.keep_checkpoints = c.get<int64_t>("train.keep_checkpoints", o.keep_checkpoints);
   o.device = c.get<std::string>("train.device", o.device);
@@ -217,6 +221,15 @@ class Run {
       for (const auto& e : loader_->embodiments()) columns.push_back("world/" + e);
     }
     for (const char* c : {"action", "world", "total", "grad_norm", "lr", "samples_per_s", "loader_wait_s"}) columns.push_back(c);
+    const bool diagnostics = options_.diagnostics_every > 0;
+    if (diagnostics) {
+      for (const auto& e : loader_->embodiments())
+        for (const auto& g : kGradGroups) columns.push_back("grad/" + e + "/" + g);
+      if (loader_->embodiments().size() >= 2) {
+        for (const auto& g : kSharedGradGroups) columns.push_back("grad_cos/" + g);
+        columns.push_back("grad_cos/shared");
+      }
+    }
     MetricsLog metrics(dir_, columns, /*append=*/first_step > 0, first_step);
     int64_t per_step = 0;
     for (const auto& [e, b] : loader_->options().batch_size) per_step += b;
@@ -238,6 +251,9 @@ class Run {
 
       optimizer_->zero_grad();
       model::LossTerms terms = forward(batches);
+      std::map<std::string, double> diagnosed;
+      const bool diagnose = diagnostics && step % options_.diagnostics_every == 0;
+      if (diagnose) diagnosed = transfer_diagnostics(terms);
       terms.at("total").backward();
       double grad_norm = options_.grad_clip > 0
                              ? torch::nn::utils::clip_grad_norm_(wam_->parameters(), options_.grad_clip)
@@ -249,8 +265,10 @@ class Run {
       check(std::isfinite(total), dir_, ": loss became ", total, " at step ", step, " (lr ", lr, ")");
       result.total_loss.push_back(total);
       std::map<std::string, double> values;
-      for (const auto& [name, value] : terms) values[name] = value.item<double>();
-      if ((step + 1) % options_.log_every == 0 || step == first_step || step + 1 == end) {
+      for (const auto& [name, value] : terms)
+        if (name.rfind("total/", 0) != 0) values[name] = value.item<double>();
+      values.insert(diagnosed.begin(), diagnosed.end());
+      if ((step + 1) % options_.log_every == 0 || step == first_step || step + 1 == end || diagnose) {
         double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
         values["grad_norm"] = grad_norm;
         values["lr"] = lr;
@@ -265,7 +283,8 @@ class Run {
       std::ostringstream status;
       status << std::setprecision(4) << "loss " << total;
       for (const auto& [name, value] : terms) {
-        if (name.find('/') != std::string::npos) status << " " << name << " " << value.item<double>();
+        if (name.find('/') != std::string::npos && name.rfind("total/", 0) != 0)
+          status << " " << name << " " << value.item<double>();
       }
       progress.tick(1, status.str());
       bool last = step + 1 == end;
@@ -304,6 +323,61 @@ class Run {
     return wam_->loss(batches);
   }
 
+  // Per-embodiment gradient norms per module group and, with two or more embodiments, the
+  // cosine of the first two's gradients over the shared groups (kGradGroups). Keeps the graph.
+  std::map<std::string, double> transfer_diagnostics(const model::LossTerms& terms) {
+    std::vector<torch::Tensor> params;
+    std::vector<int> group_of;  // index into kGradGroups, -1: none
+    for (const auto& p : wam_->named_parameters(true)) {
+      if (!p.value().requires_grad()) continue;
+      const std::string& name = p.key();
+      int g = -1;
+      if (name.rfind("stem_ego.", 0) == 0) g = 0;
+      else if (name.rfind("stem_wrist_", 0) == 0) g = 1;
+      else if (name.rfind("stem_proprio_", 0) == 0) g = 2;
+      else if (name.rfind("trunk.", 0) == 0) g = 3;
+      else if (name.rfind("action_head.", 0) == 0) g = 4;
+      else if (name.rfind("world_head.", 0) == 0) g = 5;
+      params.push_back(p.value());
+      group_of.push_back(g);
+    }
+    const auto embodiments = loader_->embodiments();
+    std::vector<std::vector<torch::Tensor>> grads;  // [embodiment][parameter], undefined: unused
+    std::map<std::string, double> out;
+    for (const auto& e : embodiments) {
+      auto it = terms.find("total/" + e);
+      check(it != terms.end(), "train: the loss has no term 'total/", e, "'");
+      grads.push_back(torch::autograd::grad({it->second}, params, {}, /*retain_graph=*/true, /*create_graph=*/false,
+                                            /*allow_unused=*/true));
+    }
+    const size_t G = kGradGroups.size();
+    for (size_t i = 0; i < embodiments.size(); ++i) {
+      std::vector<double> sq(G, 0.0);
+      for (size_t p = 0; p < params.size(); ++p)
+        if (group_of[p] >= 0 && grads[i][p].defined()) sq[group_of[p]] += grads[i][p].pow(2).sum().item<double>();
+      for (size_t g = 0; g < G; ++g) out["grad/" + embodiments[i] + "/" + kGradGroups[g]] = std::sqrt(sq[g]);
+    }
+    if (embodiments.size() >= 2) {
+      std::map<std::string, std::array<double, 3>> acc;  // group -> (a.b, a.a, b.b)
+      for (size_t p = 0; p < params.size(); ++p) {
+        if (group_of[p] < 0 || !grads[0][p].defined() || !grads[1][p].defined()) continue;
+        const std::string& group = kGradGroups[group_of[p]];
+        if (std::find(kSharedGradGroups.begin(), kSharedGradGroups.end(), group) == kSharedGradGroups.end()) continue;
+        const double ab = (grads[0][p] * grads[1][p]).sum().item<double>();
+        const double aa = grads[0][p].pow(2).sum().item<double>(), bb = grads[1][p].pow(2).sum().item<double>();
+        for (const std::string& key : {group, std::string("shared")}) {
+          auto& a = acc[key];
+          a[0] += ab;
+          a[1] += aa;
+          a[2] += bb;
+        }
+      }
+      for (const auto& [group, a] : acc)
+        if (a[1] > 0 && a[2] > 0) out["grad_cos/" + group] = a[0] / std::sqrt(a[1] * a[2]);
+    }
+    return out;
+  }
+
   double total_grad_norm() {
     double sum = 0;
     for (const auto& p : wam_->parameters()) {
@@ -316,7 +390,9 @@ class Run {
     auto table = read_metrics_csv(fs::join(dir_, "metrics.csv"));
     std::vector<eval::LineSeries> series;
     for (const auto& [name, values] : table) {
-      if (name == "step" || name == "lr" || name == "grad_norm" || name == "samples_per_s" || name == "loader_wait_s") continue;
+      if (name == "step" || name == "lr" || name.rfind("grad", 0) == 0 || name == "samples_per_s" ||
+          name == "loader_wait_s")
+        continue;
       series.push_back({name, table.at("step"), values});
     }
     eval::LinePlot plot{"training losses: " + dir_, "step", "loss", true};

@@ -44,6 +44,70 @@ TEST(Normalizer, DenormalizeIsTheInverse) {
   EXPECT_FLOAT_EQ(zero[2], 7.0f);
 }
 
+// The idle human gripper of the 2026-12-13 study: q01 8.788e-5, q99 8.999e-5 (range 2.1e-6,
+// just above the old 1e-6 cut-off) turned a settling finger (value 0) into a target of -84.
+TEST(Normalizer, RangeBelowItsFloorIsDegenerateAndValuesAreClipped) {
+  QuantileRange range;
+  range.q01 = {0.0, 8.788e-5, -0.1};
+  range.q99 = {0.2, 8.999e-5, -0.1 + 0.0027};  // position 20 cm; idle gripper; IK-jitter rot6d component
+  range.mark_degenerate({1e-3, 1e-3, 0.0087});
+  range.clip = 2.0;
+  EXPECT_EQ(range.degenerate_dims(), (std::vector<int64_t>{1, 2}));
+  std::vector<float> rows = {0.1f, 0.0f, -0.0987f,  // mid; the settling finger; jitter
+                             0.9f, 1.0f, 0.5f};     // far outside: clipped
+  range.normalize(rows.data(), 2);
+  const std::vector<float> expected = {0, 0, 0, 2, 0, 0};
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(rows[i], expected[i], 1e-6) << i;
+  for (float v : rows) EXPECT_LE(std::abs(v), 2.0f);
+  // Degenerate dims invert to the midpoint, others exactly inside the bound.
+  std::vector<float> back = {0.5f, 0.3f, -0.7f};
+  range.denormalize(back.data(), 1);
+  EXPECT_NEAR(back[0], 0.15, 1e-6);
+  EXPECT_NEAR(back[1], 0.5 * (8.788e-5 + 8.999e-5), 1e-9);
+  EXPECT_NEAR(back[2], -0.1 + 0.00135, 1e-7);
+  // Without floors (an old file) the same range would have amplified the settling finger.
+  QuantileRange old = range;
+  old.degenerate.clear();
+  old.clip = 0;
+  std::vector<float> finger = {0.1f, 0.0f, -0.1f};
+  old.normalize(finger.data(), 1);
+  EXPECT_LT(finger[1], -80.0f);
+}
+
+TEST(Normalizer, VersionTwoKeepsDegenerateAndClipVersionOneStillLoads) {
+  NormalizerStats stats;
+  QuantileRange r = range3();
+  r.mark_degenerate({0.1, 2.0, 0.1});  // the 1.0-wide second dim is below a 2.0 floor
+  r.clip = 1.5;
+  stats.ranges["robot"]["action"] = r;
+  const auto json = stats.to_json();
+  EXPECT_EQ(json["version"].get<int>(), 2);
+  EXPECT_EQ(json["embodiments"]["robot"]["action"]["degenerate"], nlohmann::json({0, 1, 1}));
+  const auto back = NormalizerStats::from_json(json, "mem").at("robot", "action");
+  EXPECT_EQ(back.degenerate_dims(), (std::vector<int64_t>{1, 2}));
+  EXPECT_DOUBLE_EQ(back.clip, 1.5);
+  // Version 1 (checkpoints trained before): no degenerate list, no clipping.
+  auto v1 = json;
+  v1["version"] = 1;
+  v1["embodiments"]["robot"]["action"].erase("degenerate");
+  v1["embodiments"]["robot"]["action"].erase("clip");
+  const auto old = NormalizerStats::from_json(v1, "mem").at("robot", "action");
+  EXPECT_EQ(old.degenerate_dims(), (std::vector<int64_t>{2}));
+  EXPECT_EQ(old.clip, 0.0);
+  auto bad = json;
+  bad["embodiments"]["robot"]["action"]["degenerate"] = {0, 1};
+  try {
+    NormalizerStats::from_json(bad, "run/stats.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("run/stats.json: embodiments.robot.action.degenerate"), std::string::npos)
+        << e.what();
+  }
+  bad = json;
+  bad["embodiments"]["robot"]["action"]["clip"] = -1;
+  EXPECT_THROW(NormalizerStats::from_json(bad, "x"), Error);
+}
+
 TEST(Normalizer, JsonRoundTripAndFile) {
   NormalizerStats stats;
   stats.ranges["robot"]["action"] = range3();

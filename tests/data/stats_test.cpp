@@ -81,6 +81,42 @@ TEST(Stats, MatchBruteForcePerEmbodiment) {
   EXPECT_NE(table.find("human"), std::string::npos);
 }
 
+TEST(Stats, IdleDimensionsAreDegenerateAndEveryNormalisedValueIsBounded) {
+  // The right arm never moves and its gripper settles from 0 to 9e-5 in the first frames,
+  // like the simulator human's idle hand: below the floors, so degenerate.
+  std::vector<Episode> episodes;
+  for (int i = 0; i < 3; ++i) {
+    Motion motion;
+    motion.T_world_cam = [](double) { return geo::SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 1.5)); };
+    motion.T_world_ee_left = [i](double s) {
+      return geo::SE3(geo::rot_z(0.4 * s) * geo::rot_y(0.3 * s) * geo::rot_x(0.2 * s),
+                      Eigen::Vector3d(0.2 * s + 0.01 * i, 0.1 * s, 0.8 + 0.05 * s));
+    };
+    motion.gripper_left = [](double s) { return s > 1.0 ? 1.0 : 0.0; };
+    motion.T_world_ee_right = [](double) { return geo::SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.3, 0, 0.7)); };
+    motion.gripper_right = [](double s) { return s < 0.1 ? 0.0 : 9e-5; };
+    episodes.push_back(sample_episode(motion, 30, 60, "human"));
+  }
+  const auto sources = make_sources(episodes);
+  const ChunkSpec spec{1.0, 8, RotationRep::kYpr};
+  const NormalizerStats stats = compute_stats(sources, {{"human", spec}}, StatsOptions{}, "ds");
+  const QuantileRange& a = stats.at("human", "action");
+  // Right arm: xyz (7..9), ypr (10..12), gripper (13) all idle; the left arm moves in every dim.
+  EXPECT_EQ(a.degenerate_dims(), (std::vector<int64_t>{7, 8, 9, 10, 11, 12, 13}));
+  EXPECT_DOUBLE_EQ(a.clip, 2.0);
+  EXPECT_NE(format_stats_table(stats).find("right.gripper"), std::string::npos);
+  for (const auto& episode : episodes) {
+    const EpisodePoses poses(episode, "x");
+    for (int64_t t = 0; t < poses.num_valid_frames(spec); ++t) {
+      auto chunk = poses.action_chunk(t, spec);
+      a.normalize(chunk.data(), spec.k);
+      for (float v : chunk) ASSERT_LE(std::abs(v), 2.0f) << t;
+    }
+  }
+  Config config = Config::from_string("data: {stats: {floor: {position: -1}}}", "c.yaml");
+  EXPECT_THROW(StatsOptions::from_config(config), Error);
+}
+
 TEST(Stats, MissingEmbodimentAndShortEpisodeAreErrors) {
   std::vector<Episode> episodes = {wobbling_episode(1, "robot", 60)};
   const auto sources = make_sources(episodes);

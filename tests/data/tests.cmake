@@ -6,4 +6,5 @@ egowam_add_test(data
 # Dataset folders and the synthetic generator (io helper): their own executable, egowam_test_data_store.
 egowam_add_test(data_store
   tests/data/dataset_test.cpp
+  tests/data/relabel_test.cpp
   tests/data/synthetic_test.cpp)

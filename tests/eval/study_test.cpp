@@ -44,6 +44,17 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_NE(report.find("## Findings"), std::string::npos);
   EXPECT_NE(report.find("Object placement ranges: 1.00 of the task's"), std::string::npos) << report;
   EXPECT_NE(report.find("3D flow strongest ID (among the wild co-trained arms): "), std::string::npos) << report;
+  // The machinery control, the second training seeds and the transfer diagnostics.
+  EXPECT_NE(report.find("id (control, not a paper finding): co-training with relabelled robot data"), std::string::npos)
+      << report;
+  EXPECT_NE(report.find("## Training seeds"), std::string::npos) << report;
+  EXPECT_TRUE(std::regex_search(report, std::regex("\\| BC \\(robot only\\) \\| id \\| [0-9]+/[0-9]+, [0-9]+/[0-9]+ \\| ")))
+      << report;
+  EXPECT_NE(report.find("## Transfer diagnostics"), std::string::npos) << report;
+  EXPECT_TRUE(std::regex_search(report, std::regex("\\| BC \\+ relabelled robot \\(control\\) \\| trunk \\| [0-9.]+ \\| -?[0-9.]+ \\| [0-9]+ \\|")))
+      << report;
+  for (const char* figure : {"grad_cos.png", "grad_ratio.png"})
+    EXPECT_FALSE(cv::imread(fs::join(fs::join(dir, "figures"), figure)).empty()) << figure;
   // Compute: a timed row for every stage that ran, in the order it ran.
   for (const char* stage : {"| collect robot | ", "| collect human_wild | ", "| pretrain vae | ", "| pretrain dino | ",
                             "| prepare robot | ", "| train bc_robot | ", "| eval bc_robot/id | ", "| train wam_flow3d_unaligned | ",
@@ -101,8 +112,8 @@ TEST(Study, UnknownArmIsAnErrorListingTheArms) {
     EXPECT_NE(std::string(e.what()).find("wam_sparkles"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("wam_flow3d_wild"), std::string::npos);
   }
-  EXPECT_EQ(study_arms("core").size(), 7u);
-  EXPECT_EQ(study_arms("all").size(), 12u);
+  EXPECT_EQ(study_arms("core").size(), 10u);
+  EXPECT_EQ(study_arms("all").size(), 15u);
 }
 
 }  // namespace

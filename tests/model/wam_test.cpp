@@ -86,9 +86,57 @@ TEST_F(ModelTest, HumanBatchLeavesRobotStemsWithoutGradient) {
   EXPECT_THROW(wam->wrist_stem("human"), Error);
 }
 
+TEST_F(ModelTest, SampleWeightingCountsEverySampleEquallyWhateverTheSplit) {
+  auto config = testing::smoke_config("flow3d");
+  auto m = ModelConfig::from_config(config);
+  EXPECT_EQ(m.loss_weighting, LossWeighting::kSample);  // the default
+  Wam wam(m);
+  auto robot = testing::random_batch(m, "robot", 3);
+  auto human = testing::random_batch(m, "human", 1);
+  auto terms = wam->loss({robot, human});
+  const double r = terms["action/robot"].item<double>(), h = terms["action/human"].item<double>();
+  // 3 robot samples and 1 human sample: the human one weighs a quarter, not a half.
+  EXPECT_NEAR(terms["action"].item<double>(), (3 * r + 1 * h) / 4, 1e-6);
+  // World: a mean over the 4 valid samples of both embodiments.
+  const double wr = terms["world/robot"].item<double>(), wh = terms["world/human"].item<double>();
+  EXPECT_NEAR(terms["world"].item<double>(), (3 * wr + wh) / 4, 1e-5);
+  // The per-embodiment shares add up to the total.
+  EXPECT_NEAR(terms["total/robot"].item<double>() + terms["total/human"].item<double>(), terms["total"].item<double>(),
+              1e-5);
+  EXPECT_NEAR(terms["total/robot"].item<double>(), 0.75 * r + m.world.lambda * 0.75 * wr, 1e-5);
+
+  // The paper's sum of per-embodiment means stays available.
+  config.apply_override("model.loss_weighting=embodiment");
+  auto paper = ModelConfig::from_config(config);
+  EXPECT_EQ(paper.loss_weighting, LossWeighting::kEmbodiment);
+  Wam summed(paper);
+  auto t = summed->loss({robot, human});
+  EXPECT_NEAR(t["action"].item<double>(), t["action/robot"].item<double>() + t["action/human"].item<double>(), 1e-6);
+  config.apply_override("model.loss_weighting=per_batch");
+  EXPECT_THROW(ModelConfig::from_config(config), Error);
+}
+
+TEST_F(ModelTest, ActionMaskRemovesDimensionsFromTheLoss) {
+  auto m = testing::smoke_model("none");
+  Wam wam(m);
+  auto human = testing::random_batch(m, "human", 2);
+  human.actions.requires_grad_(true);
+  auto mask = torch::ones({2, m.action_dim});
+  mask[0].narrow(0, 0, m.action_dim / 2).zero_();  // sample 0: the left arm is not supervised
+  human.action_mask = mask;
+  wam->loss({human})["total"].backward();
+  auto grad = human.actions.grad().abs().sum(1);  // [B, d_a]
+  EXPECT_EQ(grad[0].narrow(0, 0, m.action_dim / 2).sum().item<double>(), 0);
+  EXPECT_GT(grad[0].narrow(0, m.action_dim / 2, m.action_dim / 2).sum().item<double>(), 0);
+  EXPECT_GT(grad[1].narrow(0, 0, m.action_dim / 2).sum().item<double>(), 0);
+  human.action_mask = torch::zeros({2, m.action_dim});
+  EXPECT_EQ(wam->loss({human})["action/human"].item<double>(), 0.0);
+}
+
 TEST_F(ModelTest, ActionLossWeightScalesOneEmbodimentsTerm) {
   auto config = testing::smoke_config("flow3d");
   config.apply_override("model.embodiments.human.action_loss_weight=0.25");
+  config.apply_override("model.loss_weighting=embodiment");
   auto m = ModelConfig::from_config(config);
   Wam wam(m);
   auto terms = wam->loss({testing::random_batch(m, "robot", 3), testing::random_batch(m, "human", 2)});

@@ -98,6 +98,39 @@ TEST_F(TrainerTest, ResumeAfterAKillGivesTheLossesOfAnUninterruptedRun) {
   EXPECT_EQ(latest_checkpoint(run_dir("interrupted")), run_dir("interrupted") + "/checkpoints/step_0000006");
 }
 
+TEST_F(TrainerTest, TransferDiagnosticsLogPerEmbodimentGradientsWithoutChangingTraining) {
+  Config with = config("flow3d");
+  with.apply_override("train.diagnostics_every=2");
+  Config without = config("flow3d");
+  without.apply_override("train.diagnostics_every=0");
+  TrainResult a = train(with, run_dir("diagnosed"));
+  TrainResult b = train(without, run_dir("undiagnosed"));
+  ASSERT_EQ(a.total_loss.size(), b.total_loss.size());
+  for (size_t i = 0; i < a.total_loss.size(); ++i) EXPECT_DOUBLE_EQ(a.total_loss[i], b.total_loss[i]) << i;
+
+  auto table = read_metrics_csv(run_dir("diagnosed") + "/metrics.csv");
+  ASSERT_TRUE(table.count("grad/robot/trunk"));
+  ASSERT_TRUE(table.count("grad_cos/shared"));
+  EXPECT_FALSE(read_metrics_csv(run_dir("undiagnosed") + "/metrics.csv").count("grad/robot/trunk"));
+  const auto& steps = table.at("step");
+  for (size_t i = 0; i < steps.size(); ++i) {
+    const bool diagnosed = static_cast<int64_t>(steps[i]) % 2 == 0;
+    EXPECT_EQ(std::isfinite(table.at("grad/robot/trunk")[i]), diagnosed) << steps[i];
+    if (!diagnosed) continue;
+    for (const char* g : {"ego_stem", "trunk", "action_head", "world_head", "proprio_stems"}) {
+      EXPECT_GT(table.at(std::string("grad/robot/") + g)[i], 0) << g;
+      EXPECT_GT(table.at(std::string("grad/human/") + g)[i], 0) << g;
+    }
+    // The robot's wrist stem gets only the robot's gradient.
+    EXPECT_GT(table.at("grad/robot/wrist_stems")[i], 0);
+    EXPECT_EQ(table.at("grad/human/wrist_stems")[i], 0);
+    for (const char* g : {"shared", "trunk", "ego_stem", "action_head", "world_head"}) {
+      const double c = table.at(std::string("grad_cos/") + g)[i];
+      EXPECT_TRUE(c >= -1 - 1e-9 && c <= 1 + 1e-9) << g << " " << c;
+    }
+  }
+}
+
 TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
   HumanSource h = human_source();
   const auto& entries = h.entries;
@@ -129,6 +162,46 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
     EXPECT_NEAR(batch.ego[0][1][10][20].item<float>(), rgb[(10 * episode.cameras.at("ego").width + 20) * 3 + 1] / 255.0,
                 1e-6);
   }
+}
+
+// An arm untracked at any frame of a sample's chunk is masked out of the action loss and its
+// proprio is 0; everything else is supervised as before.
+TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
+  HumanSource h = human_source();
+  const std::string dir = run_dir("tracked_data");
+  data::DatasetWriter writer(dir, {"test", true});
+  for (const auto& entry : h.entries) {
+    Episode episode = io::read_episode(entry.path);
+    const int64_t T = episode.length();
+    episode.tracked.assign(2 * T, 1);
+    for (int64_t t = 0; t < T; ++t) episode.tracked[2 * t] = 0;  // left hand never tracked
+    episode.tracked[2 * 20 + 1] = 0;                           // right hand lost at frame 20
+    writer.add(episode);
+  }
+  writer.finish();
+  const auto entries = data::Dataset::open(dir).episodes_of("human", "train");
+  LoaderOptions options = LoaderOptions::from_config(h.config, {"human"});
+  options.augment = false;
+  options.world = "none";
+  EmbodimentSource masked("human", entries, h.specs.at("human"), h.stats, options);
+  EmbodimentSource plain("human", h.entries, h.specs.at("human"), h.stats, options);
+  const int64_t D = h.specs.at("human").dims(), half = D / 2;
+  int right_masked = 0, right_kept = 0;
+  for (int64_t t = 0; t < masked.num_samples(); ++t) {
+    const SampleRef ref = masked.locate(t);
+    auto a = masked.make_batch({ref}, 1), b = plain.make_batch({ref}, 1);
+    ASSERT_TRUE(a.action_mask.defined());
+    EXPECT_FALSE(b.action_mask.defined());
+    EXPECT_EQ(a.action_mask[0].narrow(0, 0, half).sum().item<double>(), 0);
+    EXPECT_EQ(a.proprio[0].narrow(0, 0, half).abs().sum().item<double>(), 0);
+    const bool spans_20 = ref.t <= 20 && masked.future_frame(ref.episode, ref.t) >= 20;
+    EXPECT_EQ(a.action_mask[0].narrow(0, half, half).sum().item<double>(), spans_20 ? 0 : half) << ref.t;
+    (spans_20 ? right_masked : right_kept)++;
+    if (!spans_20) EXPECT_TRUE(torch::equal(a.proprio[0].narrow(0, half, half), b.proprio[0].narrow(0, half, half)));
+    EXPECT_TRUE(torch::equal(a.actions, b.actions));
+  }
+  EXPECT_GT(right_masked, 0);
+  EXPECT_GT(right_kept, 0);
 }
 
 // Augmentation crops the edge-padded image at a random offset (a shift by (shift - dx, shift - dy))

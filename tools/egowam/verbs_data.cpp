@@ -3,6 +3,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/data/bench.h"
+#include "egowam/data/relabel.h"
 #include "egowam/data/stats.h"
 #include "verbs.h"
 
@@ -23,6 +24,22 @@ VerbRegistrar stats_verb("stats", "compute per-embodiment q01/q99 normaliser sta
     const data::NormalizerStats stats = data::run_stats(*dataset, config);
     std::cout << data::format_stats_table(stats);
     std::cout << "wrote " << *dataset << "/stats.json\n";
+  });
+});
+
+VerbRegistrar relabel_verb("relabel", "copy a dataset with every episode relabelled as another embodiment (e.g. the "
+                           "study's zero-gap control)",
+                           [](CLI::App& app) {
+  auto src = std::make_shared<std::string>();
+  auto dst = std::make_shared<std::string>();
+  auto o = std::make_shared<data::RelabelOptions>();
+  app.add_option("dataset", *src, "dataset folder (with manifest.json)")->required();
+  app.add_option("--embodiment", o->embodiment, "the new embodiment name")->required();
+  app.add_option("--out", *dst, "destination folder")->required();
+  app.add_flag("--overwrite", o->overwrite, "replace a dataset at --out");
+  app.callback([=] {
+    const int64_t n = data::relabel_dataset(*src, *dst, *o);
+    std::cout << "wrote " << n << " episodes as '" << o->embodiment << "' to " << *dst << "\n";
   });
 });
 

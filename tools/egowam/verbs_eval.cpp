@@ -14,8 +14,13 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
   auto o = std::make_shared<eval::EvalOptions>();
   app.add_option("--checkpoint", *checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
   app.add_option("--task", o->task, "simulator task");
-  app.add_option("--split", o->split, "id | ood")->check(CLI::IsMember({"id", "ood"}));
+  app.add_option("--split", o->split, "id | wild (the wild human data's scenes and cups) | ood (fully novel)")
+      ->check(CLI::IsMember({"id", "wild", "ood"}));
   app.add_option("--episodes", o->episodes, "episodes (the split's first N fixed seeds)");
+  auto seeds = std::make_shared<std::string>();
+  app.add_option("--seeds", *seeds,
+                 "FIRST:COUNT: evaluate seeds FIRST .. FIRST+COUNT-1 instead of the split's fixed list (same scene "
+                 "and placement distributions; the fixed lists start at 1000000 id, 2000000 ood, 3000000 wild)");
   app.add_option("--execute-s", o->execute_s, "seconds of each chunk executed before re-planning (0: half the horizon)");
   app.add_option("--videos", o->videos, "rollout videos for the first N episodes");
   app.add_option("--image-size", o->image_size, "observation size (must match training)");
@@ -27,6 +32,22 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
       ->check(CLI::IsMember({"auto", "raw", "ema"}));
   app.add_option("--out", *out, "folder for episodes.csv, summary.json and videos/ (default: <checkpoint>/eval_<split>)");
   app.callback([=] {
+    if (!seeds->empty()) {
+      const auto colon = seeds->find(':');
+      try {
+        if (colon == std::string::npos) throw std::invalid_argument("no colon");
+        size_t used = 0;
+        o->first_seed = std::stoll(seeds->substr(0, colon), &used);
+        if (used != colon) throw std::invalid_argument("first");
+        const std::string count = seeds->substr(colon + 1);
+        o->episodes = std::stoi(count, &used);
+        if (used != count.size()) throw std::invalid_argument("count");
+      } catch (const std::exception&) {
+        throw CLI::ValidationError("--seeds", "'" + *seeds + "' is not FIRST:COUNT (e.g. 5000000:50)");
+      }
+      if (o->first_seed < 0 || o->episodes < 1)
+        throw CLI::ValidationError("--seeds", "'" + *seeds + "': FIRST must be >= 0 and COUNT >= 1");
+    }
     std::string dir = out->empty() ? *checkpoint + "/eval_" + o->split : *out;
     auto summary = eval::evaluate(*checkpoint, *o, dir);
     std::cout << eval::format_summary(summary) << "\nresults: " << dir << "\n";

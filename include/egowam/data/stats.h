@@ -24,8 +24,16 @@ struct StatsOptions {
   /// Lower and upper quantile. Defaults: 0.01, 0.99 (paper).
   double q_low = 0.01, q_high = 0.99;
   QuantileOptions quantiles;
-  /// data.stats.{q_low, q_high, bins, buffer_values}.
+  /// Physical floors on q99 - q01 per kind of dimension: below it a dimension is degenerate
+  /// (normalizer.h). Defaults: 1 mm of position, 0.5 deg (0.0087 rad; also per rot6d
+  /// component, which a small rotation moves by about its angle), 1e-3 of gripper closure.
+  double floor_position_m = 1e-3, floor_rotation = 0.0087, floor_gripper = 1e-3;
+  /// Bound on |normalised value| (0: none). Default: 2.
+  double clip = 2.0;
+  /// data.stats.{q_low, q_high, bins, buffer_values, clip, floor.{position, rotation, gripper}}.
   static StatsOptions from_config(const Config& config);
+  /// The floor of every dimension of one step (action or proprio) in layout `rep`.
+  std::vector<double> floors(RotationRep rep) const;
 };
 
 /// One episode as the statistics see it.
@@ -61,7 +69,7 @@ std::map<std::string, ChunkSpec> chunk_specs_for(const Config& config, const std
 
 /// Names of the values of one step ("left.x", ..., "right.gripper") for tables.
 std::vector<std::string> step_dim_names(RotationRep rep);
-/// A per-embodiment table of q01/q99 per dimension, for the terminal.
+/// A per-embodiment table of q01/q99 per dimension (degenerate ones marked), for the terminal.
 std::string format_stats_table(const NormalizerStats& stats);
 
 }  // namespace egowam::data

@@ -7,6 +7,7 @@
 // Both read the run's newest checkpoint and its config (datasets, caches, encoder weights).
 // Torch-free header: the study and the CLI include it.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -57,5 +58,22 @@ EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points
 /// Returns the mean squared error of prediction against target over the samples drawn
 /// (in the target's units); throws for a run whose head is `none`.
 double world_samples(const std::string& run_dir, int samples, const std::string& png, uint64_t seed = 0);
+
+/// How much of its target a world head predicts on frames it did not train on.
+struct WorldFit {
+  int64_t samples = 0, elements = 0;
+  double mse = 0;        ///< of the mean of `draws` samples against the target
+  double variance = 0;   ///< of the target about its mean over the samples (per element position)
+  double explained = 0;  ///< 1 - mse / variance: 0 = no better than the mean target, 1 = exact
+};
+
+/// For each embodiment of `heldout` (embodiment -> dataset folders the run did not train on,
+/// with the target caches its head needs): `samples` frames spread over the folders' train
+/// split, the head's conditional mean estimated by averaging `draws` samples, and the
+/// fraction of the target's variance it explains (flow3d: over known points only). A head
+/// that learned nothing scores <= 0; one predicting only static points scores ~0 on flow.
+std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
+                                          const std::map<std::string, std::vector<std::string>>& heldout,
+                                          int samples = 64, int draws = 4, uint64_t seed = 0);
 
 }  // namespace egowam::eval

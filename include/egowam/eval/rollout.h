@@ -13,8 +13,11 @@ namespace egowam::eval {
 
 struct EvalOptions {
   std::string task = "cup-on-saucer";
-  std::string split = "id";  ///< id | ood
+  std::string split = "id";  ///< id | wild | ood (sim::split_episode)
   int episodes = 20;
+  /// Episode seeds first_seed, first_seed + 1, ... (same scene and placement distributions as
+  /// the split); < 0: the split's fixed list (sim::split_seeds), which studies report.
+  int64_t first_seed = -1;
   /// Seconds of each predicted chunk executed before re-planning (receding horizon);
   /// <= 0: half the robot horizon.
   double execute_s = 0;
@@ -45,6 +48,7 @@ struct EpisodeResult {
 
 struct EvalSummary {
   std::string checkpoint, task, split;
+  std::string seeds;    ///< "fixed" (the split's list) or "FIRST:COUNT"
   std::string weights;  ///< "ema" or "raw": the weights the policy ran with
   std::vector<EpisodeResult> episodes;
   int successes = 0;

@@ -15,10 +15,17 @@ struct StudyArm {
   std::string name;    ///< e.g. "wam_flow3d_wild"
   std::string label;   ///< e.g. "WAM-3D-Flow + wild human"
   std::string head;    ///< none | pixel | dino | flow3d
-  std::string human;   ///< "" (robot only) | indomain | wild | unaligned
+  /// The second embodiment's data: "" (robot only) | indomain | wild | unaligned (human
+  /// regimes) | relabel (the control: other robot lab episodes relabelled as embodiment
+  /// 'relabel', with its own stems and stats: co-training with zero embodiment gap).
+  std::string human;
   /// Pixel-PT: the world head starts from runs/pixel_pretrain, a world-loss-only
   /// (model.action_weight = 0) pixel run on every frame of the study's data.
   bool pretrained_head = false;
+  /// Added to the config's seed for training (a second training seed of an arm; same data).
+  int train_seed = 0;
+  /// The arm this one repeats with another training seed ("" for a first seed).
+  std::string repeats;
 };
 
 /// The arms of `selection`: "core", "all", or a comma list of arm names.

@@ -29,12 +29,15 @@ struct EmbodimentBatch {
   torch::Tensor wrist;     // [B, 2, 3, H, W] (left, right) or undefined (humans)
   torch::Tensor proprio;   // [B, d_p] normalised
   torch::Tensor actions;   // [B, k, d_a] normalised action chunk (ego-camera frame at t)
+  /// [B, d_a] float, 1 where a dimension is supervised, 0 for an arm that is idle or untracked
+  /// over the chunk (io/episode.h `tracked`); undefined: all supervised.
+  torch::Tensor action_mask;
   WorldTarget world;
 
   int64_t size() const { return ego.size(0); }
 };
 
-/// Loss terms by name: "action/<emb>", "world/<emb>", "action", "world", "total".
+/// Loss terms by name: "action/<emb>", "world/<emb>", "total/<emb>", "action", "world", "total".
 using LossTerms = std::map<std::string, torch::Tensor>;
 
 }  // namespace egowam::model

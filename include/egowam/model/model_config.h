@@ -77,6 +77,14 @@ struct WorldSpec {
   double flow3d_scale = 1.0;
 };
 
+/// How a co-training step weighs its samples (model.loss_weighting).
+///   sample:     every sample counts equally whatever the batch split:
+///               action = sum_e w_e sum_b l_eb / sum_e B_e (world: the same over valid samples).
+///   embodiment: the paper's sum of per-embodiment means, action = sum_e w_e mean_b l_eb;
+///               with 32 robot + 16 human samples a human sample weighs twice a robot one.
+/// w_e = model.embodiments.<e>.action_loss_weight. One embodiment: the two are identical.
+enum class LossWeighting { kSample, kEmbodiment };
+
 struct ModelConfig {
   int64_t image_height = 64, image_width = 64;
   int64_t action_dim = 14;   // 14 (ypr) or 20 (rot6d)
@@ -89,6 +97,7 @@ struct ModelConfig {
   TrunkSpec trunk;
   ActionHeadSpec action_head;
   WorldSpec world;
+  LossWeighting loss_weighting = LossWeighting::kSample;  // model.loss_weighting: sample | embodiment
   std::string source = "<defaults>";  // config file, for messages
 
   /// Reads `model.*` (and `data.chunk_k`, `data.rotation`) and validates; throws

@@ -1,7 +1,8 @@
 #pragma once
 // The World Action Model (paper Sec. 4): stems -> shared trunk -> flow-matching action head
 // and a swappable world head (training only).
-//   loss = sum_e action/e + lambda * sum_e world/e   over the embodiments e in the step.
+//   loss = action + lambda * world, each term summed over the embodiments e in the step with
+//   the weighting of model_config.h LossWeighting (default: every sample counts equally).
 #include <torch/torch.h>
 
 #include <map>
@@ -28,9 +29,11 @@ class WamImpl : public torch::nn::Module {
 
   /// Stems + trunk for one batch (ego, wrist when the embodiment has them, proprio).
   TrunkOutput encode(const EmbodimentBatch& batch);
-  /// Loss terms for one co-training step: "action/<emb>", "world/<emb>" (batches with a
-  /// world target; samples without a valid target are masked out, the mean is over valid
-  /// ones and 0 with no gradient weight when none is valid), "action", "world", "total".
+  /// Loss terms for one co-training step: "action/<emb>", "world/<emb>" (each the mean over
+  /// that embodiment's samples, for logs; world: over valid ones, 0 with no gradient weight
+  /// when none is valid), "total/<emb>" (that embodiment's share of the total under the
+  /// weighting; they sum to "total", so its gradient is the embodiment's gradient), "action",
+  /// "world", "total".
   LossTerms loss(const std::vector<EmbodimentBatch>& batches);
   /// Normalised action chunk [B, k, d_a] by Euler integration from `noise` [B, k, d_a].
   torch::Tensor sample_actions(const EmbodimentBatch& batch, const torch::Tensor& noise, int64_t steps);

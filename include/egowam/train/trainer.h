@@ -5,7 +5,14 @@
 // Run folder:
 //   config.yaml          the resolved config of the run
 //   stats.json           normaliser computed over the training episodes
-//   metrics.csv          step, loss terms, grad_norm, lr, samples_per_s, loader_wait_s
+//   metrics.csv          step, loss terms, grad_norm, lr, samples_per_s, loader_wait_s, and
+//                        every train.diagnostics_every steps the transfer diagnostics:
+//                        grad/<emb>/<group>  norm of that embodiment's share of the loss's
+//                                            gradient (model.loss_weighting, before clipping)
+//                                            over one module group (kGradGroups)
+//                        grad_cos/<group>    cosine between the first two embodiments' (in
+//                                            name order: human, robot) gradients over a
+//                                            shared group; grad_cos/shared over all of them
 //   events.out.tfevents.* TensorBoard scalars (same values)
 //   checkpoints/step_<N>/ model checkpoint (model/checkpoint.h) + optimizer.pt,
 //                        trainer_state.pt (step, RNG), ema.safetensors (when EMA is on)
@@ -21,6 +28,13 @@
 
 namespace egowam::train {
 
+/// Module groups of the transfer diagnostics, by parameter-name prefix: ego_stem (stem_ego.),
+/// wrist_stems (stem_wrist_), proprio_stems (stem_proprio_), trunk, action_head, world_head.
+/// The shared ones (both embodiments reach them): ego_stem, trunk, action_head, world_head.
+inline const std::vector<std::string> kGradGroups = {"ego_stem", "wrist_stems", "proprio_stems",
+                                                     "trunk",    "action_head", "world_head"};
+inline const std::vector<std::string> kSharedGradGroups = {"ego_stem", "trunk", "action_head", "world_head"};
+
 struct TrainerOptions {
   int64_t steps = 1000;
   double lr = 3e-4, min_lr_ratio = 0.1;
@@ -29,6 +43,9 @@ struct TrainerOptions {
   double grad_clip = 1.0;     ///< max global gradient norm; 0 disables
   double ema_decay = 0.0;     ///< 0: no EMA weights
   int64_t log_every = 10;
+  /// Transfer diagnostics every this many steps (0: never); they cost one extra backward pass
+  /// per embodiment on those steps.
+  int64_t diagnostics_every = 100;
   int64_t checkpoint_every = 0;  ///< 0: only at the end
   int64_t keep_checkpoints = 2;
   std::string device = "cpu";  ///< cpu | cuda
