@@ -3,15 +3,38 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 
+#include "egowam/geometry/grasp_frame.h"
+
 namespace egowam::sim {
 namespace {
 
 const char* kSide[2] = {"left", "right"};
-constexpr double kApertureOpen = 0.214;    // straight fingers: tip to tip through the palm
-constexpr double kApertureClosed = 0.075;  // wrapped around a cup
-constexpr double kClosureMax = 1.55;       // finger joint angle at full closure (rad)
+constexpr double kClosureMax = 1.55;  // finger joint angle at full closure (rad)
+// Closure has the robot gripper's scale: its jaws (9 cm apart open) meet a 6 cm cup at 1/3 of
+// their travel, and the fingers meet one at kClosureContact, so closure 1/3 maps to that angle
+// (linear on either side). The recorded closure at first contact then means what the robot's does.
+constexpr double kClosureAtContact = 1.0 / 3.0;
+constexpr double kClosureContact = 1.2;  // finger joint angle where the tips reach a 6 cm cup (rad)
+
+double finger_angle(double closure) {
+  if (closure <= kClosureAtContact) return kClosureContact * closure / kClosureAtContact;
+  return kClosureContact + (kClosureMax - kClosureContact) * (closure - kClosureAtContact) / (1 - kClosureAtContact);
+}
 
 }  // namespace
+
+Eigen::Matrix4d T_hand_grasp(int hand) {
+  // Approach = palm normal (hand z); closing axis = thumb -> fingers (hand x), mirrored on the
+  // left hand: geometry/grasp_frame.h's hand convention.
+  static const std::array<Eigen::Matrix4d, 2> T = [] {
+    std::array<Eigen::Matrix4d, 2> out;
+    for (int h = 0; h < 2; ++h)
+      out[h] = geo::grasp_frame(Eigen::Vector3d(0, 0, geo::kHandGraspDepth_m), Eigen::Vector3d::UnitZ(),
+                                (h == 0 ? -1.0 : 1.0) * Eigen::Vector3d::UnitX())->matrix();
+    return out;
+  }();
+  return T[hand];
+}
 
 Human::Human(World& world) : world_(world), head_(world.body("head")) {
   const mjModel* m = world.model();
@@ -19,8 +42,6 @@ Human::Human(World& world) : world_(world), head_(world.body("head")) {
     const std::string p = std::string("hand_") + kSide[h];
     palm_[h] = world.body(p);
     target_[h] = world.body(p + "_target");
-    thumb_tip_[h] = world.site(p + "_thumb_tip");
-    middle_tip_[h] = world.site(p + "_f1_tip");
     const int free = world.joint(p + "_free");
     free_qadr_[h] = m->jnt_qposadr[free];
     free_dadr_[h] = m->jnt_dofadr[free];
@@ -30,34 +51,29 @@ Human::Human(World& world) : world_(world), head_(world.body("head")) {
   }
 }
 
-void Human::place_hand(int hand, const Eigen::Matrix4d& T) {
+void Human::place_hand(int hand, const Eigen::Matrix4d& T_world_grasp) {
+  const Eigen::Matrix4d T = T_world_grasp * T_hand_grasp(hand).inverse();
   mjData* d = world_.data();
   Eigen::Quaterniond q(Eigen::Matrix3d(T.block<3, 3>(0, 0)));  // free joint qpos: xyz + quat wxyz
   double* qpos = d->qpos + free_qadr_[hand];
   for (int i = 0; i < 3; ++i) qpos[i] = T(i, 3);
   qpos[3] = q.w(); qpos[4] = q.x(); qpos[5] = q.y(); qpos[6] = q.z();
   for (int i = 0; i < 6; ++i) d->qvel[free_dadr_[hand] + i] = 0;
-  command_hand(hand, T, 0.0);
+  command_hand(hand, T_world_grasp, 0.0);
   world_.forward();
 }
 
-void Human::command_hand(int hand, const Eigen::Matrix4d& T, double closure) {
-  world_.set_mocap(target_[hand], T);
-  const double angle = kClosureMax * std::clamp(closure, 0.0, 1.0);
+void Human::command_hand(int hand, const Eigen::Matrix4d& T_world_grasp, double closure) {
+  // The mocap target drives the palm: T_world_hand = T_world_grasp * T_grasp_hand.
+  world_.set_mocap(target_[hand], T_world_grasp * T_hand_grasp(hand).inverse());
+  closure_[hand] = std::clamp(closure, 0.0, 1.0);
+  const double angle = finger_angle(closure_[hand]);
   for (int a : finger_act_[hand]) world_.data()->ctrl[a] = angle;
 }
 
-Eigen::Matrix4d Human::hand_pose(int hand) const { return world_.body_pose(palm_[hand]); }
+Eigen::Matrix4d Human::palm_pose(int hand) const { return world_.body_pose(palm_[hand]); }
 
-double Human::aperture(int hand) const {
-  const double* a = world_.data()->site_xpos + 3 * thumb_tip_[hand];
-  const double* b = world_.data()->site_xpos + 3 * middle_tip_[hand];
-  return Eigen::Vector3d(a[0] - b[0], a[1] - b[1], a[2] - b[2]).norm();
-}
-
-double Human::grip(int hand) const {
-  return std::clamp((kApertureOpen - aperture(hand)) / (kApertureOpen - kApertureClosed), 0.0, 1.0);
-}
+Eigen::Matrix4d Human::grasp_pose(int hand) const { return palm_pose(hand) * T_hand_grasp(hand); }
 
 void Human::set_head(const Eigen::Matrix4d& T_world_head) { world_.set_mocap(head_, T_world_head); }
 

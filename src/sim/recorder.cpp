@@ -70,10 +70,18 @@ DemoResult record_demonstration(const EpisodeSpec& spec, const RecordOptions& op
   ep.meta.seed = static_cast<int64_t>(spec.seed);
   ep.meta.source = "sim";
   const int frames = static_cast<int>(std::ceil((demo->duration_s() + options.settle_s) * options.fps));
+  // A human hand the script never uses is idle noise (it is not recorded as an action); the
+  // robot's idle arm holds its ready pose and stays tracked (no mask written).
+  const std::array<bool, 2> used = demo->uses();
+  const bool mask = sim.human() && !(used[0] && used[1]);
   std::vector<SimState> states;
   for (int f = 0; f < frames; ++f) {
     sim.apply(demo->command(f / options.fps));
     record_frame(sim, options, ep);
+    if (mask) {
+      ep.tracked.push_back(used[0] ? 1 : 0);
+      ep.tracked.push_back(used[1] ? 1 : 0);
+    }
     if (options.tracks.num_points > 0) states.push_back(save_state(sim.world()));
     if (f + 1 < frames) sim.advance();
   }

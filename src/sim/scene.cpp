@@ -69,14 +69,16 @@ void write_arm(std::ostringstream& x, const std::string& side, double y) {
 // A free hand of another morphology: a palm with three fingers at its distal edge and an
 // opposing thumb at its proximal edge, all curling towards the palm side (+z of the hand).
 // Hand frame: x along the fingers, z out of the palm. Driven by a soft weld to a mocap body.
+// The palm is 5 cm wide across the fingers (y): holding an object at the robot's lowest grasp
+// height (3 cm up, the fingers stacked vertically) its lower edge stays 5 mm off the table.
 void write_hand(std::ostringstream& x, const std::string& side, const Eigen::Vector3d& pos) {
   const std::string p = "hand_" + side;
   x << "<body name='" << p << "_target' mocap='true' pos='" << v3(pos) << "'/>\n"
     << "<body name='" << p << "' pos='" << v3(pos) << "'>\n"
     << " <freejoint name='" << p << "_free'/>\n"
-    << " <geom class='skin' type='box' size='0.045 0.042 0.011' mass='0.35'/>\n"
+    << " <geom class='skin' type='box' size='0.045 0.025 0.011' mass='0.35'/>\n"
     << " <site name='" << p << "_frame' size='0.005' rgba='0 0 0 0'/>\n";
-  const double finger_y[3] = {-0.027, 0.0, 0.027};
+  const double finger_y[3] = {-0.016, 0.0, 0.016};
   for (int f = 0; f < 4; ++f) {
     const bool thumb = f == 3;
     const double dir = thumb ? -1.0 : 1.0;
@@ -223,12 +225,14 @@ std::string build_mjcf(const SceneSpec& spec) {
     x << "<equality>\n";
     for (const char* side : {"left", "right"})
       x << " <weld body1='hand_" << side << "_target' body2='hand_" << side << "' solref='0.01 1'/>\n";
+    // Finger servos fast enough to follow a human's ~0.3 s closing command (the recorded closure
+    // is the command, so its lag behind the fingers must be like the robot jaws').
     x << "</equality>\n<actuator>\n";
     for (const char* side : {"left", "right"})
       for (const char* f : {"f0", "f1", "f2", "thumb"})
         for (const char* seg : {"a", "b"})
           x << " <position name='hand_" << side << "_" << f << "_" << seg << "' joint='hand_" << side << "_" << f
-            << "_" << seg << "' kp='0.6' forcelimited='true' forcerange='-0.6 0.6'/>\n";
+            << "_" << seg << "' kp='2' forcelimited='true' forcerange='-1 1'/>\n";
     x << "</actuator>\n";
   }
   x << "</mujoco>\n";

@@ -13,7 +13,11 @@ EpisodeSpec split_episode(const std::string& task, const std::string& split, uin
   spec.embodiment = "robot";
   spec.seed = seed;
   if (split == "id") return spec;
-  check(split == "ood", "sim: split must be id or ood, got '", split, "'");
+  if (split == "wild") {
+    spec.scenes = "wild";
+    return spec;
+  }
+  check(split == "ood", "sim: split must be id, wild or ood, got '", split, "'");
   if (seed % 2 == 0) {
     spec.novel_objects = true;
   } else {
@@ -24,8 +28,8 @@ EpisodeSpec split_episode(const std::string& task, const std::string& split, uin
 }
 
 std::vector<uint64_t> split_seeds(const std::string& split, int count) {
-  check(split == "id" || split == "ood", "sim: split must be id or ood, got '", split, "'");
-  const uint64_t base = split == "id" ? 1'000'000 : 2'000'000;
+  check(split == "id" || split == "ood" || split == "wild", "sim: split must be id, wild or ood, got '", split, "'");
+  const uint64_t base = split == "id" ? 1'000'000 : split == "ood" ? 2'000'000 : 3'000'000;
   std::vector<uint64_t> seeds;
   for (int i = 0; i < count; ++i) seeds.push_back(base + static_cast<uint64_t>(i));
   return seeds;
@@ -80,12 +84,12 @@ void Simulation::advance() {
 
 std::array<Eigen::Matrix4d, 2> Simulation::ee_poses() const {
   if (robot_) return robot_->fk(robot_->joints());
-  return {human_->hand_pose(0), human_->hand_pose(1)};
+  return {human_->grasp_pose(0), human_->grasp_pose(1)};
 }
 
 std::array<double, 2> Simulation::grippers() const {
   if (robot_) return {robot_->gripper_command(0), robot_->gripper_command(1)};
-  return {human_->grip(0), human_->grip(1)};
+  return {human_->closure_command(0), human_->closure_command(1)};
 }
 
 }  // namespace egowam::sim

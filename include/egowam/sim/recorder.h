@@ -2,6 +2,16 @@
 // Recording scripted demonstrations into the episode format (DESIGN.md "Episode store"):
 // ego RGB (and wrist RGB for the robot) at 30 Hz, camera poses and intrinsics, EE/hand
 // poses, grippers, joints, and ground-truth 3D tracks.
+//
+// Every embodiment records the same quantities (DESIGN.md "Aligned action channel"):
+//   pose/<side>/T_world_ee  the grasp frame (geometry/grasp_frame.h): robot, eef_link between
+//                           the jaw pads from FK of the measured joints; human, the palm's
+//                           grasp frame (human.h), measured
+//   gripper                 the commanded normalised closure, 0 open ... 1 closed (robot: the
+//                           gripper command; human: the finger closure command, not the
+//                           measured aperture, which lags the command by the closing time)
+//   pose/tracked            human only, and only when a hand is idle: 0 for a hand the
+//                           script never uses (it is noise, not an action), else 1
 #include <cstdint>
 #include <string>
 

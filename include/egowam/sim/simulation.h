@@ -30,8 +30,10 @@ struct EpisodeSpec {
 };
 
 /// The episode spec of evaluation episode `seed` of a split: "id" (seen objects and lab
-/// scene, randomised poses) or "ood" (even seeds: unseen objects in the lab; odd seeds:
-/// seen objects in novel scenes and table heights). Always the robot embodiment.
+/// scene, randomised poses), "wild" (the in-the-wild scenes and cups of the wild human data:
+/// out of the robot data's distribution but inside the human data's, the paper's situation
+/// with EgoVerse) or "ood" (fully novel: even seeds unseen objects in the lab; odd seeds seen
+/// objects in novel scenes and table heights, outside the human data too). Always the robot.
 EpisodeSpec split_episode(const std::string& task, const std::string& split, uint64_t seed);
 /// The fixed seed list of a split: the first `count` seeds every method meets.
 std::vector<uint64_t> split_seeds(const std::string& split, int count);
@@ -54,8 +56,10 @@ class Simulation {
   /// Advances one control step (1/fps) and updates the task's stages.
   void advance();
 
-  /// Ego-frame readouts of the current state: T_world_ee for each arm (robot: FK of the
-  /// measured joints; human: palm frames) and gripper values (robot: command; human: aperture).
+  /// Readouts of the current state: T_world_ee for each arm, the grasp frame of every
+  /// embodiment (robot: FK of the measured joints, eef_link between the jaw pads; human: the
+  /// grasp frame of the palm body), and gripper values, the commanded normalised closure
+  /// 0 open ... 1 closed (robot: gripper command; human: finger closure command).
   std::array<Eigen::Matrix4d, 2> ee_poses() const;
   std::array<double, 2> grippers() const;
 

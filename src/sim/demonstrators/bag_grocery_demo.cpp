@@ -1,8 +1,8 @@
 // Scripted bag-grocery demonstrations. The left arm or hand slides the lid open by pushing
 // its knob (robot: closed jaws; human: fingertips of a flat hand) while the right one picks the
-// three items, most negative y first, and drops each into its slot in the bin. The robot
-// fills the bin far to near (its palm trails the jaws and must not pass over a loaded item),
-// the human near to far (its fingers wrap the front of the item); humans move ~1.5x faster.
+// three items, most negative y first, and drops each into its slot in the bin, far to near
+// (the robot's wrist and the human's palm trail the grasp and must not pass over a loaded
+// item); both grasp alike (demo::grasp_style), humans move ~1.5x faster.
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -26,8 +26,8 @@ class BagGroceryDemo : public demo::ScriptedDemo {
     if (robot_) {
       rest = {demo::robot_ready(0), demo::robot_ready(1)};
     } else {
-      rest[0] = make_pose(palm_down, Eigen::Vector3d(0.12, 0.32, table + 0.22));
-      rest[1] = make_pose(demo::grasp_style(embodiment, style, 0.02, 0.04).R, Eigen::Vector3d(0.12, -0.32, table + 0.22));
+      rest[0] = demo::human_grasp_of_palm(0, make_pose(palm_down, Eigen::Vector3d(0.12, 0.32, table + 0.22)));
+      rest[1] = demo::human_palm_holding(1, demo::grasp_style(embodiment, style, 0.02, 0.04), Eigen::Vector3d(0.12, -0.32, table + 0.22));
     }
 
     // Left: push the knob forward by the lid's travel, lift off, go back to rest.
@@ -37,15 +37,19 @@ class BagGroceryDemo : public demo::ScriptedDemo {
       const double grip = robot_ ? 1.0 : 0.0;       // closed jaws push; a flat hand pushes
       const Eigen::Vector3d start = L.knob_face() - (reach + 0.012) * forward;
       const Eigen::Vector3d end = start + (L.lid_travel + 0.012) * forward;
+      // The robot's target is its grasp frame; a human's flat hand is placed by its palm.
+      auto push = [&](const Eigen::Vector3d& p) {
+        return robot_ ? make_pose(R, p) : demo::human_grasp_of_palm(0, make_pose(R, p));
+      };
       Trajectory& T = arm_[0];
       T.add(0.0, rest[0], 0);
       T.add(pause_ + dt(0.3), rest[0], grip);
-      T.add(dt(0.7), make_pose(R, start + 0.06 * up), grip);
-      T.add(dt(0.5), make_pose(R, start), grip);
-      T.add(dt(1.2), make_pose(R, end), grip);
-      T.add(dt(0.4), make_pose(R, end + 0.06 * up), grip);
+      T.add(dt(0.7), push(start + 0.06 * up), grip);
+      T.add(dt(0.5), push(start), grip);
+      T.add(dt(1.2), push(end), grip);
+      T.add(dt(0.4), push(end + 0.06 * up), grip);
       // Out sideways (+y) first: the right hand is bringing the first item to the bin.
-      T.add(dt(0.4), make_pose(R, end + 0.06 * up + 0.15 * Eigen::Vector3d::UnitY()), grip);
+      T.add(dt(0.4), push(end + 0.06 * up + 0.15 * Eigen::Vector3d::UnitY()), grip);
       T.add(dt(0.6), rest[0], 0);
     }
 
@@ -59,7 +63,7 @@ class BagGroceryDemo : public demo::ScriptedDemo {
     head_.look(0.0, L.items[2].pos);
     for (int k = 0; k < 3; ++k) {
       const GroceryItem& item = L.items[2 - k];
-      const Eigen::Vector3d slot = slots[robot_ ? 2 - k : k];
+      const Eigen::Vector3d slot = slots[2 - k];
       const demo::GraspStyle g = demo::grasp_style(embodiment, style, item.radius, item.half_height);
       const Eigen::Vector3d base(item.pos.x(), item.pos.y(), table);
       const Eigen::Vector3d grasp = base + g.offset + g.z * up;

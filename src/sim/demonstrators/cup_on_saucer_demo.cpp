@@ -1,5 +1,5 @@
-// Scripted cup-on-saucer demonstrations for the robot (front grasp) and the human
-// (sideways grasp, faster, moving head; or the unaligned reversed-hand grasp with a twist).
+// Scripted cup-on-saucer demonstrations: one front grasp (demo::grasp_style) for the robot and
+// the human, who moves faster with a moving head (and, unaligned, twists the cup in transport).
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -32,10 +32,10 @@ class CupOnSaucerDemo : public demo::ScriptedDemo {
       rest_[0] = demo::robot_ready(0);
       rest_[1] = demo::robot_ready(1);
     } else {
-      rest_[0] = pose_at(R_grasp, Eigen::Vector3d(0.12, 0.32, table + 0.22));
-      rest_[1] = pose_at(R_grasp, Eigen::Vector3d(0.12, -0.32, table + 0.22));
-      // The left hand rests palm-down-ish at the side, out of the way.
-      rest_[0].block<3, 3>(0, 0) = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      // Palms at the sides; the left hand rests palm-down, out of the way (never used).
+      rest_[0] = demo::human_grasp_of_palm(
+          0,           pose_at(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix(), Eigen::Vector3d(0.12, 0.32, table + 0.22)));
+      rest_[1] = demo::human_palm_holding(1, g, Eigen::Vector3d(0.12, -0.32, table + 0.22));
     }
     const Eigen::Vector3d cup_xy(L.cup.x(), L.cup.y(), table);
     const Eigen::Vector3d saucer_xy(L.saucer.x(), L.saucer.y(), table);

@@ -4,6 +4,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/sim/demonstrators/trajectory.h"
+#include "egowam/sim/human.h"
 #include "egowam/sim/scene.h"
 
 namespace egowam::sim::demo {
@@ -49,27 +50,38 @@ Command ScriptedDemo::command(double t) const {
   return c;
 }
 
+std::array<bool, 2> ScriptedDemo::uses() const {
+  std::array<bool, 2> used = {false, false};
+  for (int a = 0; a < 2; ++a)
+    for (const Keyframe& k : arm_[a].keys())
+      if (!k.pose.isApprox(arm_[a].keys().front().pose, 1e-12) || k.grip != arm_[a].keys().front().grip) used[a] = true;
+  return used;
+}
+
 GraspStyle grasp_style(const std::string& embodiment, const std::string& style, double radius, double half_height) {
-  GraspStyle g;
-  if (embodiment == "robot") {
+  if (embodiment == "robot")
     check(style == "default", "sim: unknown demonstrator style '", style, "' for robot (known: default)");
-    g.R.setIdentity();
-    g.approach = Eigen::Vector3d::UnitX();
-    g.offset.setZero();
-    g.z = std::max(0.03, 0.8 * half_height);
-    return g;
-  }
-  check(style == "default" || style == "unaligned", "sim: unknown demonstrator style '", style,
-        "' for human (known: default, unaligned)");
-  const double sign = style == "default" ? 1.0 : -1.0;  // unaligned: fingers point back
-  g.R.col(0) = sign * Eigen::Vector3d::UnitX();
-  g.R.col(1) = -sign * Eigen::Vector3d::UnitZ();
-  g.R.col(2) = Eigen::Vector3d::UnitY();
-  g.approach = Eigen::Vector3d::UnitY();
-  g.offset = -(radius + 0.013) * Eigen::Vector3d::UnitY();
-  g.z = std::max(0.047, half_height);  // the palm's lower edge stays off the table
+  else
+    check(style == "default" || style == "unaligned", "sim: unknown demonstrator style '", style,
+          "' for human (known: default, unaligned)");
+  // One grasp for every embodiment and style (the grasp frame is the commanded frame): from
+  // the front, jaws or thumb and fingers closing along world y, origin on the object's axis.
+  GraspStyle g;
+  g.R.setIdentity();
+  g.approach = Eigen::Vector3d::UnitX();
+  g.offset.setZero();
+  g.z = std::max(0.03, 0.8 * half_height);
   g.twists = style == "unaligned";
   return g;
+}
+
+Eigen::Matrix4d human_grasp_of_palm(int hand, const Eigen::Matrix4d& T_world_hand) {
+  return T_world_hand * T_hand_grasp(hand);
+}
+
+Eigen::Matrix4d human_palm_holding(int hand, const GraspStyle& g, const Eigen::Vector3d& p_world_palm) {
+  const Eigen::Matrix3d R_world_hand = g.R * T_hand_grasp(hand).block<3, 3>(0, 0).transpose();
+  return human_grasp_of_palm(hand, make_pose(R_world_hand, p_world_palm));
 }
 
 }  // namespace egowam::sim::demo

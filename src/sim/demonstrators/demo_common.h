@@ -51,6 +51,8 @@ class ScriptedDemo : public Demonstrator {
   ScriptedDemo(bool robot, double table_height, std::mt19937_64& rng);
   Command command(double t) const override;
   double duration_s() const override { return duration_s_; }
+  /// An arm is used when its trajectory changes pose or grip.
+  std::array<bool, 2> uses() const override;
 
  protected:
   /// A segment of nominal robot length `seconds`: humans move 1.5x faster, with +-15 % timing noise.
@@ -64,20 +66,27 @@ class ScriptedDemo : public Demonstrator {
   double duration_s_ = 0;
 };
 
-/// How a hand or gripper holds an upright object of `radius` and `half_height`:
-///   robot "default": front grasp, jaws closing along world y, approach along +x;
-///   human "default": sideways grasp, the palm faces +y against the object, fingers round its front;
-///   human "unaligned": the same side, fingers pointing back at the wearer (forearm pronated),
-///   and a wrist twist about the object's axis in transport: as robot end-effector targets
-///   these orientations lie outside the arm's reach.
+/// How a hand or gripper holds an upright object of `radius` and `half_height`, as a
+/// grasp-frame target (geometry/grasp_frame.h): the same for every embodiment and style, so a
+/// human's recorded grasp frame at grasp time matches the robot's. From the front: approach
+/// along world +x, jaws or thumb and fingers closing along world y, origin on the object's
+/// axis at the robot's grasp height. Human "unaligned" differs by behaviour only: a wrist
+/// twist about the object's axis in transport (outside the robot arm's reach).
 struct GraspStyle {
-  Eigen::Matrix3d R;         // target orientation while holding
+  Eigen::Matrix3d R;         // grasp-frame orientation while holding
   Eigen::Vector3d approach;  // unit direction of the final approach
-  Eigen::Vector3d offset;    // target origin relative to the object's centre at grasp
-  double z = 0;              // target height above the table at grasp
+  Eigen::Vector3d offset;    // grasp origin relative to the object's centre at grasp
+  double z = 0;              // grasp origin height above the table at grasp
   bool twists = false;       // whether transport twists the wrist (unaligned)
 };
 GraspStyle grasp_style(const std::string& embodiment, const std::string& style, double radius, double half_height);
+
+/// The grasp-frame command that puts human hand `hand`'s palm at T_world_hand (rest poses,
+/// pushes with a flat hand: poses described by the palm, not by a grasp).
+Eigen::Matrix4d human_grasp_of_palm(int hand, const Eigen::Matrix4d& T_world_hand);
+/// The grasp-frame command that puts human hand `hand`'s palm at p_world_palm, oriented as
+/// when holding with `g` (rest poses of the grasping hand).
+Eigen::Matrix4d human_palm_holding(int hand, const GraspStyle& g, const Eigen::Vector3d& p_world_palm);
 
 /// Twist angle of an unaligned transport, uniform in [lo, hi] half-turns (0 for other styles).
 double transport_twist(const GraspStyle& g, std::mt19937_64& rng, double lo = 0.6, double hi = 0.9);

@@ -14,8 +14,8 @@ namespace egowam::sim {
 
 /// What an embodiment is asked to do at one control step. Index 0 is left, 1 right.
 struct Command {
-  std::array<Eigen::Matrix4d, 2> T_world_target;  // robot: eef_link; human: palm frame
-  std::array<double, 2> grip = {0, 0};             // 0 open, 1 closed
+  std::array<Eigen::Matrix4d, 2> T_world_target;  // grasp frame (robot: eef_link; human: Human's grasp frame)
+  std::array<double, 2> grip = {0, 0};             // closure command: 0 open, 1 closed
   Eigen::Matrix4d T_world_head = Eigen::Matrix4d::Identity();  // MuJoCo camera convention
 };
 
@@ -26,10 +26,14 @@ class Demonstrator {
   virtual Command command(double t_s) const = 0;
   /// When the script ends (the episode runs a little longer to let objects settle).
   virtual double duration_s() const = 0;
+  /// Whether the script moves each arm or hand (0 left, 1 right) at all; an unused one
+  /// stays at its rest pose with an open gripper for the whole episode.
+  virtual std::array<bool, 2> uses() const { return {true, true}; }
 };
 
-/// Demonstrator styles: robot "default"; human "default" (sideways grasp, ~1.5x faster),
-/// "unaligned" (reversed hand with a wrist twist in transport: poses the robot cannot execute).
+/// Demonstrator styles: robot "default"; human "default" (the robot's grasp, ~1.5x faster,
+/// moving head), "unaligned" (the same grasp with a wrist twist about the object's axis in
+/// transport: poses the robot cannot execute).
 std::unique_ptr<Demonstrator> make_demonstrator(const Task& task, const std::string& embodiment,
                                                 const std::string& style, std::mt19937_64& rng);
 
