@@ -33,6 +33,7 @@ AriaImportOptions AriaImportOptions::from_config(const Config& config) {
   o.frames_without_pose = c.get<std::string>("frames_without_pose", o.frames_without_pose);
   o.hands.frame = c.get<std::string>("hand_frame", o.hands.frame);
   o.hands.origin = c.get<std::string>("hand_origin", o.hands.origin);
+  o.hands.grasp_depth_m = c.get<double>("grasp_depth_m", o.hands.grasp_depth_m);
   o.hands.max_gap_s = c.get<double>("max_hand_gap_s", o.hands.max_gap_s);
   o.hands.stale_tolerance_m = c.get<double>("stale_tolerance_m", o.hands.stale_tolerance_m);
   o.hands.grip_closed_m = c.get<double>("grip_closed_m", o.hands.grip_closed_m);
@@ -255,6 +256,9 @@ AriaImportSummary import_aria(const AriaImportOptions& o) {
       ep.T_world_ee_right.push_back(right.T_world_hand[f].matrix());
       ep.gripper[2 * j] = left.grip[f];
       ep.gripper[2 * j + 1] = right.grip[f];
+      // Episodes are runs where both hands are known (a masked hand ends an episode).
+      ep.tracked.push_back(left.valid[f]);
+      ep.tracked.push_back(right.valid[f]);
       progress.tick(1, "episode " + std::to_string(e + 1) + "/" + std::to_string(episodes.size()));
     }
     cam.K = images.K;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "egowam/core/error.h"
 #include "egowam/geometry/interpolate.h"
@@ -41,11 +42,31 @@ bool hand_frame_device(const HandObservation& h, const HandTracking& tracking, c
     T_device_hand = *h.T_device_wrist;
     return true;
   }
-  if (options.frame != "palm_normal")
-    fail("import.aria.hand_frame = '", options.frame, "', expected 'palm_normal' or 'device_wrist'");
+  if (options.frame != "grasp" && options.frame != "palm_normal")
+    fail("import.aria.hand_frame = '", options.frame, "', expected 'grasp', 'palm_normal' or 'device_wrist'");
   if (!tracking.has_normals)
-    fail(tracking.source, ": line 1 (header): missing column 'nx_", side,
-         "_palm_device' (hand frame 'palm_normal' needs palm normals)");
+    fail(tracking.source, ": line 1 (header): missing column 'nx_", side, "_palm_device' (hand frame '",
+         options.frame, "' needs palm normals)");
+  if (options.frame == "grasp") {
+    if (!tracking.has_landmarks)
+      fail(tracking.source, ": no hand landmarks (hand frame 'grasp' needs the thumb, index and middle fingertips "
+           "of hand_tracking_results.csv; import.aria.hand_frame=palm_normal imports this file in the old palm "
+           "frame, which is not the robot's grasp frame)");
+    if (!(options.grasp_depth_m >= 0))
+      fail("import.aria.grasp_depth_m = ", options.grasp_depth_m, ", expected >= 0");
+    if (h.landmarks_device.size() <= static_cast<size_t>(kLandmarkMiddleTip)) return false;
+    geo::HandLandmarks lm;
+    lm.wrist = h.wrist_device;
+    lm.palm = h.palm_device;
+    lm.palm_normal = h.palm_normal_device;
+    lm.thumb_tip = h.landmarks_device[kLandmarkThumbTip];
+    lm.index_tip = h.landmarks_device[kLandmarkIndexTip];
+    lm.middle_tip = h.landmarks_device[kLandmarkMiddleTip];
+    const std::optional<geo::SE3> T = geo::grasp_frame_from_hand(lm, side == "left", options.grasp_depth_m);
+    if (!T) return false;
+    T_device_hand = *T;
+    return true;
+  }
   const Eigen::Vector3d wp = h.wrist_device - h.palm_device;
   const double n_norm = h.palm_normal_device.norm();
   if (wp.norm() < 1e-6 || n_norm < 1e-9) return false;
@@ -66,9 +87,7 @@ bool hand_frame_device(const HandObservation& h, const HandTracking& tracking, c
 }
 
 float grip_from_distance(double d_m, const HandOptions& options) {
-  const double span = options.grip_open_m - options.grip_closed_m;
-  const double g = span > 0 ? (options.grip_open_m - d_m) / span : 0.0;
-  return static_cast<float>(std::clamp(g, 0.0, 1.0));
+  return static_cast<float>(geo::closure_from_tip_distance(d_m, options.grip_open_m, options.grip_closed_m));
 }
 
 HandAtFrames resample_hand(const HandTracking& tracking, const std::string& side, const PoseTrack& T_world_device,
@@ -106,9 +125,13 @@ HandAtFrames resample_hand(const HandTracking& tracking, const std::string& side
     }
     last = &h;
     missing_before[i + 1] = missing_before[i];
+    // Thumb tip to the fingertips the closing axis points at (geometry/grasp_frame.h).
     double d = 0;
-    if (h.landmarks_device.size() > static_cast<size_t>(kLandmarkIndexTip))
-      d = (h.landmarks_device[kLandmarkThumbTip] - h.landmarks_device[kLandmarkIndexTip]).norm();
+    if (h.landmarks_device.size() > static_cast<size_t>(kLandmarkMiddleTip)) {
+      const Eigen::Vector3d tips =
+          0.5 * (h.landmarks_device[kLandmarkIndexTip] + h.landmarks_device[kLandmarkMiddleTip]);
+      d = (h.landmarks_device[kLandmarkThumbTip] - tips).norm();
+    }
     usable.push_back({i, tracking.t_ns[i], *T_world_dev * T_device_hand, d});
   }
 

@@ -118,7 +118,7 @@ TEST_F(AriaImport, ReproducesKnownHandPosesAndGrip) {
     for (int k = 0; k < 2; ++k) {
       const std::string side = k == 0 ? "left" : "right";
       const geo::SE3 imported = pose(k == 0 ? ep.T_world_ee_left[f] : ep.T_world_ee_right[f]);
-      const geo::SE3 truth = rec_->T_world_hand(side, s);
+      const geo::SE3 truth = rec_->T_world_grasp(side, s);
       worst_m = std::max(worst_m, testing::position_error_m(imported, truth));
       worst_deg = std::max(worst_deg, testing::rotation_error_deg(imported, truth));
       const double d = rec_->tip_distance(side, s);
@@ -130,6 +130,19 @@ TEST_F(AriaImport, ReproducesKnownHandPosesAndGrip) {
   EXPECT_LT(worst_deg, 0.1);
   EXPECT_LT(worst_grip, 0.01);
   EXPECT_TRUE(summary_->grip_from_landmarks);
+  // Every written frame has both hands tracked (a masked hand ends the episode).
+  ASSERT_EQ(ep.tracked.size(), static_cast<size_t>(2 * ep.length()));
+  for (uint8_t v : ep.tracked) EXPECT_EQ(v, 1);
+}
+
+TEST_F(AriaImport, GraspFrameIsNotThePalmFrame) {
+  // The grasp frame's origin is 4.2 cm out of the palm and its x the palm normal: the old
+  // palm_normal frame (x = wrist - palm, origin at the palm) is centimetres and 90 degrees off.
+  const Episode ep = read_episode(summary_->episodes[0], {.images = false});
+  const geo::SE3 imported = pose(ep.T_world_ee_right[0]);
+  const geo::SE3 palm = rec_->T_world_hand("right", rec_->seconds(ep.t_ns[0]));
+  EXPECT_NEAR(testing::position_error_m(imported, palm), 0.042, 1e-3);
+  EXPECT_GT(testing::rotation_error_deg(imported, palm), 60.0);
 }
 
 TEST_F(AriaImport, CountsStaleHandSamples) {
@@ -213,8 +226,9 @@ TEST(AriaImportOptions, InterpolatesShortGapsAndMasksLongOnes) {
       const double t = rec.seconds(ep.t_ns[f]);
       EXPECT_FALSE(t >= 2.0 && t < 2.6) << "masked frame written at " << t << " s";
       if (t >= 1.0 && t < 1.12) saw_gap_filled = true;
-      // Gap-filled frames still match the known poses (motion is linear, so exactly).
-      const geo::SE3 truth = rec.T_world_hand("left", t);
+      // Gap-filled frames still match the known poses (the palm's motion is linear; the grasp
+      // origin, 4.2 cm out of it, turns with it: well under a millimetre across the gap).
+      const geo::SE3 truth = rec.T_world_grasp("left", t);
       EXPECT_LT(testing::position_error_m(pose(ep.T_world_ee_left[f]), truth), 1e-3);
       EXPECT_LT(testing::rotation_error_deg(pose(ep.T_world_ee_left[f]), truth), 0.1);
     }
@@ -243,7 +257,19 @@ TEST(AriaImportOptions, WristAndPalmFileWithoutLandmarks) {
   SyntheticAria rec;
   rec.landmarks = false;
   rec.write(dir);
-  const AriaImportSummary s = import_aria(options_for(dir));
+  // The grasp frame needs fingertips: the default refuses the file, naming it.
+  try {
+    import_aria(options_for(dir, "refused"));
+    ADD_FAILURE() << "import without landmarks did not fail";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("wrist_and_palm_poses.csv"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("hand_frame=palm_normal"), std::string::npos) << msg;
+  }
+  // The old palm frame imports it.
+  AriaImportOptions o = options_for(dir);
+  o.hands.frame = "palm_normal";
+  const AriaImportSummary s = import_aria(o);
   EXPECT_FALSE(s.grip_from_landmarks);
   EXPECT_NE(s.hand_file.find("wrist_and_palm_poses.csv"), std::string::npos);
   const Episode ep = read_episode(s.episodes.at(0), {.images = false});

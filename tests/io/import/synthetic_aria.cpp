@@ -33,6 +33,19 @@ geo::SE3 SyntheticAria::T_world_hand(const std::string& side, double t) const {
   return geo::SE3(R0 * geo::rotation_from_axis_angle(w * t), p0 + v * t);
 }
 
+geo::SE3 SyntheticAria::T_world_grasp(const std::string& side, double t) const {
+  const geo::SE3 palm = T_world_hand(side, t);
+  const Eigen::Vector3d x = palm.R.col(0), y = palm.R.col(1), z = palm.R.col(2);
+  const Eigen::Vector3d n = (z + 0.2 * x).normalized();  // the normal written to the file
+  Eigen::Matrix3d R;
+  // Right: thumb (+y) -> fingertips (-y); left: the reverse. Already orthogonal to n.
+  const Eigen::Vector3d closing = side == "left" ? y : Eigen::Vector3d(-y);
+  R.col(0) = n;
+  R.col(1) = closing;
+  R.col(2) = n.cross(closing);
+  return geo::SE3(R, palm.t + 0.042 * n);
+}
+
 double SyntheticAria::tip_distance(const std::string& side, double t) const {
   return 0.05 + 0.035 * std::sin(1.5 * t + (side == "left" ? 0.0 : 1.0));
 }
@@ -169,7 +182,8 @@ void SyntheticAria::write(const std::string& dir) const {
         r.lm.assign(21, Eigen::Vector3d::Zero());
         for (int j = 0; j < 21; ++j) r.lm[j] = r.palm - 0.01 * j * x + 0.002 * j * y;
         r.lm[0] = r.palm - 0.09 * x + 0.5 * d * y;  // thumb tip
-        r.lm[1] = r.palm - 0.09 * x - 0.5 * d * y;  // index tip
+        r.lm[1] = r.palm - 0.085 * x - 0.5 * d * y;  // index tip
+        r.lm[2] = r.palm - 0.095 * x - 0.5 * d * y;  // middle tip: the tips' mean is d from the thumb
         r.lm[5] = r.wrist;
         r.lm[20] = r.palm;
       }

@@ -36,6 +36,10 @@ struct SyntheticAria {
   geo::SE3 T_world_device(double t_s) const;
   geo::SE3 T_device_camera() const;
   geo::SE3 T_world_hand(const std::string& side, double t_s) const;  // palm frame, origin palm
+  /// The grasp frame (geometry/grasp_frame.h) of the written landmarks: origin 4.2 cm out of the
+  /// palm along the (tilted) normal, x = that normal, y = thumb -> fingertips = -y of the palm
+  /// frame (right hand; left: +y).
+  geo::SE3 T_world_grasp(const std::string& side, double t_s) const;
   double tip_distance(const std::string& side, double t_s) const;
   std::vector<double> fisheye_params() const;  // 15 FisheyeRadTanThinPrism parameters
 

@@ -31,6 +31,7 @@ inline constexpr int kNumHandLandmarks = 21;
 /// Landmark indices of hand_tracking_results.csv.
 inline constexpr int kLandmarkThumbTip = 0;
 inline constexpr int kLandmarkIndexTip = 1;
+inline constexpr int kLandmarkMiddleTip = 2;
 inline constexpr int kLandmarkWrist = 5;
 inline constexpr int kLandmarkPalmCentre = 20;
 

@@ -9,17 +9,31 @@
 // usable samples are at most `max_gap_s` apart is interpolated; beyond that (or outside the
 // tracked span) it is masked (valid = 0).
 //
+// Hand frame "grasp" (the default): the grasp frame of geometry/grasp_frame.h, the end-effector
+// convention of every embodiment (the simulator's robot and hand record the same frame):
+// origin kHandGraspDepth_m (4.2 cm, `grasp_depth_m`) in front of the palm centre along the palm
+// normal, where a cup's axis sits in the closed hand (fixed to the palm, so it does not move
+// while the fingers close); x = approach = palm normal; y = closing axis = thumb tip ->
+// mean(index tip, middle tip) on the right hand, the reverse on the left (so z points towards
+// the index finger on both), orthogonalised against x (wrist -> palm when the tips coincide);
+// z = x × y. Needs landmarks and palm normals (hand_tracking_results.csv): with
+// wrist_and_palm_poses.csv the import fails, naming the file (hand_frame "palm_normal" imports
+// such files in the old, unaligned convention).
 // Hand frame "palm_normal" (the predecessor convention): x = wrist - palm (normalised),
 // z = palm normal, y = z x x, then z = x x y (re-orthonormalised, x kept exactly); origin at
 // the palm centre (or the wrist). Hand frame "device_wrist": T_device_wrist from
 // hand_tracking_results.csv as is.
 //
-// Grip (0 open, 1 closed) from the thumb-tip / index-tip distance d when landmarks exist:
+// Grip: the normalised closure, 0 open ... 1 closed, the quantity every embodiment records
+// (the simulator records its closure command). From the distance d between the thumb tip and
+// the mean of the index and middle tips when landmarks exist:
 // grip = clamp((open_m - d) / (open_m - closed_m), 0, 1); d is interpolated, then mapped.
+// Without landmarks the grip is 0.
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "egowam/geometry/grasp_frame.h"
 #include "egowam/geometry/se3.h"
 #include "egowam/io/import/aria_mps.h"
 #include "egowam/io/import/pose_track.h"
@@ -27,15 +41,18 @@
 namespace egowam::io::import {
 
 struct HandOptions {
-  /// "palm_normal" or "device_wrist" (needs hand_tracking_results.csv with T_device_wrist).
-  std::string frame = "palm_normal";
+  /// "grasp" (needs landmarks and palm normals), "palm_normal" or "device_wrist" (needs
+  /// hand_tracking_results.csv with T_device_wrist).
+  std::string frame = "grasp";
+  /// Grasp frame: its origin's distance in front of the palm centre along the normal (m).
+  double grasp_depth_m = geo::kHandGraspDepth_m;
   /// Origin of the palm_normal frame: "palm" or "wrist".
   std::string origin = "palm";
   /// Largest time between usable samples that is interpolated across (s); longer: masked.
   double max_gap_s = 0.25;
   /// A sample whose points all lie within this of the previous usable sample's is stale (m).
   double stale_tolerance_m = 1e-7;
-  /// Thumb-index tip distances mapped to grip 1 (closed) and 0 (open), metres.
+  /// Thumb tip to mean(index, middle tip) distances mapped to grip 1 (closed) and 0 (open), metres.
   double grip_closed_m = 0.02;
   double grip_open_m = 0.08;
 };
@@ -61,12 +78,12 @@ struct HandAtFrames {
 };
 
 /// The hand frame T_device_hand of one observation, or false when its geometry is degenerate
-/// (wrist == palm, zero normal, normal parallel to wrist - palm). Throws when `options`
+/// (wrist == palm, zero normal, normal parallel to wrist - palm or to the closing axis). Throws when `options`
 /// asks for what the file lacks (naming the file and the missing column).
 bool hand_frame_device(const HandObservation& h, const HandTracking& tracking, const std::string& side,
                        const HandOptions& options, geo::SE3& T_device_hand);
 
-/// Grip from a thumb-index tip distance (metres).
+/// Grip from a thumb tip to fingertips distance (metres).
 float grip_from_distance(double d_m, const HandOptions& options);
 
 /// Resamples one hand ("left" or "right") to `frame_t_ns` in the world frame.
