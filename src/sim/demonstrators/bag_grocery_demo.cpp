@@ -1,8 +1,10 @@
 // Scripted bag-grocery demonstrations. The left arm or hand slides the lid open by pushing
 // its knob (robot: closed jaws; human: fingertips of a flat hand) while the right one picks the
-// three items, most negative y first, and drops each into its slot in the bin, far to near
-// (the robot's wrist and the human's palm trail the grasp and must not pass over a loaded
-// item); both grasp alike (demo::grasp_style), humans move ~1.5x faster.
+// three items, most negative y first, and drops each into its slot in the bin. The robot
+// grasps from the front (demo::grasp_style) and fills the bin far to near (its wrist trails
+// the jaws and must not pass over a loaded item); the human grasps sideways
+// (demo::human_side_grasp: its open hand from the front sweeps into the neighbouring items)
+// and fills near to far (its fingers wrap the front of the item); humans move ~1.5x faster.
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -27,7 +29,7 @@ class BagGroceryDemo : public demo::ScriptedDemo {
       rest = {demo::robot_ready(0), demo::robot_ready(1)};
     } else {
       rest[0] = demo::human_grasp_of_palm(0, make_pose(palm_down, Eigen::Vector3d(0.12, 0.32, table + 0.22)));
-      rest[1] = demo::human_palm_holding(1, demo::grasp_style(embodiment, style, 0.02, 0.04), Eigen::Vector3d(0.12, -0.32, table + 0.22));
+      rest[1] = demo::human_palm_holding(1, demo::human_side_grasp(style, 0.02, 0.04), Eigen::Vector3d(0.12, -0.32, table + 0.22));
     }
 
     // Left: push the knob forward by the lid's travel, lift off, go back to rest.
@@ -63,8 +65,9 @@ class BagGroceryDemo : public demo::ScriptedDemo {
     head_.look(0.0, L.items[2].pos);
     for (int k = 0; k < 3; ++k) {
       const GroceryItem& item = L.items[2 - k];
-      const Eigen::Vector3d slot = slots[2 - k];
-      const demo::GraspStyle g = demo::grasp_style(embodiment, style, item.radius, item.half_height);
+      const Eigen::Vector3d slot = slots[robot_ ? 2 - k : k];
+      const demo::GraspStyle g = robot_ ? demo::grasp_style(embodiment, style, item.radius, item.half_height)
+                                        : demo::human_side_grasp(style, item.radius, item.half_height);
       const Eigen::Vector3d base(item.pos.x(), item.pos.y(), table);
       const Eigen::Vector3d grasp = base + g.offset + g.z * up;
       const Eigen::Vector3d pre = grasp - 0.10 * g.approach + 0.02 * up;

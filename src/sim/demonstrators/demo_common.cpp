@@ -75,6 +75,26 @@ GraspStyle grasp_style(const std::string& embodiment, const std::string& style, 
   return g;
 }
 
+GraspStyle human_side_grasp(const std::string& style, double radius, double half_height) {
+  check(style == "default" || style == "unaligned", "sim: unknown demonstrator style '", style,
+        "' for human (known: default, unaligned)");
+  // The palm (right hand) faces +y against the object, fingers along +x (unaligned: -x).
+  const double sign = style == "default" ? 1.0 : -1.0;
+  Eigen::Matrix3d R_world_hand;
+  R_world_hand.col(0) = sign * Eigen::Vector3d::UnitX();
+  R_world_hand.col(1) = -sign * Eigen::Vector3d::UnitZ();
+  R_world_hand.col(2) = Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d p_object_hand = -(radius + 0.013) * Eigen::Vector3d::UnitY();
+  const Eigen::Matrix4d T_world_grasp = make_pose(R_world_hand, p_object_hand) * T_hand_grasp(1);
+  GraspStyle g;
+  g.R = T_world_grasp.block<3, 3>(0, 0);
+  g.approach = Eigen::Vector3d::UnitY();
+  g.offset = T_world_grasp.block<3, 1>(0, 3);
+  g.z = std::max(0.047, half_height);
+  g.twists = style == "unaligned";
+  return g;
+}
+
 Eigen::Matrix4d human_grasp_of_palm(int hand, const Eigen::Matrix4d& T_world_hand) {
   return T_world_hand * T_hand_grasp(hand);
 }

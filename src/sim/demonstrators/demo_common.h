@@ -88,6 +88,11 @@ Eigen::Matrix4d human_grasp_of_palm(int hand, const Eigen::Matrix4d& T_world_han
 /// when holding with `g` (rest poses of the grasping hand).
 Eigen::Matrix4d human_palm_holding(int hand, const GraspStyle& g, const Eigen::Vector3d& p_world_palm);
 
+/// bag-grocery's human grasp, not yet the robot's (from the front, the open hand's fingers
+/// sweep into the neighbouring items): sideways, the right palm facing +y against the item,
+/// fingers round its front ("unaligned": pointing back), as a grasp-frame target.
+GraspStyle human_side_grasp(const std::string& style, double radius, double half_height);
+
 /// Twist angle of an unaligned transport, uniform in [lo, hi] half-turns (0 for other styles).
 double transport_twist(const GraspStyle& g, std::mt19937_64& rng, double lo = 0.6, double hi = 0.9);
 
