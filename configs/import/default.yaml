@@ -12,11 +12,12 @@ import:
     min_episode_s: 2          # shorter runs/tails are dropped (counted in the summary)
     trajectory_max_gap_s: 0.05  # larger holes in closed_loop_trajectory.csv give no pose
     frames_without_pose: error  # error | drop
-    hand_frame: palm_normal   # palm_normal (x = wrist - palm, z = palm normal) | device_wrist
+    hand_frame: grasp         # grasp (geometry/grasp_frame.h, the robot's convention) | palm_normal (x = wrist - palm, z = palm normal) | device_wrist
+    grasp_depth_m: 0.042      # grasp frame: origin this far in front of the palm centre along its normal
     hand_origin: palm         # palm | wrist (palm_normal frame)
     max_hand_gap_s: 0.25      # interpolate hands across holes up to this; longer: masked (episode split)
     stale_tolerance_m: 1.0e-7 # a sample equal to the previous one within this is stale
-    grip_closed_m: 0.02       # thumb-index tip distance -> grip 1
+    grip_closed_m: 0.02       # thumb tip to mean(index, middle tip) distance -> grip 1
     grip_open_m: 0.08         # ... -> grip 0
     compression: 4
   robot:

@@ -120,15 +120,25 @@ TEST_F(ModelTest, ActionMaskRemovesDimensionsFromTheLoss) {
   auto m = testing::smoke_model("none");
   Wam wam(m);
   auto human = testing::random_batch(m, "human", 2);
-  human.actions.requires_grad_(true);
+  auto context = wam->encode(human).action;
+  auto& head = wam->action_head();
+  const int64_t half = m.action_dim / 2;
   auto mask = torch::ones({2, m.action_dim});
-  mask[0].narrow(0, 0, m.action_dim / 2).zero_();  // sample 0: the left arm is not supervised
-  human.action_mask = mask;
-  wam->loss({human})["total"].backward();
-  auto grad = human.actions.grad().abs().sum(1);  // [B, d_a]
-  EXPECT_EQ(grad[0].narrow(0, 0, m.action_dim / 2).sum().item<double>(), 0);
-  EXPECT_GT(grad[0].narrow(0, m.action_dim / 2, m.action_dim / 2).sum().item<double>(), 0);
-  EXPECT_GT(grad[1].narrow(0, 0, m.action_dim / 2).sum().item<double>(), 0);
+  mask[0].narrow(0, 0, half).zero_();  // sample 0: the left arm is not supervised
+  // The same tau and noise draws with and without the mask: the masked loss is the unmasked
+  // one less the masked elements' errors (the mean keeps k * d_a in its denominator).
+  torch::manual_seed(5);
+  auto full = head->loss(human.actions, context);  // [B]
+  torch::manual_seed(5);
+  auto masked = head->loss(human.actions, context, mask);
+  EXPECT_LT(masked[0].item<double>(), full[0].item<double>());
+  EXPECT_GT(masked[0].item<double>(), 0);
+  EXPECT_DOUBLE_EQ(masked[1].item<double>(), full[1].item<double>());
+  // Nothing supervised: no loss.
+  torch::manual_seed(5);
+  auto none = head->loss(human.actions, context, torch::zeros({2, m.action_dim}));
+  EXPECT_EQ(none.abs().sum().item<double>(), 0.0);
+  EXPECT_THROW(head->loss(human.actions, context, torch::ones({2, 3})), c10::Error);
   human.action_mask = torch::zeros({2, m.action_dim});
   EXPECT_EQ(wam->loss({human})["action/human"].item<double>(), 0.0);
 }

@@ -175,7 +175,7 @@ TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
     const int64_t T = episode.length();
     episode.tracked.assign(2 * T, 1);
     for (int64_t t = 0; t < T; ++t) episode.tracked[2 * t] = 0;  // left hand never tracked
-    episode.tracked[2 * 20 + 1] = 0;                           // right hand lost at frame 20
+    episode.tracked[2 * 2 + 1] = 0;                            // right hand lost at frame 2
     writer.add(episode);
   }
   writer.finish();
@@ -194,10 +194,10 @@ TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
     EXPECT_FALSE(b.action_mask.defined());
     EXPECT_EQ(a.action_mask[0].narrow(0, 0, half).sum().item<double>(), 0);
     EXPECT_EQ(a.proprio[0].narrow(0, 0, half).abs().sum().item<double>(), 0);
-    const bool spans_20 = ref.t <= 20 && masked.future_frame(ref.episode, ref.t) >= 20;
-    EXPECT_EQ(a.action_mask[0].narrow(0, half, half).sum().item<double>(), spans_20 ? 0 : half) << ref.t;
-    (spans_20 ? right_masked : right_kept)++;
-    if (!spans_20) EXPECT_TRUE(torch::equal(a.proprio[0].narrow(0, half, half), b.proprio[0].narrow(0, half, half)));
+    const bool spans_lost = ref.t <= 2 && masked.future_frame(ref.episode, ref.t) >= 2;
+    EXPECT_EQ(a.action_mask[0].narrow(0, half, half).sum().item<double>(), spans_lost ? 0 : half) << ref.t;
+    (spans_lost ? right_masked : right_kept)++;
+    if (!spans_lost) EXPECT_TRUE(torch::equal(a.proprio[0].narrow(0, half, half), b.proprio[0].narrow(0, half, half)));
     EXPECT_TRUE(torch::equal(a.actions, b.actions));
   }
   EXPECT_GT(right_masked, 0);

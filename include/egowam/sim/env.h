@@ -56,7 +56,7 @@ class SimEnv {
   explicit SimEnv(EnvOptions options = {});
   ~SimEnv();
 
-  /// Starts evaluation episode `seed` of `split` ("id" | "ood"; see split_episode()).
+  /// Starts evaluation episode `seed` of `split` ("id" | "wild" | "ood"; see split_episode()).
   Observation reset(const std::string& task, const std::string& split, uint64_t seed);
   /// Starts the episode described by `spec` (robot embodiment).
   Observation reset(const EpisodeSpec& spec);
