@@ -418,7 +418,7 @@ void write_transfer_section(std::ostringstream& md, const Plan& p, const std::ve
 
 std::string write_report(const Plan& p, const std::vector<ArmResult>& results, double seconds) {
   std::ostringstream md;
-  md << "# Study: " << p.task << " (" << p.config.source() << ")\n\n"
+  md << "# Study: " << p.task << " (configs/" << std::filesystem::path(p.config.source()).filename().string() << ")\n\n"
      << "Robot lab demos: " << p.robot_episodes << "; human in-the-wild: " << p.wild_episodes
      << "; human unaligned: " << p.unaligned_episodes << "; in-domain human: " << p.indomain_episodes
      << ". Object placement ranges: " << fmt(p.placement) << " of the task's (study.placement), for every dataset and split"
@@ -739,8 +739,8 @@ StudyResult run_study(const StudyOptions& options) {
       }
       continue;
     }
-    const std::string name = human.empty() ? "robot" : human == "relabel" ? "robot_relabel" : "human_" + human;
-    const std::string dir = p.dataset(name);
+    const std::string dir = human.empty() ? p.dataset("robot") : p.regime_dataset(human);
+    const std::string name = std::filesystem::path(dir).filename().string();
     if (kinds.empty()) continue;
     const auto t0 = std::chrono::steady_clock::now();
     auto prepared = targets::prepare_targets(target_config, dir, kinds);  // skips up-to-date files
