@@ -10,7 +10,6 @@ endif()
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 
 option(EGOWAM_BUILD_TESTS "Build GoogleTest suites" ON)
-option(EGOWAM_BUILD_BENCH "Build Google Benchmark targets" ON)
 
 find_package(Torch REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS CXX)
@@ -21,6 +20,10 @@ find_package(CLI11 REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# libzip through pkg-config: Debian's CMake config for it also needs the zip tools' binaries.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+set(LIBZIP_TARGET PkgConfig::LIBZIP)
 find_package(mujoco QUIET)
 if(NOT mujoco_FOUND)
   find_library(MUJOCO_LIB mujoco REQUIRED)
@@ -29,67 +32,55 @@ if(NOT mujoco_FOUND)
 endif()
 find_library(OSMESA_LIB OSMesa REQUIRED)
 
-# Sources: each area lists its files in src/<area>/sources.cmake, appending to
-# EGOWAM_SOURCES (plain C++) or EGOWAM_TORCH_SOURCES (includes <torch/torch.h>).
-set(EGOWAM_SOURCES "")
-set(EGOWAM_TORCH_SOURCES "")
-set(EGOWAM_CLI_SOURCES "")  # tools/egowam/verbs_<area>.cpp
-set(EGOWAM_AREAS core geometry io data targets model train policy sim eval)
-foreach(area ${EGOWAM_AREAS})
-  if(EXISTS ${CMAKE_SOURCE_DIR}/src/${area}/sources.cmake)
-    include(${CMAKE_SOURCE_DIR}/src/${area}/sources.cmake)
-  endif()
-endforeach()
+# Every target: the same definitions and warnings (the precompiled headers need them equal).
+add_compile_definitions(EGOWAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EGOWAM_VERSION="${PROJECT_VERSION}")
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-add_library(egowam STATIC ${EGOWAM_SOURCES} ${EGOWAM_TORCH_SOURCES})
-target_compile_features(egowam PUBLIC cxx_std_17)
-target_include_directories(egowam PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_compile_definitions(egowam PUBLIC
-  EGOWAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  EGOWAM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(egowam PUBLIC
-  ${TORCH_LIBRARIES} ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} ${OpenCV_LIBS}
-  yaml-cpp nlohmann_json::nlohmann_json Eigen3::Eigen ZLIB::ZLIB
-  mujoco::mujoco ${OSMESA_LIB} Threads::Threads)
-target_include_directories(egowam PUBLIC ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
-target_compile_options(egowam PRIVATE -Wall -Wextra -Wno-unused-parameter)
-# Torch headers are precompiled once; plain files skip the PCH to stay fast.
-target_precompile_headers(egowam PRIVATE <torch/torch.h>)
-if(EGOWAM_SOURCES)
-  set_source_files_properties(${EGOWAM_SOURCES} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# Layers only point down (docs/architecture.md): an include of an area above fails the
+# configure step here, and the `layers` test checks the same on every test run.
+execute_process(COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake
+                RESULT_VARIABLE layers_rc)
+if(NOT layers_rc EQUAL 0)
+  message(FATAL_ERROR "egowam: an area includes a header of an area above it (see above)")
 endif()
 
-add_executable(egowam_cli tools/egowam/main.cpp ${EGOWAM_CLI_SOURCES})
+# The precompiled <torch/torch.h>, built once and reused by every torch library.
+add_library(egowam_torch_pch OBJECT cmake/torch_pch.cpp)
+target_link_libraries(egowam_torch_pch PRIVATE torch)
+target_precompile_headers(egowam_torch_pch PRIVATE <torch/torch.h>)
+
+# egowam_library(<name> [TORCH] SOURCES <files> [PLAIN <files>] DEPS <targets> [INCLUDES <dirs>]):
+# one static library per area (two where an area has a torch-free core). TORCH links LibTorch
+# and compiles SOURCES with the shared torch PCH; PLAIN sources of a torch library skip it.
+function(egowam_library name)
+  cmake_parse_arguments(L "TORCH" "" "SOURCES;PLAIN;DEPS;INCLUDES" ${ARGN})
+  add_library(${name} STATIC ${L_SOURCES} ${L_PLAIN})
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/include ${L_INCLUDES} PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(${name} PUBLIC ${L_DEPS})
+  if(L_TORCH)
+    target_link_libraries(${name} PUBLIC torch)
+    target_precompile_headers(${name} REUSE_FROM egowam_torch_pch)
+    if(L_PLAIN)
+      set_source_files_properties(${L_PLAIN} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    endif()
+  endif()
+endfunction()
+
+set(EGOWAM_AREAS core geometry io data targets model train policy sim eval pipeline)
+foreach(area ${EGOWAM_AREAS})
+  include(${CMAKE_SOURCE_DIR}/src/${area}/sources.cmake)
+endforeach()
+
+# The command-line tool: one verbs_<area>.cpp per area.
+add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/verbs_core.cpp tools/egowam/verbs_data.cpp
+               tools/egowam/verbs_eval.cpp tools/egowam/verbs_import.cpp tools/egowam/verbs_io.cpp
+               tools/egowam/verbs_model.cpp tools/egowam/verbs_sim.cpp tools/egowam/verbs_study.cpp
+               tools/egowam/verbs_targets.cpp tools/egowam/verbs_train.cpp)
 set_target_properties(egowam_cli PROPERTIES OUTPUT_NAME egowam RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-target_link_libraries(egowam_cli PRIVATE egowam CLI11::CLI11)
+target_link_libraries(egowam_cli PRIVATE egowam_pipeline CLI11::CLI11)
+target_precompile_headers(egowam_cli REUSE_FROM egowam_torch_pch)
 
 if(EGOWAM_BUILD_TESTS)
   enable_testing()
-  find_package(GTest REQUIRED)
-  include(GoogleTest)
-  # egowam_add_test(<area> <file>...): one executable per area, each test labelled `unit`.
-  function(egowam_add_test area)
-    set(target egowam_test_${area})
-    add_executable(${target} ${ARGN} ${CMAKE_SOURCE_DIR}/tests/test_main.cpp)
-    target_link_libraries(${target} PRIVATE egowam GTest::gtest)
-    target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
-    target_precompile_headers(${target} REUSE_FROM egowam_test_pch)
-    set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-    gtest_discover_tests(${target} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60
-                         WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-  endfunction()
-  # A shared PCH for test executables (torch + gtest).
-  add_library(egowam_test_pch OBJECT tests/pch.cpp)
-  target_link_libraries(egowam_test_pch PRIVATE egowam GTest::gtest)
-  target_precompile_headers(egowam_test_pch PRIVATE <torch/torch.h> <gtest/gtest.h>)
-  foreach(area ${EGOWAM_AREAS})
-    if(EXISTS ${CMAKE_SOURCE_DIR}/tests/${area}/tests.cmake)
-      include(${CMAKE_SOURCE_DIR}/tests/${area}/tests.cmake)
-    endif()
-  endforeach()
-endif()
-
-if(EGOWAM_BUILD_BENCH AND EXISTS ${CMAKE_SOURCE_DIR}/bench/bench.cmake)
-  find_package(benchmark REQUIRED)
-  include(${CMAKE_SOURCE_DIR}/bench/bench.cmake)
+  include(${CMAKE_SOURCE_DIR}/tests/tests.cmake)
 endif()

@@ -1,21 +1,13 @@
 #include "egowam/core/runtime.h"
 
+#include <algorithm>
 #include <thread>
 
 namespace egowam {
 
-int configure_runtime(int threads) {
-  at::set_num_threads(resolve_workers(threads));
-  return at::get_num_threads();
-}
-
 int resolve_workers(int requested) {
   return requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
-
-int runtime_threads() { return at::get_num_threads(); }
-
-void seed_torch(uint64_t seed) { torch::manual_seed(seed); }
 
 uint64_t derive_seed(uint64_t base, std::string_view tag) {
   uint64_t hash = 1469598103934665603ull;

@@ -1,8 +1,8 @@
-list(APPEND EGOWAM_SOURCES
-  src/core/config.cpp
-  src/core/fs.cpp
-  src/core/log.cpp)
-list(APPEND EGOWAM_TORCH_SOURCES
-  src/core/runtime.cpp)
-list(APPEND EGOWAM_CLI_SOURCES
-  tools/egowam/verbs_core.cpp)
+egowam_library(egowam_core
+  SOURCES src/core/config.cpp src/core/fs.cpp src/core/log.cpp src/core/plot.cpp src/core/runtime.cpp
+          src/core/schedule.cpp
+  DEPS yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+# The runtime calls that need LibTorch (threads, seeding): only torch areas link it.
+egowam_library(egowam_core_torch TORCH
+  SOURCES src/core/torch_runtime.cpp
+  DEPS egowam_core)

@@ -13,7 +13,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/data/action_chunk.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/quantile.h"
 #include "egowam/data/stats.h"
 #include "egowam/data/synthetic.h"
@@ -67,7 +67,7 @@ std::string run_data_bench(const DataBenchOptions& options) {
   auto start = std::chrono::steady_clock::now();
   write_synthetic_dataset(dir.path, robot, human, options.seed, synthetic, /*overwrite=*/true);
   const double generate_s = seconds_since(start);
-  const Dataset dataset = Dataset::open(dir.path);
+  const io::Dataset dataset = io::Dataset::open(dir.path);
   report << "dataset: " << robot << " robot + " << human << " human synthetic episodes, " << options.length
          << " frames each (robot 15 fps, human 30 fps), " << synthetic.height << "x" << synthetic.width
          << " images; generated in " << fmt("%.1f", generate_s) << " s\n";
@@ -125,7 +125,7 @@ std::string run_data_bench(const DataBenchOptions& options) {
   std::vector<std::unique_ptr<EpisodePoses>> poses;
   std::vector<ChunkSpec> specs;
   std::vector<int64_t> valid;
-  for (const EpisodeEntry& entry : dataset.episodes()) {
+  for (const io::EpisodeEntry& entry : dataset.episodes()) {
     readers.push_back(std::make_unique<io::EpisodeReader>(entry.path, false));
     poses.push_back(std::make_unique<EpisodePoses>(readers.back()->episode(), entry.path));
     specs.push_back(ChunkSpec::from_config(config, entry.embodiment));

@@ -2,7 +2,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 
 namespace egowam::data {
@@ -10,18 +10,18 @@ namespace egowam::data {
 int64_t relabel_dataset(const std::string& src, const std::string& dst, const RelabelOptions& options) {
   check(!options.embodiment.empty(), "relabel: the embodiment name is empty");
   check(src != dst, "relabel: source and destination are the same folder '", src, "'");
-  const Dataset dataset = Dataset::open(src);
+  const io::Dataset dataset = io::Dataset::open(src);
   check(dataset.size() > 0, src, ": the dataset has no episodes to relabel");
   for (const auto& name : dataset.embodiments())
     check(name != options.embodiment, src, ": already holds episodes of embodiment '", options.embodiment,
           "'; relabelling needs a new name");
-  DatasetWriterOptions writer_options;
+  io::DatasetWriterOptions writer_options;
   writer_options.source = dataset.manifests().front().source + "+relabel";
   writer_options.overwrite = options.overwrite;
   writer_options.compression = options.compression;
-  DatasetWriter writer(dst, writer_options);
+  io::DatasetWriter writer(dst, writer_options);
   Progress progress("relabel " + options.embodiment, dataset.size(), "episodes");
-  for (const EpisodeEntry& entry : dataset.episodes()) {
+  for (const io::EpisodeEntry& entry : dataset.episodes()) {
     Episode episode = io::read_episode(entry.path);
     episode.meta.embodiment = options.embodiment;
     writer.add(episode, entry.split);

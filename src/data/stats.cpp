@@ -118,9 +118,9 @@ NormalizerStats compute_stats(const std::vector<EpisodeSource>& episodes, const 
   return stats;
 }
 
-std::vector<EpisodeSource> episode_sources(const Dataset& dataset) {
+std::vector<EpisodeSource> episode_sources(const io::Dataset& dataset) {
   std::vector<EpisodeSource> sources;
-  for (const EpisodeEntry& entry : dataset.episodes()) {
+  for (const io::EpisodeEntry& entry : dataset.episodes()) {
     const std::string path = entry.path;
     sources.push_back({path, entry.embodiment, [path] {
                          io::ReadOptions options;
@@ -132,7 +132,7 @@ std::vector<EpisodeSource> episode_sources(const Dataset& dataset) {
   return sources;
 }
 
-NormalizerStats compute_dataset_stats(const Dataset& dataset, const Config& config) {
+NormalizerStats compute_dataset_stats(const io::Dataset& dataset, const Config& config) {
   const auto specs = chunk_specs_for(config, dataset.embodiments());
   for (const auto& [embodiment, spec] : specs) {
     if (dataset.count_of(embodiment) == 0) {
@@ -147,7 +147,7 @@ NormalizerStats compute_dataset_stats(const Dataset& dataset, const Config& conf
 }
 
 NormalizerStats run_stats(const std::string& dir, const Config& config) {
-  const Dataset dataset = Dataset::open(dir);
+  const io::Dataset dataset = io::Dataset::open(dir);
   const NormalizerStats stats = compute_dataset_stats(dataset, config);
   stats.save(fs::join(dir, "stats.json"));
   config.save(fs::join(dir, "stats.config.yaml"));

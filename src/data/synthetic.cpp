@@ -11,6 +11,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/geometry/se3.h"
 
 namespace egowam::data {
 namespace {
@@ -58,13 +59,6 @@ Pose make_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
   T.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
   T.topRightCorner<3, 1>() = p;
   return T;
-}
-
-Pose rigid_inverse(const Pose& T) {
-  Pose inv = Pose::Identity();
-  inv.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>().transpose() * T.topRightCorner<3, 1>();
-  return inv;
 }
 
 Eigen::Matrix3d intrinsics(int height, int width, double focal_scale) {
@@ -238,7 +232,7 @@ Frame render(const Scene& scene, const std::vector<Marker>& markers, const Pose&
     int seg_id;
     const Marker* marker;
   };
-  const Pose T_cam_world = rigid_inverse(T_world_cam);
+  const Pose T_cam_world = geo::inverse_rigid(T_world_cam);
   std::vector<Item> items;
   for (const Sphere& s : scene.objects)
     items.push_back({(T_cam_world * s.c_world.homogeneous()).head<3>(), s.radius, s.rgb, s.seg_id, nullptr});
@@ -446,7 +440,7 @@ Episode make_synthetic_episode(const std::string& embodiment, uint64_t seed, con
     }
     const CameraStream& cam = ep.cameras.at("ego");
     for (int t = 0; t < T; ++t) {
-      const Pose T_cam_world = rigid_inverse(cam.T_world_cam[t]);
+      const Pose T_cam_world = geo::inverse_rigid(cam.T_world_cam[t]);
       for (const Anchor& a : anchors) {
         Eigen::Vector3d p_world = a.p;
         if (a.kind == 1) p_world = (ep.T_world_ee_left[t] * a.p.homogeneous()).head<3>();
@@ -467,15 +461,15 @@ Episode make_synthetic_episode(const std::string& embodiment, uint64_t seed, con
   return ep;
 }
 
-std::vector<EpisodeEntry> write_synthetic_dataset(const std::string& dir, int robot_episodes, int human_episodes,
+std::vector<io::EpisodeEntry> write_synthetic_dataset(const std::string& dir, int robot_episodes, int human_episodes,
                                                   uint64_t seed, const SyntheticOptions& options, bool overwrite,
                                                   double val_fraction) {
   if (robot_episodes < 0 || human_episodes < 0)
     fail("synthetic dataset: episode counts must be >= 0 (robot ", robot_episodes, ", human ", human_episodes, ")");
-  DatasetWriterOptions writer_options;
+  io::DatasetWriterOptions writer_options;
   writer_options.source = "synthetic";
   writer_options.overwrite = overwrite;
-  DatasetWriter writer(dir, writer_options);
+  io::DatasetWriter writer(dir, writer_options);
   Progress progress("synthetic episodes", robot_episodes + human_episodes, "ep");
   for (const auto& [embodiment, count] : {std::pair<std::string, int>{"robot", robot_episodes},
                                          std::pair<std::string, int>{"human", human_episodes}}) {

@@ -13,7 +13,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/data/stats.h"
-#include "egowam/eval/plot.h"
+#include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/model_config.h"

@@ -57,4 +57,11 @@ double rotation_distance(const SE3& a, const SE3& b) {
 
 double translation_distance(const SE3& a, const SE3& b) { return (a.t - b.t).norm(); }
 
+Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& T) {
+  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
+  inv.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>().transpose();
+  inv.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>().transpose() * T.topRightCorner<3, 1>();
+  return inv;
+}
+
 }  // namespace egowam::geo

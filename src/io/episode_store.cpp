@@ -7,7 +7,7 @@
 
 #include "egowam/core/fs.h"
 #include "egowam/geometry/se3.h"
-#include "io/hdf5_util.h"
+#include "egowam/io/hdf5_util.h"
 
 namespace egowam::io {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/hdf5_util.h"
+#include "egowam/io/hdf5_util.h"
 
 #include <sstream>
 

@@ -15,7 +15,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/geometry/se3.h"
 #include "egowam/io/episode_store.h"
 
@@ -196,7 +196,7 @@ std::string inspect_episode(const std::string& path) {
 }
 
 std::string inspect_dataset(const std::string& dir, const InspectOptions& options) {
-  data::Dataset dataset = data::Dataset::open(dir);
+  io::Dataset dataset = io::Dataset::open(dir);
   std::ostringstream out;
   out << "dataset " << dir << "\n";
   Table head;
@@ -217,7 +217,7 @@ std::string inspect_dataset(const std::string& dir, const InspectOptions& option
   std::map<std::string, ArmRanges> ranges;
   std::map<std::string, int> ranged;
   for (const auto& name : embodiments) {
-    std::vector<data::EpisodeEntry> episodes = dataset.episodes_of(name);
+    std::vector<io::EpisodeEntry> episodes = dataset.episodes_of(name);
     int64_t frames = 0;
     double seconds = 0;
     int successes = 0, known = 0;
@@ -263,8 +263,8 @@ std::string inspect_dataset(const std::string& dir, const InspectOptions& option
     }
     return table.str();
   };
-  out << "episodes per task\n" << count_table("task", [](const data::EpisodeEntry& e) { return e.task; });
-  out << "episodes per split\n" << count_table("split", [](const data::EpisodeEntry& e) { return e.split; });
+  out << "episodes per task\n" << count_table("task", [](const io::EpisodeEntry& e) { return e.task; });
+  out << "episodes per split\n" << count_table("split", [](const io::EpisodeEntry& e) { return e.split; });
 
   for (const auto& name : embodiments) {
     if (!ranged[name]) continue;

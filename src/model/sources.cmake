@@ -1,21 +1,8 @@
-list(APPEND EGOWAM_SOURCES
-  src/model/model_config.cpp)
-list(APPEND EGOWAM_TORCH_SOURCES
-  src/model/attention.cpp
-  src/model/block.cpp
-  src/model/embedding.cpp
-  src/model/vision_stem.cpp
-  src/model/proprio_stem.cpp
-  src/model/trunk.cpp
-  src/model/action_head.cpp
-  src/model/wam.cpp
-  src/model/checkpoint.cpp
-  src/model/bench.cpp
-  src/model/world_heads/world_head.cpp
-  src/model/world_heads/registry.cpp
-  src/model/world_heads/none.cpp
-  src/model/world_heads/pixel_dit.cpp
-  src/model/world_heads/dino_ddt.cpp
-  src/model/world_heads/flow3d.cpp)
-list(APPEND EGOWAM_CLI_SOURCES
-  tools/egowam/verbs_model.cpp)
+egowam_library(egowam_model TORCH
+  SOURCES src/model/attention.cpp src/model/block.cpp src/model/embedding.cpp src/model/vision_stem.cpp
+          src/model/proprio_stem.cpp src/model/trunk.cpp src/model/action_head.cpp src/model/wam.cpp
+          src/model/checkpoint.cpp src/model/bench.cpp src/model/world_heads/world_head.cpp
+          src/model/world_heads/registry.cpp src/model/world_heads/none.cpp src/model/world_heads/pixel_dit.cpp
+          src/model/world_heads/dino_ddt.cpp src/model/world_heads/flow3d.cpp
+  PLAIN src/model/model_config.cpp
+  DEPS egowam_targets)

@@ -1,2 +1,3 @@
-list(APPEND EGOWAM_TORCH_SOURCES
-  src/policy/policy.cpp)
+egowam_library(egowam_policy TORCH
+  SOURCES src/policy/policy.cpp
+  DEPS egowam_model)

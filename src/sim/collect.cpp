@@ -9,7 +9,7 @@
 #include "egowam/core/log.h"
 #include "egowam/core/prefetch.h"
 #include "egowam/core/runtime.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 
 namespace egowam::sim {
 
@@ -19,10 +19,10 @@ CollectSummary collect(const CollectOptions& o) {
   check(o.embodiment == "robot" || o.embodiment == "human", "sim: collect --embodiment must be robot or human, got '",
         o.embodiment, "'");
   make_task(o.task);  // validates the name before any work
-  data::DatasetWriterOptions writer_options;
+  io::DatasetWriterOptions writer_options;
   writer_options.source = "sim";
   writer_options.overwrite = o.overwrite;
-  data::DatasetWriter writer(o.out, writer_options);
+  io::DatasetWriter writer(o.out, writer_options);
   CollectSummary summary;
   const auto start = std::chrono::steady_clock::now();
   Progress progress("collect " + o.task + "/" + o.embodiment, o.episodes, "ep");

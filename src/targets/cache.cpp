@@ -14,14 +14,14 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/data/action_chunk.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/targets/flow3d.h"
 #include "egowam/targets/frames.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
-#include "io/hdf5_util.h"
+#include "egowam/io/hdf5_util.h"
 
 namespace egowam::targets {
 namespace {
@@ -82,7 +82,7 @@ class Flow3dComputer : public ComputerBase {
     EpisodeTargets out;
     out.kind = kind();
     timesteps(episode, out);
-    PointTracks tracks = tracks_from_episode(episode, source);
+    io::import::PointTracks tracks = io::import::tracks_from_episode(episode, source);
     const int64_t V = static_cast<int64_t>(out.t.size()), M = options_.num_queries;
     auto& uv = out.arrays["query_uv"];
     auto& xyz = out.arrays["xyz_cam"];
@@ -373,7 +373,7 @@ EpisodeTargets read_target_cache(const std::string& path) {
 PrepareReport prepare_targets(const Config& config, const std::string& dataset_dir,
                               const std::vector<std::string>& kinds, bool force) {
   const auto start = std::chrono::steady_clock::now();
-  data::Dataset dataset = data::Dataset::open(dataset_dir);
+  io::Dataset dataset = io::Dataset::open(dataset_dir);
   PrepareReport report;
   fs::ensure_dir(fs::join(dataset_dir, "targets"));
   config.save(fs::join(fs::join(dataset_dir, "targets"), "config.yaml"));
@@ -412,7 +412,7 @@ PrepareReport prepare_targets(const Config& config, const std::string& dataset_d
 
 std::map<std::string, double> bench_targets(const Config& config, const std::string& dataset_dir,
                                             const std::vector<std::string>& kinds, int max_episodes) {
-  data::Dataset dataset = data::Dataset::open(dataset_dir);
+  io::Dataset dataset = io::Dataset::open(dataset_dir);
   std::map<std::string, double> rates;
   for (const std::string& kind : kinds) {
     auto computer = make_target_computer(kind, config);

@@ -3,7 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "egowam/core/error.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 
 namespace egowam::targets {
@@ -20,7 +20,7 @@ torch::Tensor frame_to_tensor(const uint8_t* rgb, int height, int width, int siz
 torch::Tensor load_ego_frames(const std::vector<std::string>& dirs, int size, int64_t max_frames, int stride) {
   check(size > 0 && max_frames > 0 && stride > 0, "load_ego_frames: size ", size, ", max_frames ", max_frames,
         ", stride ", stride, " must be positive");
-  data::Dataset dataset = data::Dataset::open(dirs);
+  io::Dataset dataset = io::Dataset::open(dirs);
   // Every stride-th frame of every episode is a candidate; when there are more than
   // max_frames, an evenly spaced subset of them over all datasets (not the first ones, which
   // would all come from the first dataset).

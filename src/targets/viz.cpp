@@ -31,7 +31,7 @@ cv::Mat frame_bgr(const CameraStream& cam, int64_t t, int scale) {
   return big;
 }
 
-void draw_flow(cv::Mat& canvas, const PointTracks& tracks, const Flow3dTarget& f, int scale, const cv::Scalar& color) {
+void draw_flow(cv::Mat& canvas, const io::import::PointTracks& tracks, const Flow3dTarget& f, int scale, const cv::Scalar& color) {
   for (size_t q = 0; q < f.mask.size(); ++q) {
     if (!f.mask[q]) continue;
     const Eigen::Vector3d x(f.xyz_cam[q * 3], f.xyz_cam[q * 3 + 1], f.xyz_cam[q * 3 + 2]);
@@ -65,7 +65,7 @@ std::vector<std::string> viz_targets(const Config& config, const std::string& ep
 
   // Flow: stabilised (green) next to unstabilised (red).
   if (episode.tracks) {
-    PointTracks tracks = tracks_from_episode(episode, episode_path);
+    io::import::PointTracks tracks = io::import::tracks_from_episode(episode, episode_path);
     Flow3dOptions opt;
     opt.num_queries = config.get<int>("targets.flow3d.num_queries", 256);
     Flow3dTarget stabilised = compute_flow3d(tracks, t, t_future, opt);

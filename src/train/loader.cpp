@@ -16,9 +16,9 @@
 
 namespace egowam::train {
 
-std::map<std::string, std::vector<data::EpisodeEntry>> training_episodes(const Config& config) {
+std::map<std::string, std::vector<io::EpisodeEntry>> training_episodes(const Config& config) {
   check(config.has("train.data"), config.source(), ": missing config key 'train.data' (embodiment -> dataset dirs)");
-  std::map<std::string, std::vector<data::EpisodeEntry>> out;
+  std::map<std::string, std::vector<io::EpisodeEntry>> out;
   for (const auto& item : config.root()["train"]["data"]) {
     std::string embodiment = item.first.as<std::string>();
     std::vector<std::string> dirs;
@@ -27,7 +27,7 @@ std::map<std::string, std::vector<data::EpisodeEntry>> training_episodes(const C
     } else {
       dirs.push_back(item.second.as<std::string>());
     }
-    data::Dataset dataset = data::Dataset::open(dirs);
+    io::Dataset dataset = io::Dataset::open(dirs);
     auto entries = dataset.episodes_of(embodiment, "train");
     check(!entries.empty(), dataset.description(), ": no 'train' episodes of embodiment '", embodiment,
           "' (train.data.", embodiment, ")");
@@ -59,7 +59,7 @@ LoaderOptions LoaderOptions::from_config(const Config& config, const std::vector
 struct EmbodimentSource::Episode {
   io::EpisodeReader reader;
   data::EpisodePoses poses;
-  std::unique_ptr<targets::PointTracks> tracks;  // flow3d only; null when the episode has none
+  std::unique_ptr<io::import::PointTracks> tracks;  // flow3d only; null when the episode has none
   std::unique_ptr<targets::EpisodeTargets> cached;  // pixel / dino: the prepared cache
   std::map<int64_t, int64_t> cached_row;             // frame t -> row of the cache
   int64_t valid = 0;
@@ -70,7 +70,7 @@ struct EmbodimentSource::Episode {
       : reader(path, want_tracks), poses(reader.episode(), path) {}
 };
 
-EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<data::EpisodeEntry> entries,
+EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::EpisodeEntry> entries,
                                    data::ChunkSpec spec, const data::NormalizerStats& stats,
                                    const LoaderOptions& options)
     : embodiment_(std::move(embodiment)),
@@ -91,7 +91,7 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<data::Epi
     const auto& tracked = ep->reader.episode().tracked;
     ep->untracked = std::any_of(tracked.begin(), tracked.end(), [](uint8_t v) { return v == 0; });
     if (flow && ep->reader.episode().tracks) {
-      ep->tracks = std::make_unique<targets::PointTracks>(targets::tracks_from_episode(ep->reader.episode(), entry.path));
+      ep->tracks = std::make_unique<io::import::PointTracks>(io::import::tracks_from_episode(ep->reader.episode(), entry.path));
     }
     if (options_.world == "pixel" || options_.world == "dino") load_cache(*ep, entry);
     offsets_.push_back(offsets_.back() + ep->valid);
@@ -120,7 +120,7 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<data::Epi
 
 EmbodimentSource::~EmbodimentSource() = default;
 
-void EmbodimentSource::load_cache(Episode& ep, const data::EpisodeEntry& entry) {
+void EmbodimentSource::load_cache(Episode& ep, const io::EpisodeEntry& entry) {
   const std::string path = targets::cache_path(entry.dataset_dir, options_.world, entry.file);
   check(fs::exists(path), path, ": no ", options_.world, " target cache for ", entry.path, " (run: egowam prepare --targets ",
         options_.world, " ", entry.dataset_dir, ")");
@@ -335,7 +335,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   return batch;
 }
 
-CoTrainLoader::CoTrainLoader(const std::map<std::string, std::vector<data::EpisodeEntry>>& datasets,
+CoTrainLoader::CoTrainLoader(const std::map<std::string, std::vector<io::EpisodeEntry>>& datasets,
                              const std::map<std::string, data::ChunkSpec>& specs, const data::NormalizerStats& stats,
                              LoaderOptions options)
     : options_(std::move(options)) {

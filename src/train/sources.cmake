@@ -1,8 +1,4 @@
-list(APPEND EGOWAM_SOURCES
-  src/train/metrics_log.cpp
-  src/train/schedule.cpp)
-list(APPEND EGOWAM_TORCH_SOURCES
-  src/train/loader.cpp
-  src/train/trainer.cpp)
-list(APPEND EGOWAM_CLI_SOURCES
-  tools/egowam/verbs_train.cpp)
+egowam_library(egowam_train TORCH
+  SOURCES src/train/loader.cpp src/train/trainer.cpp
+  PLAIN src/train/metrics_log.cpp
+  DEPS egowam_model)

@@ -12,7 +12,7 @@
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 #include "egowam/data/stats.h"
-#include "egowam/eval/plot.h"
+#include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/model/checkpoint.h"
@@ -20,7 +20,7 @@
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
-#include "egowam/train/schedule.h"
+#include "egowam/core/schedule.h"
 
 namespace egowam::train {
 
@@ -57,7 +57,7 @@ namespace {
 namespace stdfs = std::filesystem;
 
 data::NormalizerStats compute_training_stats(const Config& config,
-                                             const std::map<std::string, std::vector<data::EpisodeEntry>>& episodes,
+                                             const std::map<std::string, std::vector<io::EpisodeEntry>>& episodes,
                                              const std::map<std::string, data::ChunkSpec>& specs) {
   std::vector<data::EpisodeSource> sources;
   for (const auto& [embodiment, entries] : episodes) {
@@ -388,16 +388,16 @@ class Run {
 
   void plot_losses() {
     auto table = read_metrics_csv(fs::join(dir_, "metrics.csv"));
-    std::vector<eval::LineSeries> series;
+    std::vector<LineSeries> series;
     for (const auto& [name, values] : table) {
       if (name == "step" || name == "lr" || name.rfind("grad", 0) == 0 || name == "samples_per_s" ||
           name == "loader_wait_s")
         continue;
       series.push_back({name, table.at("step"), values});
     }
-    eval::LinePlot plot{"training losses: " + dir_, "step", "loss", true};
+    LinePlot plot{"training losses: " + dir_, "step", "loss", true};
     try {
-      eval::plot_lines(fs::join(dir_, "loss.png"), plot, series);
+      plot_lines(fs::join(dir_, "loss.png"), plot, series);
     } catch (const Error& e) {
       log_warn("train: loss plot not written: ", e.what());
     }

@@ -29,9 +29,10 @@ TEST(DeriveSeed, StablePerTagAndDistinctAcrossTags) {
   EXPECT_NE(derive_seed(1, "collect/robot"), derive_seed(2, "collect/robot"));
 }
 
-TEST(ConfigureRuntime, SetsTheRequestedThreadCount) {
-  EXPECT_EQ(configure_runtime(1), 1);
-  EXPECT_GE(configure_runtime(0), 1);
+TEST(ResolveWorkers, PositiveRequestsStandAndZeroMeansEveryCore) {
+  EXPECT_EQ(resolve_workers(3), 3);
+  EXPECT_GE(resolve_workers(0), 1);
+  EXPECT_EQ(resolve_workers(0), resolve_workers(-1));
 }
 
 }  // namespace

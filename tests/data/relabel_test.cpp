@@ -8,7 +8,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
 
@@ -28,7 +28,7 @@ TEST(Relabel, SameEpisodesUnderAnotherEmbodimentName) {
   o.embodiment = "relabel";
   EXPECT_EQ(relabel_dataset(fs::join(root, "src"), fs::join(root, "dst"), o), 3);
 
-  const Dataset src = Dataset::open(fs::join(root, "src")), dst = Dataset::open(fs::join(root, "dst"));
+  const io::Dataset src = io::Dataset::open(fs::join(root, "src")), dst = io::Dataset::open(fs::join(root, "dst"));
   EXPECT_EQ(dst.embodiments(), std::vector<std::string>{"relabel"});
   ASSERT_EQ(dst.size(), src.size());
   for (int64_t i = 0; i < src.size(); ++i) {
@@ -54,7 +54,7 @@ TEST(Relabel, SameEpisodesUnderAnotherEmbodimentName) {
   EXPECT_FALSE(fs::exists(fs::join(root, "other")));
   o.embodiment = "relabel";
   EXPECT_THROW(relabel_dataset(fs::join(root, "src"), fs::join(root, "dst"), o), Error);
-  EXPECT_EQ(Dataset::open(fs::join(root, "dst")).size(), 3);
+  EXPECT_EQ(io::Dataset::open(fs::join(root, "dst")).size(), 3);
   o.overwrite = true;
   EXPECT_EQ(relabel_dataset(fs::join(root, "src"), fs::join(root, "dst"), o), 3);
   stdfs::remove_all(root);

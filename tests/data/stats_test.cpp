@@ -5,7 +5,7 @@
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/geometry/rotation.h"
@@ -168,7 +168,7 @@ TEST(Stats, DatasetFolderWritesStatsJson) {
     }
   }
   // The same numbers as computing over the episodes in memory.
-  const Dataset dataset = Dataset::open(dir);
+  const io::Dataset dataset = io::Dataset::open(dir);
   std::vector<Episode> episodes;
   for (const auto& entry : dataset.episodes()) {
     io::ReadOptions read;

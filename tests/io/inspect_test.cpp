@@ -9,7 +9,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
 

@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/sim/collect.h"
 #include "egowam/sim/recorder.h"
@@ -119,7 +119,7 @@ TEST(Collect, WorkerCountDoesNotChangeTheDataset) {
     const CollectSummary summary = collect(o);
     EXPECT_EQ(summary.successes, 5);
     std::vector<Episode> episodes;
-    const data::Dataset dataset = data::Dataset::open(o.out);
+    const io::Dataset dataset = io::Dataset::open(o.out);
     for (const auto& e : dataset.episodes()) episodes.push_back(io::read_episode(e.path));
     runs.push_back(std::move(episodes));
   }

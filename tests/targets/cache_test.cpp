@@ -7,7 +7,7 @@
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/targets/pixel_vae.h"
@@ -63,7 +63,7 @@ TEST_F(CacheFixture, PrepareWritesResumesAndRebuildsStaleCaches) {
   EXPECT_EQ(first.computed, 6);
   EXPECT_EQ(first.skipped, 0);
   EXPECT_TRUE(fs::exists(dir + "/ds/targets/config.yaml"));
-  data::Dataset dataset = data::Dataset::open(dir + "/ds");
+  io::Dataset dataset = io::Dataset::open(dir + "/ds");
   const auto& entry = dataset.episodes()[0];
   EpisodeTargets flow = read_target_cache(cache_path(dir + "/ds", "flow3d", entry.file));
   const int64_t V = static_cast<int64_t>(flow.t.size());

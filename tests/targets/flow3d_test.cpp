@@ -32,9 +32,9 @@ Eigen::Matrix3d roll(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::Un
 
 // A wall of points 3 m in front of the initial camera (world = camera 0), seen by a camera
 // whose pose at frame t is camera(t). The wall may be moved rigidly by object(t).
-PointTracks make_scene(int frames, const std::function<Pose(int)>& camera,
+io::import::PointTracks make_scene(int frames, const std::function<Pose(int)>& camera,
                        const std::function<Pose(int)>& object = [](int) { return Pose::Identity(); }) {
-  PointTracks tracks;
+  io::import::PointTracks tracks;
   tracks.source = "scene";
   tracks.num_frames = frames;
   tracks.K = intrinsics();
@@ -57,7 +57,7 @@ PointTracks make_scene(int frames, const std::function<Pose(int)>& camera,
 }
 
 // The same tracks re-expressed in each frame's camera.
-PointTracks to_camera_frame(PointTracks tracks) {
+io::import::PointTracks to_camera_frame(io::import::PointTracks tracks) {
   for (int64_t t = 0; t < tracks.num_frames; ++t) {
     const Pose T_cam_world = tracks.T_world_cam[t].inverse();
     for (int64_t i = 0; i < tracks.num_points; ++i) {
@@ -67,7 +67,7 @@ PointTracks to_camera_frame(PointTracks tracks) {
       p[0] = float(c.x()), p[1] = float(c.y()), p[2] = float(c.z());
     }
   }
-  tracks.frame = TrackFrame::kCamera;
+  tracks.frame = io::import::TrackFrame::kCamera;
   return tracks;
 }
 
@@ -87,8 +87,8 @@ int valid(const Flow3dTarget& f) {
 TEST(Flow3d, StaticSceneSeenByAMovingCameraHasNearZeroFlow) {
   // Walking head: translation and rotation that change every frame.
   auto camera = [](int t) { return pose(yaw(0.02 * t) * roll(0.01 * t), Eigen::Vector3d(0.03 * t, 0.01 * t, 0.02 * t)); };
-  PointTracks world = make_scene(20, camera);
-  for (const PointTracks& tracks : {world, to_camera_frame(world)}) {
+  io::import::PointTracks world = make_scene(20, camera);
+  for (const io::import::PointTracks& tracks : {world, to_camera_frame(world)}) {
     Flow3dTarget f = compute_flow3d(tracks, 2, 17, {});
     EXPECT_EQ(valid(f), 256);
     EXPECT_LT(max_flow(f), 1e-3);  // below 1 mm
@@ -100,7 +100,7 @@ TEST(Flow3d, StaticSceneSeenByAMovingCameraHasNearZeroFlow) {
 
 TEST(Flow3d, PureHeadRotationIsZeroAfterStabilisationAndNotBefore) {
   auto camera = [](int t) { return pose(yaw(0.03 * t), Eigen::Vector3d(0.2, 0.1, 0.0)); };  // fixed centre
-  PointTracks tracks = to_camera_frame(make_scene(10, camera));
+  io::import::PointTracks tracks = to_camera_frame(make_scene(10, camera));
   Flow3dTarget stabilised = compute_flow3d(tracks, 0, 9, {});
   EXPECT_GT(valid(stabilised), 200);
   EXPECT_LT(max_flow(stabilised), 1e-3);
@@ -116,7 +116,7 @@ TEST(Flow3d, KnownRigidObjectMotionGivesItsDisplacement) {
   const Eigen::Vector3d shift(0.1, -0.05, 0.2);
   const Eigen::Matrix3d spin = roll(0.1);
   auto object = [&](int t) { return t >= 5 ? pose(spin, shift) : Pose::Identity(); };
-  PointTracks tracks = make_scene(10, camera, object);
+  io::import::PointTracks tracks = make_scene(10, camera, object);
   Flow3dTarget f = compute_flow3d(tracks, 1, 8, {});
   ASSERT_EQ(valid(f), 256);
   const Pose T_cam_world = tracks.T_world_cam[1].inverse();
@@ -137,7 +137,7 @@ TEST(Flow3d, KnownRigidObjectMotionGivesItsDisplacement) {
 }
 
 TEST(Flow3d, PointsLostByTheHorizonAreMaskedAndInvisibleOnesNeverQueried) {
-  PointTracks tracks = make_scene(6, [](int t) { return pose(yaw(0.0), Eigen::Vector3d(0.01 * t, 0, 0)); });
+  io::import::PointTracks tracks = make_scene(6, [](int t) { return pose(yaw(0.0), Eigen::Vector3d(0.01 * t, 0, 0)); });
   const int64_t N = tracks.num_points;
   // Even points are lost at frame 5; every third point is invisible at frame 0; point 7 is NaN at 5.
   for (int64_t i = 0; i < N; ++i) {
@@ -178,7 +178,7 @@ TEST(Flow3d, PointsLostByTheHorizonAreMaskedAndInvisibleOnesNeverQueried) {
 
 TEST(Flow3d, QueriesAreUniformOverTheImageNotOverThePoints) {
   // 2000 points packed in the top-left 16x12 px block, 300 spread over the rest.
-  PointTracks tracks;
+  io::import::PointTracks tracks;
   tracks.source = "cluster";
   tracks.num_frames = 2;
   tracks.K = intrinsics();
@@ -210,7 +210,7 @@ TEST(Flow3d, QueriesAreUniformOverTheImageNotOverThePoints) {
 
 TEST(Flow3d, LoadsSpaTrackerAndTrack4WorldFiles) {
   auto camera = [](int t) { return pose(yaw(0.02 * t), Eigen::Vector3d(0.05 * t, 0, 0)); };
-  PointTracks scene = make_scene(8, camera);
+  io::import::PointTracks scene = make_scene(8, camera);
   const int64_t T = scene.num_frames, N = scene.num_points;
   std::vector<double> extrinsics, c2w, intr;
   for (int64_t t = 0; t < T; ++t) {
@@ -235,7 +235,7 @@ TEST(Flow3d, LoadsSpaTrackerAndTrack4WorldFiles) {
   };
   const std::string spa = (dir / "spatracker.npz").string();
   io::write_npz(spa, npz, true);
-  PointTracks loaded = load_spatracker_npz(spa);
+  io::import::PointTracks loaded = io::import::load_spatracker_npz(spa);
   EXPECT_EQ(loaded.width, kW);
   EXPECT_EQ(loaded.height, kH);
   EXPECT_LT((loaded.T_world_cam[3] - scene.T_world_cam[3]).norm(), 1e-9);
@@ -245,7 +245,7 @@ TEST(Flow3d, LoadsSpaTrackerAndTrack4WorldFiles) {
   for (int64_t i = 0; i < N; i += 2) traj[(7 * N + i) * 3 + 1] = std::nanf("");  // untracked at 7
   io::write_npy((dir / "trajectory_all_pointmap.npy").string(), io::NpyArray::from_float({T, N, 3}, traj));
   io::write_npy((dir / "c2w.npy").string(), io::NpyArray::from_double(io::NpyDtype::kF32, {T, 4, 4}, c2w));
-  PointTracks t4w = load_track4world((dir / "trajectory_all_pointmap.npy").string(), (dir / "c2w.npy").string(),
+  io::import::PointTracks t4w = io::import::load_track4world((dir / "trajectory_all_pointmap.npy").string(), (dir / "c2w.npy").string(),
                                      scene.K, kW, kH);
   Flow3dTarget f = compute_flow3d(t4w, 0, 7, {});
   EXPECT_LT(max_flow(f), 1e-3);  // float32 c2w is enough for sub-mm
@@ -255,14 +255,14 @@ TEST(Flow3d, LoadsSpaTrackerAndTrack4WorldFiles) {
   npz.erase("extrinsics");
   io::write_npz(spa, npz);
   try {
-    load_spatracker_npz(spa);
+    io::import::load_spatracker_npz(spa);
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("lacks key 'extrinsics'"), std::string::npos) << e.what();
   }
   io::write_npy((dir / "c2w.npy").string(), io::NpyArray::from_double(io::NpyDtype::kF32, {T - 1, 4, 4},
                                                                        std::vector<double>((T - 1) * 16, 0.0)));
-  EXPECT_THROW(load_track4world((dir / "trajectory_all_pointmap.npy").string(), (dir / "c2w.npy").string(), scene.K,
+  EXPECT_THROW(io::import::load_track4world((dir / "trajectory_all_pointmap.npy").string(), (dir / "c2w.npy").string(), scene.K,
                                 kW, kH),
                Error);
 }

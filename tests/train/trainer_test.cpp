@@ -10,7 +10,7 @@
 
 #include "egowam/core/fs.h"
 #include "egowam/core/runtime.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/stats.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
@@ -54,13 +54,13 @@ class TrainerTest : public ::testing::Test {
   // The human episodes of the flow3d config, with their chunk specs and normaliser.
   struct HumanSource {
     Config config;
-    std::vector<data::EpisodeEntry> entries;
+    std::vector<io::EpisodeEntry> entries;
     std::map<std::string, data::ChunkSpec> specs;
     data::NormalizerStats stats;
   };
   static HumanSource human_source() {
     HumanSource h{config("flow3d"), {}, {}, {}};
-    h.entries = data::Dataset::open(fs::join(root_, "data")).episodes_of("human", "train");
+    h.entries = io::Dataset::open(fs::join(root_, "data")).episodes_of("human", "train");
     h.specs = data::chunk_specs_for(h.config, {"human"});
     std::vector<data::EpisodeSource> sources;
     for (const auto& e : h.entries) {
@@ -151,7 +151,7 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
     targets::Flow3dOptions fo;
     fo.num_queries = options.flow3d_points;
     fo.seed = std::mt19937_64(seed)();
-    auto expected = targets::compute_flow3d(targets::tracks_from_episode(episode, "direct"), ref.t, t_future, fo);
+    auto expected = targets::compute_flow3d(io::import::tracks_from_episode(episode, "direct"), ref.t, t_future, fo);
     auto flow = batch.world.target.contiguous();  // [1, M, 3]
     for (int64_t m = 0; m < options.flow3d_points; ++m) {
       for (int c3 = 0; c3 < 3; ++c3) EXPECT_FLOAT_EQ(flow[0][m][c3].item<float>(), expected.flow[3 * m + c3]);
@@ -169,7 +169,7 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
 TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
   HumanSource h = human_source();
   const std::string dir = run_dir("tracked_data");
-  data::DatasetWriter writer(dir, {"test", true});
+  io::DatasetWriter writer(dir, {"test", true});
   for (const auto& entry : h.entries) {
     Episode episode = io::read_episode(entry.path);
     const int64_t T = episode.length();
@@ -179,7 +179,7 @@ TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
     writer.add(episode);
   }
   writer.finish();
-  const auto entries = data::Dataset::open(dir).episodes_of("human", "train");
+  const auto entries = io::Dataset::open(dir).episodes_of("human", "train");
   LoaderOptions options = LoaderOptions::from_config(h.config, {"human"});
   options.augment = false;
   options.world = "none";
@@ -235,7 +235,7 @@ TEST_F(TrainerTest, AugmentationShiftsTheImageAndTheFlowQueriesTogether) {
     targets::Flow3dOptions fo;
     fo.num_queries = options.flow3d_points;
     fo.seed = rng();
-    auto expected = targets::compute_flow3d(targets::tracks_from_episode(episode, "direct"), ref.t,
+    auto expected = targets::compute_flow3d(io::import::tracks_from_episode(episode, "direct"), ref.t,
                                             source.future_frame(ref.episode, ref.t), fo);
     auto uv = batch.world.query_uv.contiguous();  // [1, M, 2]
     for (int64_t m = 0; m < options.flow3d_points; ++m) {
@@ -261,7 +261,7 @@ TEST_F(TrainerTest, AugmentationShiftsTheImageAndTheFlowQueriesTogether) {
 
 TEST_F(TrainerTest, CheckpointRoundTripGivesIdenticalActionsAndBadCheckpointsFailClearly) {
   TrainResult run = train(config("none"), run_dir("policy"));
-  auto episode = io::read_episode(data::Dataset::open(fs::join(root_, "data")).episodes_of("robot")[0].path);
+  auto episode = io::read_episode(io::Dataset::open(fs::join(root_, "data")).episodes_of("robot")[0].path);
   const auto& ego = episode.cameras.at("ego");
   policy::Observation obs;
   obs.embodiment = "robot";
@@ -309,7 +309,7 @@ namespace {
 // Cached (pixel/dino) targets: each sample gets the row of its own episode and frame.
 TEST_F(TrainerTest, CachedTargetsAreTheRowsOfEachSamplesEpisodeAndFrame) {
   Config c = config("dino");
-  auto dataset = data::Dataset::open(fs::join(root_, "data"));
+  auto dataset = io::Dataset::open(fs::join(root_, "data"));
   auto entries = dataset.episodes_of("robot", "train");
   auto specs = data::chunk_specs_for(c, {"robot"});
   // A cache whose features encode (episode, t) so rows can be recognised.

@@ -2,8 +2,8 @@
 #include <iostream>
 
 #include "egowam/core/config.h"
-#include "egowam/io/demo.h"
-#include "egowam/io/episode_bench.h"
+#include "egowam/pipeline/demo.h"
+#include "egowam/data/episode_bench.h"
 #include "egowam/io/inspect.h"
 #include "verbs.h"
 
@@ -49,13 +49,13 @@ VerbRegistrar demo_verb("demo",
       config.set("demo.episodes.robot", *episodes);
       config.set("demo.episodes.human", *episodes);
     }
-    io::run_demo(config, std::cout);
+    pipeline::run_demo(config, std::cout);
   });
 });
 
 BenchRegistrar io_bench("io", "episode store: write/read throughput, file size per deflate level, random frame reads",
                         [](CLI::App& app) {
-  auto options = std::make_shared<io::EpisodeBenchOptions>();
+  auto options = std::make_shared<data::EpisodeBenchOptions>();
   app.add_option("--dir", options->dir, "folder for the episode files (default: a temporary folder)");
   app.add_option("--episodes", options->episodes, "episodes per deflate level");
   app.add_option("--length", options->length, "frames per episode");
@@ -64,7 +64,7 @@ BenchRegistrar io_bench("io", "episode store: write/read throughput, file size p
   app.add_option("--reads", options->random_reads, "random frame reads per level");
   app.add_option("--compression", options->compression, "deflate levels to compare");
   app.add_option("--seed", options->seed, "seed");
-  app.callback([=] { std::cout << io::run_episode_bench(*options); });
+  app.callback([=] { std::cout << data::run_episode_bench(*options); });
 });
 
 }  // namespace

@@ -3,7 +3,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/targets/cache.h"
-#include "egowam/targets/pretrain.h"
+#include "egowam/pipeline/pretrain.h"
 #include "egowam/targets/viz.h"
 #include "verbs.h"
 
@@ -36,8 +36,8 @@ void add_pretrain(const std::string& name, const std::string& help, bool dino) {
     add_config_options(app, args);
     app.callback([=] {
       Config config = args->load();
-      if (dino) targets::pretrain_dino(config, *datasets, *out);
-      else targets::pretrain_vae(config, *datasets, *out);
+      if (dino) pipeline::pretrain_dino(config, *datasets, *out);
+      else pipeline::pretrain_vae(config, *datasets, *out);
     });
   }));
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Process-wide runtime settings: intra-op threads and seeding. Declared without torch so
-// plain translation units can call them.
+// plain translation units can call them; configure_runtime, runtime_threads and seed_torch
+// live in library egowam_core_torch (src/core/torch_runtime.cpp), the rest in egowam_core.
 #include <cstdint>
 #include <string_view>
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "egowam/data/action_chunk.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/normalizer.h"
 #include "egowam/data/quantile.h"
 #include "egowam/io/episode.h"
@@ -52,12 +52,12 @@ NormalizerStats compute_stats(const std::vector<EpisodeSource>& episodes, const 
                               const StatsOptions& options, const std::string& dataset);
 
 /// The episodes of a dataset as stats sources (poses read from the HDF5 files, no images).
-std::vector<EpisodeSource> episode_sources(const Dataset& dataset);
+std::vector<EpisodeSource> episode_sources(const io::Dataset& dataset);
 
 /// Stats of a dataset folder under `config` (data.horizon_s.*, data.chunk_k, data.rotation,
 /// data.embodiments, data.stats.*). Throws naming the dataset and the embodiment when the
 /// config names one the dataset lacks.
-NormalizerStats compute_dataset_stats(const Dataset& dataset, const Config& config);
+NormalizerStats compute_dataset_stats(const io::Dataset& dataset, const Config& config);
 
 /// `egowam stats`: computes the stats of the dataset folder `dir`, writes dir/stats.json and
 /// the resolved config dir/stats.config.yaml (both atomically) and returns the stats.

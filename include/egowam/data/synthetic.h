@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/io/episode.h"
 
 namespace egowam {
@@ -64,7 +64,7 @@ Episode make_synthetic_episode(const std::string& embodiment, uint64_t seed, con
 /// Writes a dataset folder with `robot_episodes` robot and `human_episodes` human synthetic
 /// episodes (episode i of an embodiment uses derive_seed(seed, "synthetic/<embodiment>/<i>")).
 /// The last round(count * val_fraction) episodes of each embodiment go to split "val", the rest "train".
-std::vector<EpisodeEntry> write_synthetic_dataset(const std::string& dir, int robot_episodes, int human_episodes,
+std::vector<io::EpisodeEntry> write_synthetic_dataset(const std::string& dir, int robot_episodes, int human_episodes,
                                                   uint64_t seed, const SyntheticOptions& options = {},
                                                   bool overwrite = false, double val_fraction = 0.2);
 

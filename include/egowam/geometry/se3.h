@@ -41,6 +41,9 @@ struct SE3 {
 /// a^-1 * b: the pose of b expressed in a's frame (T_world_a, T_world_b -> T_a_b).
 SE3 relative(const SE3& a, const SE3& b);
 
+/// Inverse of a rigid 4x4 transform (R^T, -R^T t); the input is not validated.
+Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& T);
+
 /// Throws egowam::Error naming `context` (e.g. "ep.h5: pose/left/T_world_ee[17]") when T has
 /// a non-finite entry, a last row other than [0 0 0 1] (beyond tol), a non-orthonormal
 /// rotation or det != 1 beyond tol.

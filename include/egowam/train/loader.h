@@ -14,7 +14,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/data/action_chunk.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/data/normalizer.h"
 #include "egowam/model/batch.h"
 #include "egowam/core/prefetch.h"
@@ -42,7 +42,7 @@ struct LoaderOptions {
 
 /// Embodiment -> its 'train' episodes, from train.data.<embodiment> (a dataset dir or a list);
 /// throws naming the dataset when an embodiment has none.
-std::map<std::string, std::vector<data::EpisodeEntry>> training_episodes(const Config& config);
+std::map<std::string, std::vector<io::EpisodeEntry>> training_episodes(const Config& config);
 
 /// One sampled training example before batching (exposed for tests).
 struct SampleRef {
@@ -53,7 +53,7 @@ struct SampleRef {
 /// Frames of one embodiment's episodes, with chunk spec and normaliser.
 class EmbodimentSource {
  public:
-  EmbodimentSource(std::string embodiment, std::vector<data::EpisodeEntry> entries, data::ChunkSpec spec,
+  EmbodimentSource(std::string embodiment, std::vector<io::EpisodeEntry> entries, data::ChunkSpec spec,
                    const data::NormalizerStats& stats, const LoaderOptions& options);
   ~EmbodimentSource();
 
@@ -61,7 +61,7 @@ class EmbodimentSource {
   const data::ChunkSpec& spec() const { return spec_; }
   int64_t num_samples() const { return total_; }
   int64_t num_episodes() const;
-  const data::EpisodeEntry& entry(int64_t episode) const { return entries_[episode]; }
+  const io::EpisodeEntry& entry(int64_t episode) const { return entries_[episode]; }
   /// The i-th valid (episode, frame) pair, i in [0, num_samples()).
   SampleRef locate(int64_t i) const;
   /// The frame at or after t + horizon whose world target pairs with frame t.
@@ -71,9 +71,9 @@ class EmbodimentSource {
 
  private:
   struct Episode;
-  void load_cache(Episode& episode, const data::EpisodeEntry& entry);
+  void load_cache(Episode& episode, const io::EpisodeEntry& entry);
   std::string embodiment_;
-  std::vector<data::EpisodeEntry> entries_;
+  std::vector<io::EpisodeEntry> entries_;
   data::ChunkSpec spec_;
   data::QuantileRange action_range_, proprio_range_;
   LoaderOptions options_;
@@ -86,7 +86,7 @@ class EmbodimentSource {
 class CoTrainLoader {
  public:
   /// `datasets`: embodiment -> its episodes (train split). Errors name the embodiment.
-  CoTrainLoader(const std::map<std::string, std::vector<data::EpisodeEntry>>& datasets,
+  CoTrainLoader(const std::map<std::string, std::vector<io::EpisodeEntry>>& datasets,
                 const std::map<std::string, data::ChunkSpec>& specs, const data::NormalizerStats& stats,
                 LoaderOptions options);
   ~CoTrainLoader();

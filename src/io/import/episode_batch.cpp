@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "egowam/core/error.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 
 namespace egowam::io::import {
 namespace stdfs = std::filesystem;
@@ -18,16 +18,16 @@ EpisodeBatch::EpisodeBatch(std::string dataset_dir, const std::string& source, i
       fail(dir_, ": exists and is not empty; an import writes a new dataset folder (train on several folders at once)");
   }
   staging_ = std::make_unique<fs::AtomicPath>(dir_);
-  data::DatasetWriterOptions options;
+  io::DatasetWriterOptions options;
   options.source = source;
   options.compression = compression;
-  writer_ = std::make_unique<data::DatasetWriter>(staging_->tmp(), options);
+  writer_ = std::make_unique<io::DatasetWriter>(staging_->tmp(), options);
 }
 
 EpisodeBatch::~EpisodeBatch() = default;
 
 std::string EpisodeBatch::add(const Episode& episode) {
-  const data::EpisodeEntry entry = writer_->add(episode);
+  const io::EpisodeEntry entry = writer_->add(episode);
   ++count_;
   return fs::join(dir_, entry.file);
 }

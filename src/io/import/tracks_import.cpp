@@ -11,7 +11,7 @@
 #include "egowam/geometry/se3.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/io/npy.h"
-#include "egowam/targets/flow3d.h"
+#include "egowam/io/import/point_tracks.h"
 
 namespace egowam::io::import {
 namespace stdfs = std::filesystem;
@@ -39,17 +39,17 @@ std::string TracksImportSummary::to_string() const {
 
 namespace {
 
-// Tracker output in the tracker's own world frame (readers of targets/flow3d.h).
+// Tracker output in the tracker's own world frame (readers of io/import/point_tracks.h).
 struct TrackerOutput {
   std::string file;        // for messages (the file holding the cameras)
   std::string camera_key;  // "extrinsics" / "c2w"
   int64_t T = 0, N = 0;
-  targets::PointTracks tracks;      // xyz [T, N, 3] tracker world, visible [T, N], T_world_cam [T]
+  PointTracks tracks;      // xyz [T, N, 3] tracker world, visible [T, N], T_world_cam [T]
   std::vector<geo::SE3> T_trk_cam;  // [T]
   std::vector<int64_t> query_t;     // [N] tracker frame, or empty
 };
 
-TrackerOutput finish(targets::PointTracks tracks, std::string file, std::string key) {
+TrackerOutput finish(PointTracks tracks, std::string file, std::string key) {
   TrackerOutput out;
   out.file = std::move(file);
   out.camera_key = std::move(key);
@@ -66,7 +66,7 @@ TrackerOutput finish(targets::PointTracks tracks, std::string file, std::string 
 TrackerOutput read_spatracker2(const std::vector<std::string>& files) {
   if (files.size() != 1) fail_usage("import-tracks: spatracker2 takes one .npz file, got ", files.size());
   const std::string& f = files[0];
-  TrackerOutput out = finish(targets::load_spatracker_npz(f), f, "extrinsics");
+  TrackerOutput out = finish(load_spatracker_npz(f), f, "extrinsics");
   // Optional queries [N, 3], rows [t, x, y].
   const auto arrays = read_npz(f);
   auto q = arrays.find("queries");
@@ -94,7 +94,7 @@ TrackerOutput read_track4world(const std::vector<std::string>& files, const Epis
   if (points.empty()) fail_usage("import-tracks: track4world needs trajectory_all_pointmap.npy (or its folder)");
   if (c2w.empty()) fail_usage("import-tracks: track4world needs c2w.npy (or its folder)");
   const CameraStream& cam = ep.cameras.at("ego");
-  return finish(targets::load_track4world(points, c2w, cam.K, cam.width, cam.height), c2w, "c2w");
+  return finish(load_track4world(points, c2w, cam.K, cam.width, cam.height), c2w, "c2w");
 }
 
 // Episode frame of each tracker frame.

@@ -9,7 +9,7 @@
 #include <fstream>
 
 #include "egowam/core/error.h"
-#include "egowam/data/dataset.h"
+#include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 #include "io/import/synthetic_aria.h"
 
@@ -190,7 +190,7 @@ TEST(AriaImportOptions, SplitsLongRecordingsIntoEpisodes) {
   }
   EXPECT_EQ(total, s.frames);
   // A dataset folder the loader opens: manifest.json lists the four human episodes.
-  const data::Dataset dataset = data::Dataset::open(dir + "/dataset");
+  const io::Dataset dataset = io::Dataset::open(dir + "/dataset");
   ASSERT_EQ(dataset.size(), 4);
   EXPECT_EQ(dataset.count_of("human"), 4);
   EXPECT_EQ(dataset.total_frames(), s.frames);
@@ -201,7 +201,7 @@ TEST(AriaImportOptions, SplitsLongRecordingsIntoEpisodes) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("exists and is not empty"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(data::Dataset::open(dir + "/dataset").size(), 4);
+  EXPECT_EQ(io::Dataset::open(dir + "/dataset").size(), 4);
   stdfs::remove_all(dir);
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 // All-or-nothing output of an import: a new dataset folder (data/dataset.h: episodes/ plus
-// manifest.json) written by data::DatasetWriter under a temporary name and renamed onto
+// manifest.json) written by io::DatasetWriter under a temporary name and renamed onto
 // `dataset_dir` by commit(). If the import fails before commit(), the temporary folder is
 // removed and nothing appears at `dataset_dir`. A `dataset_dir` that exists and is not
 // empty is an error up front (unless `overwrite`, which replaces it at commit()).
@@ -10,7 +10,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/io/episode.h"
 
-namespace egowam::data {
+namespace egowam::io {
 class DatasetWriter;
 }
 
@@ -33,7 +33,7 @@ class EpisodeBatch {
  private:
   std::string dir_;
   std::unique_ptr<fs::AtomicPath> staging_;
-  std::unique_ptr<data::DatasetWriter> writer_;
+  std::unique_ptr<io::DatasetWriter> writer_;
   size_t count_ = 0;
 };
 

@@ -1,0 +1,76 @@
+#include "pipeline/study/plan.h"
+
+#include <filesystem>
+
+#include "egowam/core/error.h"
+#include "egowam/model/model_config.h"
+#include "egowam/train/loader.h"
+#include "egowam/train/trainer.h"
+
+namespace egowam::pipeline::study {
+
+const std::vector<StudyArm>& all_arms() {
+  static const std::vector<StudyArm> arms = {
+      {"bc_robot", "BC (robot only)", "none", "", false},
+      {"bc_robot_s1", "BC (robot only), seed 2", "none", "", false, 1, "bc_robot"},
+      {"bc_relabel", "BC + relabelled robot (control)", "none", "relabel", false},
+      {"bc_wild", "BC + wild human", "none", "wild", false},
+      {"bc_wild_s1", "BC + wild human, seed 2", "none", "wild", false, 1, "bc_wild"},
+      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false},
+      {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true},
+      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false},
+      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false},
+      {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false},
+      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false},
+      {"bc_indomain", "BC + in-domain human", "none", "indomain", false},
+      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false},
+      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false},
+      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false},
+  };
+  return arms;
+}
+
+Plan make_plan(const StudyOptions& options) {
+  Plan p;
+  p.config = Config::load(options.preset);
+  p.config.apply_overrides(options.overrides);
+  const Config& c = p.config;
+  p.task = options.task;
+  std::string preset_name = std::filesystem::path(options.preset).stem().string();
+  p.dir = options.out.empty() ? fs::join("study", preset_name + "-" + options.task) : options.out;
+  p.robot_episodes = c.get<int>("study.robot_episodes", 4);
+  p.indomain_episodes = c.get<int>("study.human_indomain_episodes", p.robot_episodes);
+  p.wild_episodes = c.get<int>("study.human_wild_episodes", 10 * p.robot_episodes);
+  p.unaligned_episodes = c.get<int>("study.human_unaligned_episodes", p.wild_episodes);
+  p.eval_episodes = c.get<int>("study.eval_episodes", 20);
+  if (c.has("study.splits")) p.splits = c.get<std::vector<std::string>>("study.splits");
+  for (const auto& s : p.splits)
+    check(s == "id" || s == "wild" || s == "ood", c.source(), ": study.splits has '", s, "' (id | wild | ood)");
+  check(!p.splits.empty() && p.splits.front() == "id", c.source(), ": study.splits must start with id");
+  p.eval_videos = c.get<int>("study.eval_videos", 1);
+  p.eval_max_duration_s = c.get<double>("study.eval_max_duration_s", 0.0);  // <= 0: the task's limit
+  p.image_size = c.get<int>("study.image_size", 64);
+  p.tracks = c.get<int>("study.tracks", 256);
+  p.placement = c.get<double>("study.placement", 1.0);
+  check(p.placement >= 0 && p.placement <= 1, c.source(), ": study.placement = ", p.placement, " must be in [0, 1]");
+  p.seed = c.get<uint64_t>("seed", 0);
+  check(p.robot_episodes > 0, c.source(), ": study.robot_episodes = ", p.robot_episodes, " must be positive");
+  check(p.eval_episodes > 0, c.source(), ": study.eval_episodes = ", p.eval_episodes, " must be positive");
+  p.heldout_episodes = c.get<int>("study.heldout_episodes", p.heldout_episodes);
+  p.heldout_samples = c.get<int>("study.heldout_samples", p.heldout_samples);
+  p.embed_points = c.get<int64_t>("study.embed_points", p.embed_points);
+  p.embed_k = c.get<int>("study.embed_k", p.embed_k);
+  p.world_samples = c.get<int>("study.world_samples", p.world_samples);
+  p.train_steps = train::TrainerOptions::from_config(c).steps;
+  p.pixel_pretrain_steps = c.get<int64_t>("study.pixel_pretrain_steps", p.train_steps);
+  check(p.heldout_episodes > 0, c.source(), ": study.heldout_episodes = ", p.heldout_episodes, " must be positive");
+  const model::ModelConfig model = model::ModelConfig::from_config(c);
+  p.loss_weighting = model.loss_weighting == model::LossWeighting::kSample ? "sample" : "embodiment";
+  p.world_sampler_steps = model.world.steps;
+  const auto loader = train::LoaderOptions::from_config(c, {"robot", "human"});
+  p.robot_batch = loader.batch_size.at("robot");
+  p.human_batch = loader.batch_size.at("human");
+  return p;
+}
+
+}  // namespace egowam::pipeline::study

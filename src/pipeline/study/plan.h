@@ -1,0 +1,55 @@
+#pragma once
+// The study's plan: every `study.*` key (and the training settings the study and its report
+// need) read once, with one default each, and the folder layout of a study. Private to
+// src/pipeline/study/.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "egowam/core/config.h"
+#include "egowam/core/fs.h"
+#include "egowam/pipeline/study.h"
+
+namespace egowam::pipeline::study {
+
+// Study-wide settings.
+struct Plan {
+  Config config;
+  std::string dir, task;
+  int robot_episodes = 0, indomain_episodes = 0, wild_episodes = 0, unaligned_episodes = 0;
+  int eval_episodes = 0, eval_videos = 0, image_size = 0, tracks = 0;
+  double eval_max_duration_s = 0;
+  double placement = 1.0;  // study.placement: object placement range scale for data and evaluation
+  uint64_t seed = 0;
+  std::vector<std::string> splits{"id", "wild", "ood"};  // study.splits
+  int heldout_episodes = 10;     // study.heldout_episodes: frames no arm trains on (world fit)
+  int heldout_samples = 64;      // study.heldout_samples
+  int64_t embed_points = 200;    // study.embed_points
+  int embed_k = 10;              // study.embed_k
+  int world_samples = 4;         // study.world_samples
+  int64_t train_steps = 0;       // train.steps (the trainer's default)
+  int64_t pixel_pretrain_steps = 0;  // study.pixel_pretrain_steps (default: train.steps)
+  // Shown in the report (read through their owners' parsers).
+  std::string loss_weighting;
+  int64_t robot_batch = 0, human_batch = 0;
+  int64_t world_sampler_steps = 0;
+
+  std::string dataset(const std::string& name) const { return fs::join(fs::join(dir, "data"), name); }
+  /// The dataset of a second-embodiment regime: human_<regime>, or robot_relabel.
+  std::string regime_dataset(const std::string& regime) const {
+    return dataset(regime == "relabel" ? "robot_relabel" : "human_" + regime);
+  }
+  std::string encoder(const std::string& name) const { return fs::join(fs::join(dir, "encoders"), name + ".safetensors"); }
+  std::string run(const std::string& arm) const { return fs::join(fs::join(dir, "runs"), arm); }
+  std::string eval(const std::string& arm, const std::string& split) const {
+    return fs::join(fs::join(dir, "eval"), arm + "_" + split);
+  }
+};
+
+/// Reads and validates the preset plus overrides; errors name the file, key and value.
+Plan make_plan(const StudyOptions& options);
+
+/// Every arm the study knows, in report order.
+const std::vector<StudyArm>& all_arms();
+
+}  // namespace egowam::pipeline::study

@@ -1,0 +1,61 @@
+#pragma once
+// The study's stages: each does its work unless its completion marker is there (a dataset
+// manifest, a finished checkpoint, an analysis file) and records the time it took in
+// <study>/timings.json. Private to src/pipeline/study/.
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+
+#include "egowam/pipeline/study_findings.h"
+#include "pipeline/study/plan.h"
+
+namespace egowam::pipeline::study {
+
+double seconds_since(std::chrono::steady_clock::time_point start);
+
+/// Appends one stage that did work to <study>/timings.json: the study's compute time summed over
+/// invocations (a resumed stage adds its second part; skipped stages add nothing).
+void record_stage(const Plan& p, const std::string& stage, double seconds);
+
+/// Runs one stage that does work and records its time (not when it throws).
+template <typename F>
+auto timed(const Plan& p, const std::string& stage, F&& run) {
+  const auto start = std::chrono::steady_clock::now();
+  auto result = run();
+  record_stage(p, stage, seconds_since(start));
+  return result;
+}
+
+/// Collects data/<name> unless its manifest (written last) lists `episodes` at the plan's placement.
+void ensure_dataset(const Plan& p, const std::string& name, const std::string& embodiment, const std::string& style,
+                    const std::string& scenes, int episodes, uint64_t seed);
+/// The relabel control's data: as many robot lab episodes as the robot's dataset, from other
+/// seeds, relabelled as embodiment 'relabel' (collected into robot_other, then copied).
+void ensure_relabel(const Plan& p);
+/// The config of one arm: the preset plus the arm's head and data.
+Config arm_config(const Plan& p, const StudyArm& arm);
+/// Trains runs/<run> to `steps` unless it is there: resumes one with a checkpoint, restarts
+/// one without (from the config `make_config` builds).
+void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std::function<Config()>& make_config,
+                const std::string& what);
+/// Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
+/// on the world loss alone over the robot data and every human regime of the study.
+void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans);
+/// Evaluates one arm on one split unless eval/<arm>_<split>/summary.json holds as many
+/// episodes as the plan asks for; returns the summary.
+nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split);
+
+/// An arm's summaries (split -> summary.json) and analysis/<arm>.json (embedding, world samples).
+struct ArmResult : ArmSummaries {
+  nlohmann::json analysis;
+};
+
+/// Trunk-embedding projection (co-trained arms) and world-head samples (WAM arms) of one arm,
+/// computed once into analysis/<arm>.json and figures/{embed,world}_<arm>.png.
+nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm);
+
+}  // namespace egowam::pipeline::study

@@ -1,0 +1,206 @@
+#include "egowam/io/dataset.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/data/synthetic.h"
+#include "egowam/io/episode_store.h"
+
+namespace egowam::io {
+namespace {
+namespace stdfs = std::filesystem;
+
+class DatasetTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = stdfs::temp_directory_path() /
+           ("egowam_dataset_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    stdfs::remove_all(dir_);
+    stdfs::create_directories(dir_);
+  }
+  void TearDown() override { stdfs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  static SyntheticOptions tiny() {
+    SyntheticOptions options;
+    options.length = 6;
+    options.height = 16;
+    options.width = 16;
+    return options;
+  }
+  // Writes a dataset with `robot` robot and `human` human episodes.
+  std::string make(const std::string& name, int robot, int human) {
+    std::string dir = path(name);
+    write_synthetic_dataset(dir, robot, human, 7, tiny());
+    return dir;
+  }
+  static std::string open_error(const std::string& dir) {
+    try {
+      Dataset::open(dir);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  }
+  // Rewrites manifest.json through `edit`.
+  static void edit_manifest(const std::string& dir, const std::function<void(nlohmann::json&)>& edit) {
+    std::string manifest = fs::join(dir, kManifestName);
+    nlohmann::json root = nlohmann::json::parse(fs::read_text(manifest));
+    edit(root);
+    fs::write_text_atomic(manifest, root.dump(2));
+  }
+
+  stdfs::path dir_;
+};
+
+TEST_F(DatasetTest, ManifestRoundTrip) {
+  DatasetWriterOptions options;
+  options.source = "unit-test";
+  DatasetWriter writer(path("ds"), options);
+  Episode robot = make_synthetic_episode("robot", 1, tiny());
+  robot.meta.task = "stack";
+  robot.meta.scene = "kitchen";
+  robot.meta.success = 0;
+  Episode human = make_synthetic_episode("human", 2, tiny());
+  writer.add(robot, "train");
+  writer.add(human, "val");
+  EXPECT_FALSE(stdfs::exists(path("ds/manifest.json"))) << "manifest before finish()";
+  writer.finish();
+
+  nlohmann::json root = nlohmann::json::parse(fs::read_text(path("ds/manifest.json")));
+  EXPECT_EQ(root["format"], "egowam-dataset");
+  EXPECT_EQ(root["version"], 1);
+  EXPECT_EQ(root["source"], "unit-test");
+  EXPECT_TRUE(root["created"].is_string());
+
+  Dataset ds = Dataset::open(path("ds"));
+  ASSERT_EQ(ds.size(), 2);
+  const EpisodeEntry& e0 = ds.episodes()[0];
+  EXPECT_EQ(e0.file, "episodes/ep_000000.h5");
+  EXPECT_EQ(e0.path, path("ds/episodes/ep_000000.h5"));
+  EXPECT_EQ(e0.embodiment, "robot");
+  EXPECT_EQ(e0.task, "stack");
+  EXPECT_EQ(e0.scene, "kitchen");
+  EXPECT_EQ(e0.length, 6);
+  EXPECT_EQ(e0.fps, robot.meta.fps);
+  EXPECT_EQ(e0.success, 0);
+  EXPECT_EQ(e0.split, "train");
+  const EpisodeEntry& e1 = ds.episodes()[1];
+  EXPECT_EQ(e1.embodiment, "human");
+  EXPECT_EQ(e1.split, "val");
+  EXPECT_EQ(e1.fps, human.meta.fps);
+  // The listed files are the episodes written.
+  EXPECT_EQ(io::read_episode_meta(e1.path).embodiment, "human");
+  EXPECT_EQ(ds.total_frames(), 12);
+  EXPECT_DOUBLE_EQ(ds.total_hours(), (6 / robot.meta.fps + 6 / human.meta.fps) / 3600.0);
+  EXPECT_EQ(ds.embodiments(), (std::vector<std::string>{"human", "robot"}));
+}
+
+TEST_F(DatasetTest, EpisodesOfEmbodimentAndMissingEmbodiment) {
+  Dataset ds = Dataset::open(make("ds", 3, 2));
+  EXPECT_EQ(ds.episodes_of("robot").size(), 3u);
+  EXPECT_EQ(ds.episodes_of("human").size(), 2u);
+  EXPECT_EQ(ds.count_of("robot"), 3);
+  EXPECT_EQ(ds.episodes_of("human", "val").size(), 0u);  // round(2 * 0.2) = 0
+  EXPECT_EQ(ds.episodes_of("robot", "val").size(), 1u);  // round(3 * 0.2) = 1
+  try {
+    ds.episodes_of("quadruped");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    std::string message = e.what();
+    EXPECT_NE(message.find("'quadruped'"), std::string::npos) << message;
+    EXPECT_NE(message.find(path("ds")), std::string::npos) << message;
+    EXPECT_NE(message.find("human, robot"), std::string::npos) << message;
+  }
+}
+
+TEST_F(DatasetTest, MergesSeveralFolders) {
+  std::string robot_dir = make("robot", 2, 0);
+  std::string human_dir = make("human", 0, 3);
+  Dataset ds = Dataset::open(std::vector<std::string>{robot_dir, human_dir});
+  EXPECT_EQ(ds.size(), 5);
+  EXPECT_EQ(ds.dirs().size(), 2u);
+  EXPECT_EQ(ds.episodes()[0].dataset_dir, robot_dir);
+  EXPECT_EQ(ds.episodes()[4].dataset_dir, human_dir);
+  EXPECT_EQ(ds.episodes()[4].path, fs::join(human_dir, "episodes/ep_000002.h5"));
+  EXPECT_EQ(ds.count_of("human"), 3);
+  EXPECT_NE(ds.description().find(" + "), std::string::npos);
+}
+
+TEST_F(DatasetTest, MissingListedEpisodeIsNamed) {
+  std::string dir = make("ds", 2, 1);
+  stdfs::remove(fs::join(dir, "episodes/ep_000001.h5"));
+  std::string message = open_error(dir);
+  EXPECT_NE(message.find("manifest.json"), std::string::npos) << message;
+  EXPECT_NE(message.find("episodes[1]"), std::string::npos) << message;
+  EXPECT_NE(message.find("'episodes/ep_000001.h5'"), std::string::npos) << message;
+}
+
+TEST_F(DatasetTest, BadManifestsAreNamed) {
+  std::string dir = make("ds", 2, 0);
+  EXPECT_NE(open_error(path("nowhere")).find("no such dataset folder"), std::string::npos);
+  EXPECT_NE(open_error(path("ds/episodes")).find("no manifest.json"), std::string::npos);
+
+  edit_manifest(dir, [](nlohmann::json& j) { j["episodes"][1]["length"] = "long"; });
+  std::string message = open_error(dir);
+  EXPECT_NE(message.find("episodes[1].length = \"long\", expected an integer"), std::string::npos) << message;
+
+  edit_manifest(dir, [](nlohmann::json& j) {
+    j["episodes"][1]["length"] = 6;
+    j["episodes"][0].erase("embodiment");
+  });
+  EXPECT_NE(open_error(dir).find("episodes[0].embodiment is missing"), std::string::npos);
+
+  edit_manifest(dir, [](nlohmann::json& j) {
+    j["episodes"][0]["embodiment"] = "robot";
+    j["format"] = "lerobot";
+  });
+  EXPECT_NE(open_error(dir).find("key 'format' = \"lerobot\""), std::string::npos);
+
+  std::ofstream(fs::join(dir, kManifestName)) << "{ not json";
+  EXPECT_NE(open_error(dir).find("invalid JSON"), std::string::npos);
+}
+
+TEST_F(DatasetTest, UnfinishedWriterLeavesNoManifest) {
+  {
+    DatasetWriter writer(path("ds"));
+    writer.add(make_synthetic_episode("robot", 3, tiny()));
+    // Destroyed without finish(): like a killed collection.
+  }
+  EXPECT_TRUE(stdfs::exists(path("ds/episodes/ep_000000.h5")));
+  EXPECT_FALSE(stdfs::exists(path("ds/manifest.json")));
+  EXPECT_NE(open_error(path("ds")).find("no manifest.json"), std::string::npos);
+}
+
+TEST_F(DatasetTest, ExistingDatasetNeedsOverwrite) {
+  std::string dir = make("ds", 2, 0);
+  EXPECT_THROW(DatasetWriter writer(dir), Error);
+  // A target cache of the old episodes (same file names as the new ones will have).
+  fs::ensure_dir(fs::join(dir, "targets/flow3d"));
+  fs::write_text_atomic(fs::join(dir, "targets/flow3d/ep_000000.h5"), "old");
+  DatasetWriterOptions options;
+  options.overwrite = true;
+  {
+    DatasetWriter writer(dir, options);
+    // The old manifest is gone as soon as an overwrite starts, and so are its episodes and
+    // their target caches (which would otherwise pass for the new episodes' caches).
+    EXPECT_FALSE(stdfs::exists(fs::join(dir, kManifestName)));
+    EXPECT_FALSE(stdfs::exists(fs::join(dir, "episodes/ep_000001.h5")));
+    EXPECT_FALSE(stdfs::exists(fs::join(dir, "targets/flow3d/ep_000000.h5")));
+    writer.add(make_synthetic_episode("human", 5, tiny()));
+    writer.finish();
+  }
+  Dataset ds = Dataset::open(dir);
+  ASSERT_EQ(ds.size(), 1);
+  EXPECT_EQ(ds.episodes()[0].embodiment, "human");
+}
+
+}  // namespace
+}  // namespace egowam::io

@@ -1,0 +1,110 @@
+#include "egowam/pipeline/study.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+
+#include <unistd.h>
+
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+
+namespace egowam::pipeline {
+namespace {
+
+namespace stdfs = std::filesystem;
+
+// The smoke study end to end: collect, pretrain, prepare, train every core arm, evaluate,
+// report; then a rerun that finds every stage complete.
+TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
+  const std::string dir = (stdfs::temp_directory_path() / ("egowam_study_test_" + std::to_string(getpid()))).string();
+  stdfs::remove_all(dir);
+  StudyOptions options;
+  options.preset = "smoke";
+  options.out = dir;
+  StudyResult first = run_study(options);
+
+  std::string report = fs::read_text(first.report);
+  for (const auto& arm : study_arms("core")) {
+    for (const char* split : {"id", "ood"}) {
+      // A table row per arm and split, with numbers in every column.
+      std::regex row("\\| " + std::regex_replace(arm.label, std::regex("[+()]"), "\\$&") + " \\| " + split +
+                     " \\| [0-9]+/[0-9]+ = [0-9.]+ \\| [0-9.]+ \\| \\[[0-9.]+, [0-9.]+\\] \\| [0-9.]+ \\| \\[[0-9.]+, [0-9.]+\\] \\|");
+      EXPECT_TRUE(std::regex_search(report, row)) << arm.label << " " << split << "\n" << report;
+    }
+  }
+  for (const char* figure : {"score.png", "success.png", "action_loss.png"}) {
+    cv::Mat image = cv::imread(fs::join(fs::join(dir, "figures"), figure));
+    EXPECT_FALSE(image.empty()) << figure;
+  }
+  EXPECT_NE(report.find("## Findings"), std::string::npos);
+  EXPECT_NE(report.find("Object placement ranges: 1.00 of the task's"), std::string::npos) << report;
+  EXPECT_NE(report.find("3D flow strongest ID (among the wild co-trained arms): "), std::string::npos) << report;
+  // The machinery control, the second training seeds and the transfer diagnostics.
+  EXPECT_NE(report.find("id (control, not a paper finding): co-training with relabelled robot data"), std::string::npos)
+      << report;
+  EXPECT_NE(report.find("## Training seeds"), std::string::npos) << report;
+  EXPECT_TRUE(std::regex_search(report, std::regex("\\| BC \\(robot only\\) \\| id \\| [0-9]+/[0-9]+, [0-9]+/[0-9]+ \\| ")))
+      << report;
+  EXPECT_NE(report.find("## Transfer diagnostics"), std::string::npos) << report;
+  EXPECT_TRUE(std::regex_search(report, std::regex("\\| BC \\+ relabelled robot \\(control\\) \\| trunk \\| [0-9.]+ \\| -?[0-9.]+ \\| [0-9]+ \\|")))
+      << report;
+  for (const char* figure : {"grad_cos.png", "grad_ratio.png"})
+    EXPECT_FALSE(cv::imread(fs::join(fs::join(dir, "figures"), figure)).empty()) << figure;
+  // Compute: a timed row for every stage that ran, in the order it ran.
+  for (const char* stage : {"| collect robot | ", "| collect human_wild | ", "| pretrain vae | ", "| pretrain dino | ",
+                            "| prepare robot | ", "| train bc_robot | ", "| eval bc_robot/id | ", "| train wam_flow3d_unaligned | ",
+                            "| analyse wam_flow3d_unaligned | "})
+    EXPECT_NE(report.find(stage), std::string::npos) << stage << "\n" << report;
+  EXPECT_LT(report.find("| collect robot | "), report.find("| train bc_robot | "));
+  const std::string timings = fs::read_text(fs::join(dir, "timings.json"));
+  // Inside the models: embeddings of every co-trained arm, world samples of every WAM arm.
+  for (const auto& arm : study_arms("core")) {
+    if (!arm.human.empty()) {
+      cv::Mat image = cv::imread(fs::join(dir, "figures/embed_" + arm.name + ".png"));
+      EXPECT_FALSE(image.empty()) << arm.name;
+      std::regex row("\\| " + std::regex_replace(arm.label, std::regex("[+()]"), "\\$&") +
+                     " \\| [0-9]+ \\| [01]\\.[0-9]{3} \\| [0-9]\\.[0-9]{3} \\|");
+      EXPECT_TRUE(std::regex_search(report, row)) << arm.label << "\n" << report;
+    }
+    if (arm.head != "none") {
+      cv::Mat image = cv::imread(fs::join(dir, "figures/world_" + arm.name + ".png"));
+      EXPECT_FALSE(image.empty()) << arm.name;
+      EXPECT_GE(image.cols, 64 * 3) << arm.name;
+    }
+  }
+
+  // The rerun reuses every stage: no checkpoint, cache or summary is rewritten.
+  auto stamp = [&](const std::string& path) { return stdfs::last_write_time(fs::join(dir, path)); };
+  const auto summary_time = stamp("eval/wam_flow3d_wild_id/summary.json");
+  const auto manifest_time = stamp("data/robot/manifest.json");
+  const auto vae_time = stamp("encoders/vae.safetensors");
+  const auto latest_time = stamp("runs/bc_robot/checkpoints/latest");
+  StudyResult second = run_study(options);
+  EXPECT_EQ(stamp("eval/wam_flow3d_wild_id/summary.json"), summary_time);
+  EXPECT_EQ(stamp("data/robot/manifest.json"), manifest_time);
+  EXPECT_EQ(stamp("encoders/vae.safetensors"), vae_time);
+  EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
+  // The same numbers: the rerun's results table is the first run's, row for row.
+  auto table = [](const std::string& md) { return md.substr(0, md.find("![score]")); };
+  EXPECT_EQ(table(fs::read_text(second.report)), table(report));
+  EXPECT_EQ(fs::read_text(fs::join(dir, "timings.json")), timings);  // nothing ran, nothing added
+
+  // More evaluation episodes: every split is evaluated anew, nothing is retrained.
+  options.overrides = {"study.eval_episodes=2"};
+  run_study(options);
+  auto episodes_of = [&](const std::string& path) {
+    return nlohmann::json::parse(fs::read_text(fs::join(dir, path)))["episodes"].get<int>();
+  };
+  EXPECT_EQ(episodes_of("eval/bc_robot_id/summary.json"), 2);
+  EXPECT_EQ(episodes_of("eval/wam_flow3d_unaligned_ood/summary.json"), 2);
+  EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
+  stdfs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace egowam::pipeline

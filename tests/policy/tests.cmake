@@ -1,2 +1,0 @@
-egowam_add_test(policy
-  tests/policy/policy_test.cpp)

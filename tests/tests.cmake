@@ -1,0 +1,83 @@
+# Test executables, one per area (plus the torch part of core and io, and the slow and
+# integration sets). Each links only its area's library and what its tests use, so a test of
+# a torch-free area (core, geometry, io, data, sim) does not load LibTorch; only torch tests
+# compile with the torch + gtest precompiled header. CTest labels: `unit` (fast, behaviour of
+# one area), `integration` (whole pipelines: study, policy learning, co-training, resume; run
+# by CI too), `slow` (demonstrator statistics; not in CI).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# main() with a private TMPDIR per test process, compiled once.
+add_library(egowam_test_main STATIC tests/test_main.cpp)
+target_link_libraries(egowam_test_main PUBLIC GTest::gtest)
+
+# The precompiled <torch/torch.h> + <gtest/gtest.h> of the torch test executables.
+add_library(egowam_test_torch_pch OBJECT tests/pch.cpp)
+target_link_libraries(egowam_test_torch_pch PRIVATE torch GTest::gtest)
+target_precompile_headers(egowam_test_torch_pch PRIVATE <torch/torch.h> <gtest/gtest.h>)
+
+# egowam_add_test(<name> [TORCH] [LABEL <label>] [FILTER <gtest filter>] LIBS <libraries> SOURCES <files>)
+function(egowam_add_test name)
+  cmake_parse_arguments(T "TORCH" "LABEL;FILTER" "LIBS;SOURCES" ${ARGN})
+  set(target egowam_test_${name})
+  if(NOT T_LABEL)
+    set(T_LABEL unit)
+  endif()
+  add_executable(${target} ${T_SOURCES})
+  target_link_libraries(${target} PRIVATE ${T_LIBS} egowam_test_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+  if(T_TORCH)
+    target_precompile_headers(${target} REUSE_FROM egowam_test_torch_pch)
+  endif()
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${target} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60
+                       WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "${T_FILTER}")
+endfunction()
+
+egowam_add_test(core LIBS egowam_core
+  SOURCES tests/core/config_test.cpp tests/core/fs_test.cpp tests/core/log_test.cpp tests/core/prefetch_test.cpp
+          tests/core/plot_test.cpp tests/core/schedule_test.cpp)
+egowam_add_test(core_torch TORCH LIBS egowam_core_torch SOURCES tests/core/torch_runtime_test.cpp)
+egowam_add_test(geometry LIBS egowam_geometry
+  SOURCES tests/geometry/grasp_frame_test.cpp tests/geometry/interpolate_test.cpp tests/geometry/quaternion_test.cpp
+          tests/geometry/rotation_test.cpp tests/geometry/se3_test.cpp)
+# The io tests build their datasets with data's synthetic generator (torch-free).
+egowam_add_test(io LIBS egowam_data
+  SOURCES tests/io/episode_store_test.cpp tests/io/dataset_test.cpp tests/io/inspect_test.cpp tests/io/npy_test.cpp)
+egowam_add_test(io_torch TORCH LIBS egowam_io_torch SOURCES tests/io/safetensors_test.cpp)
+# The robot-log importer's tests replay trajectories through the simulator's kinematics.
+egowam_add_test(io_import LIBS egowam_sim
+  SOURCES tests/io/import/synthetic_aria.cpp tests/io/import/aria_import_test.cpp tests/io/import/fisheye_test.cpp
+          tests/io/import/robot_import_test.cpp tests/io/import/tracks_import_test.cpp)
+egowam_add_test(data LIBS egowam_data
+  SOURCES tests/data/action_chunk_test.cpp tests/data/normalizer_test.cpp tests/data/quantile_test.cpp
+          tests/data/stats_test.cpp tests/data/relabel_test.cpp tests/data/synthetic_test.cpp)
+egowam_add_test(targets TORCH LIBS egowam_targets
+  SOURCES tests/targets/flow3d_test.cpp tests/targets/vit_test.cpp tests/targets/pixel_vae_test.cpp
+          tests/targets/cache_test.cpp)
+egowam_add_test(model TORCH LIBS egowam_policy
+  SOURCES tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
+          tests/model/overfit_test.cpp tests/model/dino_encoder_test.cpp)
+egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.ResumeAfter*"
+  SOURCES tests/train/metrics_log_test.cpp tests/train/trainer_test.cpp)
+# The kill-and-resume comparison trains three runs: integration, from the same executable.
+gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
+                     WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "TrainerTest.ResumeAfter*")
+egowam_add_test(policy TORCH LIBS egowam_policy SOURCES tests/policy/policy_test.cpp)
+egowam_add_test(sim LIBS egowam_sim egowam_data
+  SOURCES tests/sim/kinematics_test.cpp tests/sim/recorder_test.cpp tests/sim/tracks_test.cpp tests/sim/env_test.cpp
+          tests/sim/bag_grocery_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_test.cpp)
+# Demonstrator success over 20 seeds per demonstrator, and grasp-frame agreement between the
+# embodiments over 20 seeds, take minutes on a small CPU: `slow`, not part of CI.
+egowam_add_test(sim_slow LABEL slow LIBS egowam_sim
+  SOURCES tests/sim/demonstrator_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_alignment_test.cpp)
+egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp)
+egowam_add_test(pipeline TORCH LIBS egowam_pipeline
+  SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp)
+egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline
+  SOURCES tests/pipeline/study_test.cpp tests/eval/policy_learning_test.cpp tests/io/import/cotrain_test.cpp
+          tests/io/import/synthetic_aria.cpp)
+
+# No area includes a header of an area above it.
+add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(layers PROPERTIES LABELS unit)
