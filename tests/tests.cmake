@@ -58,11 +58,11 @@ egowam_add_test(targets TORCH LIBS egowam_targets
 egowam_add_test(model TORCH LIBS egowam_policy
   SOURCES tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
           tests/model/overfit_test.cpp tests/model/dino_encoder_test.cpp)
-egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.ResumeAfter*"
+egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.Resume*"
   SOURCES tests/train/metrics_log_test.cpp tests/train/trainer_test.cpp)
-# The kill-and-resume comparison trains three runs: integration, from the same executable.
+# The kill-and-resume comparisons train several runs each: integration, from the same executable.
 gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
-                     WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "TrainerTest.ResumeAfter*")
+                     WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "TrainerTest.Resume*")
 egowam_add_test(policy TORCH LIBS egowam_policy SOURCES tests/policy/policy_test.cpp)
 egowam_add_test(sim LIBS egowam_sim egowam_data
   SOURCES tests/sim/kinematics_test.cpp tests/sim/recorder_test.cpp tests/sim/tracks_test.cpp tests/sim/env_test.cpp
@@ -81,3 +81,8 @@ egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline
 # No area includes a header of an area above it.
 add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layers PROPERTIES LABELS unit)
+# ... and the check would see one: a tree whose core includes model (and sim, policy) fails it.
+add_test(NAME layers_catches_upward_include
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR}/tests/layers/upward -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(layers_catches_upward_include PROPERTIES LABELS unit
+                     PASS_REGULAR_EXPRESSION "area 'core' includes 'model'.*area 'sim' includes 'policy'")

@@ -104,4 +104,10 @@ void Progress::draw(bool final_line) {
   std::fflush(stderr);
 }
 
+std::string format_shape(const std::vector<int64_t>& shape) {
+  std::string out = "[";
+  for (size_t i = 0; i < shape.size(); ++i) out += (i ? "," : "") + std::to_string(shape[i]);
+  return out + "]";
+}
+
 }  // namespace egowam

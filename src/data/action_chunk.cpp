@@ -16,6 +16,10 @@ RotationRep parse_rotation_rep(const std::string& name, const std::string& conte
   fail(context, " = '", name, "': expected 'ypr' (14-D) or 'rot6d' (20-D)");
 }
 
+RotationRep rotation_rep_from_config(const Config& config) {
+  return parse_rotation_rep(config.get<std::string>("data.rotation", "ypr"), config.source() + ": data.rotation");
+}
+
 std::string to_string(RotationRep rep) { return rep == RotationRep::kYpr ? "ypr" : "rot6d"; }
 
 int rotation_dims(RotationRep rep) { return rep == RotationRep::kYpr ? 3 : 6; }
@@ -41,8 +45,7 @@ ChunkSpec ChunkSpec::from_config(const Config& config, const std::string& embodi
   }
   spec.k = config.get<int>("data.chunk_k", spec.k);
   if (spec.k < 1) fail(config.source(), ": data.chunk_k = ", spec.k, " must be at least 1");
-  spec.rotation = parse_rotation_rep(config.get<std::string>("data.rotation", "ypr"),
-                                     config.source() + ": data.rotation");
+  spec.rotation = rotation_rep_from_config(config);
   return spec;
 }
 

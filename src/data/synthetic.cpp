@@ -11,6 +11,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/geometry/interpolate.h"
 #include "egowam/geometry/se3.h"
 
 namespace egowam::data {
@@ -39,7 +40,6 @@ class Rng {
   uint64_t state_;
 };
 
-double min_jerk(double a) { return a * a * a * (10.0 - 15.0 * a + 6.0 * a * a); }
 
 // Camera looking from `eye` at `target`, OpenCV frame (x right, y down, z forward), world z up.
 Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
@@ -103,7 +103,7 @@ ArmTrack arm_trajectory(Rng& rng, int length, double fps, double segment_s, cons
     while (seg + 2 < waypoints.size() && waypoints[seg + 1].time_s <= time_s) ++seg;
     const Waypoint& a = waypoints[seg];
     const Waypoint& b = waypoints[seg + 1];
-    double s = min_jerk(std::clamp((time_s - a.time_s) / (b.time_s - a.time_s), 0.0, 1.0));
+    double s = geo::min_jerk((time_s - a.time_s) / (b.time_s - a.time_s));
     Eigen::Vector3d p = (1 - s) * a.p + s * b.p;
     track.T_world_ee.push_back(make_pose(a.q.slerp(s, b.q), p));
     track.grip.push_back(static_cast<float>((1 - s) * a.grip + s * b.grip));

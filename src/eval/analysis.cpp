@@ -17,6 +17,7 @@
 #include "egowam/io/episode_store.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/model_config.h"
+#include "egowam/model/world_heads/registry.h"
 #include "egowam/model/wam.h"
 #include "egowam/targets/frames.h"
 #include "egowam/targets/picture.h"
@@ -61,7 +62,7 @@ struct LoadedRun {
     for (const auto& [e, _] : episodes) embodiments.push_back(e);
     auto options = train::LoaderOptions::from_config(config, embodiments);
     options.augment = false;
-    if (!with_world_head) options.world = "none";
+    if (!with_world_head) options.world_target.clear();
     for (auto& [_, b] : options.batch_size) b = batch;
     auto stats = data::NormalizerStats::load(fs::join(checkpoint, "stats.json"));
     loader = std::make_unique<train::CoTrainLoader>(episodes, data::chunk_specs_for(config, embodiments), stats,
@@ -239,7 +240,7 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
   torch::NoGradGuard no_grad;
   LoadedRun run(run_dir, /*with_world_head=*/true, samples, &heldout);
   check(run.wam->has_world_head(), run_dir, ": no world head to evaluate");
-  const int64_t steps = run.config.get<int64_t>("model.world.steps", 10);
+  const int64_t steps = run.wam->config().world.steps;
   torch::manual_seed(seed);
   std::map<std::string, WorldFit> out;
   for (const auto& embodiment : run.loader->embodiments()) {
@@ -277,12 +278,14 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
   check(samples > 0, "world samples: need at least one sample, got ", samples);
   torch::NoGradGuard no_grad;
   LoadedRun run(run_dir, /*with_world_head=*/true, samples);
-  const std::string head = run.config.get<std::string>("model.world.head", "none");
-  check(head != "none" && run.wam->has_world_head(), run_dir, ": model.world.head is '", head,
-        "': no world head to sample");
+  const model::WorldSpec& world = run.wam->config().world;
+  const model::WorldPicture picture = model::world_head(world.head).picture;
+  check(picture != model::WorldPicture::kNone && run.wam->has_world_head(), run_dir, ": model.world.head is '",
+        world.head, "': no world head to sample");
   targets::PixelVae vae = nullptr;
-  if (head == "pixel") vae = targets::load_pixel_vae(run.config.get<std::string>("targets.pixel.weights", ""));
-  const int64_t steps = run.config.get<int64_t>("model.world.steps", 10);
+  if (picture == model::WorldPicture::kDecoded)
+    vae = targets::load_pixel_vae(run.config.get<std::string>("targets.pixel.weights", ""));
+  const int64_t steps = world.steps;
   torch::manual_seed(seed);
   std::vector<cv::Mat> rows;
   double se = 0;
@@ -299,7 +302,7 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
       se += (pred[i] - target[i]).pow(2).mean().item<double>();
       ++counted;
       std::vector<cv::Mat> panels;
-      if (head == "flow3d") {
+      if (picture == model::WorldPicture::kFlow) {
         cv::Mat canvas = to_bgr(batch.ego[i]);
         check(batch.world.query_xyz.defined(), run_dir, ": flow3d samples need the queries' 3D positions");
         auto k = fit_intrinsics(batch.world.query_uv[i], batch.world.query_xyz[i]);
@@ -318,7 +321,7 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
         label(future, embodiment + " t+T");
         panels.push_back(future);
         cv::Mat a, b;
-        if (head == "pixel") {
+        if (picture == model::WorldPicture::kDecoded) {
           a = to_bgr((vae->decode(target[i].unsqueeze(0))[0] + 1) / 2);
           b = to_bgr((vae->decode(pred[i].unsqueeze(0))[0] + 1) / 2);
         } else {
@@ -327,8 +330,8 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
         }
         a = fit_to(a, future.size());
         b = fit_to(b, future.size());
-        label(a, head == "pixel" ? "target (decoded)" : "target PCA");
-        label(b, head == "pixel" ? "predicted (decoded)" : "predicted PCA");
+        label(a, picture == model::WorldPicture::kDecoded ? "target (decoded)" : "target PCA");
+        label(b, picture == model::WorldPicture::kDecoded ? "predicted (decoded)" : "predicted PCA");
         panels.push_back(a);
         panels.push_back(b);
       }
@@ -340,7 +343,7 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
   check(!rows.empty(), run_dir, ": no training sample has a valid world target");
   // Flow rows are one panel wide: lay them out in a grid of `samples` columns.
   cv::Mat image;
-  if (head == "flow3d") {
+  if (picture == model::WorldPicture::kFlow) {
     std::vector<cv::Mat> lines;
     for (size_t r = 0; r < rows.size(); r += samples) {
       std::vector<cv::Mat> line(rows.begin() + r, rows.begin() + std::min(rows.size(), r + samples));

@@ -164,8 +164,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   const double horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
   const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
   // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
-  const data::RotationRep rotation = data::parse_rotation_rep(config.get<std::string>("data.rotation", "ypr"),
-                                                              fs::join(checkpoint_dir, "config.yaml") + ": data.rotation");
+  const data::RotationRep rotation = data::rotation_rep_from_config(config);
 
   policy::PolicyOptions policy_options;
   policy_options.seed = options.policy_seed;

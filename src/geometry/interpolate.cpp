@@ -1,5 +1,7 @@
 #include "egowam/geometry/interpolate.h"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "egowam/geometry/quaternion.h"
@@ -37,6 +39,11 @@ Eigen::Matrix3d slerp(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double
 
 SE3 interpolate(const SE3& a, const SE3& b, double alpha) {
   return SE3(slerp(a.R, b.R, alpha), (1.0 - alpha) * a.t + alpha * b.t);
+}
+
+double min_jerk(double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
 
 }  // namespace egowam::geo

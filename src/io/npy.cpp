@@ -1,16 +1,14 @@
+// The .npy format: float16 codecs, the Python-literal header dict, parse and serialize.
+// The .npz container is in npz.cpp, whole-file I/O in binary_file.cpp.
 #include "egowam/io/npy.h"
-
-#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <limits>
 
 #include "egowam/core/error.h"
-#include "egowam/core/fs.h"
 
 namespace egowam::io {
 namespace {
@@ -395,29 +393,6 @@ NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& source)
   return array;
 }
 
-std::vector<uint8_t> read_binary_file(const std::string& path) {
-  std::ifstream file(path, std::ios::binary | std::ios::ate);
-  if (!file) fail(path, ": cannot open (", fs::exists(path) ? "not readable" : "no such file", ")");
-  std::streamsize n = file.tellg();
-  if (n < 0) fail(path, ": cannot determine size");
-  std::vector<uint8_t> bytes(static_cast<size_t>(n));
-  file.seekg(0);
-  if (n > 0 && !file.read(reinterpret_cast<char*>(bytes.data()), n)) fail(path, ": read failed");
-  return bytes;
-}
-
-void write_binary_file_atomic(const std::string& path, const std::vector<uint8_t>& bytes) {
-  fs::AtomicPath out(path);
-  {
-    std::ofstream file(out.tmp(), std::ios::binary);
-    if (!file) fail(path, ": cannot open for writing");
-    file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    file.flush();
-    if (!file) fail(path, ": write failed");
-  }
-  out.commit();
-}
-
 NpyArray read_npy(const std::string& path) {
   std::vector<uint8_t> bytes = read_binary_file(path);
   return parse_npy(bytes.data(), bytes.size(), path);
@@ -451,227 +426,5 @@ std::vector<uint8_t> serialize_npy(const NpyArray& array) {
 }
 
 void write_npy(const std::string& path, const NpyArray& array) { write_binary_file_atomic(path, serialize_npy(array)); }
-
-// ---- npz: zip container ----
-namespace {
-
-constexpr uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEocdSig = 0x06054b50;
-constexpr uint32_t kZip64EocdSig = 0x06064b50, kZip64LocatorSig = 0x07064b50;
-
-struct ZipEntry {
-  std::string name;
-  uint16_t method = 0;
-  uint32_t crc = 0;
-  uint64_t compressed = 0, uncompressed = 0, local_offset = 0;
-};
-
-std::vector<uint8_t> inflate_raw(const uint8_t* in, size_t in_size, uint64_t out_size, const std::string& where) {
-  // Deflate expands at most ~1032:1; a larger declared size is a corrupt (or hostile) header,
-  // refused before allocating it.
-  if (out_size > static_cast<uint64_t>(in_size) * 1032 + 1024)
-    fail(where, ": implausible uncompressed size ", out_size, " for ", in_size, " deflated bytes");
-  std::vector<uint8_t> out(static_cast<size_t>(out_size));
-  z_stream zs{};
-  if (inflateInit2(&zs, -15) != Z_OK) fail(where, ": zlib inflateInit2 failed");
-  zs.next_in = const_cast<Bytef*>(in);
-  zs.avail_in = static_cast<uInt>(in_size);
-  zs.next_out = out.data();
-  zs.avail_out = static_cast<uInt>(out.size());
-  int rc = inflate(&zs, Z_FINISH);
-  const uint64_t produced = zs.total_out;
-  inflateEnd(&zs);
-  if (rc != Z_STREAM_END || produced != out_size)
-    fail(where, ": corrupt deflate stream (zlib rc ", rc, ", produced ", produced, " of ", out_size, " bytes)");
-  return out;
-}
-
-std::vector<uint8_t> deflate_raw(const std::vector<uint8_t>& in) {
-  z_stream zs{};
-  if (deflateInit2(&zs, Z_DEFAULT_COMPRESSION, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK)
-    fail("npz: zlib deflateInit2 failed");
-  std::vector<uint8_t> out(deflateBound(&zs, static_cast<uLong>(in.size())));
-  zs.next_in = const_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(in.size());
-  zs.next_out = out.data();
-  zs.avail_out = static_cast<uInt>(out.size());
-  int rc = deflate(&zs, Z_FINISH);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  if (rc != Z_STREAM_END) fail("npz: zlib deflate failed (rc ", rc, ")");
-  return out;
-}
-
-}  // namespace
-
-std::map<std::string, NpyArray> parse_npz(const uint8_t* bytes, size_t size, const std::string& source) {
-  // Locate the end-of-central-directory record (comment up to 64 KiB).
-  if (size < 22) fail(source, ": not a zip/.npz archive (", size, " bytes)");
-  size_t eocd = std::string::npos;
-  const size_t lowest = size >= 22 + 65535 ? size - 22 - 65535 : 0;
-  for (size_t i = size - 22 + 1; i-- > lowest;) {
-    if (rd32(bytes + i) == kEocdSig) {
-      eocd = i;
-      break;
-    }
-  }
-  if (eocd == std::string::npos) fail(source, ": not a zip/.npz archive (no end-of-central-directory record)");
-  uint64_t entries = rd16(bytes + eocd + 10);
-  uint64_t cd_size = rd32(bytes + eocd + 12);
-  uint64_t cd_offset = rd32(bytes + eocd + 16);
-  // Zip64: the locator sits just before the EOCD.
-  if ((entries == 0xffff || cd_size == 0xffffffff || cd_offset == 0xffffffff) && eocd >= 20 &&
-      rd32(bytes + eocd - 20) == kZip64LocatorSig) {
-    uint64_t z64 = rd64(bytes + eocd - 20 + 8);
-    if (z64 + 56 > size || rd32(bytes + z64) != kZip64EocdSig)
-      fail(source, ": corrupt zip64 end-of-central-directory record at offset ", z64);
-    entries = rd64(bytes + z64 + 32);
-    cd_size = rd64(bytes + z64 + 40);
-    cd_offset = rd64(bytes + z64 + 48);
-  }
-  if (cd_offset > size || cd_size > size - cd_offset)
-    fail(source, ": zip central directory (offset ", cd_offset, ", size ", cd_size, ") lies outside the ", size,
-         "-byte file (truncated?)");
-  std::vector<ZipEntry> list;
-  size_t p = static_cast<size_t>(cd_offset);
-  const size_t cd_end = static_cast<size_t>(cd_offset + cd_size);
-  for (uint64_t k = 0; k < entries; ++k) {
-    if (p + 46 > cd_end || rd32(bytes + p) != kCentralSig)
-      fail(source, ": corrupt zip central directory entry ", k, " at offset ", p);
-    ZipEntry e;
-    const uint16_t flags = rd16(bytes + p + 8);
-    e.method = rd16(bytes + p + 10);
-    e.crc = rd32(bytes + p + 16);
-    e.compressed = rd32(bytes + p + 20);
-    e.uncompressed = rd32(bytes + p + 24);
-    const uint16_t name_len = rd16(bytes + p + 28), extra_len = rd16(bytes + p + 30), comment_len = rd16(bytes + p + 32);
-    e.local_offset = rd32(bytes + p + 42);
-    if (p + 46 + name_len + extra_len + comment_len > cd_end)
-      fail(source, ": zip central directory entry ", k, " overruns the directory");
-    e.name.assign(reinterpret_cast<const char*>(bytes + p + 46), name_len);
-    if (flags & 1) fail(source, ": member '", e.name, "' is encrypted");
-    // Zip64 extended information: present fields replace the 0xffffffff placeholders, in order.
-    const uint8_t* x = bytes + p + 46 + name_len;
-    const uint8_t* x_end = x + extra_len;
-    while (x + 4 <= x_end) {
-      const uint16_t id = rd16(x), len = rd16(x + 2);
-      if (x + 4 + len > x_end) fail(source, ": member '", e.name, "' has a corrupt extra field");
-      if (id == 0x0001) {
-        const uint8_t* f = x + 4;
-        const uint8_t* f_end = f + len;
-        auto take = [&](uint64_t& field) {
-          if (field != 0xffffffff) return;
-          if (f + 8 > f_end) fail(source, ": member '", e.name, "' has a short zip64 extra field");
-          field = rd64(f);
-          f += 8;
-        };
-        take(e.uncompressed);
-        take(e.compressed);
-        take(e.local_offset);
-      }
-      x += 4 + len;
-    }
-    list.push_back(e);
-    p += 46 + name_len + extra_len + comment_len;
-  }
-
-  std::map<std::string, NpyArray> arrays;
-  for (const ZipEntry& e : list) {
-    const std::string where = source + ":" + e.name;
-    if (e.local_offset > size || size - e.local_offset < 30 || rd32(bytes + e.local_offset) != kLocalSig)
-      fail(where, ": corrupt zip local header at offset ", e.local_offset);
-    const size_t lh = static_cast<size_t>(e.local_offset);
-    const uint64_t data_start = lh + 30ull + rd16(bytes + lh + 26) + rd16(bytes + lh + 28);
-    if (data_start > size || e.compressed > size - data_start)
-      fail(where, ": member data (", e.compressed, " bytes at offset ", data_start, ") runs past the end of the ",
-           size, "-byte file (truncated)");
-    const uint8_t* data = bytes + data_start;
-    std::vector<uint8_t> raw;
-    if (e.method == 0) {
-      if (e.compressed != e.uncompressed)
-        fail(where, ": stored member sizes disagree (", e.compressed, " vs ", e.uncompressed, ")");
-      raw.assign(data, data + e.compressed);
-    } else if (e.method == 8) {
-      raw = inflate_raw(data, static_cast<size_t>(e.compressed), e.uncompressed, where);
-    } else {
-      fail(where, ": unsupported zip compression method ", e.method, " (stored or deflated only)");
-    }
-    const uint32_t crc = static_cast<uint32_t>(crc32(0L, raw.data(), static_cast<uInt>(raw.size())));
-    if (crc != e.crc) fail(where, ": CRC-32 mismatch (corrupt member)");
-    std::string key = e.name;
-    if (key.size() > 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
-    arrays[key] = parse_npy(raw.data(), raw.size(), where);
-  }
-  return arrays;
-}
-
-std::map<std::string, NpyArray> read_npz(const std::string& path) {
-  std::vector<uint8_t> bytes = read_binary_file(path);
-  return parse_npz(bytes.data(), bytes.size(), path);
-}
-
-std::vector<uint8_t> serialize_npz(const std::map<std::string, NpyArray>& arrays, bool compress) {
-  std::vector<uint8_t> out, central;
-  uint16_t count = 0;
-  for (const auto& [key, array] : arrays) {
-    const std::string name = key + ".npy";
-    std::vector<uint8_t> raw = serialize_npy(array);
-    std::vector<uint8_t> packed = compress ? deflate_raw(raw) : std::vector<uint8_t>{};
-    const std::vector<uint8_t>& body = compress ? packed : raw;
-    check(out.size() + body.size() + 1024 < 0xffffffffull && raw.size() < 0xffffffffull,
-          "write_npz: archive over 4 GiB is not supported (member '", key, "')");
-    const uint32_t crc = static_cast<uint32_t>(crc32(0L, raw.data(), static_cast<uInt>(raw.size())));
-    const uint16_t method = compress ? 8 : 0;
-    const uint32_t offset = static_cast<uint32_t>(out.size());
-    // Local header.
-    wr32(out, kLocalSig);
-    wr16(out, 20);  // version needed
-    wr16(out, 0);   // flags
-    wr16(out, method);
-    wr16(out, 0);  // time
-    wr16(out, 0x21);  // date 1980-01-01
-    wr32(out, crc);
-    wr32(out, static_cast<uint32_t>(body.size()));
-    wr32(out, static_cast<uint32_t>(raw.size()));
-    wr16(out, static_cast<uint16_t>(name.size()));
-    wr16(out, 0);
-    out.insert(out.end(), name.begin(), name.end());
-    out.insert(out.end(), body.begin(), body.end());
-    // Central directory entry.
-    wr32(central, kCentralSig);
-    wr16(central, 20);  // version made by
-    wr16(central, 20);
-    wr16(central, 0);
-    wr16(central, method);
-    wr16(central, 0);
-    wr16(central, 0x21);
-    wr32(central, crc);
-    wr32(central, static_cast<uint32_t>(body.size()));
-    wr32(central, static_cast<uint32_t>(raw.size()));
-    wr16(central, static_cast<uint16_t>(name.size()));
-    wr16(central, 0);  // extra
-    wr16(central, 0);  // comment
-    wr16(central, 0);  // disk
-    wr16(central, 0);  // internal attrs
-    wr32(central, 0);  // external attrs
-    wr32(central, offset);
-    central.insert(central.end(), name.begin(), name.end());
-    check(++count < 0xffff, "write_npz: too many members");
-  }
-  const uint32_t cd_offset = static_cast<uint32_t>(out.size());
-  out.insert(out.end(), central.begin(), central.end());
-  wr32(out, kEocdSig);
-  wr16(out, 0);
-  wr16(out, 0);
-  wr16(out, count);
-  wr16(out, count);
-  wr32(out, static_cast<uint32_t>(central.size()));
-  wr32(out, cd_offset);
-  wr16(out, 0);
-  return out;
-}
-
-void write_npz(const std::string& path, const std::map<std::string, NpyArray>& arrays, bool compress) {
-  write_binary_file_atomic(path, serialize_npz(arrays, compress));
-}
 
 }  // namespace egowam::io

@@ -2,6 +2,7 @@
 # tracker outputs).
 egowam_library(egowam_io
   SOURCES src/io/hdf5_util.cpp src/io/episode_store.cpp src/io/dataset.cpp src/io/inspect.cpp src/io/npy.cpp
+          src/io/npz.cpp src/io/binary_file.cpp
           src/io/import/csv.cpp src/io/import/pose_track.cpp src/io/import/point_tracks.cpp
           src/io/import/aria_mps.cpp src/io/import/fisheye.cpp src/io/import/frames.cpp
           src/io/import/hand_resample.cpp src/io/import/episode_batch.cpp src/io/import/aria_import.cpp
@@ -10,5 +11,5 @@ egowam_library(egowam_io
   INCLUDES ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # safetensors reads and writes torch tensors.
 egowam_library(egowam_io_torch TORCH
-  SOURCES src/io/safetensors.cpp
+  SOURCES src/io/safetensors.cpp src/io/state_dict.cpp
   DEPS egowam_io egowam_core_torch)

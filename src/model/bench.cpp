@@ -9,7 +9,9 @@
 
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/model/flops.h"
 #include "egowam/model/wam.h"
+#include "egowam/model/world_heads/world_head.h"
 
 namespace egowam::model {
 namespace {
@@ -35,18 +37,10 @@ double percentile(std::vector<double> values, double q) {
   return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
 
-// ---- Analytic forward FLOPs (2 per multiply-add) from matmul and conv shapes. ----
-double linear(double rows, double in, double out) { return 2 * rows * in * out; }
-double attention_core(double n, double m, double d) { return 2 * 2 * n * m * d; }  // QK^T and AV
-
-// One Block over n tokens of width d; cross-attention to m tokens of width dc; adaLN rows.
-double block(double n, double d, double mlp_ratio, double m = 0, double dc = 0, double cond_rows = 0, double cond_width = 0) {
-  double f = linear(n, d, 3 * d) + attention_core(n, n, d) + linear(n, d, d);
-  if (m > 0) f += linear(n, d, d) + linear(m, dc, 2 * d) + attention_core(n, m, d) + linear(n, d, d);
-  f += 2 * linear(n, d, mlp_ratio * d);
-  if (cond_rows > 0) f += linear(cond_rows, cond_width, 6 * d);
-  return f;
-}
+// ---- Analytic forward FLOPs (2 per multiply-add) from matmul and conv shapes (model/flops.h). ----
+using flops::attention;
+using flops::block;
+using flops::linear;
 
 double conv(double in, double out, double k, double h_out, double w_out) { return 2 * in * out * k * k * h_out * w_out; }
 
@@ -69,12 +63,12 @@ double vision_stem(const ModelConfig& m, double h, double w) {
   }
   const double hw = h * w;
   f += conv(in, d, 1, h, w);
-  f += linear(t, d, d) + linear(hw, d, 2 * d) + attention_core(t, hw, d) + linear(t, d, d) + 2 * linear(t, d, 4 * d);
+  f += linear(t, d, d) + linear(hw, d, 2 * d) + attention(t, hw, d) + linear(t, d, d) + 2 * linear(t, d, 4 * d);
   return f;
 }
 
-// Forward FLOPs of one sample of `spec` through stems, trunk and action head (+ world head).
-double forward_flops(const ModelConfig& m, const EmbodimentSpec& spec, bool world, double action_evals) {
+// Forward FLOPs of one sample of `spec` through stems, trunk and action head (+ `world` when given).
+double forward_flops(const ModelConfig& m, const EmbodimentSpec& spec, const WorldHeadImpl* world, double action_evals) {
   const double d = static_cast<double>(m.trunk.width);
   double f = vision_stem(m, static_cast<double>(m.image_height), static_cast<double>(m.image_width)) *
              static_cast<double>(1 + spec.wrist_cameras);
@@ -89,46 +83,20 @@ double forward_flops(const ModelConfig& m, const EmbodimentSpec& spec, bool worl
                 static_cast<double>(a.depth) * block(k, da, 4.0, static_cast<double>(m.action_tokens), d) +
                 linear(k, da, static_cast<double>(m.action_dim));
   f += action_evals * head;
-  if (!world) return f;
-  const auto& w = m.world;
-  const double ww = static_cast<double>(w.width), nf = static_cast<double>(m.future_tokens);
-  const double time = linear(1, 256, ww) + linear(1, ww, ww);
-  if (w.head == "pixel") {
-    const double p = static_cast<double>(w.pixel_patch);
-    const double np = static_cast<double>(w.pixel_height * w.pixel_width) / (p * p);
-    const double cp = static_cast<double>(w.pixel_channels) * p * p;
-    f += time + linear(np, cp, ww) + static_cast<double>(w.depth) * block(np, ww, w.mlp_ratio, nf, d, 1, ww) +
-         linear(1, ww, 2 * ww) + linear(np, ww, cp);
-  } else if (w.head == "dino") {
-    const double nt = static_cast<double>(w.dino_tokens), fd = static_cast<double>(w.dino_dim);
-    const double wide = static_cast<double>(w.dino_wide_width);
-    f += time + linear(nt, fd, ww) + static_cast<double>(w.depth) * block(nt, ww, w.mlp_ratio, nf, d, 1, ww);
-    f += linear(1, 256, wide) + linear(1, wide, wide) + linear(nt, ww, wide) + linear(nt, fd, wide) +
-         static_cast<double>(w.dino_wide_depth) * block(nt, wide, w.mlp_ratio, 0, 0, nt, wide) +
-         linear(nt, wide, 2 * wide) + linear(nt, wide, fd);
-  } else if (w.head == "flow3d") {
-    const double q = static_cast<double>(w.flow3d_points), fw = static_cast<double>(1 + 2 * w.flow3d_frequencies);
-    f += time + linear(q, 3, ww) + linear(q, 2 * fw, ww) + linear(q, 3 * fw, ww) +
-         static_cast<double>(w.depth) * block(q, ww, w.mlp_ratio, nf, d, 1, ww) + linear(q, ww, 3);
-  }
+  if (world) f += world->flops(m.future_tokens, m.trunk.width);
   return f;
 }
 
-// A synthetic batch of the configured shapes.
-EmbodimentBatch synthetic_batch(const ModelConfig& m, const EmbodimentSpec& spec, int64_t b) {
+// A synthetic batch of the configured shapes, with the world target of `world` when given.
+EmbodimentBatch synthetic_batch(const ModelConfig& m, const EmbodimentSpec& spec, int64_t b,
+                                const WorldHeadImpl* world) {
   EmbodimentBatch batch;
   batch.embodiment = spec.name;
   batch.ego = torch::rand({b, 3, m.image_height, m.image_width});
   if (spec.wrist_cameras > 0) batch.wrist = torch::rand({b, 2, 3, m.image_height, m.image_width});
   batch.proprio = torch::randn({b, spec.proprio_dim});
   batch.actions = torch::rand({b, m.chunk_k, m.action_dim}) * 2 - 1;
-  const auto& w = m.world;
-  if (w.head == "pixel") batch.world.target = torch::randn({b, w.pixel_channels, w.pixel_height, w.pixel_width});
-  if (w.head == "dino") batch.world.target = torch::randn({b, w.dino_tokens, w.dino_dim});
-  if (w.head == "flow3d") {
-    batch.world.target = torch::randn({b, w.flow3d_points, 3}) * 0.05;
-    batch.world.query_uv = torch::rand({b, w.flow3d_points, 2}) * static_cast<double>(m.image_width);
-  }
+  if (world) batch.world = world->random_target(b, {m.image_height, m.image_width});
   return batch;
 }
 
@@ -172,7 +140,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
 
   // Co-training steps on one robot and one human batch.
   std::vector<EmbodimentBatch> batches;
-  for (const auto& spec : m.embodiments) batches.push_back(synthetic_batch(m, spec, opt.batch));
+  for (const auto& spec : m.embodiments) batches.push_back(synthetic_batch(m, spec, opt.batch, wam->world_head().get()));
   torch::optim::AdamW optimizer(wam->parameters(), torch::optim::AdamWOptions(1e-4));
   std::vector<double> step_s, step_cpu_s;
   Progress progress("bench model: co-training steps", opt.warmup_steps + opt.train_steps, "step");
@@ -195,7 +163,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.step_cpu_s_median = percentile(step_cpu_s, 0.5);
   r.samples_per_s = static_cast<double>(opt.batch * static_cast<int>(batches.size())) / r.step_s_median;
   double flops = 0;
-  for (const auto& spec : m.embodiments) flops += static_cast<double>(opt.batch) * forward_flops(m, spec, m.world.head != "none", 1);
+  for (const auto& spec : m.embodiments) flops += static_cast<double>(opt.batch) * forward_flops(m, spec, wam->world_head().get(), 1);
   r.step_gflop = 3 * flops / 1e9;
   r.achieved_gflops = r.step_gflop / r.step_s_median;
   r.mfu = r.achieved_gflops / r.sgemm_gflops;
@@ -208,7 +176,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   const EmbodimentSpec* rich = &robot;
   for (const auto& spec : m.embodiments)
     if (spec.wrist_cameras > rich->wrist_cameras) rich = &spec;
-  auto obs = synthetic_batch(m, *rich, 1);
+  auto obs = synthetic_batch(m, *rich, 1, nullptr);
   std::vector<double> latency_ms, latency_cpu_ms;
   for (int i = 0; i < opt.latency_iters + 3; ++i) {
     auto noise = torch::randn({1, m.chunk_k, m.action_dim});

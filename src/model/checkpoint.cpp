@@ -6,6 +6,7 @@
 
 #include "egowam/core/fs.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/wam.h"
 
@@ -28,17 +29,6 @@ std::map<std::string, torch::Tensor> read_version1_weights(const std::string& pa
   return out;
 }
 
-// Copies saved[name] into dst after checking it exists with dst's shape and dtype; errors name `path`.
-void copy_checked(const std::string& path, const std::map<std::string, torch::Tensor>& saved, const std::string& name,
-                  torch::Tensor& dst) {
-  auto it = saved.find(name);
-  check(it != saved.end(), path, ": checkpoint has no tensor '", name, "'");
-  check(it->second.sizes() == dst.sizes(), path, ": tensor '", name, "' has shape ", it->second.sizes(),
-        ", the model expects ", dst.sizes());
-  check(it->second.scalar_type() == dst.scalar_type(), path, ": tensor '", name, "' has dtype ",
-        it->second.scalar_type(), ", the model expects ", dst.scalar_type());
-  dst.copy_(it->second);
-}
 
 }  // namespace
 
@@ -46,15 +36,14 @@ void save_checkpoint(const std::string& dir, const torch::nn::Module& module, co
                      const data::NormalizerStats& stats) {
   fs::AtomicPath out(dir);
   fs::ensure_dir(out.tmp());
-  std::map<std::string, torch::Tensor> tensors;
-  for (const auto& item : module.named_parameters(true)) tensors[item.key()] = item.value().detach();
-  for (const auto& item : module.named_buffers(true)) tensors[item.key()] = item.value().detach();
+  const std::map<std::string, torch::Tensor> tensors = io::module_state(module);
   io::save_safetensors(fs::join(out.tmp(), kWeightsFile), tensors,
                        {{"format", kCheckpointFormat}, {"version", std::to_string(kCheckpointVersion)}});
   // A DINO ego encoder travels with the checkpoint, so inference needs no other file.
   Config saved_config = config;
-  if (config.get<std::string>("model.vision.ego_encoder", "resnet") == "dino") {
-    const std::string weights = ModelConfig::from_config(config).vision.dino_weights;
+  const ModelConfig model = ModelConfig::from_config(config);
+  if (model.vision.ego_encoder == "dino") {
+    const std::string weights = model.vision.dino_weights;
     std::filesystem::copy_file(weights, fs::join(out.tmp(), kEgoEncoderFile),
                                std::filesystem::copy_options::overwrite_existing);
     saved_config.set("model.vision.dino_weights", std::string(kEgoEncoderFile));
@@ -63,7 +52,7 @@ void save_checkpoint(const std::string& dir, const torch::nn::Module& module, co
   stats.save(fs::join(out.tmp(), "stats.json"));
   nlohmann::json meta = {{"format", kCheckpointFormat},
                          {"version", kCheckpointVersion},
-                         {"world_head", config.get<std::string>("model.world.head", "none")},
+                         {"world_head", model.world.head},
                          {"parameters",
                           {{"total", parameter_count(module)},
                            {"stems", parameter_count(module, "stem_")},
@@ -87,11 +76,11 @@ void load_weights(const std::string& dir, torch::nn::Module& module, const std::
     check(metadata["format"] == kCheckpointFormat, path, ": metadata 'format' is '", metadata["format"],
           "', expected '", kCheckpointFormat, "'");
   }
-  torch::NoGradGuard no_grad;
-  for (auto& item : module.named_parameters(true))
-    if (item.key().rfind(prefix, 0) == 0) copy_checked(path, saved, item.key(), item.value());
-  for (auto& item : module.named_buffers(true))
-    if (item.key().rfind(prefix, 0) == 0) copy_checked(path, saved, item.key(), item.value());
+  io::LoadStateOptions options;
+  options.what = "checkpoint weights";
+  options.prefix = prefix;
+  options.exact_dtype = true;
+  io::load_state(module, saved, path, options);
 }
 
 InferenceWeights parse_inference_weights(const std::string& name, const std::string& what) {
@@ -110,8 +99,11 @@ bool load_inference_weights(const std::string& dir, torch::nn::Module& module, I
   const auto saved = io::load_safetensors(path, &metadata);
   check(metadata["format"] == kEmaFormat, path, ": metadata 'format' is '", metadata["format"], "', expected '",
         kEmaFormat, "'");
-  torch::NoGradGuard no_grad;
-  for (auto& item : module.named_parameters(true)) copy_checked(path, saved, item.key(), item.value());
+  io::LoadStateOptions options;
+  options.what = "EMA weights";
+  options.buffers = false;  // EMA averages the parameters
+  options.exact_dtype = true;
+  io::load_state(module, saved, path, options);
   return true;
 }
 

@@ -6,6 +6,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 
+#include "egowam/data/action_chunk.h"
 #include "egowam/model/world_heads/registry.h"
 
 namespace egowam::model {
@@ -17,6 +18,8 @@ void read(const Config& config, const std::string& key, T& field) {
   field = config.get<T>(key, field);
 }
 
+}  // namespace
+
 void check_positive(const std::string& source, const std::string& key, int64_t value) {
   check(value > 0, source, ": config key '", key, "' = ", value, " must be positive");
 }
@@ -26,8 +29,6 @@ void check_divisible(const std::string& source, const std::string& width_key, in
   check(heads > 0 && width % heads == 0, source, ": config key '", width_key, "' = ", width,
         " is not divisible by '", heads_key, "' = ", heads);
 }
-
-}  // namespace
 
 ModelConfig ModelConfig::from_config(const Config& config) {
   ModelConfig m;
@@ -40,10 +41,7 @@ ModelConfig ModelConfig::from_config(const Config& config) {
     m.image_width = size[1];
   }
   // Action dimension follows the data's rotation encoding unless set explicitly.
-  std::string rotation = config.get<std::string>("data.rotation", "ypr");
-  check(rotation == "ypr" || rotation == "rot6d", m.source, ": config key 'data.rotation' = '", rotation,
-        "' must be ypr or rot6d");
-  m.action_dim = rotation == "ypr" ? 14 : 20;
+  m.action_dim = data::step_dims(data::rotation_rep_from_config(config));
   read(config, "model.action_dim", m.action_dim);
   read(config, "data.chunk_k", m.chunk_k);
   read(config, "model.action_tokens", m.action_tokens);
@@ -109,22 +107,9 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   read(config, "model.world.heads", w.heads);
   read(config, "model.world.mlp_ratio", w.mlp_ratio);
   read(config, "model.world.steps", w.steps);
-  read(config, "model.world.pixel.channels", w.pixel_channels);
-  if (config.has("model.world.pixel.size")) {
-    auto size = config.get<std::vector<int64_t>>("model.world.pixel.size");
-    check(size.size() == 2, m.source, ": config key 'model.world.pixel.size' must be [h, w]");
-    w.pixel_height = size[0];
-    w.pixel_width = size[1];
-  }
-  read(config, "model.world.pixel.patch", w.pixel_patch);
-  read(config, "model.world.dino.tokens", w.dino_tokens);
-  read(config, "model.world.dino.dim", w.dino_dim);
-  read(config, "model.world.dino.wide_width", w.dino_wide_width);
-  read(config, "model.world.dino.wide_depth", w.dino_wide_depth);
-  read(config, "model.world.dino.wide_heads", w.dino_wide_heads);
-  read(config, "model.world.flow3d.points", w.flow3d_points);
-  read(config, "model.world.flow3d.frequencies", w.flow3d_frequencies);
-  read(config, "model.world.flow3d.scale", w.flow3d_scale);
+  // The head's own options: its entry reads and validates them.
+  const WorldHeadEntry& entry = world_head(w.head, m.source + ": config key 'model.world.head'");
+  if (entry.read_options) w.options = entry.read_options(config, w, m.source);
   m.validate();
   return m;
 }
@@ -168,35 +153,12 @@ void ModelConfig::validate() const {
   check(action_head.tau_min > 0 && action_head.tau_min < 1, s, ": config key 'model.action_head.tau_min' = ",
         action_head.tau_min, " must be in (0, 1)");
 
-  auto names = world_head_names();
-  if (std::find(names.begin(), names.end(), world.head) == names.end()) {
-    std::string known;
-    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-    fail(s, ": config key 'model.world.head' = '", world.head, "' is not a world head (known: ", known, ")");
-  }
+  world_head(world.head, s + ": config key 'model.world.head'");
   check(world.action_weight >= 0, s, ": config key 'model.action_weight' = ", world.action_weight, " must be >= 0");
   if (world.head == "none") return;
   check(world.lambda >= 0, s, ": config key 'model.world.lambda' = ", world.lambda, " must be >= 0");
   check_positive(s, "model.world.depth", world.depth);
   check_divisible(s, "model.world.width", world.width, "model.world.heads", world.heads);
-  if (world.head == "pixel") {
-    check_divisible(s, "model.world.width", world.width, "4 (2D positions)", 4);
-    check_positive(s, "model.world.pixel.channels", world.pixel_channels);
-    check(world.pixel_patch > 0 && world.pixel_height % world.pixel_patch == 0 &&
-              world.pixel_width % world.pixel_patch == 0,
-          s, ": config key 'model.world.pixel.size' = [", world.pixel_height, ", ", world.pixel_width,
-          "] is not divisible by 'model.world.pixel.patch' = ", world.pixel_patch);
-  } else if (world.head == "dino") {
-    check_positive(s, "model.world.dino.tokens", world.dino_tokens);
-    check_positive(s, "model.world.dino.dim", world.dino_dim);
-    check_positive(s, "model.world.dino.wide_depth", world.dino_wide_depth);
-    check_divisible(s, "model.world.dino.wide_width", world.dino_wide_width, "model.world.dino.wide_heads",
-                    world.dino_wide_heads);
-  } else if (world.head == "flow3d") {
-    check_positive(s, "model.world.flow3d.points", world.flow3d_points);
-    check_positive(s, "model.world.flow3d.frequencies", world.flow3d_frequencies);
-    check(world.flow3d_scale > 0, s, ": config key 'model.world.flow3d.scale' must be positive");
-  }
 }
 
 int64_t ModelConfig::embodiment_index(const std::string& name) const {

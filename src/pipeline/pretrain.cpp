@@ -11,6 +11,7 @@
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 #include "egowam/targets/frames.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
@@ -147,7 +148,7 @@ PretrainReport pretrain_vae(const Config& config, const std::vector<std::string>
   vae->eval();
   auto meta = targets::vae_metadata(opt);
   meta["image_size"] = std::to_string(size);
-  io::save_safetensors(out_path, targets::module_state(*vae), meta);
+  io::save_safetensors(out_path, io::module_state(*vae), meta);
   save_config_beside(config, out_path);
   log_info("pretrain-vae: loss ", fmt(report.first_loss()), " -> ", fmt(report.last_loss()), "; wrote ", out_path);
   return report;
@@ -198,8 +199,8 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
   DinoHead student_head(opt.dim(), hidden, bottleneck, out_dim), teacher_head(opt.dim(), hidden, bottleneck, out_dim);
   {
     torch::NoGradGuard no_grad;
-    targets::load_state_strict(*teacher, targets::module_state(*student), "teacher");
-    targets::load_state_strict(*teacher_head, targets::module_state(*student_head), "teacher head");
+    targets::load_state_strict(*teacher, io::module_state(*student), "teacher");
+    targets::load_state_strict(*teacher_head, io::module_state(*student_head), "teacher head");
   }
   for (auto& p : teacher->parameters()) p.set_requires_grad(false);
   for (auto& p : teacher_head->parameters()) p.set_requires_grad(false);

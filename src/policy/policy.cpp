@@ -61,8 +61,7 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
           ".proprio has ", impl->stats.at(e.name, "proprio").dims(), " dims, model.embodiments.", e.name,
           ".proprio_dim = ", e.proprio_dim);
   }
-  impl->rotation = data::parse_rotation_rep(config.get<std::string>("data.rotation", "ypr"),
-                                            fs::join(dir, "config.yaml") + ": data.rotation");
+  impl->rotation = data::rotation_rep_from_config(config);
   check(data::step_dims(impl->rotation) == m.action_dim, dir, ": model.action_dim = ", m.action_dim,
         " does not match data.rotation (", data::step_dims(impl->rotation), " values per step)");
   impl->steps = options.steps > 0 ? options.steps : m.action_head.steps;

@@ -1,16 +1,12 @@
 #include "egowam/targets/pixel_vae.h"
 
 #include "egowam/core/error.h"
+#include "egowam/core/log.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 
 namespace egowam::targets {
 namespace {
-
-std::string shape_str(const torch::Tensor& t) {
-  std::ostringstream s;
-  s << t.sizes();
-  return s.str();
-}
 
 torch::nn::Conv2d conv3(int64_t in, int64_t out, int64_t stride = 1, bool bias = true) {
   return torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, 3).stride(stride).padding(1).bias(bias));
@@ -110,29 +106,11 @@ std::map<std::string, std::string> vae_metadata(const PixelVaeOptions& o) {
 
 void load_state_strict(torch::nn::Module& module, const std::map<std::string, torch::Tensor>& state,
                        const std::string& source) {
-  torch::NoGradGuard no_grad;
-  std::map<std::string, torch::Tensor> params;
-  for (auto& p : module.named_parameters(true)) params[p.key()] = p.value();
-  for (auto& b : module.named_buffers(true)) params[b.key()] = b.value();
-  for (auto& [name, param] : params) {
-    auto it = state.find(name);
-    if (it == state.end()) fail(source, ": weights lack key '", name, "'");
-    check(it->second.sizes() == param.sizes(), source, ": weight '", name, "' has shape ", shape_str(it->second),
-          ", the model expects ", shape_str(param));
-    param.copy_(it->second.to(param.scalar_type()));
-  }
-  std::string unexpected;
-  for (const auto& [name, value] : state)
-    if (!params.count(name)) unexpected += (unexpected.empty() ? "" : ", ") + name;
-  if (!unexpected.empty()) fail(source, ": unexpected weights: ", unexpected.substr(0, 300));
+  io::LoadStateOptions options;
+  options.strict = true;
+  io::load_state(module, state, source, options);
 }
 
-std::map<std::string, torch::Tensor> module_state(const torch::nn::Module& module) {
-  std::map<std::string, torch::Tensor> out;
-  for (const auto& p : module.named_parameters(true)) out[p.key()] = p.value().detach();
-  for (const auto& b : module.named_buffers(true)) out[b.key()] = b.value().detach();
-  return out;
-}
 
 PixelVae load_pixel_vae(const std::string& path) {
   std::map<std::string, std::string> meta;
@@ -278,7 +256,7 @@ Taehv load_taehv(const std::string& path) {
   auto need = [&](const std::string& key, int64_t dim) -> int64_t {
     auto it = state.find(key);
     if (it == state.end()) fail(path, ": TAEHV weights lack key '", key, "'");
-    check(it->second.dim() == 4, path, ": TAEHV weight '", key, "' has shape ", shape_str(it->second));
+    check(it->second.dim() == 4, path, ": TAEHV weight '", key, "' has shape ", format_shape(it->second.sizes().vec()));
     return it->second.size(dim);
   };
   TaehvOptions opt;

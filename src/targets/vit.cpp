@@ -3,16 +3,12 @@
 #include <cmath>
 
 #include "egowam/core/error.h"
+#include "egowam/core/log.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 
 namespace egowam::targets {
 namespace {
-
-std::string shape_str(const torch::Tensor& t) {
-  std::ostringstream s;
-  s << t.sizes();
-  return s.str();
-}
 
 const torch::Tensor& need(const std::map<std::string, torch::Tensor>& state, const std::string& key,
                           const std::string& source) {
@@ -154,12 +150,12 @@ VitOptions vit_options_from_state(const std::map<std::string, torch::Tensor>& st
   const auto& pos = need(state, "embeddings.position_embeddings", source);                  // [1, 1+G*G, D]
   const auto& fc1 = need(state, "encoder.layer.0.mlp.fc1.weight", source);                  // [mlp, D]
   check(proj.dim() == 4 && proj.size(1) == 3 && proj.size(2) == proj.size(3), source,
-        ": embeddings.patch_embeddings.projection.weight has shape ", shape_str(proj), ", expected [D, 3, p, p]");
+        ": embeddings.patch_embeddings.projection.weight has shape ", format_shape(proj.sizes().vec()), ", expected [D, 3, p, p]");
   VitOptions opt;
   opt.dim(proj.size(0)).patch(proj.size(2)).mlp_dim(fc1.size(0)).heads(heads);
   const int64_t positions = pos.size(1) - 1;
   const int64_t G = static_cast<int64_t>(std::llround(std::sqrt(static_cast<double>(positions))));
-  check(pos.dim() == 3 && G * G == positions, source, ": embeddings.position_embeddings has shape ", shape_str(pos),
+  check(pos.dim() == 3 && G * G == positions, source, ": embeddings.position_embeddings has shape ", format_shape(pos.sizes().vec()),
         ", expected [1, 1 + G*G, D]");
   opt.pos_grid(G);
   int64_t depth = 0;
@@ -174,12 +170,7 @@ VitOptions vit_options_from_state(const std::map<std::string, torch::Tensor>& st
 void load_vit_state(Vit& model, const std::map<std::string, torch::Tensor>& state, const std::string& source) {
   torch::NoGradGuard no_grad;
   auto params = model->hf_parameters();
-  for (auto& [name, param] : params) {
-    const torch::Tensor& value = need(state, name, source);
-    check(value.sizes() == param.sizes(), source, ": ViT weight '", name, "' has shape ", shape_str(value),
-          ", the model expects ", shape_str(param));
-    param.copy_(value.to(param.scalar_type()));
-  }
+  for (auto& [name, param] : params) io::copy_state_tensor(state, name, param, source, "ViT weights");
   std::string unexpected;
   for (const auto& [name, value] : state)
     if (!params.count(name)) unexpected += (unexpected.empty() ? "" : ", ") + name;

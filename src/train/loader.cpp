@@ -9,7 +9,9 @@
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/model/model_config.h"
 #include "egowam/targets/cache.h"
+#include "egowam/targets/target_kind.h"
 #include "egowam/targets/flow3d.h"
 
 #include <nlohmann/json.hpp>
@@ -46,8 +48,10 @@ LoaderOptions LoaderOptions::from_config(const Config& config, const std::vector
   o.shift_px = config.get<int>("train.augment.shift_px", o.shift_px);
   o.jitter = config.get<double>("train.augment.jitter", o.jitter);
   o.seed = config.get<uint64_t>("seed", 0);
-  o.world = config.get<std::string>("model.world.head", "none");
-  o.flow3d_points = config.get<int>("model.world.flow3d.points", o.flow3d_points);
+  const model::ModelConfig model = model::ModelConfig::from_config(config);
+  const model::WorldHeadEntry& head = model::world_head(model.world.head);
+  o.world_target = head.target;
+  o.world_queries = head.queries(model.world);
   for (const auto& [e, b] : o.batch_size) {
     check(b > 0, config.source(), ": train.batch.", e, " = ", b, " must be positive");
   }
@@ -82,7 +86,9 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
   check(!entries_.empty(), "loader: no episodes of embodiment '", embodiment_, "'");
   check(action_range_.dims() == spec_.dims(), "loader: stats for '", embodiment_, "' have ", action_range_.dims(),
         " action dims, the chunk spec has ", spec_.dims(), " (stats computed with another data.rotation?)");
-  bool flow = options_.world == "flow3d";
+  // The world target's source: a cached kind's array, or the tracks of a point-query kind.
+  const targets::TargetKind* kind = options_.world_target.empty() ? nullptr : &targets::target_kind(options_.world_target);
+  const bool flow = kind && kind->cache_array.empty();
   offsets_.push_back(0);
   for (const auto& entry : entries_) {
     auto ep = std::make_unique<Episode>(entry.path, flow);
@@ -93,7 +99,7 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
     if (flow && ep->reader.episode().tracks) {
       ep->tracks = std::make_unique<io::import::PointTracks>(io::import::tracks_from_episode(ep->reader.episode(), entry.path));
     }
-    if (options_.world == "pixel" || options_.world == "dino") load_cache(*ep, entry);
+    if (kind && !flow) load_cache(*ep, entry);
     offsets_.push_back(offsets_.back() + ep->valid);
     episodes_.push_back(std::move(ep));
   }
@@ -121,9 +127,10 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
 EmbodimentSource::~EmbodimentSource() = default;
 
 void EmbodimentSource::load_cache(Episode& ep, const io::EpisodeEntry& entry) {
-  const std::string path = targets::cache_path(entry.dataset_dir, options_.world, entry.file);
-  check(fs::exists(path), path, ": no ", options_.world, " target cache for ", entry.path, " (run: egowam prepare --targets ",
-        options_.world, " ", entry.dataset_dir, ")");
+  const std::string& kind = options_.world_target;
+  const std::string path = targets::cache_path(entry.dataset_dir, kind, entry.file);
+  check(fs::exists(path), path, ": no ", kind, " target cache for ", entry.path, " (run: egowam prepare --targets ",
+        kind, " ", entry.dataset_dir, ")");
   // The cache must have been made for this embodiment's horizon.
   auto version = nlohmann::json::parse(targets::read_cache_version(path), nullptr, false);
   if (version.is_object() && version.contains("horizon_s")) {
@@ -132,7 +139,7 @@ void EmbodimentSource::load_cache(Episode& ep, const io::EpisodeEntry& entry) {
           " but data.horizon_s.", embodiment_, " = ", spec_.horizon_s, " (re-run egowam prepare)");
   }
   ep.cached = std::make_unique<targets::EpisodeTargets>(targets::read_target_cache(path));
-  const char* key = options_.world == "pixel" ? "latents" : "features";
+  const std::string& key = targets::target_kind(kind).cache_array;
   check(ep.cached->arrays.count(key), path, ": cache has no '", key, "' array");
   for (size_t row = 0; row < ep.cached->t.size(); ++row) ep.cached_row[ep.cached->t[row]] = static_cast<int64_t>(row);
 }
@@ -223,8 +230,9 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     action_mask = torch::empty({B, D});
     std::fill_n(action_mask.data_ptr<float>(), B * D, 1.0f);
   }
-  bool flow = options_.world == "flow3d";
-  const int64_t M = options_.flow3d_points;
+  const targets::TargetKind* kind = options_.world_target.empty() ? nullptr : &targets::target_kind(options_.world_target);
+  const bool flow = kind && kind->cache_array.empty();
+  const int64_t M = options_.world_queries;
   torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid;
   if (flow) {
     flow_target = serial_zeros({B, M, 3});  // [B, M, 3] metres, camera frame at t
@@ -233,11 +241,11 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     flow_mask = serial_zeros({B, M});       // [B, M]
     flow_valid = serial_zeros({B});         // [B]
   }
-  const bool cached = options_.world == "pixel" || options_.world == "dino";
+  const bool cached = kind && !flow;
   torch::Tensor cached_target, cached_valid;
   std::vector<int64_t> cached_shape;  // per-sample shape, e.g. [C, h, w] or [P, D]
   if (cached) {
-    const auto& array = episodes_.front()->cached->arrays.at(options_.world == "pixel" ? "latents" : "features");
+    const auto& array = episodes_.front()->cached->arrays.at(kind->cache_array);
     cached_shape.assign(array.shape.begin() + 1, array.shape.end());
     std::vector<int64_t> shape{B};
     shape.insert(shape.end(), cached_shape.begin(), cached_shape.end());
@@ -303,9 +311,9 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     }
     if (cached) {
       auto row = ep.cached_row.find(t);
-      const auto& array = ep.cached->arrays.at(options_.world == "pixel" ? "latents" : "features");
+      const auto& array = ep.cached->arrays.at(kind->cache_array);
       std::vector<int64_t> shape(array.shape.begin() + 1, array.shape.end());
-      check(shape == cached_shape, entries_[refs[b].episode].path, ": cached ", options_.world,
+      check(shape == cached_shape, entries_[refs[b].episode].path, ": cached ", kind->name,
             " target shape differs from the first episode's");
       if (row != ep.cached_row.end()) {
         const int64_t per = cached_target.numel() / B;
@@ -340,8 +348,11 @@ CoTrainLoader::CoTrainLoader(const std::map<std::string, std::vector<io::Episode
                              LoaderOptions options)
     : options_(std::move(options)) {
   check(!datasets.empty(), "loader: no datasets");
-  check(options_.world == "none" || options_.world == "flow3d" || options_.world == "pixel" || options_.world == "dino",
-        "loader: unknown world target '", options_.world, "' (none | flow3d | pixel | dino)");
+  if (!options_.world_target.empty()) {
+    const auto& kind = targets::target_kind(options_.world_target);  // throws for an unknown kind
+    check(!kind.cache_array.empty() || options_.world_queries > 0, "loader: world target '", kind.name, "' draws ",
+          options_.world_queries, " query points per sample; it needs at least one");
+  }
   for (const auto& [embodiment, entries] : datasets) {
     auto spec = specs.find(embodiment);
     check(spec != specs.end(), "loader: no chunk spec for embodiment '", embodiment, "'");

@@ -1,4 +1,4 @@
 egowam_library(egowam_train TORCH
   SOURCES src/train/loader.cpp src/train/trainer.cpp
-  PLAIN src/train/metrics_log.cpp
+  PLAIN src/train/metrics_log.cpp src/train/run_dir.cpp
   DEPS egowam_model)

@@ -15,11 +15,13 @@
 #include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
+#include "egowam/train/run_dir.h"
 #include "egowam/core/schedule.h"
 
 namespace egowam::train {
@@ -47,6 +49,8 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   check(o.steps > 0, c.source(), ": train.steps = ", o.steps, " must be positive");
   check(o.lr > 0, c.source(), ": train.lr = ", o.lr, " must be positive");
   check(o.log_every > 0, c.source(), ": train.log_every = ", o.log_every, " must be positive");
+  check(o.keep_checkpoints >= 1, c.source(), ": train.keep_checkpoints = ", o.keep_checkpoints,
+        " must be at least 1 (the newest checkpoint is always kept)");
   check(o.ema_decay >= 0 && o.ema_decay < 1, c.source(), ": train.ema_decay = ", o.ema_decay, " must be in [0, 1)");
   check(o.device == "cpu" || o.device == "cuda", c.source(), ": train.device = '", o.device, "' (cpu | cuda)");
   return o;
@@ -73,11 +77,6 @@ data::NormalizerStats compute_training_stats(const Config& config,
   return data::compute_stats(sources, specs, data::StatsOptions::from_config(config), "training episodes");
 }
 
-std::string step_name(int64_t step) {
-  std::ostringstream out;
-  out << "step_" << std::setw(7) << std::setfill('0') << step;
-  return out.str();
-}
 
 void save_generator_state(const std::string& path, int64_t step) {
   auto gen = at::detail::getDefaultCPUGenerator();
@@ -129,13 +128,7 @@ struct Ema {
   }
   void load(const std::string& path) {
     const auto saved = io::load_safetensors(path);
-    for (auto& [name, t] : shadow) {
-      auto it = saved.find(name);
-      check(it != saved.end(), path, ": EMA weights lack '", name, "'");
-      check(it->second.sizes() == t.sizes(), path, ": EMA tensor '", name, "' has shape ", it->second.sizes(),
-            ", the model expects ", t.sizes());
-      t.copy_(it->second);
-    }
+    for (auto& [name, t] : shadow) io::copy_state_tensor(saved, name, t, path, "EMA weights");
   }
 };
 
@@ -188,23 +181,15 @@ class Run {
   }
 
   std::string save(int64_t step) {
-    std::string checkpoints = fs::join(dir_, "checkpoints");
-    std::string final_dir = fs::join(checkpoints, step_name(step));
+    std::string final_dir = fs::join(checkpoints_dir(dir_), step_name(step));
     fs::AtomicPath out(final_dir);
     model::save_checkpoint(out.tmp(), *wam_, config_, stats_);
     torch::save(*optimizer_, fs::join(out.tmp(), "optimizer.pt"));
     save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step);
     if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), model::kEmaFile));
     out.commit();
-    fs::write_text_atomic(fs::join(checkpoints, "latest"), step_name(step) + "\n");
-    // Keep the newest keep_checkpoints folders.
-    std::vector<std::string> names;
-    for (const auto& entry : stdfs::directory_iterator(checkpoints)) {
-      std::string name = entry.path().filename().string();
-      if (entry.is_directory() && name.rfind("step_", 0) == 0 && name.find(".tmp-") == std::string::npos) names.push_back(name);
-    }
-    std::sort(names.begin(), names.end());
-    for (size_t i = 0; i + options_.keep_checkpoints < names.size(); ++i) stdfs::remove_all(fs::join(checkpoints, names[i]));
+    mark_latest(dir_, step);
+    prune_checkpoints(dir_, options_.keep_checkpoints);
     return final_dir;
   }
 
@@ -417,15 +402,6 @@ class Run {
 
 }  // namespace
 
-std::string latest_checkpoint(const std::string& run_dir) {
-  const std::string latest = fs::join(fs::join(run_dir, "checkpoints"), "latest");
-  check(fs::exists(latest), run_dir, ": no checkpoint to resume from (", latest, " missing)");
-  std::string name = fs::read_text(latest);
-  while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
-  std::string dir = fs::join(fs::join(run_dir, "checkpoints"), name);
-  check(fs::is_directory(dir), latest, ": names '", name, "', which is not a checkpoint folder");
-  return dir;
-}
 
 TrainResult train(const Config& config, const std::string& run_dir) {
   check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,

@@ -65,5 +65,18 @@ TEST(PoseInterpolation, SlerpRotationLerpTranslation) {
   EXPECT_TRUE(slerp(rot_x(0.2), rot_x(0.6), 0.5).isApprox(rot_x(0.4), 1e-12));
 }
 
+TEST(MinJerk, StartsAndEndsAtRestAndClampsOutsideTheUnitInterval) {
+  EXPECT_DOUBLE_EQ(min_jerk(0.0), 0.0);
+  EXPECT_DOUBLE_EQ(min_jerk(1.0), 1.0);
+  EXPECT_DOUBLE_EQ(min_jerk(0.5), 0.5);
+  EXPECT_DOUBLE_EQ(min_jerk(-0.3), 0.0);
+  EXPECT_DOUBLE_EQ(min_jerk(1.7), 1.0);
+  // Zero velocity at the ends: a small step moves it by O(h^3).
+  const double h = 1e-3;
+  EXPECT_LT(min_jerk(h), 20 * h * h * h);
+  EXPECT_LT(1.0 - min_jerk(1.0 - h), 20 * h * h * h);
+  for (double s = 0; s < 1; s += 0.05) EXPECT_LE(min_jerk(s), min_jerk(s + 0.05));
+}
+
 }  // namespace
 }  // namespace egowam::geo

@@ -58,5 +58,12 @@ TEST(SE3, MatrixRoundTripAndValidation) {
   EXPECT_NO_THROW(check_pose(close, "c"));
 }
 
+TEST(InverseRigid, UndoesTheTransformAndMatchesSE3Inverse) {
+  const SE3 T(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(), Eigen::Vector3d(0.3, -1, 2));
+  const Eigen::Matrix4d inv = inverse_rigid(T.matrix());
+  EXPECT_TRUE((inv * T.matrix()).isApprox(Eigen::Matrix4d::Identity(), 1e-12));
+  EXPECT_TRUE(inv.isApprox(T.inverse().matrix(), 1e-12));
+}
+
 }  // namespace
 }  // namespace egowam::geo

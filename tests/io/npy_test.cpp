@@ -32,6 +32,13 @@ std::vector<uint8_t> make_npy(const std::string& dict, const std::vector<uint8_t
   return out;
 }
 
+// The little-endian integer of `n` bytes at `at`.
+uint64_t le(const std::vector<uint8_t>& bytes, size_t at, int n) {
+  uint64_t v = 0;
+  for (int i = n; i-- > 0;) v = (v << 8) | bytes.at(at + i);
+  return v;
+}
+
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
@@ -170,9 +177,11 @@ TEST(Npz, CorruptArchivesFailWithAClearMessage) {
     // Truncation removes the end-of-central-directory record.
     std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + bytes.size() / 2);
     EXPECT_NE(error_of([&] { parse_npz(cut.data(), cut.size(), "cut.npz"); }).find("cut.npz"), std::string::npos);
-    // A flipped data byte breaks the CRC (stored) or the deflate stream (deflated).
+    // A flipped byte in the middle of the member's data (after its local header) breaks the
+    // CRC (stored) or the deflate stream (deflated).
+    const size_t data_start = 30 + le(bytes, 26, 2) + le(bytes, 28, 2);
     std::vector<uint8_t> flipped = bytes;
-    flipped[30 + 5 + 100] ^= 0x5a;
+    flipped[data_start + le(bytes, 18, 4) / 2] ^= 0x5a;
     std::string msg = error_of([&] { parse_npz(flipped.data(), flipped.size(), "flip.npz"); });
     EXPECT_TRUE(msg.find("CRC-32") != std::string::npos || msg.find("deflate") != std::string::npos) << msg;
   }

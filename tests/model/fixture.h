@@ -10,6 +10,8 @@
 #include "egowam/core/runtime.h"
 #include "egowam/model/batch.h"
 #include "egowam/model/model_config.h"
+#include "egowam/model/world_heads/registry.h"
+#include "egowam/model/world_heads/world_head.h"
 
 namespace egowam::model::testing {
 
@@ -23,6 +25,16 @@ inline ModelConfig smoke_model(const std::string& head = "none") {
   return ModelConfig::from_config(smoke_config(head));
 }
 
+/// The world head of `m` (nullptr for none), built without drawing from torch's generator so
+/// the batches below are the same whatever the head.
+inline std::shared_ptr<WorldHeadImpl> random_target_head(const ModelConfig& m) {
+  auto generator = at::detail::getDefaultCPUGenerator();
+  const auto state = generator.get_state();
+  auto head = make_world_head(m);
+  generator.set_state(state);
+  return head;
+}
+
 /// A random batch for `embodiment` with a world target for `m.world.head`; images 32x32.
 inline EmbodimentBatch random_batch(const ModelConfig& m, const std::string& embodiment, int64_t b,
                                     int64_t image = 32) {
@@ -33,16 +45,7 @@ inline EmbodimentBatch random_batch(const ModelConfig& m, const std::string& emb
   if (spec.wrist_cameras > 0) batch.wrist = torch::rand({b, 2, 3, image, image});
   batch.proprio = torch::randn({b, spec.proprio_dim});
   batch.actions = torch::rand({b, m.chunk_k, m.action_dim}) * 2 - 1;
-  const auto& w = m.world;
-  if (w.head == "pixel") {
-    batch.world.target = torch::randn({b, w.pixel_channels, w.pixel_height, w.pixel_width});
-  } else if (w.head == "dino") {
-    batch.world.target = torch::randn({b, w.dino_tokens, w.dino_dim});
-  } else if (w.head == "flow3d") {
-    batch.world.target = torch::randn({b, w.flow3d_points, 3}) * 0.05;
-    batch.world.query_uv = torch::rand({b, w.flow3d_points, 2}) * static_cast<double>(image);
-    batch.world.query_xyz = torch::randn({b, w.flow3d_points, 3});
-  }
+  if (auto head = random_target_head(m)) batch.world = head->random_target(b, {image, image});
   return batch;
 }
 

@@ -32,7 +32,8 @@ TEST_P(Overfit, FixedBatchLossDrops) {
   EXPECT_LT(last, 0.2 * first) << head << ": " << term << " loss " << first << " -> " << last;
 }
 
-INSTANTIATE_TEST_SUITE_P(Heads, Overfit, ::testing::Values("none", "pixel", "dino", "flow3d"));
+// Every registered head, so a new one is tested without listing it here.
+INSTANTIATE_TEST_SUITE_P(Heads, Overfit, ::testing::ValuesIn(world_head_names()));
 
 }  // namespace
 }  // namespace egowam::model

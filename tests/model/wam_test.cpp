@@ -72,7 +72,8 @@ TEST_P(WamHeads, InvalidWorldTargetsAreMaskedOut) {
   EXPECT_EQ(wam->loss({human})["world/human"].item<double>(), 0.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Heads, WamHeads, ::testing::Values("none", "pixel", "dino", "flow3d"));
+// Every registered head, so a new one is tested without listing it here.
+INSTANTIATE_TEST_SUITE_P(Heads, WamHeads, ::testing::ValuesIn(world_head_names()));
 
 TEST_F(ModelTest, HumanBatchLeavesRobotStemsWithoutGradient) {
   auto m = testing::smoke_model("flow3d");
@@ -169,7 +170,7 @@ TEST_F(ModelTest, Flow3dPointMaskExcludesUnknownPoints) {
   Wam wam(m);
   auto robot = testing::random_batch(m, "robot", 2);
   robot.world.target.requires_grad_(true);
-  robot.world.point_mask = torch::ones({2, m.world.flow3d_points});
+  robot.world.point_mask = torch::ones({2, robot.world.target.size(1)});
   robot.world.point_mask[0].narrow(0, 0, 5).zero_();
   robot.world.point_mask[1].zero_();  // no known point: the sample drops out
   wam->loss({robot})["world/robot"].backward();

@@ -1,4 +1,5 @@
 #include "egowam/targets/cache.h"
+#include "egowam/targets/target_kind.h"
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 #include "egowam/io/dataset.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
 
@@ -35,7 +37,7 @@ struct CacheFixture : ::testing::Test {
     PixelVaeOptions vopt = PixelVaeOptions().base_channels(8).latent_channels(4);
     PixelVae vae(vopt);
     vae_path = dir + "/vae.safetensors";
-    io::save_safetensors(vae_path, module_state(*vae), vae_metadata(vopt));
+    io::save_safetensors(vae_path, io::module_state(*vae), vae_metadata(vopt));
     Vit vit(VitOptions().dim(16).depth(1).heads(2).mlp_dim(32).patch(8).pos_grid(4));
     vit_path = dir + "/vit.safetensors";
     io::save_safetensors(vit_path, vit_state(vit), {{"num_attention_heads", "2"}});
@@ -101,7 +103,7 @@ TEST_F(CacheFixture, PrepareWritesResumesAndRebuildsStaleCaches) {
   {
     PixelVaeOptions vopt = PixelVaeOptions().base_channels(8).latent_channels(4);
     PixelVae other(vopt);
-    io::save_safetensors(vae_path, module_state(*other), vae_metadata(vopt));
+    io::save_safetensors(vae_path, io::module_state(*other), vae_metadata(vopt));
   }
   EXPECT_EQ(prepare_targets(config, dir + "/ds", {"pixel"}).stale, 2);
 }

@@ -6,6 +6,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/io/state_dict.h"
 
 namespace egowam::targets {
 namespace {
@@ -29,14 +30,14 @@ TEST(PixelVae, WeightsRoundTripThroughSafetensors) {
   PixelVaeOptions opt = PixelVaeOptions().base_channels(8).latent_channels(4);
   PixelVae vae(opt);
   const auto path = (std::filesystem::temp_directory_path() / "egowam_vae_test.safetensors").string();
-  io::save_safetensors(path, module_state(*vae), vae_metadata(opt));
+  io::save_safetensors(path, io::module_state(*vae), vae_metadata(opt));
   PixelVae back = load_pixel_vae(path);
   vae->eval();
   auto x = torch::rand({1, 3, 16, 16}) * 2 - 1;
   torch::NoGradGuard no_grad;
   EXPECT_TRUE(torch::equal(back->latent(x), vae->latent(x)));
   // A file without the VAE's metadata is refused with a message naming it.
-  io::save_safetensors(path, module_state(*vae));
+  io::save_safetensors(path, io::module_state(*vae));
   try {
     load_pixel_vae(path);
     FAIL();
@@ -49,7 +50,7 @@ TEST(Taehv, KeyLayoutShapesAndWeightRoundTrip) {
   torch::manual_seed(2);
   TaehvOptions opt = TaehvOptions().latent_channels(4).width(8).decoder_widths({16, 8, 8, 8});
   Taehv model(opt);
-  auto state = module_state(*model);
+  auto state = io::module_state(*model);
   // Keys by Sequential position, as in the published checkpoints.
   EXPECT_EQ(state.at("encoder.0.weight").sizes(), (std::vector<int64_t>{8, 3, 3, 3}));
   EXPECT_EQ(state.at("encoder.2.conv.weight").sizes(), (std::vector<int64_t>{8, 16, 1, 1}));  // TPool(2)

@@ -14,6 +14,8 @@
 #include "egowam/data/stats.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/safetensors.h"
+#include "egowam/model/checkpoint.h"
 #include "egowam/policy/policy.h"
 #include "egowam/targets/cache.h"
 #include "egowam/targets/flow3d.h"
@@ -98,6 +100,37 @@ TEST_F(TrainerTest, ResumeAfterAKillGivesTheLossesOfAnUninterruptedRun) {
   EXPECT_EQ(latest_checkpoint(run_dir("interrupted")), run_dir("interrupted") + "/checkpoints/step_0000006");
 }
 
+// With EMA weights on, a resumed run restores the average too: its final EMA weights are
+// those of the uninterrupted run, bit for bit.
+TEST_F(TrainerTest, ResumeWithEmaRestoresTheAverageExactly) {
+  Config c = config("none");
+  c.apply_override("train.ema_decay=0.9");
+  TrainResult whole = train(c, run_dir("ema_whole"));
+  Config interrupted = c;
+  interrupted.apply_override("train.stop_after=4");
+  train(interrupted, run_dir("ema_interrupted"));
+  stdfs::remove_all(run_dir("ema_interrupted") + "/checkpoints/step_0000004");
+  mark_latest(run_dir("ema_interrupted"), 3);
+  TrainResult rest = resume(run_dir("ema_interrupted"), {"train.stop_after=0"});
+  EXPECT_EQ(rest.first_step, 3);
+  ASSERT_EQ(rest.total_loss.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(rest.total_loss[i], whole.total_loss[3 + i]) << "step " << 3 + i;
+  const auto a = io::load_safetensors(latest_checkpoint(run_dir("ema_whole")) + "/" + model::kEmaFile);
+  const auto b = io::load_safetensors(latest_checkpoint(run_dir("ema_interrupted")) + "/" + model::kEmaFile);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_FALSE(a.empty());
+  for (const auto& [name, tensor] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    EXPECT_TRUE(torch::equal(tensor, b.at(name))) << name;
+  }
+  // The average is not the raw weights (the EMA really is a second set).
+  const auto raw = io::load_safetensors(latest_checkpoint(run_dir("ema_whole")) + "/" + model::kWeightsFile);
+  bool differs = false;
+  for (const auto& [name, tensor] : a)
+    if (raw.count(name) && tensor.is_floating_point() && !torch::equal(tensor, raw.at(name))) differs = true;
+  EXPECT_TRUE(differs);
+}
+
 TEST_F(TrainerTest, TransferDiagnosticsLogPerEmbodimentGradientsWithoutChangingTraining) {
   Config with = config("flow3d");
   with.apply_override("train.diagnostics_every=2");
@@ -149,11 +182,11 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
     while (episode.t_ns[t_future] < episode.t_ns[ref.t] + specs.at("human").horizon_ns()) ++t_future;
     EXPECT_EQ(source.future_frame(ref.episode, ref.t), t_future);
     targets::Flow3dOptions fo;
-    fo.num_queries = options.flow3d_points;
+    fo.num_queries = options.world_queries;
     fo.seed = std::mt19937_64(seed)();
     auto expected = targets::compute_flow3d(io::import::tracks_from_episode(episode, "direct"), ref.t, t_future, fo);
     auto flow = batch.world.target.contiguous();  // [1, M, 3]
-    for (int64_t m = 0; m < options.flow3d_points; ++m) {
+    for (int64_t m = 0; m < options.world_queries; ++m) {
       for (int c3 = 0; c3 < 3; ++c3) EXPECT_FLOAT_EQ(flow[0][m][c3].item<float>(), expected.flow[3 * m + c3]);
       EXPECT_EQ(batch.world.point_mask[0][m].item<float>() > 0.5f, expected.mask[m] != 0);
     }
@@ -182,7 +215,7 @@ TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
   const auto entries = io::Dataset::open(dir).episodes_of("human", "train");
   LoaderOptions options = LoaderOptions::from_config(h.config, {"human"});
   options.augment = false;
-  options.world = "none";
+  options.world_target.clear();
   EmbodimentSource masked("human", entries, h.specs.at("human"), h.stats, options);
   EmbodimentSource plain("human", h.entries, h.specs.at("human"), h.stats, options);
   const int64_t D = h.specs.at("human").dims(), half = D / 2;
@@ -233,12 +266,12 @@ TEST_F(TrainerTest, AugmentationShiftsTheImageAndTheFlowQueriesTogether) {
 
     Episode episode = io::read_episode(entries[ref.episode].path);
     targets::Flow3dOptions fo;
-    fo.num_queries = options.flow3d_points;
+    fo.num_queries = options.world_queries;
     fo.seed = rng();
     auto expected = targets::compute_flow3d(io::import::tracks_from_episode(episode, "direct"), ref.t,
                                             source.future_frame(ref.episode, ref.t), fo);
     auto uv = batch.world.query_uv.contiguous();  // [1, M, 2]
-    for (int64_t m = 0; m < options.flow3d_points; ++m) {
+    for (int64_t m = 0; m < options.world_queries; ++m) {
       EXPECT_FLOAT_EQ(uv[0][m][0].item<float>(), expected.query_uv[2 * m] + du) << "sample " << i << " point " << m;
       EXPECT_FLOAT_EQ(uv[0][m][1].item<float>(), expected.query_uv[2 * m + 1] + dv) << "sample " << i << " point " << m;
     }

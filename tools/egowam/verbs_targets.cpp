@@ -3,6 +3,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/targets/cache.h"
+#include "egowam/targets/target_kind.h"
 #include "egowam/pipeline/pretrain.h"
 #include "egowam/targets/viz.h"
 #include "verbs.h"

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "egowam/core/error.h"
 
@@ -62,5 +63,7 @@ class Progress {
 
 /// Seconds formatted as 1h02m03s / 4m05s / 6.7s.
 std::string format_duration(double seconds);
+/// "[2,3,4]": a tensor or array shape for messages.
+std::string format_shape(const std::vector<int64_t>& shape);
 
 }  // namespace egowam

@@ -43,6 +43,8 @@ enum class RotationRep { kYpr, kRot6d };
 /// "ypr" or "rot6d"; throws naming `context` and the value otherwise.
 RotationRep parse_rotation_rep(const std::string& name, const std::string& context = "data.rotation");
 std::string to_string(RotationRep rep);
+/// `data.rotation` of a config (default ypr); errors name the config file and the key.
+RotationRep rotation_rep_from_config(const Config& config);
 /// Values per arm for the rotation: 3 (ypr) or 6 (rot6d).
 int rotation_dims(RotationRep rep);
 /// Values per step for both arms: 14 (ypr) or 20 (rot6d).

@@ -16,6 +16,10 @@ namespace egowam::geo {
 Eigen::Quaterniond slerp(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double alpha);
 /// slerp on rotation matrices.
 Eigen::Matrix3d slerp(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double alpha);
+/// The minimum-jerk time scaling 10s^3 - 15s^4 + 6s^5 of s clamped to [0, 1]: 0 -> 0, 1 -> 1,
+/// zero velocity and acceleration at both ends.
+double min_jerk(double s);
+
 /// Pose interpolation: rotation by slerp, translation linear; alpha = 0 -> a, 1 -> b.
 SE3 interpolate(const SE3& a, const SE3& b, double alpha);
 

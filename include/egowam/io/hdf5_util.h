@@ -1,7 +1,8 @@
 #pragma once
-// Internal HDF5 helpers for the io area: a process-wide lock, key existence, shape and dtype
-// checks that throw one-line egowam::Error naming file and key, typed reads and writes, and
-// conversion of H5::Exception into egowam::Error.
+// HDF5 helpers of every egowam HDF5 format (the episode store, the target caches): a
+// process-wide lock, key existence, shape and dtype checks that throw one-line egowam::Error
+// naming file and key, typed reads and writes, attributes, and conversion of H5::Exception
+// into egowam::Error.
 #include <H5Cpp.h>
 
 #include <cstdint>
@@ -50,6 +51,18 @@ void ensure_parent_groups(H5::Group& root, const std::string& key);
 /// Throws "<file>: <what> (HDF5: <detail>)" keeping HDF5's detail on one line.
 [[noreturn]] void rethrow(const std::string& file, const std::string& what, const H5::Exception& e);
 
+/// Runs `f` (HDF5 calls) under mutex() with HDF5's printing off; an H5::Exception becomes one
+/// egowam::Error "<file>: <what> (HDF5: ...)".
+template <typename F>
+auto guarded(const std::string& file, const std::string& what, F&& f) -> decltype(f()) {
+  std::lock_guard<std::recursive_mutex> lock(mutex());
+  quiet();
+  try {
+    return f();
+  } catch (const H5::Exception& e) {
+    rethrow(file, what, e);
+  }
+}
 /// Opens a dataset, checking that it exists, has element type `dtype` and the shape
 /// `expected` (-1: any extent). Throws naming file and key. With `length_key` set, a shape
 /// that differs only in its first dimension is reported as a length mismatch against that key.

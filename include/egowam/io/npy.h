@@ -1,7 +1,9 @@
 #pragma once
-// NumPy .npy arrays and .npz archives (a zip of .npy members, stored or deflated), read and
-// written by the project's own code on zlib. Malformed input throws egowam::Error naming the
-// file (and member), the field and the offending value. Plain C++: no torch.
+// NumPy .npy arrays and .npz archives (a zip of "<key>.npy" members, stored or deflated).
+// The .npy format is the project's own code (src/io/npy.cpp); the zip container goes through
+// libzip (src/io/npz.cpp), with member sizes capped against the archive's size. Malformed
+// input throws egowam::Error naming the file (and member), the field and the offending value.
+// Plain C++: no torch.
 #include <cstddef>
 #include <cstdint>
 #include <map>

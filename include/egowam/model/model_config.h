@@ -2,10 +2,13 @@
 // Model hyper-parameters read from the `model.*` keys of an egowam::Config (presets in
 // configs/model/). Plain structs without torch, so the CLI and benches can read them cheaply.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "egowam/core/config.h"
+#include "egowam/core/error.h"
+#include "egowam/model/world_heads/registry.h"
 
 namespace egowam::model {
 
@@ -57,9 +60,10 @@ struct ActionHeadSpec {
   double tau_min = 0.001;
 };
 
-/// World head hyper-parameters; each head reads its own fields.
+/// World head settings shared by every head; each head's own options (model.world.<head>.*)
+/// are read and validated by its registry entry (world_heads/registry.h) into `options`.
 struct WorldSpec {
-  std::string head = "none";  // none | pixel | dino | flow3d
+  std::string head = "none";  // a name of world_head_names()
   double lambda = 1.0;
   /// Weight of the action loss in the total (model.action_weight): 0 trains the world head
   /// alone, the video-prediction pretraining of Pixel-PT.
@@ -68,14 +72,22 @@ struct WorldSpec {
   int64_t width = 128, depth = 2, heads = 4;
   double mlp_ratio = 4.0;
   int64_t steps = 10;         // sampler steps for visualisation
-  // pixel: VAE latent [C, h, w] of the future ego frame, patchified by `patch`
-  int64_t pixel_channels = 4, pixel_height = 8, pixel_width = 8, pixel_patch = 2;
-  // dino: patch features [N, D_feat]; the wide decoder stage
-  int64_t dino_tokens = 16, dino_dim = 384, dino_wide_width = 512, dino_wide_depth = 1, dino_wide_heads = 8;
-  // flow3d: M query points, flow [M, 3] in metres times `flow3d_scale`
-  int64_t flow3d_points = 64, flow3d_frequencies = 6;
-  double flow3d_scale = 1.0;
+  std::shared_ptr<const WorldHeadOptions> options;  // the head's own (null for none)
 };
+
+/// Config checks shared by the model's settings and the heads' options: throw egowam::Error
+/// naming the file, key and value.
+void check_positive(const std::string& source, const std::string& key, int64_t value);
+void check_divisible(const std::string& source, const std::string& width_key, int64_t width,
+                     const std::string& heads_key, int64_t heads);
+
+/// The head's options as its own type T; throws egowam::Error if the spec holds another head's.
+template <typename T>
+const T& world_head_options(const WorldSpec& world) {
+  const T* options = dynamic_cast<const T*>(world.options.get());
+  check(options != nullptr, "model.world: head '", world.head, "' has no options of the expected type");
+  return *options;
+}
 
 /// How a co-training step weighs its samples (model.loss_weighting).
 ///   sample:     every sample counts equally whatever the batch split:

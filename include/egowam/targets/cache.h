@@ -28,17 +28,6 @@ class Config;
 
 namespace egowam::targets {
 
-/// Bumped whenever the way any target is computed changes.
-inline constexpr int kTargetsCodeVersion = 1;
-
-/// The kinds of world target.
-inline const std::vector<std::string>& target_kinds() {
-  static const std::vector<std::string> kinds = {"flow3d", "dino", "pixel"};
-  return kinds;
-}
-/// Splits "flow3d,dino" and validates each name (throws naming the value).
-std::vector<std::string> parse_target_kinds(const std::string& list);
-
 /// One array of a target: float32 values with their shape.
 struct TargetArray {
   std::vector<int64_t> shape;
@@ -52,22 +41,6 @@ struct EpisodeTargets {
   std::map<std::string, TargetArray> arrays;  // flow/mask/query_uv/xyz_cam, features, latents
   std::map<std::string, std::string> attributes;
 };
-
-/// An encoder-backed computer for one kind (weights loaded once), built from the config.
-class TargetComputer {
- public:
-  virtual ~TargetComputer() = default;
-  /// "flow3d", "dino" or "pixel".
-  virtual std::string kind() const = 0;
-  /// The version record every cache file of this kind carries (JSON text), for `embodiment`.
-  virtual std::string version(const std::string& embodiment) const = 0;
-  /// Targets of one episode (images included when the kind needs them); `source` names it.
-  virtual EpisodeTargets compute(const Episode& episode, const std::string& source) = 0;
-};
-
-/// Builds the computer of `kind` from `targets.*` (weights paths, query count) and
-/// `data.horizon_s.*` of `config`. Throws naming the key when weights are missing.
-std::unique_ptr<TargetComputer> make_target_computer(const std::string& kind, const Config& config);
 
 /// Valid timesteps t of an episode and their future frames for a horizon in seconds.
 void target_timesteps(const std::vector<int64_t>& t_ns, double horizon_s, std::vector<int64_t>* t,

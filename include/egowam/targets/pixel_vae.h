@@ -86,7 +86,5 @@ Taehv load_taehv(const std::string& safetensors_path);
 /// errors name `source` and the key.
 void load_state_strict(torch::nn::Module& module, const std::map<std::string, torch::Tensor>& state,
                        const std::string& source);
-/// A module's parameters and buffers by name (detached), for save_safetensors.
-std::map<std::string, torch::Tensor> module_state(const torch::nn::Module& module);
 
 }  // namespace egowam::targets

@@ -32,10 +32,11 @@ struct LoaderOptions {
   double jitter = 0.1;
   bool augment = true;
   uint64_t seed = 0;
-  /// World target the model's head needs: none | flow3d | pixel | dino (model.world.head).
-  std::string world = "none";
-  /// flow3d: query points per sample (model.world.flow3d.points).
-  int flow3d_points = 64;
+  /// The target kind the model's world head trains on (its registry entry's `target`,
+  /// targets/target_kind.h); empty: no world target.
+  std::string world_target;
+  /// Query points per sample of a point-query kind (the head's entry's `queries`).
+  int64_t world_queries = 0;
 
   static LoaderOptions from_config(const Config& config, const std::vector<std::string>& embodiments);
 };

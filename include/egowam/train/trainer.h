@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "egowam/core/config.h"
+#include "egowam/train/run_dir.h"
 
 namespace egowam::train {
 
@@ -71,8 +72,5 @@ TrainResult train(const Config& config, const std::string& run_dir);
 /// Resumes the run in `run_dir` from its latest checkpoint; `overrides` may change train.*
 /// (e.g. train.steps) but not the model or data.
 TrainResult resume(const std::string& run_dir, const std::vector<std::string>& overrides = {});
-
-/// The newest complete checkpoint of a run folder; throws naming the folder when none.
-std::string latest_checkpoint(const std::string& run_dir);
 
 }  // namespace egowam::train

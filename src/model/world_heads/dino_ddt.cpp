@@ -1,5 +1,7 @@
 #include "egowam/model/world_heads/dino_ddt.h"
 
+#include "egowam/core/config.h"
+#include "egowam/model/flops.h"
 #include "egowam/model/model_config.h"
 
 namespace egowam::model {
@@ -64,16 +66,67 @@ torch::Tensor DinoDdtImpl::sample(const torch::Tensor& future, const WorldTarget
 
 std::vector<int64_t> DinoDdtImpl::target_shape(int64_t b) const { return {b, options.tokens(), options.feature_dim()}; }
 
-std::shared_ptr<WorldHeadImpl> make_dino_ddt_head(const ModelConfig& config) {
-  const auto& w = config.world;
-  return std::make_shared<DinoDdtImpl>(DinoDdtOptions(w.dino_tokens, w.dino_dim, config.trunk.width)
-                                           .width(w.width)
-                                           .depth(w.depth)
-                                           .heads(w.heads)
-                                           .wide_width(w.dino_wide_width)
-                                           .wide_depth(w.dino_wide_depth)
-                                           .wide_heads(w.dino_wide_heads)
-                                           .mlp_ratio(w.mlp_ratio));
+WorldTarget DinoDdtImpl::random_target(int64_t b, std::array<int64_t, 2>) const {
+  WorldTarget target;
+  target.target = torch::randn(target_shape(b));
+  return target;
+}
+
+double DinoDdtImpl::flops(int64_t future_tokens, int64_t context_width) const {
+  const double ww = static_cast<double>(options.width()), nt = static_cast<double>(options.tokens());
+  const double fd = static_cast<double>(options.feature_dim()), wide = static_cast<double>(options.wide_width());
+  const double mlp = options.mlp_ratio();
+  double f = flops::time_embedding(ww) + flops::linear(nt, fd, ww) +
+             static_cast<double>(options.depth()) *
+                 flops::block(nt, ww, mlp, static_cast<double>(future_tokens), static_cast<double>(context_width), 1, ww);
+  f += flops::time_embedding(wide) + flops::linear(nt, ww, wide) + flops::linear(nt, fd, wide) +
+       static_cast<double>(options.wide_depth()) * flops::block(nt, wide, mlp, 0, 0, nt, wide) +
+       flops::linear(nt, wide, 2 * wide) + flops::linear(nt, wide, fd);
+  return f;
+}
+
+namespace {
+
+// model.world.dino.*: the patch features the head predicts and its wide decoder stage.
+struct DinoHeadOptions : WorldHeadOptions {
+  int64_t tokens = 16, dim = 384, wide_width = 512, wide_depth = 1, wide_heads = 8;
+};
+
+}  // namespace
+
+WorldHeadEntry dino_ddt_entry() {
+  WorldHeadEntry e;
+  e.name = "dino";
+  e.label = "DINO";
+  e.target = "dino";
+  e.picture = WorldPicture::kPca;
+  e.read_options = [](const Config& config, const WorldSpec&, const std::string& s) {
+    auto o = std::make_shared<DinoHeadOptions>();
+    o->tokens = config.get<int64_t>("model.world.dino.tokens", o->tokens);
+    o->dim = config.get<int64_t>("model.world.dino.dim", o->dim);
+    o->wide_width = config.get<int64_t>("model.world.dino.wide_width", o->wide_width);
+    o->wide_depth = config.get<int64_t>("model.world.dino.wide_depth", o->wide_depth);
+    o->wide_heads = config.get<int64_t>("model.world.dino.wide_heads", o->wide_heads);
+    check_positive(s, "model.world.dino.tokens", o->tokens);
+    check_positive(s, "model.world.dino.dim", o->dim);
+    check_positive(s, "model.world.dino.wide_depth", o->wide_depth);
+    check_divisible(s, "model.world.dino.wide_width", o->wide_width, "model.world.dino.wide_heads", o->wide_heads);
+    return std::shared_ptr<const WorldHeadOptions>(o);
+  };
+  e.queries = [](const WorldSpec&) { return int64_t{0}; };
+  e.make = [](const ModelConfig& config) -> std::shared_ptr<WorldHeadImpl> {
+    const auto& w = config.world;
+    const auto& o = world_head_options<DinoHeadOptions>(w);
+    return std::make_shared<DinoDdtImpl>(DinoDdtOptions(o.tokens, o.dim, config.trunk.width)
+                                             .width(w.width)
+                                             .depth(w.depth)
+                                             .heads(w.heads)
+                                             .wide_width(o.wide_width)
+                                             .wide_depth(o.wide_depth)
+                                             .wide_heads(o.wide_heads)
+                                             .mlp_ratio(w.mlp_ratio));
+  };
+  return e;
 }
 
 }  // namespace egowam::model

@@ -1,5 +1,7 @@
 #include "egowam/model/world_heads/flow3d.h"
 
+#include "egowam/core/config.h"
+#include "egowam/model/flops.h"
 #include "egowam/model/model_config.h"
 
 namespace egowam::model {
@@ -77,15 +79,68 @@ torch::Tensor Flow3dImpl::sample(const torch::Tensor& future, const WorldTarget&
   return x / options.scale();
 }
 
-std::shared_ptr<WorldHeadImpl> make_flow3d_head(const ModelConfig& config) {
-  const auto& w = config.world;
-  return std::make_shared<Flow3dImpl>(Flow3dOptions(w.flow3d_points, config.trunk.width)
-                                          .width(w.width)
-                                          .depth(w.depth)
-                                          .heads(w.heads)
-                                          .mlp_ratio(w.mlp_ratio)
-                                          .frequencies(w.flow3d_frequencies)
-                                          .scale(w.flow3d_scale));
+WorldTarget Flow3dImpl::random_target(int64_t b, std::array<int64_t, 2> image_hw) const {
+  const int64_t m = options.points();
+  WorldTarget target;
+  target.target = torch::randn({b, m, 3}) * 0.05;  // metres
+  auto uv = torch::rand({b, m, 2});
+  uv.select(2, 0).mul_(static_cast<double>(image_hw[1]));  // u over the width
+  uv.select(2, 1).mul_(static_cast<double>(image_hw[0]));  // v over the height
+  target.query_uv = uv;
+  target.query_xyz = torch::randn({b, m, 3});
+  return target;
+}
+
+double Flow3dImpl::flops(int64_t future_tokens, int64_t context_width) const {
+  const double ww = static_cast<double>(options.width()), q = static_cast<double>(options.points());
+  const double fw = static_cast<double>(1 + 2 * options.frequencies());
+  return flops::time_embedding(ww) + flops::linear(q, 3, ww) + flops::linear(q, 2 * fw, ww) +
+         flops::linear(q, 3 * fw, ww) +
+         static_cast<double>(options.depth()) *
+             flops::block(q, ww, options.mlp_ratio(), static_cast<double>(future_tokens),
+                          static_cast<double>(context_width), 1, ww) +
+         flops::linear(q, ww, 3);
+}
+
+namespace {
+
+// model.world.flow3d.*: query points per sample, Fourier frequencies, the flow's scale.
+struct Flow3dHeadOptions : WorldHeadOptions {
+  int64_t points = 64, frequencies = 6;
+  double scale = 1.0;
+};
+
+}  // namespace
+
+WorldHeadEntry flow3d_entry() {
+  WorldHeadEntry e;
+  e.name = "flow3d";
+  e.label = "3D-Flow";
+  e.target = "flow3d";
+  e.picture = WorldPicture::kFlow;
+  e.read_options = [](const Config& config, const WorldSpec&, const std::string& s) {
+    auto o = std::make_shared<Flow3dHeadOptions>();
+    o->points = config.get<int64_t>("model.world.flow3d.points", o->points);
+    o->frequencies = config.get<int64_t>("model.world.flow3d.frequencies", o->frequencies);
+    o->scale = config.get<double>("model.world.flow3d.scale", o->scale);
+    check_positive(s, "model.world.flow3d.points", o->points);
+    check_positive(s, "model.world.flow3d.frequencies", o->frequencies);
+    check(o->scale > 0, s, ": config key 'model.world.flow3d.scale' = ", o->scale, " must be positive");
+    return std::shared_ptr<const WorldHeadOptions>(o);
+  };
+  e.queries = [](const WorldSpec& w) { return world_head_options<Flow3dHeadOptions>(w).points; };
+  e.make = [](const ModelConfig& config) -> std::shared_ptr<WorldHeadImpl> {
+    const auto& w = config.world;
+    const auto& o = world_head_options<Flow3dHeadOptions>(w);
+    return std::make_shared<Flow3dImpl>(Flow3dOptions(o.points, config.trunk.width)
+                                            .width(w.width)
+                                            .depth(w.depth)
+                                            .heads(w.heads)
+                                            .mlp_ratio(w.mlp_ratio)
+                                            .frequencies(o.frequencies)
+                                            .scale(o.scale));
+  };
+  return e;
 }
 
 }  // namespace egowam::model

@@ -1,9 +1,14 @@
 #include "egowam/model/world_heads/none.h"
 
-#include "egowam/model/world_heads/world_head.h"
-
 namespace egowam::model {
 
-std::shared_ptr<WorldHeadImpl> make_none_head(const ModelConfig&) { return nullptr; }
+WorldHeadEntry none_entry() {
+  WorldHeadEntry e;
+  e.name = "none";
+  e.label = "BC";
+  e.queries = [](const WorldSpec&) { return int64_t{0}; };
+  e.make = [](const ModelConfig&) { return std::shared_ptr<WorldHeadImpl>(); };
+  return e;
+}
 
 }  // namespace egowam::model

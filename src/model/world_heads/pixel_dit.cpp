@@ -1,5 +1,7 @@
 #include "egowam/model/world_heads/pixel_dit.h"
 
+#include "egowam/core/config.h"
+#include "egowam/model/flops.h"
 #include "egowam/model/model_config.h"
 
 namespace egowam::model {
@@ -55,15 +57,67 @@ std::vector<int64_t> PixelDitImpl::target_shape(int64_t b) const {
   return {b, options.channels(), options.height(), options.width_px()};
 }
 
-std::shared_ptr<WorldHeadImpl> make_pixel_dit_head(const ModelConfig& config) {
-  const auto& w = config.world;
-  return std::make_shared<PixelDitImpl>(
-      PixelDitOptions(w.pixel_channels, w.pixel_height, w.pixel_width, config.trunk.width)
-          .patch(w.pixel_patch)
-          .width(w.width)
-          .depth(w.depth)
-          .heads(w.heads)
-          .mlp_ratio(w.mlp_ratio));
+WorldTarget PixelDitImpl::random_target(int64_t b, std::array<int64_t, 2>) const {
+  WorldTarget target;
+  target.target = torch::randn(target_shape(b));
+  return target;
+}
+
+double PixelDitImpl::flops(int64_t future_tokens, int64_t context_width) const {
+  const double ww = static_cast<double>(options.width()), p = static_cast<double>(options.patch());
+  const double np = static_cast<double>(options.height() * options.width_px()) / (p * p);
+  const double cp = static_cast<double>(options.channels()) * p * p;
+  return flops::time_embedding(ww) + flops::linear(np, cp, ww) +
+         static_cast<double>(options.depth()) *
+             flops::block(np, ww, options.mlp_ratio(), static_cast<double>(future_tokens),
+                          static_cast<double>(context_width), 1, ww) +
+         flops::linear(1, ww, 2 * ww) + flops::linear(np, ww, cp);
+}
+
+namespace {
+
+// model.world.pixel.*: the VAE latent the head predicts.
+struct PixelHeadOptions : WorldHeadOptions {
+  int64_t channels = 4, height = 8, width = 8, patch = 2;
+};
+
+}  // namespace
+
+WorldHeadEntry pixel_dit_entry() {
+  WorldHeadEntry e;
+  e.name = "pixel";
+  e.label = "Pixel";
+  e.target = "pixel";
+  e.picture = WorldPicture::kDecoded;
+  e.read_options = [](const Config& config, const WorldSpec& world, const std::string& s) {
+    auto o = std::make_shared<PixelHeadOptions>();
+    o->channels = config.get<int64_t>("model.world.pixel.channels", o->channels);
+    if (config.has("model.world.pixel.size")) {
+      auto size = config.get<std::vector<int64_t>>("model.world.pixel.size");
+      check(size.size() == 2, s, ": config key 'model.world.pixel.size' must be [h, w]");
+      o->height = size[0];
+      o->width = size[1];
+    }
+    o->patch = config.get<int64_t>("model.world.pixel.patch", o->patch);
+    check_divisible(s, "model.world.width", world.width, "4 (2D positions)", 4);
+    check_positive(s, "model.world.pixel.channels", o->channels);
+    check(o->patch > 0 && o->height % o->patch == 0 && o->width % o->patch == 0, s,
+          ": config key 'model.world.pixel.size' = [", o->height, ", ", o->width,
+          "] is not divisible by 'model.world.pixel.patch' = ", o->patch);
+    return std::shared_ptr<const WorldHeadOptions>(o);
+  };
+  e.queries = [](const WorldSpec&) { return int64_t{0}; };
+  e.make = [](const ModelConfig& config) -> std::shared_ptr<WorldHeadImpl> {
+    const auto& w = config.world;
+    const auto& o = world_head_options<PixelHeadOptions>(w);
+    return std::make_shared<PixelDitImpl>(PixelDitOptions(o.channels, o.height, o.width, config.trunk.width)
+                                              .patch(o.patch)
+                                              .width(w.width)
+                                              .depth(w.depth)
+                                              .heads(w.heads)
+                                              .mlp_ratio(w.mlp_ratio));
+  };
+  return e;
 }
 
 }  // namespace egowam::model

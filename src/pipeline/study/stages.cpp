@@ -6,22 +6,19 @@
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/data/action_chunk.h"
 #include "egowam/data/relabel.h"
 #include "egowam/eval/analysis.h"
 #include "egowam/eval/rollout.h"
 #include "egowam/io/dataset.h"
 #include "egowam/sim/collect.h"
+#include "egowam/train/run_dir.h"
 #include "egowam/train/trainer.h"
 
 namespace egowam::pipeline::study {
 namespace {
 
-bool run_complete(const Plan& p, const std::string& run, int64_t steps) {
-  std::string latest = fs::join(fs::join(p.run(run), "checkpoints"), "latest");
-  if (!fs::exists(latest)) return false;
-  std::string name = fs::read_text(latest);
-  return name.find("step_") == 0 && std::stoll(name.substr(5)) >= steps;
-}
+bool run_complete(const Plan& p, const std::string& run, int64_t steps) { return train::latest_step(p.run(run)) >= steps; }
 
 }  // namespace
 
@@ -105,8 +102,8 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
     two["robot"] = YAML::Clone(p.config.root()["model"]["embodiments"]["robot"]);
     two["relabel"] = YAML::Clone(p.config.root()["model"]["embodiments"]["robot"]);
     c.set_node("model.embodiments", two);
-    c.set("data.horizon_s.relabel", c.get<double>("data.horizon_s.robot", 1.5));
-    c.set("train.batch.relabel", c.get<int64_t>("train.batch.human", 8));
+    c.set("data.horizon_s.relabel", data::ChunkSpec::from_config(c, "robot").horizon_s);
+    c.set("train.batch.relabel", p.human_batch);
   } else if (!arm.human.empty()) {
     c.set("train.data.human", p.regime_dataset(arm.human));
   } else {
@@ -130,7 +127,7 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
     return;
   }
   const auto start = std::chrono::steady_clock::now();
-  if (fs::exists(fs::join(fs::join(dir, "checkpoints"), "latest"))) {
+  if (fs::exists(fs::join(train::checkpoints_dir(dir), "latest"))) {
     train::resume(dir, {"train.stop_after=0"});
   } else {
     if (fs::exists(dir)) std::filesystem::remove_all(dir);  // started, no checkpoint

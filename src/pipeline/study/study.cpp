@@ -10,7 +10,9 @@
 #include "egowam/core/runtime.h"
 #include "egowam/io/dataset.h"
 #include "egowam/pipeline/pretrain.h"
+#include "egowam/model/world_heads/registry.h"
 #include "egowam/targets/cache.h"
+#include "egowam/targets/target_kind.h"
 #include "pipeline/study/report.h"
 #include "pipeline/study/stages.h"
 
@@ -49,11 +51,19 @@ StudyResult run_study(const StudyOptions& options) {
   study::Plan p = study::make_plan(options);
   fs::ensure_dir(p.dir);
   p.config.save(fs::join(p.dir, "config.yaml"));
-  std::set<std::string> humans, heads;
+  // The cached target kind an arm trains on ("" for none, and for kinds the loader computes
+  // from point tracks, like flow3d): the head's registry entry names it.
+  auto cached_kind = [](const std::string& head) {
+    const std::string& kind = model::world_head(head).target;
+    return !kind.empty() && !targets::target_kind(kind).cache_array.empty() ? kind : std::string();
+  };
+  const bool pixel_pretrain = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
+  std::set<std::string> humans, kinds_used;
   for (const auto& a : arms) {
     if (!a.human.empty()) humans.insert(a.human);
-    heads.insert(a.head);
+    if (!cached_kind(a.head).empty()) kinds_used.insert(cached_kind(a.head));
   }
+  if (pixel_pretrain) kinds_used.insert(cached_kind("pixel"));
 
   // 1. Data: robot lab demos; human regimes as the arms need them.
   ensure_dataset(p, "robot", "robot", "default", "lab", p.robot_episodes, derive_seed(p.seed, "study/robot") % 1000000);
@@ -76,12 +86,12 @@ StudyResult run_study(const StudyOptions& options) {
   for (const auto& h : humans)
     if (h != "relabel") datasets.push_back(p.regime_dataset(h));  // the control trains no encoder targets
   Config encoder_config = p.config;
-  if (heads.count("pixel") && !fs::exists(p.encoder("vae"))) {
+  if (kinds_used.count("pixel") && !fs::exists(p.encoder("vae"))) {
     auto report =
         timed(p, "pretrain vae", [&] { return pretrain_vae(encoder_config, datasets, p.encoder("vae")); });
     log_info("study: VAE loss ", report.first_loss(), " -> ", report.last_loss());
   }
-  if (heads.count("dino") && !fs::exists(p.encoder("dino"))) {
+  if (kinds_used.count("dino") && !fs::exists(p.encoder("dino"))) {
     auto report =
         timed(p, "pretrain dino", [&] { return pretrain_dino(encoder_config, datasets, p.encoder("dino")); });
     log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss(),
@@ -92,19 +102,19 @@ StudyResult run_study(const StudyOptions& options) {
   target_config.set("targets.dino.weights", p.encoder("dino"));
   // Encoder targets only where an arm trains on them: the robot's data with every head, a
   // human regime's with its arms' heads (the Pixel-PT pretraining reads pixel on all of them).
-  const bool pixel_pretrain = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
-  auto needs = [&](const std::string& head, const std::string& human) {
-    if (head == "pixel" && pixel_pretrain) return true;
-    return std::any_of(arms.begin(), arms.end(),
-                       [&](const StudyArm& a) { return a.head == head && (human.empty() || a.human == human); });
+  auto needs = [&](const std::string& kind, const std::string& human) {
+    if (kind == "pixel" && pixel_pretrain) return true;
+    return std::any_of(arms.begin(), arms.end(), [&](const StudyArm& a) {
+      return cached_kind(a.head) == kind && (human.empty() || a.human == human);
+    });
   };
   std::vector<std::string> regimes{""};  // "" = the robot's data
   regimes.insert(regimes.end(), humans.begin(), humans.end());
   if (any_head) regimes.push_back("heldout");
   for (const auto& human : regimes) {
     std::vector<std::string> kinds;
-    for (const char* head : {"pixel", "dino"})
-      if (human == "heldout" ? heads.count(head) > 0 : needs(head, human)) kinds.push_back(head);
+    for (const auto& kind : kinds_used)
+      if (human == "heldout" || needs(kind, human)) kinds.push_back(kind);
     if (human == "heldout") {
       for (const char* name : {"heldout_robot", "heldout_human_wild"}) {
         if (kinds.empty() || !fs::exists(fs::join(p.dataset(name), io::kManifestName))) continue;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "egowam/core/error.h"
+#include "egowam/geometry/interpolate.h"
 #include "egowam/sim/demonstrators/trajectory.h"
 #include "egowam/sim/human.h"
 #include "egowam/sim/scene.h"
@@ -31,7 +32,7 @@ Eigen::Matrix4d HeadMotion::pose(double t) const {
   Eigen::Vector3d target = looks_.front().second;
   for (size_t i = 1; i < looks_.size(); ++i) {
     if (t < looks_[i].first - kTurn_s) break;
-    const double s = min_jerk((t - (looks_[i].first - kTurn_s)) / kTurn_s);
+    const double s = geo::min_jerk((t - (looks_[i].first - kTurn_s)) / kTurn_s);
     target = (1 - s) * looks_[i - 1].second + s * looks_[i].second;
     if (s < 1) break;
   }
@@ -112,11 +113,7 @@ std::unique_ptr<Demonstrator> make_demonstrator(const Task& task, const std::str
                                                 const std::string& style, std::mt19937_64& rng) {
   check(embodiment == "robot" || embodiment == "human", "sim: embodiment must be robot or human, got '",
         embodiment, "'");
-  if (const auto* cup = dynamic_cast<const CupOnSaucer*>(&task))
-    return demo::make_cup_on_saucer_demo(cup->layout(), embodiment, style, rng);
-  if (const auto* bag = dynamic_cast<const BagGrocery*>(&task))
-    return demo::make_bag_grocery_demo(bag->layout(), embodiment, style, rng);
-  fail("sim: no scripted demonstrator for task '", task.name(), "'");
+  return task.demonstrator(embodiment, style, rng);
 }
 
 }  // namespace egowam::sim

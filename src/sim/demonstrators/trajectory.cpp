@@ -3,12 +3,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 
-namespace egowam::sim {
+#include "egowam/geometry/interpolate.h"
 
-double min_jerk(double s) {
-  s = std::clamp(s, 0.0, 1.0);
-  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-}
+namespace egowam::sim {
 
 Eigen::Matrix4d interpolate_pose(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b, double s) {
   const Eigen::Quaterniond qa(Eigen::Matrix3d(a.block<3, 3>(0, 0))), qb(Eigen::Matrix3d(b.block<3, 3>(0, 0)));
@@ -32,7 +29,7 @@ void Trajectory::sample(double t, Eigen::Matrix4d& pose, double& grip) const {
   for (size_t i = 1; i < keys_.size(); ++i) {
     if (t <= keys_[i].t_s) {
       const Keyframe &a = keys_[i - 1], &b = keys_[i];
-      const double s = min_jerk((t - a.t_s) / std::max(1e-9, b.t_s - a.t_s));
+      const double s = geo::min_jerk((t - a.t_s) / std::max(1e-9, b.t_s - a.t_s));
       pose = interpolate_pose(a.pose, b.pose, s);
       grip = (1.0 - s) * a.grip + s * b.grip;
       return;

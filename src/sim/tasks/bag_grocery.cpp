@@ -4,6 +4,8 @@
 #include <sstream>
 
 #include "egowam/core/error.h"
+#include "egowam/sim/demonstrators/demonstrator.h"
+#include "sim/demonstrators/demo_common.h"
 
 namespace egowam::sim {
 namespace {
@@ -122,6 +124,11 @@ void BagGrocery::update(const World& world) {
 
 bool BagGrocery::success(const World& world) const {
   return lid_opening(world) >= layout_.opened_at && items_loaded(world) == 3;
+}
+
+std::unique_ptr<Demonstrator> BagGrocery::demonstrator(const std::string& embodiment, const std::string& style,
+                                                std::mt19937_64& rng) const {
+  return demo::make_bag_grocery_demo(layout(), embodiment, style, rng);
 }
 
 }  // namespace egowam::sim

@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "egowam/core/error.h"
+#include "egowam/sim/demonstrators/demonstrator.h"
+#include "sim/demonstrators/demo_common.h"
 
 namespace egowam::sim {
 namespace {
@@ -81,6 +83,11 @@ bool CupOnSaucer::success(const World& world) const {
   // Released: neither jaws nor fingers touch the cup.
   const bool released = !touched(world, cup_body);
   return upright && on_saucer && released;
+}
+
+std::unique_ptr<Demonstrator> CupOnSaucer::demonstrator(const std::string& embodiment, const std::string& style,
+                                                std::mt19937_64& rng) const {
+  return demo::make_cup_on_saucer_demo(layout(), embodiment, style, rng);
 }
 
 }  // namespace egowam::sim

@@ -8,11 +8,10 @@
 
 #include "egowam/model/block.h"
 #include "egowam/model/embedding.h"
+#include "egowam/model/world_heads/registry.h"
 #include "egowam/model/world_heads/world_head.h"
 
 namespace egowam::model {
-
-struct ModelConfig;
 
 struct DinoDdtOptions {
   DinoDdtOptions(int64_t tokens, int64_t feature_dim, int64_t context_width)
@@ -43,6 +42,8 @@ class DinoDdtImpl : public WorldHeadImpl {
   torch::Tensor sample(const torch::Tensor& future, const WorldTarget& condition, const torch::Tensor& noise,
                        int64_t steps, std::array<int64_t, 2> image_hw) override;
   std::vector<int64_t> target_shape(int64_t b) const override;
+  WorldTarget random_target(int64_t b, std::array<int64_t, 2> image_hw) const override;
+  double flops(int64_t future_tokens, int64_t context_width) const override;
   DinoDdtOptions options;
 
  private:
@@ -54,6 +55,7 @@ class DinoDdtImpl : public WorldHeadImpl {
   torch::nn::LayerNorm norm_narrow_ = nullptr, norm_ = nullptr;
 };
 
-std::shared_ptr<WorldHeadImpl> make_dino_ddt_head(const ModelConfig& config);
+/// The `dino` head's registry entry (world_heads/registry.h).
+WorldHeadEntry dino_ddt_entry();
 
 }  // namespace egowam::model

@@ -9,11 +9,10 @@
 
 #include "egowam/model/block.h"
 #include "egowam/model/embedding.h"
+#include "egowam/model/world_heads/registry.h"
 #include "egowam/model/world_heads/world_head.h"
 
 namespace egowam::model {
-
-struct ModelConfig;
 
 struct Flow3dOptions {
   Flow3dOptions(int64_t points, int64_t context_width) : points_(points), context_width_(context_width) {}
@@ -44,6 +43,8 @@ class Flow3dImpl : public WorldHeadImpl {
   torch::Tensor sample(const torch::Tensor& future, const WorldTarget& condition, const torch::Tensor& noise,
                        int64_t steps, std::array<int64_t, 2> image_hw) override;
   std::vector<int64_t> target_shape(int64_t b) const override { return {b, options.points(), 3}; }
+  WorldTarget random_target(int64_t b, std::array<int64_t, 2> image_hw) const override;
+  double flops(int64_t future_tokens, int64_t context_width) const override;
   Flow3dOptions options;
 
  private:
@@ -54,6 +55,7 @@ class Flow3dImpl : public WorldHeadImpl {
   torch::nn::LayerNorm norm_ = nullptr;
 };
 
-std::shared_ptr<WorldHeadImpl> make_flow3d_head(const ModelConfig& config);
+/// The `flow3d` head's registry entry (world_heads/registry.h).
+WorldHeadEntry flow3d_entry();
 
 }  // namespace egowam::model

@@ -1,9 +1,10 @@
 #pragma once
-// `none`: behaviour cloning, no world head (make_world_head returns nullptr).
-#include <memory>
+// `none`: behaviour cloning, no world head (its factory returns nullptr).
+#include "egowam/model/world_heads/registry.h"
 
 namespace egowam::model {
-struct ModelConfig;
-class WorldHeadImpl;
-std::shared_ptr<WorldHeadImpl> make_none_head(const ModelConfig& config);
+
+/// The `none` head's registry entry (world_heads/registry.h).
+WorldHeadEntry none_entry();
+
 }  // namespace egowam::model

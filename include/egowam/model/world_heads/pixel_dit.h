@@ -7,11 +7,10 @@
 
 #include "egowam/model/block.h"
 #include "egowam/model/embedding.h"
+#include "egowam/model/world_heads/registry.h"
 #include "egowam/model/world_heads/world_head.h"
 
 namespace egowam::model {
-
-struct ModelConfig;
 
 struct PixelDitOptions {
   PixelDitOptions(int64_t channels, int64_t height, int64_t width_px, int64_t context_width)
@@ -42,6 +41,8 @@ class PixelDitImpl : public WorldHeadImpl {
   torch::Tensor sample(const torch::Tensor& future, const WorldTarget& condition, const torch::Tensor& noise,
                        int64_t steps, std::array<int64_t, 2> image_hw) override;
   std::vector<int64_t> target_shape(int64_t b) const override;
+  WorldTarget random_target(int64_t b, std::array<int64_t, 2> image_hw) const override;
+  double flops(int64_t future_tokens, int64_t context_width) const override;
   PixelDitOptions options;
 
  private:
@@ -52,6 +53,7 @@ class PixelDitImpl : public WorldHeadImpl {
   torch::nn::LayerNorm norm_ = nullptr;
 };
 
-std::shared_ptr<WorldHeadImpl> make_pixel_dit_head(const ModelConfig& config);
+/// The `pixel` head's registry entry (world_heads/registry.h).
+WorldHeadEntry pixel_dit_entry();
 
 }  // namespace egowam::model

@@ -1,6 +1,7 @@
 #pragma once
-// The interface every world head implements: a per-sample training loss from the trunk's
-// future tokens and a target, and a sampler for visualisation. All heads use the linear
+// The module every world head implements (its registry entry, world_heads/registry.h, says
+// the rest): a per-sample training loss from the trunk's future tokens and a target, a
+// sampler for visualisation, random targets for tests and benches, and its FLOPs. All heads use the linear
 // path s^tau = (1 - tau) eps + tau s (tau = 1: clean target, the paper's Sec. 4.2 notation),
 // with tau ~ U(0, 1) during training.
 #include <torch/torch.h>
@@ -28,6 +29,12 @@ class WorldHeadImpl : public torch::nn::Module {
                                int64_t steps, std::array<int64_t, 2> image_hw) = 0;
   /// A target's shape for a batch of b samples (flow3d: b x M x 3 with the configured M).
   virtual std::vector<int64_t> target_shape(int64_t b) const = 0;
+  /// A random target of b samples with the conditioning the head reads (query points for
+  /// flow3d), for tests and benches; images of size image_hw.
+  virtual WorldTarget random_target(int64_t b, std::array<int64_t, 2> image_hw) const = 0;
+  /// Forward FLOPs of one sample's loss evaluation given n_f future tokens of width
+  /// context_width (model/flops.h).
+  virtual double flops(int64_t future_tokens, int64_t context_width) const = 0;
 };
 
 /// Deterministic sampler for a noise-predicting head on the linear path: at each step

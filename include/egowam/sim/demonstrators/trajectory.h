@@ -29,7 +29,4 @@ class Trajectory {
 /// Interpolates two poses (position lerp, rotation slerp) at fraction s in [0, 1].
 Eigen::Matrix4d interpolate_pose(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b, double s);
 
-/// Minimum-jerk time scaling of s in [0, 1].
-double min_jerk(double s);
-
 }  // namespace egowam::sim

@@ -41,6 +41,8 @@ class BagGrocery : public Task {
   void populate(SceneSpec& scene, bool novel_objects, std::mt19937_64& rng) override;
   std::vector<std::string> stage_names() const override { return {"opened", "one-loaded", "two-loaded", "three-loaded"}; }
   double time_limit_s() const override { return 30.0; }  // robot demos run ~15 s
+  std::unique_ptr<Demonstrator> demonstrator(const std::string& embodiment, const std::string& style,
+                                             std::mt19937_64& rng) const override;
   void update(const World& world) override;
   bool success(const World& world) const override;
   const BagGroceryLayout& layout() const { return layout_; }

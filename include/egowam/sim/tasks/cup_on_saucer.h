@@ -23,6 +23,8 @@ class CupOnSaucer : public Task {
   void populate(SceneSpec& scene, bool novel_objects, std::mt19937_64& rng) override;
   std::vector<std::string> stage_names() const override { return {"grasped", "over-saucer", "placed"}; }
   double time_limit_s() const override { return 15.0; }  // robot demos run ~7 s
+  std::unique_ptr<Demonstrator> demonstrator(const std::string& embodiment, const std::string& style,
+                                             std::mt19937_64& rng) const override;
   void update(const World& world) override;
   bool success(const World& world) const override;
   const CupOnSaucerLayout& layout() const { return layout_; }

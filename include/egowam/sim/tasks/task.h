@@ -11,6 +11,8 @@
 
 namespace egowam::sim {
 
+class Demonstrator;
+
 class Task {
  public:
   virtual ~Task() = default;
@@ -30,6 +32,10 @@ class Task {
   virtual bool success(const World& world) const = 0;
   /// Evaluation episodes' default time limit: about twice the robot demonstrator's duration.
   virtual double time_limit_s() const = 0;
+  /// The task's scripted demonstrator for `embodiment` (robot | human) and `style` over the
+  /// layout populate() drew (sim/demonstrators/).
+  virtual std::unique_ptr<Demonstrator> demonstrator(const std::string& embodiment, const std::string& style,
+                                                     std::mt19937_64& rng) const = 0;
 
  protected:
   int stage_ = 0;

@@ -1,0 +1,65 @@
+#pragma once
+// World-target kinds: what a world head trains on (its registry entry names one,
+// model/world_heads/registry.h). Each kind lives in its own src/targets/kinds/<kind>_target.cpp
+// and is listed once in src/targets/target_kind.cpp; `egowam prepare` computes a kind's cache
+// through its computer, and the loader (train/loader.h) reads it: a cached kind from the
+// named array of its cache, one row per timestep; a point-query kind (flow3d) from the
+// episode's point tracks at load time.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "egowam/io/episode.h"
+#include "egowam/targets/cache.h"
+
+namespace egowam {
+class Config;
+}
+
+namespace egowam::targets {
+
+/// Bumped whenever the way any target is computed changes.
+inline constexpr int kTargetsCodeVersion = 1;
+
+/// An encoder-backed computer for one kind (weights loaded once), built from the config.
+class TargetComputer {
+ public:
+  virtual ~TargetComputer() = default;
+  /// The kind's name.
+  virtual std::string kind() const = 0;
+  /// The version record every cache file of this kind carries (JSON text), for `embodiment`.
+  virtual std::string version(const std::string& embodiment) const = 0;
+  /// Targets of one episode (images included when the kind needs them); `source` names it.
+  virtual EpisodeTargets compute(const Episode& episode, const std::string& source) = 0;
+};
+
+struct TargetKind {
+  std::string name;  ///< pixel | dino | flow3d (`egowam prepare --targets`)
+  /// The cache array the loader reads for a cached kind ("latents", "features"); empty for
+  /// a point-query kind, which the loader computes from the episode's tracks.
+  std::string cache_array;
+  /// Whether computing it needs the episode's images (flow3d: tracks and poses only).
+  bool needs_images = true;
+  /// Builds the kind's computer from `targets.*` (weights paths, query count) and
+  /// `data.horizon_s.*`; throws naming the key when weights are missing.
+  std::function<std::unique_ptr<TargetComputer>(const Config& config)> computer;
+};
+
+/// The kinds' entries, one function per kind file.
+TargetKind flow3d_target_kind();
+TargetKind dino_target_kind();
+TargetKind pixel_target_kind();
+
+/// Every kind, in registry order.
+const std::vector<TargetKind>& target_kind_registry();
+/// The kinds' names, in registry order.
+std::vector<std::string> target_kinds();
+/// The kind named `name`; throws listing the known kinds.
+const TargetKind& target_kind(const std::string& name);
+/// Splits "flow3d,dino" and validates each name (throws naming the value).
+std::vector<std::string> parse_target_kinds(const std::string& list);
+/// The computer of `kind` (target_kind(kind).computer(config)).
+std::unique_ptr<TargetComputer> make_target_computer(const std::string& kind, const Config& config);
+
+}  // namespace egowam::targets

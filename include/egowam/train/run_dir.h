@@ -1,0 +1,27 @@
+#pragma once
+// A run folder's checkpoints (the layout train/trainer.h documents): step naming, the
+// `latest` marker and retention, in one place for the trainer, evaluation and the study.
+//   <run>/checkpoints/step_<N>/  N zero-padded to 7 digits; written atomically (fs::AtomicPath)
+//   <run>/checkpoints/latest     the name of the newest complete checkpoint
+// Torch-free.
+#include <cstdint>
+#include <string>
+
+namespace egowam::train {
+
+/// "step_0000042".
+std::string step_name(int64_t step);
+/// <run>/checkpoints.
+std::string checkpoints_dir(const std::string& run_dir);
+/// The newest complete checkpoint folder; throws naming the run when there is none or
+/// `latest` names a folder that is not there.
+std::string latest_checkpoint(const std::string& run_dir);
+/// The step of the newest complete checkpoint; -1 when the run has none.
+int64_t latest_step(const std::string& run_dir);
+/// Points `latest` at step_<step> (atomically).
+void mark_latest(const std::string& run_dir, int64_t step);
+/// Removes all complete checkpoint folders but the newest `keep` (keep >= 1: the one
+/// `latest` names is never removed).
+void prune_checkpoints(const std::string& run_dir, int64_t keep);
+
+}  // namespace egowam::train

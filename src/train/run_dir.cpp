@@ -1,0 +1,74 @@
+#include "egowam/train/run_dir.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+#include <vector>
+
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+
+namespace egowam::train {
+namespace {
+
+constexpr const char* kStepPrefix = "step_";
+
+// The name `latest` holds, without its newline; "" when absent.
+std::string latest_name(const std::string& run_dir) {
+  const std::string latest = fs::join(checkpoints_dir(run_dir), "latest");
+  if (!fs::exists(latest)) return "";
+  std::string name = fs::read_text(latest);
+  while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+  return name;
+}
+
+}  // namespace
+
+std::string step_name(int64_t step) {
+  std::ostringstream out;
+  out << kStepPrefix << std::setw(7) << std::setfill('0') << step;
+  return out.str();
+}
+
+std::string checkpoints_dir(const std::string& run_dir) { return fs::join(run_dir, "checkpoints"); }
+
+std::string latest_checkpoint(const std::string& run_dir) {
+  const std::string latest = fs::join(checkpoints_dir(run_dir), "latest");
+  check(fs::exists(latest), run_dir, ": no checkpoint to resume from (", latest, " missing)");
+  const std::string name = latest_name(run_dir);
+  const std::string dir = fs::join(checkpoints_dir(run_dir), name);
+  check(!name.empty() && fs::is_directory(dir), latest, ": names '", name, "', which is not a checkpoint folder");
+  return dir;
+}
+
+int64_t latest_step(const std::string& run_dir) {
+  const std::string name = latest_name(run_dir);
+  if (name.rfind(kStepPrefix, 0) != 0 || !fs::is_directory(fs::join(checkpoints_dir(run_dir), name))) return -1;
+  try {
+    return std::stoll(name.substr(std::char_traits<char>::length(kStepPrefix)));
+  } catch (const std::exception&) {
+    return -1;
+  }
+}
+
+void mark_latest(const std::string& run_dir, int64_t step) {
+  fs::write_text_atomic(fs::join(checkpoints_dir(run_dir), "latest"), step_name(step) + "\n");
+}
+
+void prune_checkpoints(const std::string& run_dir, int64_t keep) {
+  check(keep >= 1, run_dir, ": keeping ", keep, " checkpoints would delete the newest (keep at least 1)");
+  const std::string dir = checkpoints_dir(run_dir);
+  const std::string newest = latest_name(run_dir);
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && name.rfind(kStepPrefix, 0) == 0 && name.find(".tmp-") == std::string::npos)
+      names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());  // zero-padded: name order is step order
+  for (size_t i = 0; i + static_cast<size_t>(keep) < names.size(); ++i)
+    if (names[i] != newest) std::filesystem::remove_all(fs::join(dir, names[i]));
+}
+
+}  // namespace egowam::train
