@@ -34,7 +34,7 @@ function(egowam_add_test name)
                        WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "${T_FILTER}")
 endfunction()
 
-egowam_add_test(core LIBS egowam_core
+egowam_add_test(core LIBS egowam_core opencv_imgcodecs
   SOURCES tests/core/config_test.cpp tests/core/fs_test.cpp tests/core/log_test.cpp tests/core/prefetch_test.cpp
           tests/core/plot_test.cpp tests/core/schedule_test.cpp)
 egowam_add_test(core_torch TORCH LIBS egowam_core_torch SOURCES tests/core/torch_runtime_test.cpp)

@@ -33,19 +33,19 @@ DemoResult run_demo(const Config& config, std::ostream& out) {
   io::Dataset dataset = io::Dataset::open(result.dataset_dir);
   result.episodes = dataset.size();
   result.frames = dataset.total_frames();
-  std::string summary = inspect_dataset(result.dataset_dir);
-  summary += "\n" + inspect_episode(dataset.episodes_of("robot").front().path);
-  summary += "\n" + inspect_episode(dataset.episodes_of("human").front().path);
+  std::string summary = io::inspect_dataset(result.dataset_dir);
+  summary += "\n" + io::inspect_episode(dataset.episodes_of("robot").front().path);
+  summary += "\n" + io::inspect_episode(dataset.episodes_of("human").front().path);
 
   // Normaliser over the whole dataset (poses only), saved beside the manifest.
   std::vector<data::EpisodeSource> sources;
   for (const auto& entry : dataset.episodes()) {
     std::string path = entry.path;
     sources.push_back({path, entry.embodiment, [path] {
-                         ReadOptions read;
+                         io::ReadOptions read;
                          read.images = false;
                          read.tracks = false;
-                         return read_episode(path, read);
+                         return io::read_episode(path, read);
                        }});
   }
   auto specs = data::chunk_specs_for(config, dataset.embodiments());

@@ -28,8 +28,8 @@ class DatasetTest : public ::testing::Test {
   void TearDown() override { stdfs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
-  static SyntheticOptions tiny() {
-    SyntheticOptions options;
+  static data::SyntheticOptions tiny() {
+    data::SyntheticOptions options;
     options.length = 6;
     options.height = 16;
     options.width = 16;
@@ -38,7 +38,7 @@ class DatasetTest : public ::testing::Test {
   // Writes a dataset with `robot` robot and `human` human episodes.
   std::string make(const std::string& name, int robot, int human) {
     std::string dir = path(name);
-    write_synthetic_dataset(dir, robot, human, 7, tiny());
+    data::write_synthetic_dataset(dir, robot, human, 7, tiny());
     return dir;
   }
   static std::string open_error(const std::string& dir) {
@@ -64,11 +64,11 @@ TEST_F(DatasetTest, ManifestRoundTrip) {
   DatasetWriterOptions options;
   options.source = "unit-test";
   DatasetWriter writer(path("ds"), options);
-  Episode robot = make_synthetic_episode("robot", 1, tiny());
+  Episode robot = data::make_synthetic_episode("robot", 1, tiny());
   robot.meta.task = "stack";
   robot.meta.scene = "kitchen";
   robot.meta.success = 0;
-  Episode human = make_synthetic_episode("human", 2, tiny());
+  Episode human = data::make_synthetic_episode("human", 2, tiny());
   writer.add(robot, "train");
   writer.add(human, "val");
   EXPECT_FALSE(stdfs::exists(path("ds/manifest.json"))) << "manifest before finish()";
@@ -171,7 +171,7 @@ TEST_F(DatasetTest, BadManifestsAreNamed) {
 TEST_F(DatasetTest, UnfinishedWriterLeavesNoManifest) {
   {
     DatasetWriter writer(path("ds"));
-    writer.add(make_synthetic_episode("robot", 3, tiny()));
+    writer.add(data::make_synthetic_episode("robot", 3, tiny()));
     // Destroyed without finish(): like a killed collection.
   }
   EXPECT_TRUE(stdfs::exists(path("ds/episodes/ep_000000.h5")));
@@ -194,7 +194,7 @@ TEST_F(DatasetTest, ExistingDatasetNeedsOverwrite) {
     EXPECT_FALSE(stdfs::exists(fs::join(dir, kManifestName)));
     EXPECT_FALSE(stdfs::exists(fs::join(dir, "episodes/ep_000001.h5")));
     EXPECT_FALSE(stdfs::exists(fs::join(dir, "targets/flow3d/ep_000000.h5")));
-    writer.add(make_synthetic_episode("human", 5, tiny()));
+    writer.add(data::make_synthetic_episode("human", 5, tiny()));
     writer.finish();
   }
   Dataset ds = Dataset::open(dir);

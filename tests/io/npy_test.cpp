@@ -2,10 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "egowam/core/error.h"
 
@@ -56,6 +62,59 @@ std::string python_with(const std::string& module) {
     if (std::system(cmd.c_str()) == 0) return candidate;
   }
   return "";
+}
+
+// The (name, compression method) of each member, walking the archive's local headers from
+// the start, as an independent reader of what serialize_npz wrote.
+std::vector<std::pair<std::string, int>> local_members(const std::vector<uint8_t>& zip) {
+  std::vector<std::pair<std::string, int>> members;
+  size_t at = 0;
+  while (at + 30 <= zip.size() && le(zip, at, 4) == 0x04034b50) {
+    const size_t name_len = le(zip, at + 26, 2), extra_len = le(zip, at + 28, 2);
+    members.emplace_back(std::string(zip.begin() + at + 30, zip.begin() + at + 30 + name_len),
+                         static_cast<int>(le(zip, at + 8, 2)));
+    at += 30 + name_len + extra_len + le(zip, at + 18, 4);
+  }
+  return members;
+}
+
+// A stored zip of `members` (name, bytes) written by hand, independent of libzip and NumPy.
+std::vector<uint8_t> hand_zip(const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members) {
+  auto crc32 = [](const std::vector<uint8_t>& data) {
+    uint32_t crc = 0xffffffffu;
+    for (uint8_t b : data) {
+      crc ^= b;
+      for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+  };
+  auto put = [](std::vector<uint8_t>& out, uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) out.push_back(static_cast<uint8_t>(v >> (8 * i)));
+  };
+  std::vector<uint8_t> out, central;
+  for (const auto& [name, data] : members) {
+    const uint32_t crc = crc32(data);
+    const size_t offset = out.size();
+    // Local header: signature, version 2.0, flags, stored, time, date, crc, sizes, name, extra.
+    for (auto [v, n] : std::vector<std::pair<uint64_t, int>>{{0x04034b50, 4}, {20, 2}, {0, 2}, {0, 2}, {0, 2},
+                                                             {0x21, 2}, {crc, 4}, {data.size(), 4},
+                                                             {data.size(), 4}, {name.size(), 2}, {0, 2}})
+      put(out, v, n);
+    out.insert(out.end(), name.begin(), name.end());
+    out.insert(out.end(), data.begin(), data.end());
+    for (auto [v, n] : std::vector<std::pair<uint64_t, int>>{
+             {0x02014b50, 4}, {20, 2}, {20, 2}, {0, 2}, {0, 2}, {0, 2}, {0x21, 2}, {crc, 4}, {data.size(), 4},
+             {data.size(), 4}, {name.size(), 2}, {0, 2}, {0, 2}, {0, 2}, {0, 2}, {0, 4}, {offset, 4}})
+      put(central, v, n);
+    central.insert(central.end(), name.begin(), name.end());
+  }
+  const size_t cd_offset = out.size();
+  out.insert(out.end(), central.begin(), central.end());
+  for (auto [v, n] : std::vector<std::pair<uint64_t, int>>{{0x06054b50, 4}, {0, 2}, {0, 2}, {members.size(), 2},
+                                                           {members.size(), 2}, {central.size(), 4},
+                                                           {cd_offset, 4}, {0, 2}})
+    put(out, v, n);
+  return out;
 }
 
 TEST(Npy, RoundTripsEveryDtypeAndShape) {
@@ -228,6 +287,195 @@ TEST(Npz, InteroperatesWithNumpy) {
   NpyArray f = read_npy(dir + "/f.npy");
   EXPECT_EQ(f.shape, (std::vector<int64_t>{2, 3, 4}));
   EXPECT_EQ(f.to_float(), expected);
+}
+
+TEST(Npz, MixedDtypeMembersRoundTripStoredAndDeflated) {
+  // One member per dtype, each with its own shape (0-d and empty included) and values.
+  const std::vector<NpyDtype> dtypes = {NpyDtype::kBool, NpyDtype::kU8,  NpyDtype::kI8,  NpyDtype::kU16,
+                                        NpyDtype::kI16,  NpyDtype::kU32, NpyDtype::kI32, NpyDtype::kU64,
+                                        NpyDtype::kI64,  NpyDtype::kF16, NpyDtype::kF32, NpyDtype::kF64};
+  std::map<std::string, NpyArray> arrays;
+  std::map<std::string, std::vector<double>> expected;
+  for (size_t k = 0; k < dtypes.size(); ++k) {
+    const NpyDtype dtype = dtypes[k];
+    std::vector<int64_t> shape = k == 3 ? std::vector<int64_t>{} : k == 5 ? std::vector<int64_t>{0, 4}
+                                                                          : std::vector<int64_t>{2, int64_t(k) + 1};
+    const int64_t n = NpyArray{dtype, shape, {}}.numel();
+    std::vector<double> v(static_cast<size_t>(n));
+    const bool is_signed = dtype == NpyDtype::kI8 || dtype == NpyDtype::kI16 || dtype == NpyDtype::kI32 ||
+                           dtype == NpyDtype::kI64;
+    const bool is_float = dtype == NpyDtype::kF16 || dtype == NpyDtype::kF32 || dtype == NpyDtype::kF64;
+    for (int64_t i = 0; i < n; ++i) {
+      if (dtype == NpyDtype::kBool) v[i] = i % 3 == 0;
+      else if (is_float) v[i] = 0.25 * static_cast<double>(i) - 1.5;
+      else if (is_signed) v[i] = static_cast<double>(i * 7 - 20);
+      else v[i] = static_cast<double>(i * 11 + k);
+    }
+    const std::string key = "m" + std::to_string(k) + "_" + npy_descr(dtype).substr(1);
+    arrays[key] = NpyArray::from_double(dtype, shape, v);
+    expected[key] = v;
+  }
+  const std::string dir = temp_dir("mixed");
+  for (bool compress : {false, true}) {
+    SCOPED_TRACE(compress ? "deflated" : "stored");
+    std::vector<uint8_t> bytes = serialize_npz(arrays, compress);
+    // NumPy's member names, and the compression asked for on every member.
+    std::vector<std::pair<std::string, int>> members = local_members(bytes);
+    ASSERT_EQ(members.size(), arrays.size());
+    auto key = arrays.begin();
+    for (const auto& [name, method] : members) {
+      EXPECT_EQ(name, (key++)->first + ".npy");
+      EXPECT_EQ(method, compress ? 8 : 0) << name;
+    }
+    // The same contents give the same bytes (no clock in the archive).
+    EXPECT_EQ(serialize_npz(arrays, compress), bytes);
+    const std::string path = dir + (compress ? "/c.npz" : "/s.npz");
+    write_npz(path, arrays, compress);
+    for (const auto& back : {parse_npz(bytes.data(), bytes.size(), "mem.npz"), read_npz(path)}) {
+      ASSERT_EQ(back.size(), arrays.size());
+      for (const auto& [name, a] : arrays) {
+        ASSERT_EQ(back.count(name), 1u) << name;
+        const NpyArray& b = back.at(name);
+        EXPECT_EQ(b.dtype, a.dtype) << name;
+        EXPECT_EQ(b.shape, a.shape) << name;
+        EXPECT_EQ(b.data, a.data) << name;
+        EXPECT_EQ(b.to_double(), expected[name]) << name;
+      }
+    }
+  }
+  // An archive without members reads back empty, as NumPy's np.savez() of nothing.
+  std::vector<uint8_t> empty = serialize_npz({}, true);
+  EXPECT_TRUE(parse_npz(empty.data(), empty.size(), "empty.npz").empty());
+}
+
+TEST(Npz, ReadsWhatDebianNumpyWrites) {
+  const std::string python = python_with("numpy");
+  if (python.empty()) GTEST_SKIP() << "python3 with numpy not found";
+  const std::string dir = temp_dir("numpy_dtypes");
+  // NumPy writes both kinds of archive over many dtypes and layouts, and a text file of the
+  // exact values (repr of each element as float64, C order) to compare against.
+  const std::string script = dir + "/w.py";
+  std::ofstream(script) << "import numpy as np, sys\n"
+                           "d = sys.argv[1]\n"
+                           "a = {\n"
+                           "  'i1': np.array([-128, -1, 0, 127], dtype=np.int8),\n"
+                           "  'u1': np.arange(6, dtype=np.uint8).reshape(2, 3) * 40,\n"
+                           "  'i2': np.array([[-30000, 5], [7, 30000]], dtype=np.int16),\n"
+                           "  'u2': np.array([0, 1, 65535], dtype=np.uint16),\n"
+                           "  'i4': np.arange(-6, 6, dtype=np.int32).reshape(3, 2, 2),\n"
+                           "  'u4': np.array([4000000000, 3], dtype=np.uint32),\n"
+                           "  'i8': np.array([-(2 ** 40), 2 ** 50], dtype=np.int64),\n"
+                           "  'u8': np.array([2 ** 52, 9], dtype=np.uint64),\n"
+                           "  'f2': np.array([0.5, -2.0, 65504.0, 6e-8, np.inf], dtype=np.float16),\n"
+                           "  'f4': (np.arange(12, dtype=np.float32) / 3).reshape(4, 3),\n"
+                           "  'f8': np.array([1 / 3, -1e-300, 1e300, -0.0]),\n"
+                           "  'b1': np.array([[True, False, True]]),\n"
+                           "  'big': np.arange(5, dtype='>f8') * 1.25,\n"
+                           "  'bigint': np.array([258, -2], dtype='>i4'),\n"
+                           "  'fortran': np.asfortranarray(np.arange(6, dtype=np.float32).reshape(2, 3)),\n"
+                           "  'scalar': np.float64(2.5),\n"
+                           "  'empty': np.zeros((0, 3), dtype=np.float32),\n"
+                           "}\n"
+                           "np.savez(d + '/s.npz', **a)\n"
+                           "np.savez_compressed(d + '/c.npz', **a)\n"
+                           "with open(d + '/expected.txt', 'w') as f:\n"
+                           "  for k, v in a.items():\n"
+                           "    v = np.asarray(v)\n"
+                           "    vals = [repr(float(x)) for x in v.astype(np.float64).ravel(order='C')]\n"
+                           "    f.write(' '.join([k, v.dtype.newbyteorder('<').str, str(v.ndim)] +\n"
+                           "            [str(n) for n in v.shape] + [str(len(vals))] + vals) + '\\n')\n";
+  ASSERT_EQ(std::system((python + " " + script + " " + dir).c_str()), 0);
+  struct Expected {
+    std::string descr;
+    std::vector<int64_t> shape;
+    std::vector<double> values;
+  };
+  std::map<std::string, Expected> expected;
+  std::ifstream text(dir + "/expected.txt");
+  std::string line;
+  while (std::getline(text, line)) {
+    std::istringstream in(line);
+    std::string key, token;
+    Expected e;
+    size_t ndim = 0, count = 0;
+    in >> key >> e.descr >> ndim;
+    e.shape.resize(ndim);
+    for (int64_t& d : e.shape) in >> d;
+    in >> count;
+    for (size_t i = 0; i < count && in >> token; ++i) e.values.push_back(std::strtod(token.c_str(), nullptr));
+    ASSERT_EQ(e.values.size(), count) << line;
+    expected[key] = e;
+  }
+  ASSERT_EQ(expected.size(), 17u);
+  for (const std::string name : {"s.npz", "c.npz"}) {
+    SCOPED_TRACE(name);
+    auto arrays = read_npz(dir + "/" + name);
+    ASSERT_EQ(arrays.size(), expected.size());
+    for (const auto& [key, e] : expected) {
+      ASSERT_EQ(arrays.count(key), 1u) << key;
+      const NpyArray& a = arrays.at(key);
+      EXPECT_EQ(npy_descr(a.dtype), e.descr) << key;
+      EXPECT_EQ(a.shape, e.shape) << key;
+      std::vector<double> got = a.to_double();
+      ASSERT_EQ(got.size(), e.values.size()) << key;
+      for (size_t i = 0; i < got.size(); ++i) {
+        EXPECT_EQ(got[i], e.values[i]) << key << "[" << i << "]";
+        EXPECT_EQ(std::signbit(got[i]), std::signbit(e.values[i])) << key << "[" << i << "]";
+      }
+    }
+  }
+}
+
+TEST(Npz, TruncatedArchivesFailNamingTheFile) {
+  std::map<std::string, NpyArray> arrays;
+  arrays["a"] = NpyArray::from_double(NpyDtype::kI32, {4, 4}, std::vector<double>(16, -3.0));
+  arrays["b"] = NpyArray::from_float({10}, std::vector<float>(10, 0.5f));
+  for (bool compress : {false, true}) {
+    const std::vector<uint8_t> bytes = serialize_npz(arrays, compress);
+    ASSERT_EQ(parse_npz(bytes.data(), bytes.size(), "whole.npz").size(), 2u);
+    // Every proper prefix of the archive.
+    for (size_t n = 0; n < bytes.size(); ++n) {
+      std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + n);
+      const std::string msg = error_of([&] { parse_npz(cut.data(), cut.size(), "cut.npz"); });
+      ASSERT_EQ(msg.rfind("cut.npz", 0), 0u) << compress << " " << n << " of " << bytes.size() << ": " << msg;
+    }
+    // Bytes lost from the first member's data, the directory and end record intact.
+    std::vector<uint8_t> holed = bytes;
+    holed.erase(holed.begin() + 40, holed.begin() + 60);
+    std::string msg = error_of([&] { parse_npz(holed.data(), holed.size(), "holed.npz"); });
+    EXPECT_EQ(msg.rfind("holed.npz", 0), 0u) << msg;
+    // And from a file.
+    const std::string path = temp_dir("truncated") + "/t.npz";
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), bytes.size() / 2);
+    msg = error_of([&] { read_npz(path); });
+    EXPECT_EQ(msg.rfind(path, 0), 0u) << msg;
+  }
+}
+
+TEST(Npz, MemberThatIsNotNpyFailsNamingFileAndMember) {
+  const std::vector<uint8_t> good = serialize_npy(NpyArray::from_float({3}, {1, 2, 3}));
+  const std::string text = "this is not an .npy image";
+  // The hand-written archive itself is readable.
+  std::vector<uint8_t> ok = hand_zip({{"good.npy", good}, {"also.npy", good}});
+  auto arrays = parse_npz(ok.data(), ok.size(), "ok.npz");
+  ASSERT_EQ(arrays.size(), 2u);
+  EXPECT_EQ(arrays["also"].to_float(), (std::vector<float>{1, 2, 3}));
+
+  std::vector<uint8_t> bad = hand_zip({{"good.npy", good}, {"bad.npy", std::vector<uint8_t>(text.begin(), text.end())}});
+  std::string msg = error_of([&] { parse_npz(bad.data(), bad.size(), "bad.npz"); });
+  EXPECT_NE(msg.find("bad.npz:bad.npy: not an .npy file"), std::string::npos) << msg;
+
+  std::vector<uint8_t> short_npy(good.begin(), good.end() - 4);
+  std::vector<uint8_t> cut = hand_zip({{"short.npy", short_npy}});
+  msg = error_of([&] { parse_npz(cut.data(), cut.size(), "cut.npz"); });
+  EXPECT_NE(msg.find("cut.npz:short.npy: .npy data is 8 bytes"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("truncated"), std::string::npos) << msg;
+
+  // Through a file, the message names the path.
+  const std::string path = temp_dir("not_npy") + "/x.npz";
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bad.data()), bad.size());
+  msg = error_of([&] { read_npz(path); });
+  EXPECT_NE(msg.find(path + ":bad.npy: not an .npy file"), std::string::npos) << msg;
 }
 
 }  // namespace

@@ -12,10 +12,13 @@ mkdir -p "$out"
 flags=(-std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -I"$root/include")
 torch_inc=(-isystem /usr/include/torch/csrc/api/include)
 echo "building fuzzers in $out"
-"$CXX" "${flags[@]}" "$root/tests/io/fuzz/fuzz_npy.cpp" "$root/src/io/npy.cpp" "$root/src/core/fs.cpp" \
-  -lz -o "$out/fuzz_npy"
+# The npz container goes through the system libzip, which is not instrumented: its huge
+# allocations and segfaults are still caught, but not its out-of-bounds reads, and its
+# branches do not guide the fuzzer.
+io_src=("$root/src/io/npy.cpp" "$root/src/io/npz.cpp" "$root/src/io/binary_file.cpp" "$root/src/core/fs.cpp")
+"$CXX" "${flags[@]}" "$root/tests/io/fuzz/fuzz_npy.cpp" "${io_src[@]}" -lzip -o "$out/fuzz_npy"
 "$CXX" "${flags[@]}" "${torch_inc[@]}" "$root/tests/io/fuzz/fuzz_safetensors.cpp" "$root/src/io/safetensors.cpp" \
-  "$root/src/io/npy.cpp" "$root/src/core/fs.cpp" -lz -ltorch -ltorch_cpu -lc10 -o "$out/fuzz_safetensors"
+  "${io_src[@]}" -lzip -ltorch -ltorch_cpu -lc10 -o "$out/fuzz_safetensors"
 # Seed corpora: small valid files.
 mkdir -p "$out/corpus_npy" "$out/corpus_st"
 python3 - "$out" <<'PY' || true
@@ -29,6 +32,13 @@ buf = io.BytesIO()
 with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
     z.writestr("x.npy", npy)
 open(f"{out}/corpus_npy/b.npz", "wb").write(buf.getvalue())
+# Stored, two members, one with NumPy's zip64 local header (np.savez uses force_zip64).
+buf = io.BytesIO()
+with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as z:
+    z.writestr("x.npy", npy)
+    with z.open("y.npy", "w", force_zip64=True) as f:
+        f.write(npy)
+open(f"{out}/corpus_npy/c.npz", "wb").write(buf.getvalue())
 h = json.dumps({"w": {"dtype": "F32", "shape": [2, 2], "data_offsets": [0, 16]}, "__metadata__": {"a": "b"}}).encode()
 open(f"{out}/corpus_st/a.safetensors", "wb").write(struct.pack("<Q", len(h)) + h + b"\x00" * 16)
 PY
