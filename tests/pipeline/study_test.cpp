@@ -90,7 +90,10 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_EQ(stamp("encoders/vae.safetensors"), vae_time);
   EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
   // The same numbers: the rerun's results table is the first run's, row for row.
-  auto table = [](const std::string& md) { return md.substr(0, md.find("![score]")); };
+  auto table = [](const std::string& md) {
+    const size_t begin = md.find("| arm | split |");
+    return md.substr(begin, md.find("![score]") - begin);
+  };
   EXPECT_EQ(table(fs::read_text(second.report)), table(report));
   EXPECT_EQ(fs::read_text(fs::join(dir, "timings.json")), timings);  // nothing ran, nothing added
 
