@@ -78,7 +78,8 @@ add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/verbs_core.cpp tool
                tools/egowam/verbs_targets.cpp tools/egowam/verbs_train.cpp)
 set_target_properties(egowam_cli PROPERTIES OUTPUT_NAME egowam RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 target_link_libraries(egowam_cli PRIVATE egowam_pipeline CLI11::CLI11)
-target_precompile_headers(egowam_cli REUSE_FROM egowam_torch_pch)
+# The verbs are torch-free; CLI11 (header-only, ~6 s a file) is precompiled once for them.
+target_precompile_headers(egowam_cli PRIVATE <CLI/CLI.hpp>)
 
 if(EGOWAM_BUILD_TESTS)
   enable_testing()

@@ -18,28 +18,9 @@
 #include "egowam/data/normalizer.h"
 #include "egowam/model/batch.h"
 #include "egowam/core/prefetch.h"
+#include "egowam/train/loader_options.h"
 
 namespace egowam::train {
-
-struct LoaderOptions {
-  /// Mini-batch size per embodiment (train.batch.<embodiment>). Default: 8 each.
-  std::map<std::string, int64_t> batch_size;
-  /// Background workers and how many steps they may run ahead (train.loader.*).
-  int workers = 2, depth = 4;
-  /// Random shift: pad by `shift_px` (edge replicate) and crop back (train.augment.shift_px).
-  int shift_px = 4;
-  /// Colour jitter: brightness and contrast factors in [1 - j, 1 + j] (train.augment.jitter).
-  double jitter = 0.1;
-  bool augment = true;
-  uint64_t seed = 0;
-  /// The target kind the model's world head trains on (its registry entry's `target`,
-  /// targets/target_kind.h); empty: no world target.
-  std::string world_target;
-  /// Query points per sample of a point-query kind (the head's entry's `queries`).
-  int64_t world_queries = 0;
-
-  static LoaderOptions from_config(const Config& config, const std::vector<std::string>& embodiments);
-};
 
 /// Embodiment -> its 'train' episodes, from train.data.<embodiment> (a dataset dir or a list);
 /// throws naming the dataset when an embodiment has none.

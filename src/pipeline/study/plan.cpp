@@ -4,7 +4,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/model/model_config.h"
-#include "egowam/train/loader.h"
+#include "egowam/train/loader_options.h"
 #include "egowam/train/trainer.h"
 
 namespace egowam::pipeline::study {
