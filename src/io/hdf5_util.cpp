@@ -2,6 +2,8 @@
 
 #include <sstream>
 
+#include "egowam/core/log.h"
+
 namespace egowam::io::h5 {
 
 std::recursive_mutex& mutex() {
@@ -18,11 +20,7 @@ void quiet() {
 }
 
 std::string shape_string(const std::vector<hsize_t>& dims) {
-  std::ostringstream out;
-  out << '[';
-  for (size_t i = 0; i < dims.size(); ++i) out << (i ? "," : "") << dims[i];
-  out << ']';
-  return out.str();
+  return format_shape(std::vector<int64_t>(dims.begin(), dims.end()));
 }
 
 namespace {

@@ -11,21 +11,21 @@ namespace egowam::pipeline::study {
 
 const std::vector<StudyArm>& all_arms() {
   static const std::vector<StudyArm> arms = {
-      {"bc_robot", "BC (robot only)", "none", "", false},
+      {"bc_robot", "BC (robot only)", "none", "", false, 0, ""},
       {"bc_robot_s1", "BC (robot only), seed 2", "none", "", false, 1, "bc_robot"},
-      {"bc_relabel", "BC + relabelled robot (control)", "none", "relabel", false},
-      {"bc_wild", "BC + wild human", "none", "wild", false},
+      {"bc_relabel", "BC + relabelled robot (control)", "none", "relabel", false, 0, ""},
+      {"bc_wild", "BC + wild human", "none", "wild", false, 0, ""},
       {"bc_wild_s1", "BC + wild human, seed 2", "none", "wild", false, 1, "bc_wild"},
-      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false},
-      {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true},
-      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false},
-      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false},
-      {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false},
-      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false},
-      {"bc_indomain", "BC + in-domain human", "none", "indomain", false},
-      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false},
-      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false},
-      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false},
+      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false, 0, ""},
+      {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true, 0, ""},
+      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false, 0, ""},
+      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false, 0, ""},
+      {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, ""},
+      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false, 0, ""},
+      {"bc_indomain", "BC + in-domain human", "none", "indomain", false, 0, ""},
+      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false, 0, ""},
+      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false, 0, ""},
+      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false, 0, ""},
   };
   return arms;
 }
