@@ -15,7 +15,7 @@ struct CollectOptions {
   std::string scenes = "lab";
   /// Successful episodes to write.
   int episodes = 10;
-  /// Output dataset folder (data/dataset.h: episodes/*.h5, manifest.json) plus collect.json.
+  /// Output dataset folder (io/dataset.h: episodes/*.h5, manifest.json) plus collect.json.
   std::string out;
   /// Replace an existing dataset in `out`.
   bool overwrite = false;

@@ -27,7 +27,7 @@ struct AriaImportOptions {
   std::string mps_dir;     // MPS output folder (closed_loop_trajectory.csv, ... also under slam/, hand_tracking/)
   std::string frames;      // folder of <t_ns>.png|jpg, or a video
   std::string timestamps;  // the video's timestamps file ("" : looked for beside the video)
-  std::string out;         // new dataset folder (data/dataset.h); must not exist or be empty
+  std::string out;         // new dataset folder (io/dataset.h); must not exist or be empty
   bool overwrite = false;  // replace an existing `out`
   std::string task, scene;
 

@@ -1,5 +1,5 @@
 #pragma once
-// All-or-nothing output of an import: a new dataset folder (data/dataset.h: episodes/ plus
+// All-or-nothing output of an import: a new dataset folder (io/dataset.h: episodes/ plus
 // manifest.json) written by io::DatasetWriter under a temporary name and renamed onto
 // `dataset_dir` by commit(). If the import fails before commit(), the temporary folder is
 // removed and nothing appears at `dataset_dir`. A `dataset_dir` that exists and is not

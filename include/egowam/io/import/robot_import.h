@@ -44,7 +44,7 @@ struct RobotImportOptions {
   std::vector<std::string> logs;  // CSV logs, one episode each
   std::string model;        // MJCF or URDF
   std::string cameras;      // the camera (extrinsics) JSON
-  std::string out;          // new dataset folder (data/dataset.h)
+  std::string out;          // new dataset folder (io/dataset.h)
   bool overwrite = false;   // replace an existing `out`
   std::string task, scene;
   int success = -1;
