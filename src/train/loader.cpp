@@ -9,7 +9,6 @@
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 #include "egowam/io/episode_store.h"
-#include "egowam/model/model_config.h"
 #include "egowam/targets/cache.h"
 #include "egowam/targets/target_kind.h"
 #include "egowam/targets/flow3d.h"
@@ -37,8 +36,6 @@ std::map<std::string, std::vector<io::EpisodeEntry>> training_episodes(const Con
   }
   return out;
 }
-
-
 
 // One episode held open for random access: its reader, validated poses, and tracks.
 struct EmbodimentSource::Episode {

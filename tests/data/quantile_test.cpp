@@ -60,8 +60,12 @@ TEST(ExactQuantiles, MatchesBruteForcePercentileWithOutliers) {
             << "dim " << d << " q " << qs[q] << " bins " << options.bins;
       }
     }
-    if (options.bins == 8) EXPECT_GE(passes, 3);
-    if (options.bins == 4096) EXPECT_LE(passes, 4);
+    if (options.bins == 8) {
+      EXPECT_GE(passes, 3);
+    }
+    if (options.bins == 4096) {
+      EXPECT_LE(passes, 4);
+    }
   }
 }
 

@@ -170,7 +170,7 @@ TEST(SimEnv, ProprioRoundTripsThroughTheActionLayout) {
 // Each task's default evaluation time limit leaves the robot demonstrator at least half again
 // its duration on the split's first episodes, and bag-grocery's is the longer one.
 TEST(SimEnv, TaskTimeLimitsCoverTheRobotDemonstrations) {
-  for (const std::string task : task_names()) {
+  for (const std::string& task : task_names()) {
     const double limit = make_task(task)->time_limit_s();
     double longest = 0;
     for (uint64_t seed : split_seeds("id", 8)) {

@@ -230,7 +230,9 @@ TEST_F(TrainerTest, UntrackedArmsAreMaskedNotNoise) {
     const bool spans_lost = ref.t <= 2 && masked.future_frame(ref.episode, ref.t) >= 2;
     EXPECT_EQ(a.action_mask[0].narrow(0, half, half).sum().item<double>(), spans_lost ? 0 : half) << ref.t;
     (spans_lost ? right_masked : right_kept)++;
-    if (!spans_lost) EXPECT_TRUE(torch::equal(a.proprio[0].narrow(0, half, half), b.proprio[0].narrow(0, half, half)));
+    if (!spans_lost) {
+      EXPECT_TRUE(torch::equal(a.proprio[0].narrow(0, half, half), b.proprio[0].narrow(0, half, half)));
+    }
     EXPECT_TRUE(torch::equal(a.actions, b.actions));
   }
   EXPECT_GT(right_masked, 0);

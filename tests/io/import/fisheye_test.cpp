@@ -63,7 +63,7 @@ TEST(Fisheye, UndistortedDotLandsAtItsPinholeProjection) {
   const Eigen::Matrix3d K = centred_pinhole(60.0, w, h);
   cv::Mat map_x, map_y;
   build_undistort_maps(cam, K, w, h, map_x, map_y);
-  for (const Eigen::Vector3d p_cam : {Eigen::Vector3d(0.4, -0.3, 1.0), Eigen::Vector3d(-0.7, 0.5, 1.2)}) {
+  for (const Eigen::Vector3d& p_cam : {Eigen::Vector3d(0.4, -0.3, 1.0), Eigen::Vector3d(-0.7, 0.5, 1.2)}) {
     cv::Mat src(H, W, CV_8UC1, cv::Scalar(0));
     const auto px = cam.project(p_cam);
     ASSERT_TRUE(px);
