@@ -30,11 +30,12 @@ std::map<std::string, torch::Tensor> module_state(const torch::nn::Module& modul
 void load_state(torch::nn::Module& module, const std::map<std::string, torch::Tensor>& state,
                 const std::string& source, const LoadStateOptions& options) {
   std::set<std::string> names;
-  auto copy = [&](torch::OrderedDict<std::string, torch::Tensor> items) {
-    for (auto& item : items) {
+  auto copy = [&](const torch::OrderedDict<std::string, torch::Tensor>& items) {
+    for (const auto& item : items) {
       if (item.key().rfind(options.prefix, 0) != 0) continue;
       names.insert(item.key());
-      copy_state_tensor(state, item.key(), item.value(), source, options.what, options.exact_dtype);
+      torch::Tensor dst = item.value();  // shares the parameter's storage
+      copy_state_tensor(state, item.key(), dst, source, options.what, options.exact_dtype);
     }
   };
   copy(module.named_parameters(true));

@@ -65,7 +65,8 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
   check(action_range_.dims() == spec_.dims(), "loader: stats for '", embodiment_, "' have ", action_range_.dims(),
         " action dims, the chunk spec has ", spec_.dims(), " (stats computed with another data.rotation?)");
   // The world target's source: a cached kind's array, or the tracks of a point-query kind.
-  const targets::TargetKind* kind = options_.world_target.empty() ? nullptr : &targets::target_kind(options_.world_target);
+  if (!options_.world_target.empty()) world_kind_ = &targets::target_kind(options_.world_target);
+  const targets::TargetKind* kind = world_kind_;
   const bool flow = kind && kind->cache_array.empty();
   offsets_.push_back(0);
   for (const auto& entry : entries_) {
@@ -117,7 +118,7 @@ void EmbodimentSource::load_cache(Episode& ep, const io::EpisodeEntry& entry) {
           " but data.horizon_s.", embodiment_, " = ", spec_.horizon_s, " (re-run egowam prepare)");
   }
   ep.cached = std::make_unique<targets::EpisodeTargets>(targets::read_target_cache(path));
-  const std::string& key = targets::target_kind(kind).cache_array;
+  const std::string& key = world_kind_->cache_array;
   check(ep.cached->arrays.count(key), path, ": cache has no '", key, "' array");
   for (size_t row = 0; row < ep.cached->t.size(); ++row) ep.cached_row[ep.cached->t[row]] = static_cast<int64_t>(row);
 }
@@ -208,7 +209,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     action_mask = torch::empty({B, D});
     std::fill_n(action_mask.data_ptr<float>(), B * D, 1.0f);
   }
-  const targets::TargetKind* kind = options_.world_target.empty() ? nullptr : &targets::target_kind(options_.world_target);
+  const targets::TargetKind* kind = world_kind_;
   const bool flow = kind && kind->cache_array.empty();
   const int64_t M = options_.world_queries;
   torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid;

@@ -20,6 +20,10 @@
 #include "egowam/core/prefetch.h"
 #include "egowam/train/loader_options.h"
 
+namespace egowam::targets {
+struct TargetKind;
+}
+
 namespace egowam::train {
 
 /// Embodiment -> its 'train' episodes, from train.data.<embodiment> (a dataset dir or a list);
@@ -59,6 +63,8 @@ class EmbodimentSource {
   data::ChunkSpec spec_;
   data::QuantileRange action_range_, proprio_range_;
   LoaderOptions options_;
+  /// The world target's kind (options_.world_target), resolved once; null: no world target.
+  const targets::TargetKind* world_kind_ = nullptr;
   std::vector<std::unique_ptr<Episode>> episodes_;
   std::vector<int64_t> offsets_;  // prefix sums of valid frames, [E + 1]
   int64_t total_ = 0;
