@@ -4,9 +4,10 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <set>
+#include <algorithm>
 #include <sstream>
 
+#include "egowam/core/config_schema.h"
 #include "egowam/core/fs.h"
 
 namespace egowam {
@@ -42,10 +43,16 @@ std::string resolve_config_path(const std::string& preset_or_path) {
   fail(preset_or_path, ": no such config file or preset (looked in ", config_dir(), ")");
 }
 
-YAML::Node load_with_defaults(const std::string& path, std::set<std::string>& seen) {
+// `open` holds the files being loaded on the way down: a file reached twice through
+// different bases (a diamond) is fine, a file that is its own base is a cycle.
+YAML::Node load_with_defaults(const std::string& path, std::vector<std::string>& open) {
   std::string canonical = std::filesystem::weakly_canonical(path).string();
-  if (seen.count(canonical)) fail(path, ": config 'defaults' form a cycle");
-  seen.insert(canonical);
+  if (std::find(open.begin(), open.end(), canonical) != open.end()) {
+    std::string chain;
+    for (const auto& file : open) chain += file + " -> ";
+    fail(path, ": config 'defaults' form a cycle: ", chain, canonical);
+  }
+  open.push_back(canonical);
   YAML::Node node;
   try {
     node = YAML::LoadFile(path);
@@ -58,10 +65,13 @@ YAML::Node load_with_defaults(const std::string& path, std::set<std::string>& se
   if (YAML::Node defaults = node["defaults"]) {
     if (!defaults.IsSequence()) fail(path, ": key 'defaults' must be a list of config names");
     for (const auto& base : defaults) {
-      merged = merge(merged, load_with_defaults(resolve_config_path(base.as<std::string>()), seen));
+      if (!base.IsScalar()) fail(path, ": key 'defaults' must be a list of config names");
+      merged = merge(merged, load_with_defaults(resolve_config_path(base.as<std::string>()), open));
     }
     node.remove("defaults");
   }
+  check_known_keys(node, path);
+  open.pop_back();
   return merge(merged, node);
 }
 
@@ -86,9 +96,9 @@ Config& Config::operator=(const Config& other) {
 
 Config Config::load(const std::string& preset_or_path) {
   std::string path = resolve_config_path(preset_or_path);
-  std::set<std::string> seen;
+  std::vector<std::string> open;
   Config config;
-  config.root_ = load_with_defaults(path, seen);
+  config.root_ = load_with_defaults(path, open);
   config.source_ = path;
   return config;
 }
@@ -117,10 +127,14 @@ void Config::apply_override(const std::string& assignment) {
     value = YAML::Node(text);
   }
   if (!value || value.IsNull()) value = YAML::Node(text);
-  // A misspelt key would be set and then read by nothing, silently: say so.
-  if (!has(key))
-    log_warn(source_, ": override ", key, "=", text, " sets a key the config does not have; if it is misspelt, ",
-             "nothing will read it");
+  // A misspelt key would be set and then read by nothing, silently.
+  if (!is_known_key(key)) {
+    std::string nearest = closest_known_key(key);
+    std::string hint = nearest.empty() ? "" : " (did you mean '" + nearest + "'?)";
+    if (!allow_unknown_keys())
+      fail_usage("override ", key, "=", text, ": unknown config key", hint, "; pass --allow-unknown to accept it");
+    log_warn("override ", key, "=", text, ": unknown config key", hint, "; nothing reads it (--allow-unknown)");
+  }
   set_node(key, value);
 }
 

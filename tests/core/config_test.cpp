@@ -4,7 +4,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 
+#include "egowam/core/config_schema.h"
 #include "egowam/core/fs.h"
 
 namespace egowam {
@@ -12,26 +14,89 @@ namespace {
 
 TEST(Config, DottedOverridesParseYamlScalarsAndCreateMaps) {
   Config config = Config::from_string("train: {lr: 0.001, steps: 10}\n");
-  config.apply_overrides({"train.lr=3e-4", "model.world.head=flow3d", "data.sizes=[32, 16]"});
+  config.apply_overrides({"train.lr=3e-4", "model.world.head=flow3d", "train.betas=[0.8, 0.9]"});
   EXPECT_DOUBLE_EQ(config.get<double>("train.lr"), 3e-4);
   EXPECT_EQ(config.get<int>("train.steps"), 10);
   EXPECT_EQ(config.get<std::string>("model.world.head"), "flow3d");
-  EXPECT_EQ(config.get<std::vector<int>>("data.sizes"), (std::vector<int>{32, 16}));
+  EXPECT_EQ(config.get<std::vector<double>>("train.betas"), (std::vector<double>{0.8, 0.9}));
 }
 
-// An override of a key the config lacks still applies, with a warning naming it: a misspelt
-// key is otherwise read by nothing, silently.
-TEST(Config, OverridingAnAbsentKeyWarnsAndNamesIt) {
+// A misspelt override would be set and read by nothing: it is an error naming the key and
+// the closest known one, unless --allow-unknown (then a warning, and it applies).
+TEST(Config, UnknownOverrideIsAnErrorNamingTheClosestKey) {
   Config config = Config::from_string("train: {lr: 0.001}\nmodel: {vision: {max_pool: true}}\n", "preset.yaml");
   testing::internal::CaptureStderr();
-  config.apply_overrides({"train.lr=3e-4", "model.vision.max_pool=false"});
-  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  config.apply_overrides({"train.lr=3e-4", "model.vision.max_pool=false", "train.data.robot=[a, b]",
+                          "train.batch.relabel=16", "model.embodiments.relabel.proprio_dim=14"});
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");  // named maps are known: no "misspelt?"
+  try {
+    config.apply_override("model.vision.max_pol=false");
+    FAIL() << "expected an error";
+  } catch (const UsageError& e) {
+    std::string message = e.what();
+    EXPECT_NE(message.find("model.vision.max_pol=false"), std::string::npos) << message;
+    EXPECT_NE(message.find("did you mean 'model.vision.max_pool'"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(config.has("model.vision.max_pol"));
+  set_allow_unknown_keys(true);
   testing::internal::CaptureStderr();
   config.apply_override("model.vision.max_pol=false");
   const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_NE(err.find("preset.yaml"), std::string::npos) << err;
+  set_allow_unknown_keys(false);
   EXPECT_NE(err.find("model.vision.max_pol=false"), std::string::npos) << err;
   EXPECT_FALSE(config.get<bool>("model.vision.max_pol"));
+}
+
+// Misspelt keys inside a YAML file (issue 15, finding 7): an error naming the file, the key
+// and the closest known key.
+TEST(Config, UnknownKeyInAFileIsAnErrorNamingFileAndKey) {
+  auto dir = std::filesystem::temp_directory_path() / "egowam_config_unknown";
+  std::filesystem::create_directories(dir);
+  struct Case {
+    std::string yaml, key, nearest;
+  };
+  for (const Case& c : {Case{"train: {lrr: 0.1}\n", "train.lrr", "train.lr"},
+                        Case{"train: {stpes: 10}\n", "train.stpes", "train.steps"},
+                        Case{"modle: {image_size: [64, 64]}\n", "modle", "model"}}) {
+    std::string path = (dir / "exp.yaml").string();
+    fs::write_text_atomic(path, "defaults: [smoke]\n" + c.yaml);
+    try {
+      Config::load(path);
+      FAIL() << "expected an error for " << c.key;
+    } catch (const Error& e) {
+      std::string message = e.what();
+      EXPECT_NE(message.find(path), std::string::npos) << message;
+      EXPECT_NE(message.find("'" + c.key + "'"), std::string::npos) << message;
+      EXPECT_NE(message.find("did you mean '" + c.nearest + "'"), std::string::npos) << message;
+    }
+    set_allow_unknown_keys(true);
+    testing::internal::CaptureStderr();
+    EXPECT_NO_THROW(Config::load(path));
+    EXPECT_NE(testing::internal::GetCapturedStderr().find(c.key), std::string::npos);
+    set_allow_unknown_keys(false);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// Every literal dotted key the code reads is in the schema, so strictness never refuses a
+// key some struct reads. (Keys read relative to a sub() are checked through the presets.)
+TEST(Config, EveryKeyTheCodeReadsIsKnown) {
+  const std::regex read_call(R"re((?:get<[^>]*>\(|has\(|read\(config, )"([a-z_0-9]+(?:\.[a-z_0-9]+)+)")re");
+  int keys = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(fs::join(EGOWAM_SOURCE_DIR, "src"))) {
+    auto ext = entry.path().extension();
+    if (ext != ".cpp" && ext != ".h") continue;
+    std::string text = fs::read_text(entry.path().string());
+    for (std::sregex_iterator it(text.begin(), text.end(), read_call), end; it != end; ++it) {
+      std::string key = (*it)[1];
+      ++keys;
+      EXPECT_TRUE(is_known_key(key)) << entry.path() << " reads '" << key << "', which no preset or "
+                                     << "kOptionalKeys (src/core/config_schema.cpp) declares";
+    }
+  }
+  EXPECT_GT(keys, 50);  // the scan found the readers
+  EXPECT_FALSE(is_known_key("train.lrr"));
+  EXPECT_FALSE(is_known_key("modle.trunk"));
 }
 
 TEST(Config, CopiesAreIndependent) {
@@ -66,17 +131,42 @@ TEST(Config, MissingAndMistypedKeysNameSourceAndKey) {
 TEST(Config, DefaultsAreMergedDeeplyBeforeTheFile) {
   auto dir = std::filesystem::temp_directory_path() / "egowam_config_test";
   std::filesystem::create_directories(dir);
-  fs::write_text_atomic((dir / "base.yaml").string(), "model: {width: 64, depth: 2}\ntrain: {lr: 0.1}\n");
+  fs::write_text_atomic((dir / "base.yaml").string(), "model: {trunk: {width: 64, depth: 2}}\ntrain: {lr: 0.1}\n");
   fs::write_text_atomic((dir / "child.yaml").string(),
-                        "defaults: [" + (dir / "base.yaml").string() + "]\nmodel: {depth: 4}\n");
+                        "defaults: [" + (dir / "base.yaml").string() + "]\nmodel: {trunk: {depth: 4}}\n");
   Config config = Config::load((dir / "child.yaml").string());
-  EXPECT_EQ(config.get<int>("model.width"), 64);
-  EXPECT_EQ(config.get<int>("model.depth"), 4);
+  EXPECT_EQ(config.get<int>("model.trunk.width"), 64);
+  EXPECT_EQ(config.get<int>("model.trunk.depth"), 4);
   EXPECT_DOUBLE_EQ(config.get<double>("train.lr"), 0.1);
   EXPECT_FALSE(config.has("defaults"));
   // The dump reloads to the same values.
   Config again = Config::from_string(config.dump());
-  EXPECT_EQ(again.get<int>("model.depth"), 4);
+  EXPECT_EQ(again.get<int>("model.trunk.depth"), 4);
+  std::filesystem::remove_all(dir);
+}
+
+// Two bases sharing a base (a diamond) is not a cycle (issue 15, finding 11); a file
+// reaching itself is, and the message shows the chain.
+TEST(Config, DefaultsDiamondLoadsAndACycleIsNamed) {
+  auto dir = std::filesystem::temp_directory_path() / "egowam_config_diamond";
+  std::filesystem::create_directories(dir);
+  auto file = [&](const std::string& name) { return (dir / (name + ".yaml")).string(); };
+  fs::write_text_atomic(file("d"), "train: {lr: 0.1}\n");
+  fs::write_text_atomic(file("b"), "defaults: [" + file("d") + "]\ntrain: {steps: 2}\n");
+  fs::write_text_atomic(file("c"), "defaults: [" + file("d") + "]\ntrain: {lr: 0.3}\n");
+  fs::write_text_atomic(file("a"), "defaults: [" + file("b") + ", " + file("c") + "]\n");
+  Config config = Config::load(file("a"));
+  EXPECT_EQ(config.get<int>("train.steps"), 2);
+  EXPECT_DOUBLE_EQ(config.get<double>("train.lr"), 0.3);
+  fs::write_text_atomic(file("d"), "defaults: [" + file("a") + "]\n");
+  try {
+    Config::load(file("a"));
+    FAIL() << "expected a cycle";
+  } catch (const Error& e) {
+    std::string message = e.what();
+    EXPECT_NE(message.find("cycle"), std::string::npos) << message;
+    EXPECT_NE(message.find(file("b") + " -> "), std::string::npos) << message;
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "egowam/core/config_schema.h"
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
@@ -35,10 +36,13 @@ int main(int argc, char** argv) {
   app.add_option("--threads", global.threads, "intra-op threads (0: all cores)")->capture_default_str();
   app.add_flag("-q,--quiet", global.quiet, "only warnings and errors");
   app.add_flag("-v,--verbose", global.verbose, "debug output");
+  app.add_flag("--allow-unknown", global.allow_unknown,
+               "unknown config keys (in YAML files and overrides) warn instead of failing");
   app.fallthrough();
   app.parse_complete_callback([&] {
     if (global.quiet) set_log_level(LogLevel::kWarn);
     if (global.verbose) set_log_level(LogLevel::kDebug);
+    set_allow_unknown_keys(global.allow_unknown);
     configure_runtime(global.threads);
   });
 

@@ -38,6 +38,7 @@ struct GlobalOptions {
   int threads = 0;  // 0: all cores
   bool quiet = false;
   bool verbose = false;
+  bool allow_unknown = false;  // unknown config keys warn instead of failing
 };
 GlobalOptions& global_options();
 

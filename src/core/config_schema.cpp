@@ -1,0 +1,202 @@
+#include "egowam/core/config_schema.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "egowam/core/config.h"
+#include "egowam/core/log.h"
+
+namespace egowam {
+namespace {
+
+using Path = std::vector<std::string>;
+
+// Maps whose keys the user names (embodiments, datasets): any key there is a `*`.
+const std::vector<Path> kNamedMaps = {
+    {"model", "embodiments"}, {"train", "batch"}, {"train", "data"}, {"data", "horizon_s"}};
+
+// Keys the structs read with a fallback that no shipped preset sets. Each names its reader.
+const std::vector<std::string> kOptionalKeys = {
+    "data.embodiments",          // data/stats.cpp: embodiments `egowam stats` requires
+    "train.data.*",              // train/loader.cpp: embodiment -> dataset folders
+    "train.stop_after",          // train/trainer.cpp: stop (resumably) after this many steps
+    "train.bf16",                // train/trainer.cpp
+    "targets.cache_version",     // targets/kinds: extra tag in the cache version
+    "targets.flow3d.seed",       // targets/kinds/flow3d_target.cpp: query sampling seed
+    "targets.pixel.weights",     // targets/kinds/pixel_target.cpp: VAE safetensors
+    "targets.dino.weights",      // targets/kinds/dino_target.cpp: ViT safetensors
+    "synthetic",                 // data/synthetic.cpp: the procedural test dataset's knobs
+    "demo",                      // pipeline/demo.cpp
+    "model.action_dim",          // model/model_config.cpp (and the rest of ModelConfig's optionals)
+    "model.action_weight",
+    "model.embodiments.*.action_loss_weight",
+    "model.vision.ego_encoder",
+    "model.vision.dino_weights",
+    "model.vision.dino_heads",
+    "model.vision.freeze",
+    "model.world.init_from",
+    "study.pixel_pretrain_steps",  // pipeline/study/plan.cpp: VAE steps (default targets.pretrain_vae.steps)
+};
+
+std::atomic<bool> g_allow_unknown{false};
+
+Path split(const std::string& key) {
+  Path parts;
+  std::stringstream in(key);
+  std::string part;
+  while (std::getline(in, part, '.')) parts.push_back(part);
+  return parts;
+}
+
+std::string join(const Path& path, size_t n) {
+  std::string out;
+  for (size_t i = 0; i < n && i < path.size(); ++i) out += (i ? "." : "") + path[i];
+  return out;
+}
+
+// Replaces the component after a named map's prefix with `*`.
+Path normalise(Path path) {
+  for (const auto& map : kNamedMaps) {
+    if (path.size() > map.size() && std::equal(map.begin(), map.end(), path.begin())) path[map.size()] = "*";
+  }
+  return path;
+}
+
+void collect_leaves(const YAML::Node& node, Path& prefix, std::set<Path>& out) {
+  if (!node.IsMap() || node.size() == 0) {
+    if (!prefix.empty()) out.insert(normalise(prefix));
+    return;
+  }
+  for (const auto& item : node) {
+    std::string key = item.first.as<std::string>();
+    if (prefix.empty() && key == "defaults") continue;
+    prefix.push_back(key);
+    collect_leaves(item.second, prefix, out);
+    prefix.pop_back();
+  }
+}
+
+class Schema {
+ public:
+  Schema() {
+    std::set<std::string> dirs{std::filesystem::path(EGOWAM_SOURCE_DIR) / "configs", config_dir()};
+    for (const auto& dir : dirs) {
+      std::error_code ec;
+      if (!std::filesystem::is_directory(dir, ec)) continue;
+      for (const auto& entry : std::filesystem::recursive_directory_iterator(dir, ec)) {
+        if (entry.path().extension() != ".yaml") continue;
+        try {
+          Path prefix;
+          collect_leaves(YAML::LoadFile(entry.path().string()), prefix, leaves_);
+        } catch (const YAML::Exception&) {
+          // A broken preset is reported when it is loaded; it adds nothing here.
+        }
+      }
+    }
+    for (const auto& key : kOptionalKeys) leaves_.insert(split(key));
+  }
+
+  // Known: a map on the way to a leaf, the leaf itself, or anything below a leaf (list
+  // elements, and the open subtrees of kOptionalKeys).
+  bool known(const Path& key) const {
+    Path k = normalise(key);
+    for (const auto& leaf : leaves_) {
+      size_t n = std::min(k.size(), leaf.size());
+      bool match = true;
+      for (size_t i = 0; i < n && match; ++i) match = leaf[i] == "*" || leaf[i] == k[i];
+      if (match) return true;
+    }
+    return false;
+  }
+
+  std::string closest(const Path& key) const {
+    std::string wanted = join(key, key.size());
+    std::string best;
+    size_t best_distance = std::max<size_t>(2, wanted.size() / 4) + 1;
+    for (const auto& leaf : leaves_) {
+      // Compare with the leaf cut to the key's depth, its wildcards filled from the key.
+      Path candidate(leaf.begin(), leaf.begin() + std::min(leaf.size(), key.size()));
+      for (size_t i = 0; i < candidate.size(); ++i)
+        if (candidate[i] == "*") candidate[i] = key[i];
+      std::string text = join(candidate, candidate.size());
+      size_t d = edit_distance(wanted, text);
+      if (d < best_distance) {
+        best_distance = d;
+        best = text;
+      }
+    }
+    return best;
+  }
+
+ private:
+  static size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+      size_t diagonal = row[0];
+      row[0] = i;
+      for (size_t j = 1; j <= b.size(); ++j) {
+        size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        diagonal = up;
+      }
+    }
+    return row[b.size()];
+  }
+
+  std::set<Path> leaves_;
+};
+
+const Schema& schema() {
+  static const Schema instance;
+  return instance;
+}
+
+void unknown_below(const YAML::Node& node, Path& prefix, std::vector<std::string>& out) {
+  if (!node.IsMap()) return;
+  for (const auto& item : node) {
+    std::string key = item.first.as<std::string>();
+    if (prefix.empty() && key == "defaults") continue;
+    prefix.push_back(key);
+    if (!schema().known(prefix))
+      out.push_back(join(prefix, prefix.size()));
+    else
+      unknown_below(item.second, prefix, out);
+    prefix.pop_back();
+  }
+}
+
+}  // namespace
+
+void set_allow_unknown_keys(bool allow) { g_allow_unknown = allow; }
+bool allow_unknown_keys() { return g_allow_unknown; }
+
+bool is_known_key(const std::string& key) { return schema().known(split(key)); }
+
+std::string closest_known_key(const std::string& key) { return schema().closest(split(key)); }
+
+std::vector<std::string> unknown_keys(const YAML::Node& node, const std::string& prefix) {
+  Path path = prefix.empty() ? Path{} : split(prefix);
+  std::vector<std::string> out;
+  unknown_below(node, path, out);
+  return out;
+}
+
+void check_known_keys(const YAML::Node& node, const std::string& source) {
+  for (const auto& key : unknown_keys(node)) {
+    std::string nearest = closest_known_key(key);
+    std::string hint = nearest.empty() ? "" : " (did you mean '" + nearest + "'?)";
+    if (allow_unknown_keys()) {
+      log_warn(source, ": unknown config key '", key, "'", hint, "; nothing reads it (--allow-unknown)");
+    } else {
+      fail(source, ": unknown config key '", key, "'", hint, "; pass --allow-unknown to accept it");
+    }
+  }
+}
+
+}  // namespace egowam
