@@ -2,9 +2,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <map>
@@ -14,6 +18,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/temporaries.h"
 
 namespace egowam::io {
 namespace {
@@ -193,32 +198,66 @@ std::string Dataset::description() const {
 
 // -----------------------------------------------------------------------------------------
 
+namespace {
+// Puts the complete folder `fresh` in place of `dir`; the old folder ends at `fresh`'s path
+// (removed by its caller). Atomic where the file system can exchange two names (Linux
+// renameat2); elsewhere the old folder is moved aside first and moved back if the new one
+// cannot be moved in.
+void swap_in(const std::string& fresh, const std::string& dir) {
+  if (renameat2(AT_FDCWD, fresh.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) return;
+  if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP)
+    fail(dir, ": cannot replace the dataset with the new one (", fresh, "): ", std::strerror(errno));
+  fs::AtomicPath aside(dir);
+  std::error_code ec;
+  std::filesystem::rename(dir, aside.tmp(), ec);
+  if (ec) fail(dir, ": cannot move the old dataset aside: ", ec.message());
+  std::filesystem::rename(fresh, dir, ec);
+  if (ec) {
+    std::error_code back;
+    std::filesystem::rename(aside.tmp(), dir, back);
+    fail(dir, ": cannot move the new dataset into place (", fresh, "): ", ec.message());
+  }
+  std::filesystem::rename(aside.tmp(), fresh, ec);
+}
+}  // namespace
+
 DatasetWriter::DatasetWriter(std::string dir, DatasetWriterOptions options)
     : dir_(std::move(dir)), options_(std::move(options)) {
+  while (dir_.size() > 1 && dir_.back() == '/') dir_.pop_back();
+  if (dir_.empty()) fail("dataset writer: empty output folder");
+  // What killed writers left: temporary copies of this folder beside it, episodes in it.
+  remove_stale_siblings(dir_);
+  remove_stale_temporaries(dir_);
+  remove_stale_temporaries(fs::join(dir_, "episodes"));
   const std::string manifest = fs::join(dir_, kManifestName);
+  write_dir_ = dir_;
   if (fs::exists(manifest)) {
     if (!options_.overwrite) fail(dir_, ": already holds a dataset (", kManifestName, "); choose another folder or overwrite");
-    // The manifest goes first: from here on the folder no longer claims any episode.
+    // The new dataset goes beside the old one, which stays complete until finish().
+    const std::string target = std::filesystem::weakly_canonical(std::filesystem::absolute(dir_)).string();
+    staging_ = std::make_unique<fs::AtomicPath>(target);
+    write_dir_ = staging_->tmp();
+  } else if (options_.overwrite) {
+    // No manifest: episodes of an unfinished collection (not a dataset) and their target
+    // caches, which would otherwise pass for the new episodes' caches.
+    const std::string episodes_dir = fs::join(dir_, "episodes");
     std::error_code ec;
-    std::filesystem::remove(manifest, ec);
-    if (ec) fail(manifest, ": cannot remove: ", ec.message());
+    if (fs::is_directory(episodes_dir))
+      for (const auto& item : std::filesystem::directory_iterator(episodes_dir))
+        if (item.path().filename().string().rfind("ep_", 0) == 0) std::filesystem::remove(item.path(), ec);
+    std::filesystem::remove_all(fs::join(dir_, "targets"), ec);
   }
-  const std::string episodes_dir = fs::join(dir_, "episodes");
-  if (options_.overwrite && fs::is_directory(episodes_dir)) {
-    for (const auto& item : std::filesystem::directory_iterator(episodes_dir)) {
-      const std::string name = item.path().filename().string();
-      if (name.rfind("ep_", 0) == 0) std::filesystem::remove(item.path());
-    }
-  }
-  fs::ensure_dir(episodes_dir);
-  // Target caches (targets/<kind>/ep_*.h5) describe the old episodes: drop them with them.
-  if (options_.overwrite) std::filesystem::remove_all(fs::join(dir_, "targets"));
+  fs::ensure_dir(fs::join(write_dir_, "episodes"));
 }
 
 DatasetWriter::~DatasetWriter() {
-  if (!finished_ && !entries_.empty())
-    log_warn(dir_, ": dataset writer stopped before finish(); no manifest written, so its ", entries_.size(),
-             " episode files are not part of a dataset");
+  if (!finished_ && !entries_.empty()) {
+    if (staging_)
+      log_warn(dir_, ": dataset writer stopped before finish(); the dataset there is unchanged");
+    else
+      log_warn(dir_, ": dataset writer stopped before finish(); no manifest written, so its ", entries_.size(),
+               " episode files are not part of a dataset");
+  }
 }
 
 EpisodeEntry DatasetWriter::add(const Episode& episode, const std::string& split) {
@@ -238,7 +277,7 @@ EpisodeEntry DatasetWriter::add(const Episode& episode, const std::string& split
   entry.split = split;
   io::WriteOptions write_options;
   write_options.compression = options_.compression;
-  io::write_episode(entry.path, episode, write_options);
+  io::write_episode(fs::join(write_dir_, entry.file), episode, write_options);
   entries_.push_back(entry);
   return entry;
 }
@@ -260,7 +299,15 @@ void DatasetWriter::finish() {
                {"created", utc_now_iso()},
                {"source", options_.source},
                {"episodes", episodes}};
-  fs::write_text_atomic(fs::join(dir_, kManifestName), root.dump(2) + "\n");
+  fs::write_text_atomic(fs::join(write_dir_, kManifestName), root.dump(2) + "\n");
+  if (staging_) {
+    swap_in(staging_->tmp(), staging_->final_path());
+    // staging_'s path now holds the old dataset: removed here (and by its destructor otherwise).
+    std::error_code ec;
+    std::filesystem::remove_all(staging_->tmp(), ec);
+    if (ec) log_warn(staging_->tmp(), ": cannot remove the replaced dataset: ", ec.message());
+    staging_.reset();
+  }
   finished_ = true;
 }
 

@@ -2,6 +2,7 @@
 # tracker outputs).
 egowam_library(egowam_io
   SOURCES src/io/hdf5_util.cpp src/io/episode_store.cpp src/io/dataset.cpp src/io/inspect.cpp src/io/npy.cpp
+          src/io/temporaries.cpp
           src/io/npz.cpp src/io/binary_file.cpp
           src/io/import/csv.cpp src/io/import/pose_track.cpp src/io/import/point_tracks.cpp
           src/io/import/aria_mps.cpp src/io/import/fisheye.cpp src/io/import/frames.cpp

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
@@ -13,12 +14,35 @@
 
 namespace egowam::sim {
 
-CollectSummary collect(const CollectOptions& o) {
+void check_collect_options(const CollectOptions& o) {
   check(!o.out.empty(), "sim: collect needs an output folder (--out)");
   check(o.episodes > 0, "sim: collect --episodes must be positive, got ", o.episodes);
   check(o.embodiment == "robot" || o.embodiment == "human", "sim: collect --embodiment must be robot or human, got '",
         o.embodiment, "'");
-  make_task(o.task);  // validates the name before any work
+  make_task(o.task);  // validates the name
+  if (o.embodiment == "robot")
+    check(o.style == "default", "sim: collect --style must be default for the robot, got '", o.style, "'");
+  else
+    check(o.style == "default" || o.style == "unaligned", "sim: collect --style must be default or unaligned, got '",
+          o.style, "'");
+  check(o.scenes == "lab" || o.scenes == "wild", "sim: collect --scenes must be lab or wild, got '", o.scenes, "'");
+  check(o.max_attempts_per_episode > 0, "sim: collect max_attempts_per_episode must be positive, got ",
+        o.max_attempts_per_episode);
+  check(o.placement >= 0 && o.placement <= 1, "sim: collect --placement must be in 0..1, got ", o.placement);
+  check(o.workers >= 0, "sim: collect --workers must be 0 (every core) or more, got ", o.workers);
+  const RecordOptions& r = o.record;
+  check(r.image_size > 0 && r.image_size <= kMaxImageSize, "sim: collect --image-size must be 1..", kMaxImageSize,
+        ", got ", r.image_size);
+  check(r.fps > 0 && std::isfinite(r.fps), "sim: collect fps must be positive, got ", r.fps);
+  check(r.settle_s >= 0 && std::isfinite(r.settle_s), "sim: collect settle_s must be >= 0, got ", r.settle_s);
+  check(r.tracks.num_points >= 0, "sim: collect --tracks must be 0 (none) or more, got ", r.tracks.num_points);
+  check(r.tracks.query_every > 0, "sim: collect --track-query-every must be positive, got ", r.tracks.query_every);
+}
+
+CollectSummary collect(const CollectOptions& o) {
+  // Everything is checked before the output is touched; an existing dataset is replaced
+  // only once the new one is complete (io::DatasetWriter).
+  check_collect_options(o);
   io::DatasetWriterOptions writer_options;
   writer_options.source = "sim";
   writer_options.overwrite = o.overwrite;

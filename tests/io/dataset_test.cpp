@@ -182,24 +182,49 @@ TEST_F(DatasetTest, UnfinishedWriterLeavesNoManifest) {
 TEST_F(DatasetTest, ExistingDatasetNeedsOverwrite) {
   std::string dir = make("ds", 2, 0);
   EXPECT_THROW(DatasetWriter writer(dir), Error);
+}
+
+// Overwriting writes the new dataset beside the old one and swaps it in at finish(): a writer
+// stopped before finish() (a failed or killed collection) leaves the old dataset, its target
+// caches and stats as they were, and no temporary folder behind.
+TEST_F(DatasetTest, OverwriteReplacesTheOldDatasetOnlyAtFinish) {
+  std::string dir = make("ds", 2, 0);
   // A target cache of the old episodes (same file names as the new ones will have).
   fs::ensure_dir(fs::join(dir, "targets/flow3d"));
   fs::write_text_atomic(fs::join(dir, "targets/flow3d/ep_000000.h5"), "old");
+  const std::string manifest = fs::read_text(fs::join(dir, kManifestName));
+  auto temporaries = [&] {
+    std::vector<std::string> names;
+    for (const auto& item : stdfs::directory_iterator(dir_))
+      if (item.path().filename().string().find(".tmp") != std::string::npos) names.push_back(item.path().string());
+    return names;
+  };
   DatasetWriterOptions options;
   options.overwrite = true;
   {
     DatasetWriter writer(dir, options);
-    // The old manifest is gone as soon as an overwrite starts, and so are its episodes and
-    // their target caches (which would otherwise pass for the new episodes' caches).
-    EXPECT_FALSE(stdfs::exists(fs::join(dir, kManifestName)));
-    EXPECT_FALSE(stdfs::exists(fs::join(dir, "episodes/ep_000001.h5")));
-    EXPECT_FALSE(stdfs::exists(fs::join(dir, "targets/flow3d/ep_000000.h5")));
     writer.add(data::make_synthetic_episode("human", 5, tiny()));
+    // Stopped before finish(): the old dataset is untouched.
+  }
+  EXPECT_EQ(fs::read_text(fs::join(dir, kManifestName)), manifest);
+  EXPECT_EQ(Dataset::open(dir).size(), 2);
+  EXPECT_EQ(fs::read_text(fs::join(dir, "targets/flow3d/ep_000000.h5")), "old");
+  EXPECT_EQ(temporaries(), std::vector<std::string>{});
+  {
+    DatasetWriter writer(dir, options);
+    writer.add(data::make_synthetic_episode("human", 5, tiny()));
+    EXPECT_EQ(Dataset::open(dir).size(), 2) << "replaced before finish()";
     writer.finish();
   }
   Dataset ds = Dataset::open(dir);
   ASSERT_EQ(ds.size(), 1);
   EXPECT_EQ(ds.episodes()[0].embodiment, "human");
+  EXPECT_EQ(ds.episodes()[0].path, fs::join(dir, "episodes/ep_000000.h5"));
+  EXPECT_EQ(read_episode_meta(ds.episodes()[0].path).embodiment, "human");
+  // The old episodes' target caches went with them (they would pass for the new ones').
+  EXPECT_FALSE(stdfs::exists(fs::join(dir, "targets/flow3d/ep_000000.h5")));
+  EXPECT_FALSE(stdfs::exists(fs::join(dir, "episodes/ep_000001.h5")));
+  EXPECT_EQ(temporaries(), std::vector<std::string>{});
 }
 
 }  // namespace

@@ -3,7 +3,11 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/data/synthetic.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/sim/collect.h"
@@ -135,6 +139,51 @@ TEST(Collect, WorkerCountDoesNotChangeTheDataset) {
     EXPECT_EQ(a.tracks->xyz_world, b.tracks->xyz_world) << "episode " << i;
   }
   EXPECT_NE(runs[0][0].cameras.at("ego").rgb, runs[0][1].cameras.at("ego").rgb);
+  stdfs::remove_all(dir);
+}
+
+// An invalid option of an overwriting collection is an egowam error before anything is
+// written, and the dataset already in --out stays as it was (it used to be deleted first).
+TEST(Collect, InvalidOptionsLeaveTheExistingDatasetIntact) {
+  namespace stdfs = std::filesystem;
+  const std::string dir = (stdfs::temp_directory_path() / ("egowam_collect_bad_" + std::to_string(getpid()))).string();
+  stdfs::remove_all(dir);
+  data::SyntheticOptions tiny;
+  tiny.length = 6;
+  tiny.height = 16;
+  tiny.width = 16;
+  data::write_synthetic_dataset(dir, 2, 1, 3, tiny);
+  const std::string manifest = fs::read_text(fs::join(dir, io::kManifestName));
+  const std::vector<std::pair<std::string, std::function<void(CollectOptions&)>>> bad = {
+      {"style", [](CollectOptions& o) { o.style = "weird"; }},
+      {"scenes", [](CollectOptions& o) { o.scenes = "mars"; }},
+      {"image size", [](CollectOptions& o) { o.record.image_size = 0; }},
+      {"image size", [](CollectOptions& o) { o.record.image_size = 100000; }},
+      {"query every", [](CollectOptions& o) { o.record.tracks.query_every = 0; }},
+      {"track points", [](CollectOptions& o) { o.record.tracks.num_points = -5; }},
+      {"task", [](CollectOptions& o) { o.task = "juggle"; }},
+      {"workers", [](CollectOptions& o) { o.workers = -1; }},
+  };
+  for (const auto& [what, edit] : bad) {
+    CollectOptions o;
+    o.out = dir;
+    o.overwrite = true;
+    o.episodes = 2;
+    o.workers = 1;
+    o.record = small_options();
+    edit(o);
+    try {
+      collect(o);
+      ADD_FAILURE() << what << ": no error";
+    } catch (const Error& e) {
+      SCOPED_TRACE(e.what());
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << what << ": not an egowam error: " << e.what();
+    }
+    ASSERT_TRUE(stdfs::exists(fs::join(dir, io::kManifestName))) << what << ": the old dataset was removed";
+    EXPECT_EQ(fs::read_text(fs::join(dir, io::kManifestName)), manifest) << what;
+    EXPECT_EQ(io::Dataset::open(dir).size(), 3) << what;
+  }
   stdfs::remove_all(dir);
 }
 

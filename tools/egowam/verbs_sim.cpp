@@ -16,18 +16,28 @@ VerbRegistrar collect_verb("collect", "record scripted demonstrations in the sim
   app.add_option("--embodiment", o->embodiment, "robot | human")->capture_default_str();
   app.add_option("--style", o->style, "demonstrator style: default | unaligned (human)")->capture_default_str();
   app.add_option("--scenes", o->scenes, "scene distribution: lab | wild")->capture_default_str();
-  app.add_option("--episodes", o->episodes, "successful episodes to write")->capture_default_str();
+  app.add_option("--episodes", o->episodes, "successful episodes to write")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--out", o->out, "output dataset folder")->required();
-  app.add_option("--seed", o->seed, "base seed (attempt i uses seed + i)")->capture_default_str();
-  app.add_option("--image-size", o->record.image_size, "ego and wrist image size (square)")->capture_default_str();
+  app.add_option("--seed", o->seed, "base seed (attempt i uses seed + i)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--image-size", o->record.image_size, "ego and wrist image size (square)")
+      ->check(CLI::Range(1, sim::kMaxImageSize))
+      ->capture_default_str();
   app.add_option("--placement", o->placement, "object placement range scale about its centre (0..1)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  app.add_option("--tracks", o->record.tracks.num_points, "ground-truth track points (0: none)")->capture_default_str();
+  app.add_option("--tracks", o->record.tracks.num_points, "ground-truth track points (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--track-query-every", o->record.tracks.query_every, "frames between track query frames")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--depth", o->record.depth, "also record ego depth");
   app.add_option("--workers", o->workers, "demonstrations recorded at once (0: every core); the dataset does not depend on it")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_flag("--overwrite", o->overwrite, "replace an existing dataset in --out");
   app.callback([o] { sim::collect(*o); });

@@ -9,12 +9,19 @@
 //
 // The manifest is written last and atomically by DatasetWriter::finish(), so a killed
 // collection never leaves a manifest that lists incomplete files (episodes themselves are
-// written under temporary names and renamed when complete).
+// written under temporary names and renamed when complete). Overwriting a dataset writes the
+// new one into a temporary sibling folder and swaps it in at finish(): until then the old
+// dataset stays complete and usable, and a failure leaves it as it was.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "egowam/io/episode.h"
+
+namespace egowam::fs {
+class AtomicPath;
+}
 
 namespace egowam::io {
 
@@ -85,14 +92,17 @@ class Dataset {
 struct DatasetWriterOptions {
   /// Written into the manifest ("synthetic", "sim", "aria", ...).
   std::string source;
-  /// Replace an existing dataset in `dir` (its manifest is removed first, then its episode
-  /// files). Without it an existing manifest is an error.
+  /// Replace an existing dataset in `dir`: the new one is written beside it and replaces the
+  /// whole folder (episodes, manifest, target caches, stats) at finish(); until then, and when
+  /// the writer stops early, the old one is untouched. Without it an existing manifest is an
+  /// error.
   bool overwrite = false;
   /// Deflate level for images (see io::WriteOptions).
   int compression = 4;
 };
 
-/// Writes a dataset folder episode by episode; the manifest is written by finish().
+/// Writes a dataset folder episode by episode; the manifest is written by finish(). Removes
+/// the stale temporaries of killed writers in and beside `dir` first (io/temporaries.h).
 class DatasetWriter {
  public:
   DatasetWriter(std::string dir, DatasetWriterOptions options = {});
@@ -100,9 +110,11 @@ class DatasetWriter {
   DatasetWriter(const DatasetWriter&) = delete;
   DatasetWriter& operator=(const DatasetWriter&) = delete;
 
-  /// Writes episodes/ep_<index>.h5 and records it in the pending manifest. Returns the entry.
+  /// Writes episodes/ep_<index>.h5 and records it in the pending manifest. Returns the entry
+  /// (its path is where the episode is once finish() has run).
   EpisodeEntry add(const Episode& episode, const std::string& split = "train");
-  /// Writes manifest.json atomically. Further add() calls are an error.
+  /// Writes manifest.json atomically (and, when replacing a dataset, swaps the new folder in
+  /// and removes the old one). Further add() calls are an error.
   void finish();
 
   const std::string& dir() const { return dir_; }
@@ -111,6 +123,9 @@ class DatasetWriter {
  private:
   std::string dir_;
   DatasetWriterOptions options_;
+  /// Replacing a dataset: the temporary sibling folder the new one is written into.
+  std::unique_ptr<fs::AtomicPath> staging_;
+  std::string write_dir_;  // dir_, or staging_'s folder
   std::vector<EpisodeEntry> entries_;
   bool finished_ = false;
 };

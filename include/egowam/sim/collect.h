@@ -38,8 +38,17 @@ struct CollectSummary {
   double seconds_per_episode() const { return seconds / std::max(1, successes + failures); }
 };
 
+/// Largest --image-size: a 200-frame robot episode at this size holds ~1.9 GB of images.
+inline constexpr int kMaxImageSize = 1024;
+
+/// Throws egowam::Error naming the option and its value when one is out of range (unknown
+/// task, embodiment, style or scenes; sizes, counts).
+void check_collect_options(const CollectOptions& options);
+
 /// Collects `options.episodes` successful demonstrations into `options.out`: the successes
-/// among seeds seed, seed + 1, ... in seed order.
+/// among seeds seed, seed + 1, ... in seed order. Every option is checked first; with
+/// `overwrite` an existing dataset is replaced only when the new one is complete, so a
+/// failed collection leaves it as it was.
 CollectSummary collect(const CollectOptions& options);
 
 }  // namespace egowam::sim
