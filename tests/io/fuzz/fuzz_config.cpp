@@ -1,0 +1,173 @@
+// libFuzzer harness over the YAML config loader (core/config.h); see run_fuzz.sh.
+//
+// Input: the first line is a dotted override `key=value`; the rest is YAML. If the rest
+// contains a line `%%`, what follows it is a second file. Each execution
+//   1. parses the YAML with Config::from_string, applies the override, reads keys back
+//      (get<T> of several types, has, sub, dump) and checks that dump() parses again;
+//   2. writes the YAML to <tmp>/a.cfg and the second part to <tmp>/b.cfg and, from <tmp> as
+//      the working directory, loads the path `a.cfg` with EGOWAM_CONFIG_DIR=<tmp>/configs
+//      (a copy of the repository's presets, made once), so `defaults: [b.cfg]`, `[a.cfg]` (a
+//      cycle) and the presets (`[smoke]`, `[model/pixel]`) all resolve. The fuzzed files are
+//      not *.yaml inside the config folder, so they never join the known-key schema
+//      (core/config_schema.h scans config_dir()).
+// Where the tree has the strict known-key check, odd-sized inputs run with unknown keys
+// allowed (warnings, silenced) and even-sized ones with unknown keys as errors.
+//
+// Scratch files live under $FUZZ_TMPDIR (default /dev/shm).
+//
+// Expected outcomes: success, or an egowam::Error (UsageError included), which is how the
+// library reports bad input (error.h: the message names file, key and value). A finding:
+// a crash, a sanitizer report, a leak, a timeout, or any other exception escaping the public
+// API (YAML::Exception, std::exception, ...), which the binary would print without the file
+// and key — the harness aborts on it, naming its type and message, so libFuzzer saves it.
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <typeinfo>
+#include <vector>
+
+#include "egowam/core/config.h"
+#include "egowam/core/error.h"
+#include "egowam/core/log.h"
+#if __has_include("egowam/core/config_schema.h")
+#include "egowam/core/config_schema.h"
+#define FUZZ_HAVE_SCHEMA 1
+#endif
+
+namespace {
+
+std::string g_dir;
+
+// Scratch files go to $FUZZ_TMPDIR, else /dev/shm (no disk I/O per execution), else /tmp.
+std::string scratch_dir() {
+  if (const char* dir = std::getenv("FUZZ_TMPDIR")) return dir;
+  return std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "/tmp";
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(text.data(), static_cast<std::streamsize>(text.size()));
+}
+
+[[noreturn]] void finding(const char* where, const std::exception* e) {
+  std::fprintf(stderr, "fuzz_config: %s: exception other than egowam::Error escaped: %s: %s\n", where,
+               e ? typeid(*e).name() : "(not a std::exception)", e ? e->what() : "");
+  std::abort();
+}
+
+// Runs `body`; egowam::Error is an expected outcome, anything else a finding.
+template <typename F>
+bool guarded(const char* where, F&& body) {
+  try {
+    body();
+    return true;
+  } catch (const egowam::Error&) {
+    return false;
+  } catch (const std::exception& e) {
+    finding(where, &e);
+  } catch (...) {
+    finding(where, nullptr);
+  }
+}
+
+void read_back(const egowam::Config& config, const std::string& key) {
+  guarded("has", [&] { (void)config.has(key); });
+  guarded("get<string>", [&] { (void)config.get<std::string>(key); });
+  guarded("get<double>", [&] { (void)config.get<double>(key); });
+  guarded("get<int64>", [&] { (void)config.get<int64_t>(key); });
+  guarded("get<int>", [&] { (void)config.get<int>(key, 7); });
+  guarded("get<bool>", [&] { (void)config.get<bool>(key); });
+  guarded("get<vector<string>>", [&] { (void)config.get<std::vector<std::string>>(key); });
+  guarded("get<vector<double>>", [&] { (void)config.get<std::vector<double>>(key); });
+  guarded("sub", [&] {
+    egowam::Config sub = config.sub(key);
+    (void)sub.dump();
+  });
+}
+
+void exercise(egowam::Config& config, const std::string& override_line) {
+  guarded("apply_override", [&] { config.apply_override(override_line); });
+  const auto eq = override_line.find('=');
+  const std::string key = override_line.substr(0, eq == std::string::npos ? override_line.size() : eq);
+  for (const std::string& k : {key, std::string("train.steps"), std::string("data.chunk_k"),
+                               std::string("model.trunk.width"), std::string("defaults"), std::string("a")})
+    read_back(config, k);
+  guarded("set", [&] { config.set("fuzz.x", 1.5); });
+  std::string text;
+  guarded("dump", [&] { text = config.dump(); });
+  // What dump() writes (RUN/config.yaml, read again by --resume) must parse again.
+  try {
+    (void)egowam::Config::from_string(text, "dumped.yaml");
+  } catch (const egowam::Error& e) {
+    std::fprintf(stderr, "fuzz_config: the dump of a parsed config does not parse again: %s\n---\n%s---\n", e.what(),
+                 text.c_str());
+    std::abort();
+  } catch (const std::exception& e) {
+    finding("from_string(dump)", &e);
+  }
+  // Copies are deep (config.h): setting a key in a copy leaves the original alone.
+  guarded("copy", [&] {
+    const bool had = config.has("fuzz.y");
+    egowam::Config copy = config;
+    copy.set("fuzz.y", 2);
+    if (!had && config.has("fuzz.y")) {
+      std::fprintf(stderr, "fuzz_config: setting a key in a copy changed the original\n");
+      std::abort();
+    }
+  });
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  egowam::set_log_level(egowam::LogLevel::kError);  // overrides of unknown keys warn
+  g_dir = scratch_dir() + "/fuzz_config." + std::to_string(getpid());
+  std::filesystem::remove_all(g_dir);
+  std::filesystem::create_directories(g_dir + "/configs");
+  // The repository's presets, so that seeds naming `defaults: [data/default, ...]` resolve.
+  const char* source = std::getenv("FUZZ_CONFIG_PRESETS");
+  if (source && std::filesystem::is_directory(source))
+    std::filesystem::copy(source, g_dir + "/configs", std::filesystem::copy_options::recursive);
+  setenv("EGOWAM_CONFIG_DIR", (g_dir + "/configs").c_str(), 1);
+  if (chdir(g_dir.c_str()) != 0) std::abort();
+  std::atexit([] { std::filesystem::remove_all(g_dir); });
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string input(reinterpret_cast<const char*>(data), size);
+#ifdef FUZZ_HAVE_SCHEMA
+  egowam::set_allow_unknown_keys(size % 2 == 1);
+#endif
+  const auto nl = input.find('\n');
+  const std::string override_line = nl == std::string::npos ? input : input.substr(0, nl);
+  const std::string rest = nl == std::string::npos ? std::string() : input.substr(nl + 1);
+  std::string first = rest, second;
+  const auto cut = rest.find("\n%%\n");
+  if (cut != std::string::npos) {
+    first = rest.substr(0, cut + 1);
+    second = rest.substr(cut + 4);
+  }
+
+  egowam::Config parsed;
+  // from_string accepts any YAML document, also a scalar or a list at the top level (load()
+  // requires a map); setting a key in such a config throws YAML::BadSubscript, a finding
+  // reported once (bench/RESULTS.md, fuzzing). Only map roots go on, as load() would give.
+  if (guarded("from_string", [&] { parsed = egowam::Config::from_string(first, "fuzz.yaml"); }) &&
+      parsed.root().IsMap())
+    exercise(parsed, override_line);
+
+  write_file(g_dir + "/a.cfg", first);
+  write_file(g_dir + "/b.cfg", second);
+  egowam::Config loaded;
+  if (guarded("load", [&] { loaded = egowam::Config::load("a.cfg"); })) exercise(loaded, override_line);
+  guarded("load(b)", [&] { (void)egowam::Config::load("b.cfg"); });
+  return 0;
+}
