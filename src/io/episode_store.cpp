@@ -135,15 +135,15 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
   validate_for_write(ep, path);
   h5::quiet();
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
-  fs::AtomicPath out(path);
   {
-    std::optional<H5::H5File> file_holder;
+    // Built in memory and written in one go: a full disk is one error from save().
+    std::optional<h5::MemoryFile> file_holder;
     try {
-      file_holder.emplace(out.tmp(), H5F_ACC_TRUNC);
+      file_holder.emplace(path);
     } catch (const H5::Exception& e) {
       h5::rethrow(path, "cannot create episode file", e);
     }
-    H5::H5File& file = *file_holder;
+    H5::H5File& file = file_holder->file();
     std::string key = "attributes";
     auto done = [&](const std::string& k) {
       if (options.on_dataset_written) options.on_dataset_written(k);
@@ -224,12 +224,12 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
         h5::write(file, key, {N}, ep.tracks->query_t.data());
         done(key);
       }
-      file.close();
+      key = "file image";
+      file_holder->save(path);
     } catch (const H5::Exception& e) {
       h5::rethrow(path, "cannot write key '" + key + "'", e);
     }
   }
-  out.commit();
 }
 
 // -----------------------------------------------------------------------------------------
@@ -301,6 +301,7 @@ EpisodeMeta read_meta(const H5::H5File& file, const std::string& path) {
 void EpisodeReader::Impl::open(bool read_tracks) {
   if (!fs::exists(path)) fail(path, ": no such file");
   if (fs::is_directory(path)) fail(path, ": is a directory, expected an episode file (.h5)");
+  h5::check_readable(path);
   try {
     if (!H5::H5File::isHdf5(path)) fail(path, ": not an HDF5 file (expected an egowam episode)");
     file.openFile(path, H5F_ACC_RDONLY);
@@ -547,6 +548,7 @@ EpisodeMeta read_episode_meta(const std::string& path) {
   h5::quiet();
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
   if (!fs::exists(path)) fail(path, ": no such file");
+  h5::check_readable(path);
   try {
     if (!H5::H5File::isHdf5(path)) fail(path, ": not an HDF5 file (expected an egowam episode)");
     H5::H5File file(path, H5F_ACC_RDONLY);

@@ -1,8 +1,17 @@
 #include "egowam/io/hdf5_util.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <sstream>
 
+#include "egowam/core/fs.h"
 #include "egowam/core/log.h"
+#include "egowam/io/npy.h"
 
 namespace egowam::io::h5 {
 
@@ -125,6 +134,40 @@ void ensure_parent_groups(H5::Group& root, const std::string& key) {
 void rethrow(const std::string& file, const std::string& what, const H5::Exception& e) {
   std::string detail = one_line(e.getFuncName().empty() ? e.getDetailMsg() : e.getFuncName() + ": " + e.getDetailMsg());
   fail(file, ": ", what, " (HDF5: ", detail, ")");
+}
+
+MemoryFile::MemoryFile(const std::string& path) {
+  static std::atomic<int64_t> counter{0};
+  const std::string name = path + ".in-memory-" + std::to_string(counter++);
+  H5::FileAccPropList access;
+  access.setCore(1 << 20, /*backing_store=*/false);  // grows in 1 MiB steps, never touches the disk
+  file_ = H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
+}
+
+MemoryFile::~MemoryFile() {
+  // In memory a close cannot meet a disk error; it may still report one, ignored here.
+  H5E_BEGIN_TRY { H5Fclose(file_.getId()); }
+  H5E_END_TRY;
+}
+
+void MemoryFile::save(const std::string& path) {
+  file_.flush(H5F_SCOPE_GLOBAL);
+  const ssize_t size = H5Fget_file_image(file_.getId(), nullptr, 0);
+  if (size < 0) throw H5::FileIException("H5Fget_file_image", "cannot take the file image");
+  std::vector<uint8_t> image(static_cast<size_t>(size));
+  if (H5Fget_file_image(file_.getId(), image.data(), image.size()) != size)
+    throw H5::FileIException("H5Fget_file_image", "cannot take the file image");
+  write_binary_file_atomic(path, image);
+}
+
+void check_readable(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 && errno == ENOENT) fail(path, ": no such file");
+  if (fd < 0) fail(path, ": cannot open: ", std::strerror(errno));
+  struct stat info {};
+  const bool dir = fstat(fd, &info) == 0 && S_ISDIR(info.st_mode);
+  ::close(fd);
+  if (dir) fail(path, ": is a directory, expected an HDF5 file");
 }
 
 std::vector<hsize_t> dims_of(const H5::DataSet& dataset) {

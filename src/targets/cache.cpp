@@ -16,9 +16,10 @@ std::string cache_path(const std::string& dataset_dir, const std::string& kind, 
 }
 
 void write_target_cache(const std::string& path, const EpisodeTargets& targets, const std::string& version) {
-  fs::AtomicPath out(path);
   io::h5::guarded(path, "cannot write target cache", [&] {
-    H5::H5File file(out.tmp(), H5F_ACC_TRUNC);
+    // Built in memory and written in one go: a full disk is one error from save().
+    io::h5::MemoryFile memory(path);
+    H5::H5File& file = memory.file();
     io::h5::write_attr(file, "version", version);
     io::h5::write_attr(file, "kind", targets.kind);
     for (const auto& [name, value] : targets.attributes) io::h5::write_attr(file, name, value);
@@ -52,9 +53,8 @@ void write_target_cache(const std::string& path, const EpisodeTargets& targets, 
         if (n) ds.write(array.values.data(), H5::PredType::NATIVE_FLOAT);
       }
     }
-    file.close();
+    memory.save(path);
   });
-  out.commit();
 }
 
 std::string read_cache_version(const std::string& path) {
@@ -71,6 +71,7 @@ std::string read_cache_version(const std::string& path) {
 
 EpisodeTargets read_target_cache(const std::string& path) {
   if (!fs::exists(path)) fail(path, ": no such target cache (run `egowam prepare --targets ...`)");
+  io::h5::check_readable(path);
   return io::h5::guarded(path, "cannot read target cache", [&] {
     H5::H5File file(path, H5F_ACC_RDONLY);
     EpisodeTargets out;

@@ -11,6 +11,7 @@
 #include "egowam/core/log.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/temporaries.h"
 #include "egowam/targets/target_kind.h"
 
 namespace egowam::targets {
@@ -38,6 +39,9 @@ PrepareReport prepare_targets(const Config& config, const std::string& dataset_d
   io::Dataset dataset = io::Dataset::open(dataset_dir);
   PrepareReport report;
   fs::ensure_dir(fs::join(dataset_dir, "targets"));
+  // Cache files a killed prepare left half-written (io/temporaries.h).
+  io::remove_stale_temporaries(fs::join(dataset_dir, "targets"));
+  for (const std::string& kind : kinds) io::remove_stale_temporaries(fs::join(fs::join(dataset_dir, "targets"), kind));
   config.save(fs::join(fs::join(dataset_dir, "targets"), "config.yaml"));
   for (const std::string& kind : kinds) {
     auto computer = make_target_computer(kind, config);

@@ -1,8 +1,11 @@
 #include "egowam/io/dataset.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -11,6 +14,8 @@
 #include "egowam/core/fs.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/temporaries.h"
+#include "io/full_disk.h"
 
 namespace egowam::io {
 namespace {
@@ -225,6 +230,80 @@ TEST_F(DatasetTest, OverwriteReplacesTheOldDatasetOnlyAtFinish) {
   EXPECT_FALSE(stdfs::exists(fs::join(dir, "targets/flow3d/ep_000000.h5")));
   EXPECT_FALSE(stdfs::exists(fs::join(dir, "episodes/ep_000001.h5")));
   EXPECT_EQ(temporaries(), std::vector<std::string>{});
+}
+
+// A full disk while collecting (here: replacing a small dataset with a large one) is one
+// egowam error naming the episode file, no crash; no temporary is left and the old dataset
+// is still there.
+TEST_F(DatasetTest, FullDiskIsAnErrorNamingTheFileAndLeavesNoTemporaries) {
+  const auto result = testing::on_full_disk(256 * 1024, [](const std::string& dir) {
+    const std::string ds = fs::join(dir, "ds");
+    data::write_synthetic_dataset(ds, 1, 0, 3, tiny());
+    DatasetWriterOptions options;
+    options.overwrite = true;
+    options.compression = 0;
+    data::SyntheticOptions large = tiny();
+    large.length = 30;
+    large.height = 64;
+    large.width = 64;
+    try {
+      DatasetWriter writer(ds, options);
+      for (int i = 0; i < 8; ++i) writer.add(data::make_synthetic_episode("robot", i, large));
+      writer.finish();
+    } catch (const Error&) {
+      if (Dataset::open(ds).size() != 1) fail("the old dataset is gone");
+      throw;
+    }
+  });
+  if (!result.skip_reason.empty()) GTEST_SKIP() << "no tmpfs for a full disk: " << result.skip_reason;
+  EXPECT_EQ(result.error.find("NOT AN EGOWAM ERROR"), std::string::npos) << result.error;
+  EXPECT_NE(result.error.find("/episodes/ep_0000"), std::string::npos) << result.error;
+  EXPECT_NE(result.error.find("No space left on device"), std::string::npos) << result.error;
+  EXPECT_EQ(result.error.find("the old dataset is gone"), std::string::npos) << result.error;
+  for (const std::string& left : result.leftovers) EXPECT_EQ(left.find(".tmp"), std::string::npos) << left;
+  EXPECT_NE(std::find(result.leftovers.begin(), result.leftovers.end(), "ds/manifest.json"), result.leftovers.end());
+}
+
+// A pid no process has: a child that has exited and been reaped.
+pid_t dead_pid() {
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  return child;
+}
+
+// A new writer removes the temporaries killed writers left in and beside its folder (episode
+// files, import staging folders), keeps those of live writers, and counts a temporary older
+// than the process whose pid it carries as stale (the pid was reused).
+TEST_F(DatasetTest, StaleTemporariesOfKilledWritersAreRemovedLiveOnesKept) {
+  const std::string dir = path("ds");
+  const std::string dead = std::to_string(dead_pid()), me = std::to_string(getpid());
+  fs::ensure_dir(fs::join(dir, "episodes"));
+  const std::string stale_episode = fs::join(dir, "episodes/ep_000000.h5.tmp-" + dead + "-3");
+  const std::string live_episode = fs::join(dir, "episodes/ep_000001.h5.tmp-" + me + "-7");
+  const std::string stale_import = dir + ".tmp-" + dead + "-1";
+  const std::string reused_pid = dir + ".tmp-" + me + "-9";
+  const std::string nested = fs::join(dir, "episodes/ep_000002.h5.tmp-" + me + "-1.tmp-" + dead + "-2");
+  const std::string other = path("other.tmp-" + dead + "-1");  // not this folder's
+  for (const std::string& p : {stale_episode, live_episode, nested}) fs::write_text_atomic(p, "partial");
+  for (const std::string& p : {stale_import, reused_pid, other}) fs::ensure_dir(fs::join(p, "episodes"));
+  // Last modified a day before this process started: not written by it.
+  stdfs::last_write_time(reused_pid, stdfs::file_time_type::clock::now() - std::chrono::hours(24));
+  EXPECT_TRUE(is_stale_temporary(stale_episode));
+  EXPECT_FALSE(is_stale_temporary(live_episode));
+  EXPECT_FALSE(is_stale_temporary(path("ds/episodes")));  // not a temporary
+  {
+    DatasetWriter writer(dir);
+    writer.add(data::make_synthetic_episode("robot", 1, tiny()));
+    writer.finish();
+  }
+  EXPECT_FALSE(stdfs::exists(stale_episode));
+  EXPECT_FALSE(stdfs::exists(stale_import));
+  EXPECT_FALSE(stdfs::exists(reused_pid));
+  EXPECT_FALSE(stdfs::exists(nested));
+  EXPECT_TRUE(stdfs::exists(live_episode));
+  EXPECT_TRUE(stdfs::exists(other));
+  EXPECT_EQ(Dataset::open(dir).size(), 1);
 }
 
 }  // namespace

@@ -63,6 +63,34 @@ auto guarded(const std::string& file, const std::string& what, F&& f) -> decltyp
     rethrow(file, what, e);
   }
 }
+/// An HDF5 file assembled in memory (HDF5's core driver, no backing store) and written to
+/// disk in one go by save(). HDF5 itself never writes the disk, so a full disk or another I/O
+/// error is one egowam::Error from save() naming the path and the system's reason, and no
+/// HDF5 close can fail half-way (HDF5 1.10 crashes closing a file whose close failed). Use
+/// under mutex().
+class MemoryFile {
+ public:
+  /// `path` names the file in messages; the in-memory file gets a unique name from it.
+  explicit MemoryFile(const std::string& path);
+  /// Closes the in-memory file without throwing.
+  ~MemoryFile();
+  MemoryFile(const MemoryFile&) = delete;
+  MemoryFile& operator=(const MemoryFile&) = delete;
+
+  H5::H5File& file() { return file_; }
+  /// Flushes and writes the file image to `path` atomically (temporary name, renamed when
+  /// complete; nothing is left at either name when the write fails).
+  void save(const std::string& path);
+
+ private:
+  H5::H5File file_;
+};
+
+/// Throws naming the path and the system's reason when `path` cannot be opened for reading
+/// (permission denied, a directory, missing): checked before HDF5 opens a file, whose own
+/// message would be "corrupt or truncated?".
+void check_readable(const std::string& path);
+
 /// Opens a dataset, checking that it exists, has element type `dtype` and the shape
 /// `expected` (-1: any extent). Throws naming file and key. With `length_key` set, a shape
 /// that differs only in its first dimension is reported as a length mismatch against that key.

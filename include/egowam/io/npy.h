@@ -57,9 +57,12 @@ std::vector<uint8_t> serialize_npz(const std::map<std::string, NpyArray>& arrays
 /// Writes an .npz archive atomically.
 void write_npz(const std::string& path, const std::map<std::string, NpyArray>& arrays, bool compress = false);
 
-/// Reads a whole binary file; throws naming the path.
+/// Reads a whole binary file; throws naming the path and the system's reason (permission
+/// denied, is a directory, no such file).
 std::vector<uint8_t> read_binary_file(const std::string& path);
-/// Writes a binary file atomically.
+/// Writes a binary file atomically (temporary name, renamed when complete); a failed write
+/// (e.g. a full disk) throws naming the path and the system's reason and leaves nothing.
 void write_binary_file_atomic(const std::string& path, const std::vector<uint8_t>& bytes);
+void write_binary_file_atomic(const std::string& path, const void* data, size_t size);
 
 }  // namespace egowam::io

@@ -4,6 +4,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/io/dataset.h"
+#include "egowam/io/temporaries.h"
 
 namespace egowam::io::import {
 namespace stdfs = std::filesystem;
@@ -12,6 +13,8 @@ EpisodeBatch::EpisodeBatch(std::string dataset_dir, const std::string& source, i
     : dir_(std::move(dataset_dir)) {
   while (dir_.size() > 1 && dir_.back() == '/') dir_.pop_back();
   if (dir_.empty()) fail("import: empty output dataset folder");
+  // Staging folders of killed imports into the same folder (io/temporaries.h).
+  remove_stale_siblings(dir_);
   if (fs::exists(dir_)) {
     if (!fs::is_directory(dir_)) fail(dir_, ": exists and is not a folder (expected a new dataset folder)");
     if (!overwrite && !stdfs::is_empty(dir_))

@@ -10,6 +10,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/geometry/se3.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/temporaries.h"
 #include "egowam/io/npy.h"
 #include "egowam/io/import/point_tracks.h"
 
@@ -220,6 +221,7 @@ TracksImportSummary import_tracks(const TracksImportOptions& o) {
       }
   }
   ep.tracks = std::move(tracks);
+  remove_stale_siblings(o.episode);  // what a killed import-tracks left (io/temporaries.h)
   write_episode(o.episode, ep);
   return s;
 }
