@@ -2,16 +2,21 @@
 //
 // Input: the first line is a dotted override `key=value`; the rest is YAML. If the rest
 // contains a line `%%`, what follows it is a second file. Each execution
-//   1. parses the YAML with Config::from_string, applies the override, reads keys back
-//      (get<T> of several types, has, sub, dump) and checks that dump() parses again;
+//   1. parses the YAML with Config::from_string (used by tests only) and reads keys back
+//      (get<T> of several types, has, sub, dump), checking that dump() parses again;
 //   2. writes the YAML to <tmp>/a.cfg and the second part to <tmp>/b.cfg and, from <tmp> as
 //      the working directory, loads the path `a.cfg` with EGOWAM_CONFIG_DIR=<tmp>/configs
-//      (a copy of the repository's presets, made once), so `defaults: [b.cfg]`, `[a.cfg]` (a
-//      cycle) and the presets (`[smoke]`, `[model/pixel]`) all resolve. The fuzzed files are
+//      (a copy, made once, of the folder $FUZZ_CONFIG_PRESETS: run_fuzz.sh gives the tiny
+//      presets of seeds/presets/), so `defaults: [b.cfg]`, `[a.cfg]` (a cycle) and presets
+//      (`[base]`, `[train/tiny]`) all resolve. The fuzzed files are
 //      not *.yaml inside the config folder, so they never join the known-key schema
-//      (core/config_schema.h scans config_dir()).
-// Where the tree has the strict known-key check, odd-sized inputs run with unknown keys
-// allowed (warnings, silenced) and even-sized ones with unknown keys as errors.
+//      (core/config_schema.h scans config_dir()). A config that loads gets the override
+//      (apply_override, as the binary applies command-line overrides to a loaded preset),
+//      then the reads of 1.
+// Where the tree has the strict known-key check, inputs of size 8n+1 run with unknown keys
+// allowed (warnings, silenced), the others with unknown keys as errors. (Each unknown key
+// costs a closest-key search over the whole schema, ~1.5-3 ms under ASan, which bounds the
+// execution rate; the allowed mode searches for every unknown key, so it is the rarer one.)
 //
 // Scratch files live under $FUZZ_TMPDIR (default /dev/shm).
 //
@@ -92,12 +97,11 @@ void read_back(const egowam::Config& config, const std::string& key) {
   });
 }
 
-void exercise(egowam::Config& config, const std::string& override_line) {
-  guarded("apply_override", [&] { config.apply_override(override_line); });
+void exercise(egowam::Config& config, const std::string& override_line, bool with_override) {
+  if (with_override) guarded("apply_override", [&] { config.apply_override(override_line); });
   const auto eq = override_line.find('=');
   const std::string key = override_line.substr(0, eq == std::string::npos ? override_line.size() : eq);
-  for (const std::string& k : {key, std::string("train.steps"), std::string("data.chunk_k"),
-                               std::string("model.trunk.width"), std::string("defaults"), std::string("a")})
+  for (const std::string& k : {key, std::string("train.steps"), std::string("model.trunk.width")})
     read_back(config, k);
   guarded("set", [&] { config.set("fuzz.x", 1.5); });
   std::string text;
@@ -131,11 +135,13 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   g_dir = scratch_dir() + "/fuzz_config." + std::to_string(getpid());
   std::filesystem::remove_all(g_dir);
   std::filesystem::create_directories(g_dir + "/configs");
-  // The repository's presets, so that seeds naming `defaults: [data/default, ...]` resolve.
+  // Presets that a fuzzed file's `defaults:` can name.
   const char* source = std::getenv("FUZZ_CONFIG_PRESETS");
   if (source && std::filesystem::is_directory(source))
     std::filesystem::copy(source, g_dir + "/configs", std::filesystem::copy_options::recursive);
   setenv("EGOWAM_CONFIG_DIR", (g_dir + "/configs").c_str(), 1);
+  // `defaults: [b.cfg]` is a path relative to the working directory: give libFuzzer the
+  // corpus and artifact prefix as absolute paths (run_fuzz.sh does).
   if (chdir(g_dir.c_str()) != 0) std::abort();
   std::atexit([] { std::filesystem::remove_all(g_dir); });
   return 0;
@@ -144,7 +150,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string input(reinterpret_cast<const char*>(data), size);
 #ifdef FUZZ_HAVE_SCHEMA
-  egowam::set_allow_unknown_keys(size % 2 == 1);
+  egowam::set_allow_unknown_keys(size % 8 == 1);
 #endif
   const auto nl = input.find('\n');
   const std::string override_line = nl == std::string::npos ? input : input.substr(0, nl);
@@ -162,12 +168,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // reported once (bench/RESULTS.md, fuzzing). Only map roots go on, as load() would give.
   if (guarded("from_string", [&] { parsed = egowam::Config::from_string(first, "fuzz.yaml"); }) &&
       parsed.root().IsMap())
-    exercise(parsed, override_line);
+    exercise(parsed, override_line, false);
 
   write_file(g_dir + "/a.cfg", first);
   write_file(g_dir + "/b.cfg", second);
   egowam::Config loaded;
-  if (guarded("load", [&] { loaded = egowam::Config::load("a.cfg"); })) exercise(loaded, override_line);
+  if (guarded("load", [&] { loaded = egowam::Config::load("a.cfg"); })) exercise(loaded, override_line, true);
   guarded("load(b)", [&] { (void)egowam::Config::load("b.cfg"); });
   return 0;
 }

@@ -118,17 +118,20 @@ open(f"{out}/corpus_npy/c.npz", "wb").write(buf.getvalue())
 h = json.dumps({"w": {"dtype": "F32", "shape": [2, 2], "data_offsets": [0, 16]}, "__metadata__": {"a": "b"}}).encode()
 open(f"{out}/corpus_st/a.safetensors", "wb").write(struct.pack("<Q", len(h)) + h + b"\x00" * 16)
 PY
-# Config seeds: every preset of the repository, as the YAML part under an override line (the
-# presets are also copied into the fuzzer's config folder, so their `defaults:` resolve), and
-# a pair of files where the first names the second in `defaults:`.
+# Config seeds: every preset of the repository as the YAML part under an override line, its
+# `defaults:` pointed at the fuzzer's tiny presets (tests/io/fuzz/seeds/presets, the fuzzer's
+# EGOWAM_CONFIG_DIR: parsing the full preset chain costs ~40 ms an execution under ASan), and
+# files naming each other, a preset chain and a cycle in `defaults:`.
 i=0
 while IFS= read -r -d '' f; do
-  { echo "train.steps=3"; cat "$f"; } >"$out/corpus_config/preset_$i.yaml"
+  { echo "train.steps=3"; sed 's/^defaults:.*/defaults: [base]/' "$f"; } >"$out/corpus_config/preset_$i.yaml"
   i=$((i + 1))
 done < <(find "$root/configs" -name '*.yaml' -print0 | sort -z)
 printf 'model.trunk.width=[1, 2]\ndefaults: [b.cfg]\ntrain: {steps: 5, lr: 1.0e-3}\n%%%%\ntrain: {steps: 2, batch: {robot: 4}}\nseed: 1\n' \
   >"$out/corpus_config/pair.yaml"
-printf 'a.b=x\ndefaults: [smoke]\ndata: {chunk_k: 4}\n' >"$out/corpus_config/smoke_child.yaml"
+printf 'data.chunk_k=4\ndefaults: [chain, base]\ntrain: {steps: 5}\n' >"$out/corpus_config/chain.yaml"
+printf 'seed=1\ndefaults: [loop]\n' >"$out/corpus_config/loop.yaml"
+printf 'train.lrr=1\ndefaults: [a.cfg]\nmodle: {trunk: 1}\n' >"$out/corpus_config/cycle_typo.yaml"
 cp "$here"/seeds/manifest/* "$out/corpus_manifest/" 2>/dev/null || true
 cp "$here"/seeds/stats/* "$out/corpus_stats/" 2>/dev/null || true
 if [ -n "${FUZZ_SEED_DATASET:-}" ]; then
@@ -150,7 +153,7 @@ for target in $targets; do
   rc=0
   if [ ${#regress[@]} -gt 0 ]; then
     set +e
-    FUZZ_CONFIG_PRESETS="$root/configs" FUZZ_MANIFEST_EPISODES="${FUZZ_SEED_DATASET:-}" \
+    FUZZ_CONFIG_PRESETS="$here/seeds/presets" FUZZ_MANIFEST_EPISODES="${FUZZ_SEED_DATASET:-}" \
       "$bin" "${regress[@]}" >"$out/fuzz_${target}_regressions.log" 2>&1
     rc=$?
     set -e
@@ -162,7 +165,7 @@ for target in $targets; do
   start=$(date +%s)
   set +e
   # shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags
-  FUZZ_CONFIG_PRESETS="$root/configs" FUZZ_MANIFEST_EPISODES="${FUZZ_SEED_DATASET:-}" \
+  FUZZ_CONFIG_PRESETS="$here/seeds/presets" FUZZ_MANIFEST_EPISODES="${FUZZ_SEED_DATASET:-}" \
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     "$bin" "$out/corpus_$target" -max_total_time="$secs" -max_len=4096 -print_final_stats=1 ${FUZZ_ARGS:-} \
     -artifact_prefix="$out/crash_${target}_" >"$log" 2>&1

@@ -1,0 +1,2 @@
+defaults: [base, train/tiny]
+data: {chunk_k: 4, horizon_s: {robot: 1.5}}

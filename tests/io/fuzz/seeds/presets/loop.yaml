@@ -1,0 +1,2 @@
+defaults: [loop]
+seed: 1
