@@ -7,6 +7,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/data/action_chunk.h"
 
 namespace egowam::data {
 namespace {
@@ -66,11 +67,21 @@ const QuantileRange& NormalizerStats::at(const std::string& embodiment, const st
   if (e == ranges.end()) {
     std::string known;
     for (const auto& [name, _] : ranges) known += (known.empty() ? "" : ", ") + name;
-    fail("normaliser stats have no embodiment '", embodiment, "' (have: ", known.empty() ? "none" : known, ")");
+    fail(source.empty() ? "" : source + ": ", "normaliser stats have no embodiment '", embodiment, "' (have: ",
+         known.empty() ? "none" : known, ")");
   }
   const auto q = e->second.find(quantity);
-  if (q == e->second.end()) fail("normaliser stats for embodiment '", embodiment, "' have no '", quantity, "'");
+  if (q == e->second.end())
+    fail(source.empty() ? "" : source + ": ", "normaliser stats for embodiment '", embodiment, "' have no '", quantity,
+         "'");
   return q->second;
+}
+
+void NormalizerStats::check_rotation(const std::string& rotation, const std::string& what) const {
+  const auto it = attributes.find("rotation");
+  if (it == attributes.end() || it->second == rotation) return;
+  fail(source.empty() ? "normaliser stats" : source, ": attributes.rotation = '", it->second, "', but ", what, " = '",
+       rotation, "' (recompute the stats)");
 }
 
 nlohmann::json NormalizerStats::to_json() const {
@@ -135,15 +146,28 @@ NormalizerStats NormalizerStats::from_json(const nlohmann::json& json, const std
         stats.ranges[embodiment][quantity] = std::move(range);
       }
     }
+    // The action layout the attribute claims is the one every range has.
+    const auto rotation = stats.attributes.find("rotation");
+    if (rotation != stats.attributes.end()) {
+      const std::string& rep = rotation->second;
+      const int64_t step = step_dims(parse_rotation_rep(rep, source + ": attributes.rotation"));
+      for (const auto& [embodiment, quantities] : stats.ranges)
+        for (const auto& [quantity, range] : quantities)
+          if (range.dims() != step)
+            fail(source, ": attributes.rotation = '", rep, "' (", step, " values per step), but embodiments.", embodiment,
+                 ".", quantity, " has ", range.dims(), " dimensions");
+    }
   } catch (const nlohmann::json::exception& e) {
     fail(source, ": malformed normaliser stats: ", e.what());
   }
+  stats.source = source;
   return stats;
 }
 
 void NormalizerStats::save(const std::string& path) const { fs::write_text_atomic(path, to_json().dump(2) + "\n"); }
 
 NormalizerStats NormalizerStats::load(const std::string& path) {
+  if (fs::is_directory(path)) fail(path, ": is a directory, expected normaliser stats (stats.json)");
   const std::string text = fs::read_text(path);
   nlohmann::json json;
   try {

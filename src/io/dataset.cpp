@@ -18,6 +18,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/npy.h"
 #include "egowam/io/temporaries.h"
 
 namespace egowam::io {
@@ -76,9 +77,11 @@ Dataset Dataset::open(const std::string& dir) {
   if (!fs::is_directory(dir)) fail(dir, ": no such dataset folder");
   const std::string manifest = fs::join(dir, kManifestName);
   if (!fs::exists(manifest)) fail(dir, ": no ", kManifestName, " (not an egowam dataset folder, or its collection did not finish)");
+  if (fs::is_directory(manifest)) fail(manifest, ": is a directory, expected the dataset's manifest file");
   json root;
   try {
-    root = json::parse(fs::read_text(manifest));
+    const std::vector<uint8_t> bytes = read_binary_file(manifest);  // errors name the system's reason
+    root = json::parse(bytes.begin(), bytes.end());
   } catch (const json::exception& e) {
     fail(manifest, ": invalid JSON: ", e.what());
   }
@@ -117,6 +120,7 @@ Dataset Dataset::open(const std::string& dir) {
     entry.path = fs::join(dir, entry.file);
     entry.embodiment = read.string("embodiment", true);
     if (entry.embodiment.empty()) fail(read.where("embodiment"), " is empty");
+    check_embodiment(entry.embodiment, read.where("embodiment"));
     entry.task = read.string("task", false);
     entry.scene = read.string("scene", false);
     entry.length = read.integer("length", true);
@@ -129,6 +133,16 @@ Dataset Dataset::open(const std::string& dir) {
     entry.split = read.string("split", false, "train");
     if (!fs::exists(entry.path))
       fail(manifest, ": episodes[", i, "] file '", entry.file, "' does not exist (", entry.path, ")");
+    // The manifest's claims against the file (attributes and the extent of time/t_ns only).
+    int64_t frames = 0;
+    const EpisodeMeta meta = read_episode_meta(entry.path, &frames);
+    if (frames != entry.length)
+      fail(read.where("length"), " = ", entry.length, ", but ", entry.path, " has ", frames, " frames (key 'time/t_ns')");
+    if (meta.embodiment != entry.embodiment)
+      fail(read.where("embodiment"), " = '", entry.embodiment, "', but ", entry.path, " has attribute 'embodiment' = '",
+           meta.embodiment, "'");
+    if (std::abs(meta.fps - entry.fps) > 1e-9 * std::max(1.0, meta.fps))
+      fail(read.where("fps"), " = ", entry.fps, ", but ", entry.path, " has attribute 'fps' = ", meta.fps);
     dataset.episodes_.push_back(std::move(entry));
   }
   return dataset;

@@ -64,6 +64,7 @@ void validate_for_write(const Episode& ep, const std::string& file) {
   const size_t T = ep.t_ns.size();
   if (T == 0) fail(file, ": episode to write: key 'time/t_ns' is empty");
   if (ep.meta.embodiment.empty()) fail(file, ": episode to write: attribute 'embodiment' is empty");
+  check_embodiment(ep.meta.embodiment, file + ": episode to write: attribute 'embodiment'");
   if (!(ep.meta.fps > 0) || !std::isfinite(ep.meta.fps))
     fail(file, ": episode to write: attribute 'fps' = ", ep.meta.fps, ", expected > 0");
   check_timestamps(ep.t_ns, file + " (episode to write)");
@@ -282,6 +283,7 @@ EpisodeMeta read_meta(const H5::H5File& file, const std::string& path) {
   meta.version = static_cast<int>(version);
   meta.embodiment = h5::read_attr_string(file, path, "embodiment");
   if (meta.embodiment.empty()) fail(path, ": attribute 'embodiment' is empty");
+  check_embodiment(meta.embodiment, path + ": attribute 'embodiment'");
   meta.fps = h5::read_attr_double(file, path, "fps");
   if (!(meta.fps > 0) || !std::isfinite(meta.fps)) fail(path, ": attribute 'fps' = ", meta.fps, ", expected > 0");
   if (h5::has_attr(file, "task")) meta.task = h5::read_attr_string(file, path, "task");
@@ -544,18 +546,35 @@ Episode read_episode(const std::string& path, const ReadOptions& options) {
   return reader.read_all(options.images);
 }
 
-EpisodeMeta read_episode_meta(const std::string& path) {
+EpisodeMeta read_episode_meta(const std::string& path, int64_t* length) {
   h5::quiet();
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
   if (!fs::exists(path)) fail(path, ": no such file");
+  if (fs::is_directory(path)) fail(path, ": is a directory, expected an episode file (.h5)");
   h5::check_readable(path);
   try {
     if (!H5::H5File::isHdf5(path)) fail(path, ": not an HDF5 file (expected an egowam episode)");
     H5::H5File file(path, H5F_ACC_RDONLY);
-    return read_meta(file, path);
+    EpisodeMeta meta = read_meta(file, path);
+    if (length) {
+      std::vector<hsize_t> dims;
+      h5::open_checked(file, path, "time/t_ns", DType::kI64, {-1}, &dims);
+      *length = static_cast<int64_t>(dims[0]);
+    }
+    return meta;
   } catch (const H5::Exception& e) {
     h5::rethrow(path, "cannot open HDF5 file (corrupt or truncated?)", e);
   }
 }
 
 }  // namespace egowam::io
+
+namespace egowam {
+void check_embodiment(const std::string& name, const std::string& where) {
+  for (const std::string& known : known_embodiments())
+    if (name == known) return;
+  std::string list;
+  for (const std::string& known : known_embodiments()) list += (list.empty() ? "" : ", ") + known;
+  fail(where, " = '", name, "', expected one of ", list);
+}
+}  // namespace egowam

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <set>
@@ -277,6 +278,10 @@ std::string inspect_dataset(const std::string& dir, const InspectOptions& option
 
 void export_frame_png(const std::string& episode_path, const std::string& camera, int64_t t,
                       const std::string& png_path) {
+  // The PNG goes into an existing folder (a misspelt folder is not created).
+  const std::string folder = std::filesystem::path(png_path).parent_path().string();
+  if (!folder.empty() && !fs::is_directory(folder))
+    fail(png_path, ": folder '", folder, "' does not exist (create it first)");
   EpisodeReader reader(episode_path, /*read_tracks=*/false);
   std::vector<uint8_t> rgb = reader.rgb(camera, t);  // [H, W, 3]
   cv::Mat image_rgb(reader.height(camera), reader.width(camera), CV_8UC3, rgb.data());

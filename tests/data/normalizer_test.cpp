@@ -115,13 +115,13 @@ TEST(Normalizer, JsonRoundTripAndFile) {
   p.q01 = {0.1234567890123456789};
   p.q99 = {0.9876543210987654321};
   stats.ranges["human"]["proprio"] = p;
-  stats.attributes["rotation"] = "ypr";
+  stats.attributes["chunk_k"] = "8";  // (a rotation attribute would need 14 or 20 dimensions)
   const NormalizerStats back = NormalizerStats::from_json(stats.to_json(), "mem");
   EXPECT_EQ(back.at("robot", "action").q01, stats.at("robot", "action").q01);
   EXPECT_EQ(back.at("robot", "action").q99, stats.at("robot", "action").q99);
   EXPECT_EQ(back.at("robot", "action").count, 42);
   EXPECT_EQ(back.at("human", "proprio").q99[0], p.q99[0]);  // bit-exact
-  EXPECT_EQ(back.attributes.at("rotation"), "ypr");
+  EXPECT_EQ(back.attributes.at("chunk_k"), "8");
 
   const std::string path = ::testing::TempDir() + "/egowam_stats_test.json";
   stats.save(path);
@@ -151,6 +151,53 @@ TEST(Normalizer, ErrorsNameTheSource) {
   fs::write_text_atomic(path, "{not json");
   EXPECT_THROW(NormalizerStats::load(path), Error);
   EXPECT_THROW(NormalizerStats::load(path + ".missing"), Error);
+  std::remove(path.c_str());
+}
+
+// stats.json whose rotation attribute was changed is refused (its ranges have the other
+// layout's dimensions), stats of another rotation than the config's are refused naming both,
+// and a missing embodiment names the file.
+TEST(Normalizer, RotationAttributeAndMissingEmbodimentNameTheFile) {
+  NormalizerStats stats;
+  QuantileRange ypr;
+  ypr.q01.assign(14, -1.0);
+  ypr.q99.assign(14, 1.0);
+  stats.ranges["robot"]["action"] = ypr;
+  stats.ranges["robot"]["proprio"] = ypr;
+  stats.attributes["rotation"] = "ypr";
+  const std::string path = ::testing::TempDir() + "/egowam_stats_rotation.json";
+  stats.save(path);
+  const NormalizerStats loaded = NormalizerStats::load(path);
+  EXPECT_NO_THROW(loaded.check_rotation("ypr", "cfg.yaml: data.rotation"));
+  try {
+    loaded.check_rotation("rot6d", "cfg.yaml: data.rotation");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": attributes.rotation = 'ypr', but cfg.yaml: data.rotation = 'rot6d'"),
+              std::string::npos) << e.what();
+  }
+  try {
+    loaded.at("human", "action");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": normaliser stats have no embodiment 'human' (have: robot)"),
+              std::string::npos) << e.what();
+  }
+  // The attribute edited in the file.
+  nlohmann::json edited = nlohmann::json::parse(fs::read_text(path));
+  edited["attributes"]["rotation"] = "rot6d";
+  fs::write_text_atomic(path, edited.dump());
+  try {
+    NormalizerStats::load(path);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": attributes.rotation = 'rot6d' (20 values per step), but "
+                                                "embodiments.robot.action has 14 dimensions"),
+              std::string::npos) << e.what();
+  }
+  edited["attributes"]["rotation"] = "euler";
+  fs::write_text_atomic(path, edited.dump());
+  EXPECT_THROW(NormalizerStats::load(path), Error);
   std::remove(path.c_str());
 }
 

@@ -14,6 +14,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/inspect.h"
 #include "egowam/io/temporaries.h"
 #include "io/full_disk.h"
 
@@ -304,6 +305,59 @@ TEST_F(DatasetTest, StaleTemporariesOfKilledWritersAreRemovedLiveOnesKept) {
   EXPECT_TRUE(stdfs::exists(live_episode));
   EXPECT_TRUE(stdfs::exists(other));
   EXPECT_EQ(Dataset::open(dir).size(), 1);
+}
+
+// The manifest's claims are checked against the files: a length, an embodiment or an fps
+// that differs from the episode file is an error naming manifest, entry, key and both values.
+TEST_F(DatasetTest, ManifestThatDisagreesWithItsFilesIsAnError) {
+  std::string dir = make("ds", 2, 1);
+  edit_manifest(dir, [](nlohmann::json& j) { j["episodes"][1]["length"] = 300; });
+  std::string message = open_error(dir);
+  EXPECT_NE(message.find("manifest.json: episodes[1].length = 300, but "), std::string::npos) << message;
+  EXPECT_NE(message.find("ep_000001.h5 has 6 frames (key 'time/t_ns')"), std::string::npos) << message;
+  edit_manifest(dir, [](nlohmann::json& j) {
+    j["episodes"][1]["length"] = 6;
+    j["episodes"][2]["embodiment"] = "robot";
+  });
+  message = open_error(dir);
+  EXPECT_NE(message.find("episodes[2].embodiment = 'robot', but "), std::string::npos) << message;
+  EXPECT_NE(message.find("'embodiment' = 'human'"), std::string::npos) << message;
+  edit_manifest(dir, [](nlohmann::json& j) { j["episodes"][2]["embodiment"] = "alien"; });
+  message = open_error(dir);
+  EXPECT_NE(message.find("episodes[2].embodiment = 'alien', expected one of robot, human"), std::string::npos)
+      << message;
+  edit_manifest(dir, [](nlohmann::json& j) {
+    j["episodes"][2]["embodiment"] = "human";
+    j["episodes"][0]["fps"] = 7.5;
+  });
+  EXPECT_NE(open_error(dir).find("episodes[0].fps = 7.5, but "), std::string::npos) << open_error(dir);
+}
+
+// A manifest.json that is a folder, or that cannot be read, says so.
+TEST_F(DatasetTest, ManifestThatIsAFolderOrUnreadableSaysSo) {
+  std::string dir = make("ds", 1, 0);
+  stdfs::remove(fs::join(dir, kManifestName));
+  stdfs::create_directories(fs::join(dir, kManifestName));
+  std::string message = open_error(dir);
+  EXPECT_NE(message.find("manifest.json: is a directory"), std::string::npos) << message;
+  EXPECT_EQ(message.find("invalid JSON"), std::string::npos) << message;
+}
+
+// inspect --png writes into an existing folder only.
+TEST_F(DatasetTest, PngIntoMissingFolderIsAnErrorNamingIt) {
+  std::string dir = make("ds", 1, 0);
+  const std::string episode = fs::join(dir, "episodes/ep_000000.h5");
+  const std::string png = path("no/such/folder/frame.png");
+  try {
+    export_frame_png(episode, "ego", 0, png);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("folder '" + path("no/such/folder") + "' does not exist"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(stdfs::exists(path("no")));
+  export_frame_png(episode, "ego", 0, path("frame.png"));
+  EXPECT_TRUE(stdfs::exists(path("frame.png")));
 }
 
 }  // namespace

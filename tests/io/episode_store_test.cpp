@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <H5Cpp.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -443,6 +445,64 @@ TEST_F(EpisodeStoreTest, InconsistentEpisodeIsRejectedBeforeWriting) {
   no_ego.cameras.erase("ego");
   EXPECT_THROW(write_episode(path("bad.h5"), no_ego), Error);
   EXPECT_FALSE(stdfs::exists(path("bad.h5")));
+}
+
+// An embodiment attribute outside the known set is an error naming file, attribute and value,
+// on reading (a tampered file) and on writing.
+TEST_F(EpisodeStoreTest, UnknownEmbodimentIsAnError) {
+  std::string p = write_then_edit("alien.h5", [](H5::H5File& f) {
+    f.removeAttr("embodiment");
+    H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+    f.createAttribute("embodiment", type, H5::DataSpace(H5S_SCALAR)).write(type, std::string("alien"));
+  });
+  std::string message = read_error(p);
+  EXPECT_NE(message.find("alien.h5: attribute 'embodiment' = 'alien', expected one of robot, human"),
+            std::string::npos) << message;
+  EXPECT_THROW(read_episode_meta(p), Error);
+  Episode ep = make_episode();
+  ep.meta.embodiment = "alien";
+  EXPECT_THROW(write_episode(path("alien_write.h5"), ep), Error);
+  EXPECT_FALSE(stdfs::exists(path("alien_write.h5")));
+}
+
+// A file that cannot be read says why (the system's reason), not "corrupt or truncated?".
+TEST_F(EpisodeStoreTest, UnreadableFileSaysPermissionDenied) {
+  const std::string p = path("locked.h5");
+  write_episode(p, make_episode());
+  stdfs::permissions(p, stdfs::perms::none);
+  // root reads any file: check as an unprivileged user in a child process.
+  std::string message;
+  if (geteuid() == 0) {
+    int fds[2];
+    ASSERT_EQ(pipe(fds), 0);
+    const pid_t child = fork();
+    if (child == 0) {
+      close(fds[0]);
+      std::string text = "no error";
+      if (setgid(65534) != 0 || setuid(65534) != 0) {
+        text = "SKIP cannot become nobody";
+      } else {
+        try {
+          read_episode(p);
+        } catch (const std::exception& e) {
+          text = e.what();
+        }
+      }
+      ssize_t ignored = write(fds[1], text.data(), text.size());
+      (void)ignored;
+      _exit(0);
+    }
+    close(fds[1]);
+    char buffer[1024];
+    for (ssize_t n; (n = read(fds[0], buffer, sizeof(buffer))) > 0;) message.append(buffer, static_cast<size_t>(n));
+    close(fds[0]);
+    waitpid(child, nullptr, 0);
+    if (message.rfind("SKIP ", 0) == 0) GTEST_SKIP() << message.substr(5);
+  } else {
+    message = read_error(p);
+  }
+  EXPECT_NE(message.find("locked.h5: cannot open: Permission denied"), std::string::npos) << message;
+  EXPECT_EQ(message.find("corrupt"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -2,8 +2,11 @@
 #include "egowam/targets/target_kind.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
+#include <random>
 
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
@@ -14,6 +17,7 @@
 #include "egowam/io/state_dict.h"
 #include "egowam/targets/pixel_vae.h"
 #include "egowam/targets/vit.h"
+#include "io/full_disk.h"
 
 namespace egowam::targets {
 namespace {
@@ -119,6 +123,48 @@ TEST_F(CacheFixture, MissingWeightsAndUnknownKindsFailClearly) {
   }
   EXPECT_THROW(parse_target_kinds("flow3d,optical"), UsageError);
   EXPECT_EQ(parse_target_kinds("pixel,flow3d,pixel"), (std::vector<std::string>{"pixel", "flow3d"}));
+}
+
+// A full disk while writing a cache is one egowam error naming the cache file (no crash in
+// HDF5's close), and no temporary is left.
+TEST(TargetCache, FullDiskIsAnErrorNamingTheCacheAndLeavesNoTemporaries) {
+  const auto result = testing::on_full_disk(256 * 1024, [](const std::string& dir) {
+    EpisodeTargets targets;
+    targets.kind = "dino";
+    targets.t = {0, 1};
+    targets.t_future = {1, 2};
+    TargetArray features;
+    features.shape = {2, 256, 384};
+    std::mt19937 rng(3);
+    std::normal_distribution<float> noise;  // incompressible: 768 kB on a 256 kB disk
+    for (int64_t i = 0; i < 2 * 256 * 384; ++i) features.values.push_back(noise(rng));
+    targets.arrays["features"] = std::move(features);
+    write_target_cache(cache_path(fs::join(dir, "ds"), "dino", "episodes/ep_000000.h5"), targets, "v1");
+  });
+  if (!result.skip_reason.empty()) GTEST_SKIP() << "no tmpfs for a full disk: " << result.skip_reason;
+  EXPECT_EQ(result.error.find("NOT AN EGOWAM ERROR"), std::string::npos) << result.error;
+  EXPECT_NE(result.error.find("/ds/targets/dino/ep_000000.h5"), std::string::npos) << result.error;
+  EXPECT_NE(result.error.find("No space left on device"), std::string::npos) << result.error;
+  for (const std::string& left : result.leftovers) {
+    EXPECT_EQ(left.find(".tmp"), std::string::npos) << left;
+    EXPECT_NE(left, "ds/targets/dino/ep_000000.h5") << "a partial cache file";
+  }
+}
+
+// prepare removes the cache temporaries a killed prepare left (their pid is gone).
+TEST_F(CacheFixture, PrepareRemovesTheTemporariesOfKilledRuns) {
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  const std::string dead = std::to_string(child);
+  const std::string cache_tmp = dir + "/ds/targets/flow3d/ep_000000.h5.tmp-" + dead + "-4";
+  const std::string config_tmp = dir + "/ds/targets/config.yaml.tmp-" + dead + "-5";
+  fs::ensure_dir(dir + "/ds/targets/flow3d");
+  fs::write_text_atomic(cache_tmp, "partial");
+  fs::write_text_atomic(config_tmp, "partial");
+  EXPECT_EQ(prepare_targets(config, dir + "/ds", {"flow3d"}).computed, 2);
+  EXPECT_FALSE(stdfs::exists(cache_tmp));
+  EXPECT_FALSE(stdfs::exists(config_tmp));
 }
 
 }  // namespace

@@ -52,11 +52,18 @@ struct NormalizerStats {
   /// How the stats were made (e.g. "rotation" -> "ypr", "chunk_k" -> "100",
   /// "horizon_s.robot" -> "1.5", "dataset" -> path), checked by users of the stats.
   std::map<std::string, std::string> attributes;
+  /// The file the stats were read from ("" when computed), named in errors.
+  std::string source;
 
-  /// The range for (embodiment, quantity); throws naming both when absent.
+  /// The range for (embodiment, quantity); throws naming the file and both when absent.
   const QuantileRange& at(const std::string& embodiment, const std::string& quantity) const;
+  /// Throws naming the file and both values unless the stats were made with action rotation
+  /// representation `rotation` ("ypr", "rot6d"); `what` names where that comes from
+  /// ("<config>: data.rotation"). Stats without a rotation attribute pass.
+  void check_rotation(const std::string& rotation, const std::string& what) const;
   nlohmann::json to_json() const;
-  /// `source` names the file in error messages.
+  /// `source` names the file in error messages. Checks every value, and that a rotation
+  /// attribute agrees with the dimensions of every range (ypr: 14, rot6d: 20 per step).
   static NormalizerStats from_json(const nlohmann::json& json, const std::string& source);
   void save(const std::string& path) const;  // atomic
   static NormalizerStats load(const std::string& path);

@@ -54,9 +54,10 @@ struct ManifestInfo {
 /// separate folders merged into one list for training).
 class Dataset {
  public:
-  /// Opens one folder: validates manifest.json (format, version, fields and their types)
-  /// and checks that every listed episode file exists. Errors name the manifest, the entry
-  /// index, the key and the value.
+  /// Opens one folder: validates manifest.json (format, version, fields and their types,
+  /// known embodiment names) and checks that every listed episode file exists and agrees
+  /// with its entry (embodiment, fps and length, read from the file's attributes and the
+  /// extent of time/t_ns). Errors name the manifest, the entry index, the key and the values.
   static Dataset open(const std::string& dir);
   /// Opens several folders and concatenates their episodes in order.
   static Dataset open(const std::vector<std::string>& dirs);

@@ -17,9 +17,19 @@ using PoseList = std::vector<Pose, Eigen::aligned_allocator<Pose>>;
 inline constexpr const char* kEpisodeFormat = "egowam-episode";
 inline constexpr int kEpisodeVersion = 1;
 
+/// The embodiment names an episode may carry: "robot", "human", and "relabel" (the study's
+/// zero-gap control: robot episodes under another name, data/relabel.h).
+inline const std::vector<std::string>& known_embodiments() {
+  static const std::vector<std::string> names = {"robot", "human", "relabel"};
+  return names;
+}
+/// Throws egowam::Error "<where> = '<name>', expected one of robot, human, relabel" unless
+/// `name` is a known embodiment (src/io/episode_store.cpp).
+void check_embodiment(const std::string& name, const std::string& where);
+
 /// Root attributes of an episode file.
 struct EpisodeMeta {
-  std::string embodiment = "robot";  // "robot", "human", or another name
+  std::string embodiment = "robot";  // one of known_embodiments()
   std::string task;
   std::string scene;
   double fps = 30.0;

@@ -54,8 +54,9 @@ struct ReadOptions {
 /// Reads and validates a whole episode.
 Episode read_episode(const std::string& path, const ReadOptions& options = {});
 
-/// Reads and validates only the root attributes.
-EpisodeMeta read_episode_meta(const std::string& path);
+/// Reads and validates only the root attributes; with `length` set, also the number of
+/// frames (the extent of time/t_ns), without reading any array.
+EpisodeMeta read_episode_meta(const std::string& path, int64_t* length = nullptr);
 
 /// An open episode file: all small arrays (timestamps, poses, gripper, joints, tracks,
 /// intrinsics) are read and validated on open; single frames of images are read on demand,

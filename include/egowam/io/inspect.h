@@ -21,7 +21,8 @@ std::string inspect_episode(const std::string& path);
 /// hours, and per embodiment its cameras and pose ranges (ego camera frame).
 std::string inspect_dataset(const std::string& dir, const InspectOptions& options = {});
 
-/// Writes frame `t` of camera/<camera>/rgb of an episode file as a PNG (atomically).
+/// Writes frame `t` of camera/<camera>/rgb of an episode file as a PNG (atomically) into an
+/// existing folder (a missing one is an error naming it, not created).
 void export_frame_png(const std::string& episode_path, const std::string& camera, int64_t t,
                       const std::string& png_path);
 
