@@ -17,8 +17,9 @@
 #       HDF5's object timestamps (<= 256 bytes), episodes also `egowam inspect` like the
 #       reference's; a dataset folder with manifest.json inspects; a checkpoint folder
 #       step_N has every file of the reference's step_N, weights and trainer state
-#       byte-identical, optimizer.pt a sound zip of the same size; `latest` names a complete
-#       checkpoint;
+#       byte-identical, optimizer.pt a sound zip holding the same tensor records (its bytes
+#       differ between two uninterrupted runs: LibTorch keys optimiser state by tensor
+#       address); `latest` names a complete checkpoint;
 #   (b) the rerun (the same command; collect adds --overwrite when the folder already holds a
 #       dataset; train resumes with `train --resume RUN` when RUN/config.yaml is there, else
 #       reruns the same command) exits 0;
@@ -154,17 +155,22 @@ def same(rel, a, b):
                 return "egowam inspect summary differs from the reference's"
         return ""
     if base.endswith(".pt") and base != "trainer_state.pt":
-        # torch::save of an optimiser keys its state by tensor addresses: not byte-stable
-        # between two uninterrupted runs either; check it is a sound zip of the same size.
-        try:
-            with zipfile.ZipFile(a) as z:
+        # torch::save of an optimiser keys its state by tensor addresses, so its bytes and
+        # size differ between two uninterrupted runs too; compare what it stores: a sound zip
+        # whose tensor records (members under data/) have the reference's CRCs and sizes.
+        def records(path):
+            with zipfile.ZipFile(path) as z:
                 bad = z.testzip()
+                return bad, sorted((i.CRC, i.file_size) for i in z.infolist() if "/data/" in i.filename)
+        try:
+            bad, mine = records(a)
         except (zipfile.BadZipFile, OSError) as e:
             return f"not a readable zip ({e})"
         if bad:
             return f"zip member {bad} fails its CRC"
-        if len(da) != len(db):
-            return f"{len(da)} bytes, the reference has {len(db)}"
+        theirs = records(b)[1]
+        if mine != theirs:
+            return f"its {len(mine)} tensor records differ from the reference's {len(theirs)}"
         return ""
     if base.endswith(".csv") and mode == "killed":
         return ""
@@ -304,7 +310,7 @@ for ((i = 1; i <= rounds; i++)); do
     mv "$work/last-killed" "$work/failed/r$i-$stage-killed"
     cp -a "$dir" "$work/failed/r$i-$stage-rerun"
     echo "round $i/$rounds $stage: $what (exit $rc_first) -> FAILURE (folders: $work/failed/r$i-$stage-{killed,rerun}, logs $log-*.log)"
-    printf '    %s\n' "${notes[@]}" | grep -v '^    INFO' | head -20
+    printf '%s\n' "${notes[@]}" | grep -v '^INFO' | sed 's/^/    /' | head -20
   fi
 done
 
