@@ -8,6 +8,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/data/action_chunk.h"
+#include "egowam/io/npy.h"
 
 namespace egowam::data {
 namespace {
@@ -168,7 +169,8 @@ void NormalizerStats::save(const std::string& path) const { fs::write_text_atomi
 
 NormalizerStats NormalizerStats::load(const std::string& path) {
   if (fs::is_directory(path)) fail(path, ": is a directory, expected normaliser stats (stats.json)");
-  const std::string text = fs::read_text(path);
+  const std::vector<uint8_t> bytes = io::read_binary_file(path);  // errors name the system's reason
+  const std::string text(bytes.begin(), bytes.end());
   nlohmann::json json;
   try {
     json = nlohmann::json::parse(text);

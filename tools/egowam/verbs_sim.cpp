@@ -1,5 +1,6 @@
 // Verbs of the sim area: collect demonstrations, replay episodes, benchmark the simulator.
 #include <iostream>
+#include <limits>
 
 #include "egowam/sim/bench.h"
 #include "egowam/sim/collect.h"
@@ -9,6 +10,16 @@
 namespace egowam::cli {
 namespace {
 
+constexpr int kIntMax = std::numeric_limits<int>::max();
+// A seed: digits only (a uint64 option would take "-1" as 2^64 - 1).
+const CLI::Validator kSeed(
+    [](std::string& value) {
+      return !value.empty() && value.find_first_not_of("0123456789") == std::string::npos
+                 ? std::string()
+                 : "expected a non-negative integer, got '" + value + "'";
+    },
+    "");
+
 VerbRegistrar collect_verb("collect", "record scripted demonstrations in the simulator into a dataset",
                            [](CLI::App& app) {
   auto o = std::make_shared<sim::CollectOptions>();
@@ -17,11 +28,11 @@ VerbRegistrar collect_verb("collect", "record scripted demonstrations in the sim
   app.add_option("--style", o->style, "demonstrator style: default | unaligned (human)")->capture_default_str();
   app.add_option("--scenes", o->scenes, "scene distribution: lab | wild")->capture_default_str();
   app.add_option("--episodes", o->episodes, "successful episodes to write")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, kIntMax))
       ->capture_default_str();
   app.add_option("--out", o->out, "output dataset folder")->required();
   app.add_option("--seed", o->seed, "base seed (attempt i uses seed + i)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kSeed)
       ->capture_default_str();
   app.add_option("--image-size", o->record.image_size, "ego and wrist image size (square)")
       ->check(CLI::Range(1, sim::kMaxImageSize))
@@ -30,14 +41,14 @@ VerbRegistrar collect_verb("collect", "record scripted demonstrations in the sim
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--tracks", o->record.tracks.num_points, "ground-truth track points (0: none)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, kIntMax))
       ->capture_default_str();
   app.add_option("--track-query-every", o->record.tracks.query_every, "frames between track query frames")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, kIntMax))
       ->capture_default_str();
   app.add_flag("--depth", o->record.depth, "also record ego depth");
   app.add_option("--workers", o->workers, "demonstrations recorded at once (0: every core); the dataset does not depend on it")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, kIntMax))
       ->capture_default_str();
   app.add_flag("--overwrite", o->overwrite, "replace an existing dataset in --out");
   app.callback([o] { sim::collect(*o); });
