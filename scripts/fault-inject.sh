@@ -4,7 +4,9 @@
 #   scripts/fault-inject.sh [rounds, default 20] [egowam binary, default build/bin/egowam]
 #                           [work dir, default /tmp/egowam-fault-inject]
 # Environment: FI_SEED (random seed of the kill delays, default 1), FI_STAGES (default
-# "collect prepare train study"; rounds go round-robin over them), FI_NICE (default 10).
+# "collect prepare train study"; rounds go round-robin over them), FI_NICE (default 10),
+# FI_TRAIN_STEPS / FI_CHECKPOINT_EVERY (the train stage's steps and checkpoint period, default
+# 8 / 2: more steps put more kills between checkpoints, so more rounds resume mid-run).
 #
 # Setup: the binary and configs/ are copied into the work dir (a rebuild does not change them
 # mid-run), then every stage runs once uninterrupted as its reference, timed. Each round then
@@ -39,6 +41,8 @@ work=${3:-/tmp/egowam-fault-inject}
 seed=${FI_SEED:-1}
 stages=(${FI_STAGES:-collect prepare train study})
 nice_level=${FI_NICE:-10}
+train_steps=${FI_TRAIN_STEPS:-8}
+checkpoint_every=${FI_CHECKPOINT_EVERY:-2}
 [ -x "$bin_in" ] || { echo "fault-inject: $bin_in is not an executable egowam binary" >&2; exit 2; }
 command -v setsid >/dev/null || { echo "fault-inject: needs setsid (util-linux)" >&2; exit 2; }
 py=/usr/bin/python3
@@ -61,7 +65,7 @@ stage_cmd() {
     collect) cmd=("${E[@]}" collect --episodes 2 --workers 1 --tracks 16 --image-size 64 --seed 0 --out "$dir") ;;
     prepare) cmd=("${E[@]}" prepare "$dir" --targets flow3d --preset smoke) ;;
     train) cmd=("${E[@]}" train smoke "train.data.robot=$work/data/robot" "train.data.human=$work/data/human"
-      train.steps=8 train.checkpoint_every=2 train.keep_checkpoints=100 --out "$dir") ;;
+      "train.steps=$train_steps" "train.checkpoint_every=$checkpoint_every" train.keep_checkpoints=100 --out "$dir") ;;
     study) cmd=("${E[@]}" study --preset smoke --arms bc_robot --out "$dir" 'study.splits=[id]' train.steps=4
       train.checkpoint_every=2 study.eval_episodes=1 study.eval_videos=0) ;;
   esac
@@ -303,7 +307,11 @@ for ((i = 1; i <= rounds; i++)); do
   warn=$(echo "$check_final" | grep -c '^WARN' || true)
   if [ $ok -eq 1 ]; then
     echo "round $i/$rounds $stage: $what (exit $rc_first); left $left files + $left_tmp temporaries, after-kill check ok; rerun ($rerun_what) exit 0 in ${s}s; final check ok$([ "$warn" -gt 0 ] && echo ", $warn warnings")"
-    echo "$check_final" | grep -E '^(WARN|INFO .*step_[0-9]+/weights)' | grep -E 'WARN|step_0000008|step_0000004' | sed 's/^/    /' | head -6
+    # Warnings, and the last checkpoint's weights against the reference's (train: what the
+    # rerun trained).
+    echo "$check_final" | grep '^WARN' | sed 's/^/    /' | head -6
+    echo "$check_final" | grep '^INFO .*weights' | tail -1 | sed 's/^/    /'
+    [ "$stage" = train ] && grep -h '^trained steps' "$log-rerun.log" | sed 's/^/    rerun: /'
   else
     failures=$((failures + 1))
     f_stage[$stage]=$((${f_stage[$stage]:-0} + 1))
