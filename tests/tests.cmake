@@ -71,7 +71,8 @@ egowam_add_test(sim LIBS egowam_sim egowam_data
 # embodiments over 20 seeds, take minutes on a small CPU: `slow`, not part of CI.
 egowam_add_test(sim_slow LABEL slow LIBS egowam_sim
   SOURCES tests/sim/demonstrator_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_alignment_test.cpp)
-egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp)
+egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
+          tests/eval/rollout_test.cpp)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline
   SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp)
 egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline

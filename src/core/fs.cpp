@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -45,7 +48,7 @@ void write_text_atomic(const std::string& path, const std::string& text) {
     if (!file) fail(path, ": cannot open for writing");
     file << text;
     file.flush();
-    if (!file) fail(path, ": write failed");
+    if (!file) fail(path, ": write failed: ", std::strerror(errno));
   }
   out.commit();
 }

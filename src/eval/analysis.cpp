@@ -63,6 +63,7 @@ struct LoadedRun {
     auto options = train::LoaderOptions::from_config(config, embodiments);
     options.augment = false;
     if (!with_world_head) options.world_target.clear();
+    train::expect_current_caches(options, config);
     for (auto& [_, b] : options.batch_size) b = batch;
     auto stats = data::NormalizerStats::load(fs::join(checkpoint, "stats.json"));
     loader = std::make_unique<train::CoTrainLoader>(episodes, data::chunk_specs_for(config, embodiments), stats,

@@ -19,6 +19,7 @@
 #include "egowam/sim/env.h"
 #include "egowam/sim/simulation.h"
 #include "egowam/sim/tasks/task.h"
+#include "egowam/train/provenance.h"
 
 namespace egowam::eval {
 namespace {
@@ -76,6 +77,8 @@ std::string results_csv(const EvalSummary& s) {
 
 nlohmann::json summary_json(const EvalSummary& s) {
   return {{"checkpoint", s.checkpoint},
+          {"checkpoint_fingerprint", s.checkpoint_fingerprint},
+          {"options", s.options},
           {"task", s.task},
           {"split", s.split},
           {"seeds", s.seeds},
@@ -125,6 +128,18 @@ std::vector<float> simulator_chunk(const policy::ActionChunk& chunk, data::Rotat
 
 }  // namespace
 
+std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
+  return train::file_fingerprint(fs::join(checkpoint_dir, "model.safetensors"));
+}
+
+nlohmann::json options_record(const EvalOptions& o) {
+  return {{"task", o.task},           {"split", o.split},         {"episodes", o.episodes},
+          {"first_seed", o.first_seed}, {"execute_s", o.execute_s}, {"image_size", o.image_size},
+          {"max_duration_s", o.max_duration_s}, {"placement", o.placement}, {"policy_seed", o.policy_seed},
+          {"weights", o.weights}};
+}
+
+
 EvalSummary summarise(std::vector<EpisodeResult> episodes, uint64_t bound_seed) {
   check(!episodes.empty(), "evaluation: no episodes to summarise");
   EvalSummary s;
@@ -165,6 +180,16 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
   // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
   const data::RotationRep rotation = data::rotation_rep_from_config(config);
+
+  // The simulator renders at --image-size; a policy trained on other sizes would see
+  // resampled images it never trained on.
+  if (config.has("model.image_size")) {
+    const auto trained = config.get<std::vector<int64_t>>("model.image_size");
+    check(trained.size() == 2 && trained[0] == options.image_size && trained[1] == options.image_size, checkpoint_dir,
+          ": trained on ", trained.size() == 2 ? std::to_string(trained[0]) + "x" + std::to_string(trained[1]) : "?",
+          " images (model.image_size), --image-size is ", options.image_size, "; evaluate at the training size");
+  }
+  check(options.episodes > 0, "eval: --episodes = ", options.episodes, " must be positive");
 
   policy::PolicyOptions policy_options;
   policy_options.seed = options.policy_seed;
@@ -228,6 +253,8 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   progress.finish();
   EvalSummary summary = summarise(results, options.bound_seed);
   summary.checkpoint = checkpoint_dir;
+  summary.checkpoint_fingerprint = checkpoint_fingerprint(checkpoint_dir);
+  summary.options = options_record(options);
   summary.task = options.task;
   summary.split = options.split;
   summary.seeds = options.first_seed >= 0 ? std::to_string(options.first_seed) + ":" + std::to_string(options.episodes)

@@ -111,6 +111,8 @@ ActionChunk Policy::act(const Observation& obs) {
   batch.proprio = torch::from_blob(proprio.data(), {1, spec.proprio_dim}, torch::kFloat).clone();  // [1, d_p]
   auto noise = torch::randn({1, m.chunk_k, m.action_dim}, p.generator, torch::kFloat);             // [1, k, d_a]
   auto chunk = p.wam->sample_actions(batch, noise, p.steps).contiguous();                          // [1, k, d_a]
+  check(torch::isfinite(chunk).all().item<bool>(), p.dir,
+        ": the policy produced non-finite actions (NaN or inf in its weights or inputs?)");
   ActionChunk out;
   out.steps = m.chunk_k;
   out.dims = m.action_dim;

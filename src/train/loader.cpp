@@ -105,13 +105,32 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
 
 EmbodimentSource::~EmbodimentSource() = default;
 
+void expect_current_caches(LoaderOptions& options, const Config& config) {
+  if (options.world_target.empty() || targets::target_kind(options.world_target).cache_array.empty()) return;
+  auto computer = targets::make_target_computer(options.world_target, config);
+  for (const auto& [embodiment, _] : options.batch_size) options.cache_versions[embodiment] = computer->version(embodiment);
+}
+
 void EmbodimentSource::load_cache(Episode& ep, const io::EpisodeEntry& entry) {
   const std::string& kind = options_.world_target;
   const std::string path = targets::cache_path(entry.dataset_dir, kind, entry.file);
   check(fs::exists(path), path, ": no ", kind, " target cache for ", entry.path, " (run: egowam prepare --targets ",
         kind, " ", entry.dataset_dir, ")");
+  const std::string recorded = targets::read_cache_version(path);
+  auto version = nlohmann::json::parse(recorded, nullptr, false);
+  // The cache must have been made with the encoder, horizon and code the config names now.
+  if (auto expected = options_.cache_versions.find(embodiment_);
+      expected != options_.cache_versions.end() && expected->second != recorded) {
+    auto want = nlohmann::json::parse(expected->second);
+    std::string changed;
+    for (const auto& [field, value] : want.items()) {
+      const std::string had = version.is_object() && version.contains(field) ? version[field].dump() : "(none)";
+      if (had != value.dump()) changed += " " + field + " " + had + " -> " + value.dump() + ";";
+    }
+    fail(path, ": stale ", kind, " target cache:", changed.empty() ? " version record differs;" : changed,
+         " re-run egowam prepare --targets ", kind, " ", entry.dataset_dir);
+  }
   // The cache must have been made for this embodiment's horizon.
-  auto version = nlohmann::json::parse(targets::read_cache_version(path), nullptr, false);
   if (version.is_object() && version.contains("horizon_s")) {
     double cached_horizon = version["horizon_s"].get<double>();
     check(std::abs(cached_horizon - spec_.horizon_s) < 1e-9, path, ": cache horizon_s = ", cached_horizon,

@@ -107,6 +107,22 @@ uint32_t crc32c(const void* data, size_t size) {
   return crc ^ 0xffffffffu;
 }
 
+namespace {
+// A cell as a number; throws naming the file, line and column on anything else.
+double parse_cell(const std::string& text, const std::string& path, int line, const std::string& column) {
+  size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    fail(path, ": line ", line, ", column '", column, "' = '", text, "' is not a number (a corrupt metrics file?)");
+  return value;
+}
+}  // namespace
+
 MetricsLog::MetricsLog(const std::string& dir, std::vector<std::string> columns, bool append, int64_t first_step)
     : columns_(std::move(columns)), csv_path_(fs::join(dir, "metrics.csv")) {
   fs::ensure_dir(dir);
@@ -119,9 +135,11 @@ MetricsLog::MetricsLog(const std::string& dir, std::vector<std::string> columns,
     std::getline(old, line);
     if (line + "\n" != join_row(header)) fail(csv_path_, ": columns '", line, "' differ from this run's");
     kept = line + "\n";
+    int number = 1;
     while (std::getline(old, line)) {
+      ++number;
       if (line.empty()) continue;
-      if (std::stoll(split_row(line)[0]) < first_step) kept += line + "\n";
+      if (parse_cell(split_row(line)[0], csv_path_, number, "step") < static_cast<double>(first_step)) kept += line + "\n";
     }
     fs::write_text_atomic(csv_path_, kept);
     csv_.open(csv_path_, std::ios::app);
@@ -147,6 +165,7 @@ void MetricsLog::write_event(const std::string& event_bytes) {
   events_.write(event_bytes.data(), std::streamsize(event_bytes.size()));
   events_.write(reinterpret_cast<const char*>(&data_crc), 4);
   events_.flush();
+  if (!events_) fail(events_path_, ": write failed (disk full?)");
 }
 
 void MetricsLog::log(int64_t step, const std::map<std::string, double>& values) {
@@ -164,6 +183,7 @@ void MetricsLog::log(int64_t step, const std::map<std::string, double>& values) 
   }
   csv_ << join_row(cells);
   csv_.flush();
+  if (!csv_) fail(csv_path_, ": write failed (disk full?)");
   write_event(scalar_event(step, values));
 }
 
@@ -180,7 +200,8 @@ std::map<std::string, std::vector<double>> read_metrics_csv(const std::string& p
     auto cells = split_row(line);
     if (cells.size() != header.size()) fail(path, ": row ", row, " has ", cells.size(), " cells, header has ", header.size());
     for (size_t i = 0; i < header.size(); ++i) {
-      out[header[i]].push_back(cells[i].empty() ? std::numeric_limits<double>::quiet_NaN() : std::stod(cells[i]));
+      out[header[i]].push_back(cells[i].empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                 : parse_cell(cells[i], path, row, header[i]));
     }
   }
   return out;

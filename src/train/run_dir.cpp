@@ -1,5 +1,12 @@
 #include "egowam/train/run_dir.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <algorithm>
 #include <filesystem>
 #include <iomanip>
@@ -8,6 +15,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/io/temporaries.h"
 
 namespace egowam::train {
 namespace {
@@ -24,6 +32,30 @@ std::string latest_name(const std::string& run_dir) {
 }
 
 }  // namespace
+
+RunLock::RunLock(const std::string& run_dir) {
+  fs::ensure_dir(run_dir);
+  const std::string path = fs::join(run_dir, ".lock");
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) fail(path, ": cannot open the run lock: ", std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK)
+      fail(run_dir, ": another egowam process is writing this run (", path, " is locked); wait for it or use another --out");
+    fail(path, ": cannot lock the run: ", std::strerror(err));
+  }
+}
+
+RunLock::~RunLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the flock
+}
+
+int clean_run_temporaries(const std::string& run_dir) {
+  return static_cast<int>(io::remove_stale_temporaries(run_dir).size() +
+                          io::remove_stale_temporaries(checkpoints_dir(run_dir)).size());
+}
 
 std::string step_name(int64_t step) {
   std::ostringstream out;

@@ -1,4 +1,5 @@
 egowam_library(egowam_train TORCH
   SOURCES src/train/loader.cpp src/train/trainer.cpp
   PLAIN src/train/metrics_log.cpp src/train/run_dir.cpp src/train/loader_options.cpp
+        src/train/provenance.cpp
   DEPS egowam_model)

@@ -14,6 +14,7 @@
 #include "egowam/data/stats.h"
 #include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
+#include "egowam/io/npy.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/io/state_dict.h"
 #include "egowam/model/checkpoint.h"
@@ -21,6 +22,7 @@
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
+#include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/core/schedule.h"
 
@@ -47,6 +49,16 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.bf16 = c.get<bool>("train.bf16", o.bf16);
   o.stop_after = c.get<int64_t>("train.stop_after", o.stop_after);
   check(o.steps > 0, c.source(), ": train.steps = ", o.steps, " must be positive");
+  check(o.warmup_steps >= 0, c.source(), ": train.warmup_steps = ", o.warmup_steps, " must be >= 0");
+  check(o.min_lr_ratio >= 0 && o.min_lr_ratio <= 1, c.source(), ": train.min_lr_ratio = ", o.min_lr_ratio,
+        " must be in [0, 1]");
+  check(o.weight_decay >= 0, c.source(), ": train.weight_decay = ", o.weight_decay, " must be >= 0");
+  check(o.beta1 >= 0 && o.beta1 < 1 && o.beta2 >= 0 && o.beta2 < 1, c.source(), ": train.betas = [", o.beta1, ", ",
+        o.beta2, "] must each be in [0, 1)");
+  check(o.grad_clip >= 0, c.source(), ": train.grad_clip = ", o.grad_clip, " must be >= 0 (0: off)");
+  check(o.checkpoint_every >= 0, c.source(), ": train.checkpoint_every = ", o.checkpoint_every,
+        " must be >= 0 (0: only at the end)");
+  check(o.stop_after >= 0, c.source(), ": train.stop_after = ", o.stop_after, " must be >= 0 (0: run to train.steps)");
   check(o.lr > 0, c.source(), ": train.lr = ", o.lr, " must be positive");
   check(o.log_every > 0, c.source(), ": train.log_every = ", o.log_every, " must be positive");
   check(o.keep_checkpoints >= 1, c.source(), ": train.keep_checkpoints = ", o.keep_checkpoints,
@@ -78,6 +90,15 @@ data::NormalizerStats compute_training_stats(const Config& config,
 }
 
 
+// Serialises an archive in memory and writes it with checked I/O: LibTorch's own file
+// writer throws from its destructor when the disk fills (std::terminate, exit 134).
+void save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  const std::string data = bytes.str();
+  io::write_binary_file_atomic(path, data.data(), data.size());
+}
+
 void save_generator_state(const std::string& path, int64_t step) {
   auto gen = at::detail::getDefaultCPUGenerator();
   torch::Tensor state;
@@ -88,7 +109,7 @@ void save_generator_state(const std::string& path, int64_t step) {
   torch::serialize::OutputArchive archive;
   archive.write("cpu_rng", state, true);
   archive.write("step", torch::tensor({step}, torch::kInt64), true);
-  archive.save_to(path);
+  save_archive(archive, path);
 }
 
 int64_t load_generator_state(const std::string& path) {
@@ -146,7 +167,6 @@ class Run {
     } else {
       log_info("train: computing normaliser over ", embodiments.size(), " embodiments");
       stats_ = compute_training_stats(config_, episodes, specs_);
-      stats_.save(stats_path);
     }
     auto model_config = model::ModelConfig::from_config(config_);
     device_ = torch::Device(options_.device == "cuda" ? torch::kCUDA : torch::kCPU);
@@ -160,12 +180,43 @@ class Run {
     optimizer_ = std::make_unique<torch::optim::AdamW>(wam_->parameters(), adam);
     ema_.decay = options_.ema_decay;
     if (ema_.decay > 0) ema_.init(*wam_);
-    loader_ = std::make_unique<CoTrainLoader>(episodes, specs_, stats_, LoaderOptions::from_config(config_, embodiments));
+    LoaderOptions loader_options = LoaderOptions::from_config(config_, embodiments);
+    expect_current_caches(loader_options, config_);
+    loader_ = std::make_unique<CoTrainLoader>(episodes, specs_, stats_, loader_options);
   }
 
-  // Restores weights, optimiser, EMA and RNG from the latest checkpoint; returns its step.
+  // Writes what a fresh run starts from: stats.json, then config.yaml (which marks the folder
+  // as holding a run), only once everything above has been validated and built.
+  void write_start() {
+    stats_.save(fs::join(dir_, "stats.json"));
+    write_run_provenance(dir_, run_provenance(config_));
+    config_.save(fs::join(dir_, "config.yaml"));
+  }
+
+  // A resumed run must go on with the data and encoders it started with.
+  void check_provenance() const {
+    const nlohmann::json recorded = read_run_provenance(dir_);
+    if (recorded.is_null()) return;  // a run from before provenance was recorded
+    nlohmann::json now = run_provenance(config_);
+    auto changes = json_differences(nlohmann::json{{"datasets", recorded.value("datasets", nlohmann::json())},
+                                                   {"encoders", recorded.value("encoders", nlohmann::json())}},
+                                    nlohmann::json{{"datasets", now["datasets"]}, {"encoders", now["encoders"]}});
+    check(changes.empty(), dir_, ": its data or encoders changed since the run started (",
+          join_differences(changes), "); start a new run");
+    if (recorded.value("code_version", "") != now["code_version"].get<std::string>())
+      log_warn("train: ", dir_, " was started by egowam ", recorded.value("code_version", "?"), ", this is ",
+               now["code_version"].get<std::string>());
+  }
+
+  // Restores weights, optimiser, EMA and RNG from the latest checkpoint; returns its step
+  // (0 when a run was killed before its first checkpoint: it starts again).
   int64_t restore() {
+    if (latest_step(dir_) < 0 && !fs::exists(fs::join(checkpoints_dir(dir_), "latest"))) {
+      log_info("train: ", dir_, " has no checkpoint yet; starting it again from step 0");
+      return 0;
+    }
     std::string ckpt = latest_checkpoint(dir_);
+    const int64_t named = latest_step(dir_);
     model::load_weights(ckpt, *wam_);
     const std::string optimizer_path = fs::join(ckpt, "optimizer.pt");
     check(fs::exists(optimizer_path), optimizer_path, ": missing optimiser state");
@@ -175,7 +226,10 @@ class Run {
       fail(optimizer_path, ": cannot read optimiser state: ", e.msg());
     }
     if (ema_.decay > 0) ema_.load(fs::join(ckpt, model::kEmaFile));
-    int64_t step = load_generator_state(fs::join(ckpt, "trainer_state.pt"));
+    const std::string state_path = fs::join(ckpt, "trainer_state.pt");
+    int64_t step = load_generator_state(state_path);
+    check(step == named, state_path, ": trainer state is for step ", step, ", but its checkpoint folder is ",
+          step_name(named), " (a file copied from another checkpoint?)");
     log_info("train: resumed ", dir_, " at step ", step, " from ", ckpt);
     return step;
   }
@@ -184,7 +238,11 @@ class Run {
     std::string final_dir = fs::join(checkpoints_dir(dir_), step_name(step));
     fs::AtomicPath out(final_dir);
     model::save_checkpoint(out.tmp(), *wam_, config_, stats_);
-    torch::save(*optimizer_, fs::join(out.tmp(), "optimizer.pt"));
+    {
+      torch::serialize::OutputArchive archive;
+      optimizer_->save(archive);
+      save_archive(archive, fs::join(out.tmp(), "optimizer.pt"));
+    }
     save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step);
     if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), model::kEmaFile));
     out.commit();
@@ -403,25 +461,35 @@ class Run {
 }  // namespace
 
 
+// A run folder holds a run once config.yaml is there; it is written last, after the
+// options, data, stats and model have been validated and built, so a start that fails
+// leaves a folder the same command can use again.
 TrainResult train(const Config& config, const std::string& run_dir) {
   check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
         ": already holds a run (use --resume to continue it, or another --out)");
-  fs::ensure_dir(run_dir);
-  config.save(fs::join(run_dir, "config.yaml"));
+  TrainerOptions::from_config(config);  // bad values fail before anything is written
+  RunLock lock(run_dir);
+  check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
+        ": already holds a run (use --resume to continue it, or another --out)");
+  if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
   Run run(config, run_dir, /*resuming=*/false);
+  run.write_start();
   return run.run(0);
 }
 
 TrainResult resume(const std::string& run_dir, const std::vector<std::string>& overrides) {
   const std::string config_path = fs::join(run_dir, "config.yaml");
   check(fs::exists(config_path), run_dir, ": not a run folder (no config.yaml)");
-  Config config = Config::load(config_path);
   for (const auto& o : overrides) {
     check(o.rfind("train.", 0) == 0, run_dir, ": a resumed run may only override train.* keys, got '", o, "'");
   }
+  RunLock lock(run_dir);
+  if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
+  Config config = Config::load(config_path);
   config.apply_overrides(overrides);
+  Run run(config, run_dir, /*resuming=*/true);  // validates the overridden values
+  run.check_provenance();
   if (!overrides.empty()) config.save(config_path);
-  Run run(config, run_dir, /*resuming=*/true);
   int64_t step = run.restore();
   return run.run(step);
 }

@@ -1,6 +1,9 @@
 #include "egowam/pipeline/study.h"
 
 #include <gtest/gtest.h>
+
+#include "egowam/core/config.h"
+#include "egowam/train/run_dir.h"
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -106,6 +109,16 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_EQ(episodes_of("eval/bc_robot_id/summary.json"), 2);
   EXPECT_EQ(episodes_of("eval/wam_flow3d_unaligned_ood/summary.json"), 2);
   EXPECT_EQ(stamp("runs/bc_robot/checkpoints/latest"), latest_time);
+
+  // Issue 15, finding 4: other training settings retrain every arm (never resume a run made
+  // under other settings), re-evaluate it, and the report states the steps the runs hold.
+  const int64_t steps = Config::load(fs::join(dir, "runs/bc_robot/config.yaml")).get<int64_t>("train.steps") + 2;
+  options.overrides = {"study.eval_episodes=2", "train.steps=" + std::to_string(steps)};
+  const auto eval_time = stamp("eval/bc_robot_id/summary.json");
+  StudyResult third = run_study(options);
+  for (const auto& arm : study_arms("core")) EXPECT_EQ(train::latest_step(fs::join(dir, "runs/" + arm.name)), steps) << arm.name;
+  EXPECT_NE(stamp("eval/bc_robot_id/summary.json"), eval_time);
+  EXPECT_NE(fs::read_text(third.report).find("Training: " + std::to_string(steps) + " steps per arm,"), std::string::npos);
   stdfs::remove_all(dir);
 }
 

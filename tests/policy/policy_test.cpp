@@ -1,6 +1,8 @@
 #include "egowam/policy/policy.h"
 
 #include <gtest/gtest.h>
+
+#include <limits>
 #include <torch/torch.h>
 
 #include <ATen/CPUGeneratorImpl.h>
@@ -227,6 +229,27 @@ TEST_F(PolicyTest, BadObservationsFail) {
   no_wrist.wrist.clear();
   EXPECT_THROW(policy.act(no_wrist), Error);
   EXPECT_THROW(Policy::load(dir_ + "_missing"), Error);
+}
+
+// Issue 15, finding 10: a NaN weight gives NaN actions; the policy refuses to hand them out
+// (eval exits 1 naming the checkpoint instead of writing a normal summary).
+TEST_F(PolicyTest, NonFiniteActionsAreAnErrorNamingTheCheckpoint) {
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : wam_->named_parameters(true))
+      if (p.key().rfind("action_head.", 0) == 0) p.value().fill_(std::numeric_limits<float>::quiet_NaN());
+  }
+  const std::string nan_dir = dir_ + "_nan";
+  model::save_checkpoint(nan_dir, *wam_, config_, stats_);
+  auto policy = Policy::load(nan_dir);
+  try {
+    policy.act(obs_);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(nan_dir), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("non-finite"), std::string::npos) << e.what();
+  }
+  stdfs::remove_all(nan_dir);
 }
 
 }  // namespace

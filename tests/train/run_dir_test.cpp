@@ -1,9 +1,11 @@
 #include "egowam/train/run_dir.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
@@ -73,6 +75,47 @@ TEST(TrainerOptions, KeepingNoCheckpointIsAConfigError) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("train.keep_checkpoints = 0"), std::string::npos) << e.what();
   }
+}
+
+// Issue 15, finding 8: a second writer of a run folder is refused while the first holds it,
+// and the lock is free again once the first is done.
+TEST_F(RunDirTest, ASecondWriterIsRefusedWhileTheFirstHoldsTheLock) {
+  {
+    RunLock first(dir_);
+    try {
+      RunLock second(dir_);
+      FAIL() << "expected the second lock to be refused";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("another egowam process"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(dir_), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(RunLock again(dir_));
+}
+
+// Issue 15, finding 9: temporaries of a dead writer (nested ones too) are removed; a live
+// writer's are kept.
+TEST_F(RunDirTest, TemporariesOfDeadWritersAreCleaned) {
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  ASSERT_GT(child, 0);
+  int status = 0;
+  waitpid(child, &status, 0);  // `child` is now a pid with no process
+  const std::string dead = std::to_string(child), alive = std::to_string(getppid());
+  const std::string ckpts = checkpoints_dir(dir_);
+  fs::ensure_dir(fs::join(ckpts, "step_0000003.tmp-" + dead + "-0.tmp-" + dead + "-1"));
+  fs::ensure_dir(fs::join(ckpts, "step_0000006.tmp-" + dead + "-2"));
+  fs::write_text_atomic(fs::join(dir_, "keep.txt"), "x");
+  std::ofstream(fs::join(dir_, "config.yaml.tmp-" + dead + "-3")) << "half";
+  std::ofstream(fs::join(dir_, "stats.json.tmp-" + alive + "-0")) << "in progress";
+  make_step(3);
+  EXPECT_EQ(clean_run_temporaries(dir_), 3);
+  EXPECT_TRUE(fs::exists(fs::join(dir_, "stats.json.tmp-" + alive + "-0")));
+  EXPECT_TRUE(fs::exists(fs::join(dir_, "keep.txt")));
+  EXPECT_TRUE(fs::is_directory(fs::join(ckpts, "step_0000003")));
+  int left = 0;
+  for (const auto& entry : stdfs::directory_iterator(ckpts)) left += entry.path().filename().string().find(".tmp-") != std::string::npos;
+  EXPECT_EQ(left, 0);
 }
 
 }  // namespace

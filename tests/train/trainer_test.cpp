@@ -22,7 +22,10 @@
 
 #include <nlohmann/json.hpp>
 #include "egowam/train/loader.h"
+#include "io/full_disk.h"
 #include "egowam/train/metrics_log.h"
+#include "egowam/train/provenance.h"
+#include "egowam/train/run_dir.h"
 
 namespace egowam::train {
 namespace {
@@ -98,6 +101,105 @@ TEST_F(TrainerTest, ResumeAfterAKillGivesTheLossesOfAnUninterruptedRun) {
   EXPECT_TRUE(fs::exists(run_dir("interrupted") + "/loss.png"));
   EXPECT_TRUE(fs::exists(run_dir("interrupted") + "/config.yaml"));
   EXPECT_EQ(latest_checkpoint(run_dir("interrupted")), run_dir("interrupted") + "/checkpoints/step_0000006");
+}
+
+// Issue 15, finding 6: a start that fails leaves a folder the same command can use again;
+// a resume with a bad override fails before it changes the run's config.yaml.
+TEST_F(TrainerTest, AFailedStartLeavesTheRunFolderReusable) {
+  const std::string dir = run_dir("failed_start");
+  Config bad = config("none");
+  bad.apply_override("train.data.robot=" + fs::join(root_, "no_such_dataset"));
+  EXPECT_THROW(train(bad, dir), Error);
+  EXPECT_FALSE(fs::exists(fs::join(dir, "config.yaml")));
+  Config short_run = config("none");
+  short_run.apply_override("train.steps=3");
+  TrainResult ok = train(short_run, dir);
+  EXPECT_EQ(ok.last_step, 3);
+
+  const std::string saved = fs::read_text(fs::join(dir, "config.yaml"));
+  try {
+    resume(dir, {"train.lr=abc"});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("train.lr"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(fs::read_text(fs::join(dir, "config.yaml")), saved);
+  EXPECT_THROW(resume(dir, {"train.warmup_steps=-1"}), Error);  // finding 11: negative warmup
+  EXPECT_EQ(fs::read_text(fs::join(dir, "config.yaml")), saved);
+  TrainResult more = resume(dir, {"train.steps=4"});
+  EXPECT_EQ(more.first_step, 3);
+  EXPECT_EQ(more.last_step, 4);
+}
+
+// Issue 15, finding 10: a trainer_state.pt from another step is refused, naming the file,
+// instead of resuming at the wrong step. Finding 4/provenance: a run records what it
+// trained from, and a resume refuses data that changed since.
+TEST_F(TrainerTest, ResumeRefusesAStateOfAnotherStepAndChangedData) {
+  const std::string dir = run_dir("mixed_state");
+  TrainResult run = train(config("none"), dir);  // checkpoints at 3 and 6
+  auto record = read_run_provenance(dir);
+  ASSERT_TRUE(record.is_object());
+  EXPECT_EQ(record["datasets"]["robot"][0]["fingerprint"], dataset_fingerprint(fs::join(root_, "data")));
+  const std::string ckpts = checkpoints_dir(dir);
+  stdfs::copy_file(fs::join(fs::join(ckpts, step_name(3)), "trainer_state.pt"),
+                   fs::join(fs::join(ckpts, step_name(6)), "trainer_state.pt"), stdfs::copy_options::overwrite_existing);
+  try {
+    resume(dir, {"train.steps=8"});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("trainer_state.pt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("step 3"), std::string::npos) << e.what();
+  }
+  // A dataset whose fingerprint is not the recorded one: the resume names it.
+  record["datasets"]["robot"][0]["fingerprint"] = "0000000000000000";
+  write_run_provenance(dir, record);
+  try {
+    resume(dir, {"train.steps=8"});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("datasets.robot"), std::string::npos) << e.what();
+  }
+}
+
+// Issue 15, finding 3: a disk that fills while a checkpoint is written is an error naming
+// the file (LibTorch's own writer used to throw from a destructor: std::terminate, exit 134),
+// and no temporary is left behind.
+TEST_F(TrainerTest, AFullDiskIsAnErrorNamingTheFileAndLeavesNoTemporaries) {
+  for (size_t megabytes : {1, 2}) {  // 1 MB fills at the weights, 2 MB at the optimiser state
+    const auto result = testing::on_full_disk(megabytes << 20, [](const std::string& dir) {
+      configure_runtime(1);
+      Config c = config("none");
+      c.apply_overrides({"train.steps=2", "train.loader.workers=1"});
+      train(c, fs::join(dir, "run"));
+    });
+    if (!result.skip_reason.empty()) GTEST_SKIP() << "no tmpfs for a full disk: " << result.skip_reason;
+    EXPECT_EQ(result.error.find("NOT AN EGOWAM ERROR"), std::string::npos) << result.error;
+    EXPECT_NE(result.error.find("No space left on device"), std::string::npos) << megabytes << " MB: " << result.error;
+    EXPECT_NE(result.error.find("run/checkpoints/step_0000002"), std::string::npos) << result.error;
+    for (const std::string& left : result.leftovers) EXPECT_EQ(left.find(".tmp"), std::string::npos) << left;
+  }
+}
+
+// Issue 15, finding 11: a garbage metrics.csv row is an error naming the file, line and
+// column (was a bare "stoll").
+TEST(MetricsCsv, AGarbageRowNamesFileLineAndColumn) {
+  const std::string dir = (stdfs::temp_directory_path() / ("egowam_metrics_garbage_" + std::to_string(getpid()))).string();
+  fs::ensure_dir(dir);
+  const std::string path = fs::join(dir, "metrics.csv");
+  fs::write_text_atomic(path, "step,total\n0,1.5\nabc,2\n");
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    try {
+      if (attempt == 0) read_metrics_csv(path);
+      else MetricsLog log(dir, {"total"}, /*append=*/true, /*first_step=*/1);
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find(path), std::string::npos) << message;
+      EXPECT_NE(message.find("line 3"), std::string::npos) << message;
+      EXPECT_NE(message.find("'abc'"), std::string::npos) << message;
+    }
+  }
+  stdfs::remove_all(dir);
 }
 
 // With EMA weights on, a resumed run restores the average too: its final EMA weights are
@@ -381,6 +483,20 @@ TEST_F(TrainerTest, CachedTargetsAreTheRowsOfEachSamplesEpisodeAndFrame) {
   other.apply_override("data.horizon_s.robot=1.2");
   auto other_specs = data::chunk_specs_for(other, {"robot"});
   EXPECT_THROW(EmbodimentSource("robot", entries, other_specs.at("robot"), stats, options), Error);
+  // Issue 15, finding 5: a cache made with other encoder weights than the config names now
+  // is refused, naming the file and the field that changed.
+  LoaderOptions current = options;
+  current.cache_versions["robot"] =
+      nlohmann::json{{"kind", "dino"}, {"horizon_s", specs.at("robot").horizon_s}, {"encoder_hash", "feedbeef"}}.dump();
+  try {
+    EmbodimentSource("robot", entries, specs.at("robot"), stats, current);
+    FAIL() << "expected a stale-cache error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("stale dino target cache"), std::string::npos) << message;
+    EXPECT_NE(message.find("encoder_hash (none) -> \"feedbeef\""), std::string::npos) << message;
+    EXPECT_NE(message.find(".h5"), std::string::npos) << message;
+  }
   std::filesystem::remove_all(fs::join(fs::join(root_, "data"), "targets"));
 }
 

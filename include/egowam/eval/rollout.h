@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "egowam/eval/bounds.h"
 
 namespace egowam::eval {
@@ -48,6 +50,10 @@ struct EpisodeResult {
 
 struct EvalSummary {
   std::string checkpoint, task, split;
+  /// Hash of the checkpoint's weights (train/provenance.h) and the options it ran with:
+  /// what the study compares before it reuses an evaluation.
+  std::string checkpoint_fingerprint;
+  nlohmann::json options;
   std::string seeds;    ///< "fixed" (the split's list) or "FIRST:COUNT"
   std::string weights;  ///< "ema" or "raw": the weights the policy ran with
   std::vector<EpisodeResult> episodes;
@@ -66,6 +72,11 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
 
 /// Summary statistics from per-episode results (exposed for the study and tests).
 EvalSummary summarise(std::vector<EpisodeResult> episodes, uint64_t bound_seed);
+
+/// The weights hash an evaluation of `checkpoint_dir` records.
+std::string checkpoint_fingerprint(const std::string& checkpoint_dir);
+/// The options an evaluation records (everything that changes its result).
+nlohmann::json options_record(const EvalOptions& options);
 
 /// A one-line human-readable summary.
 std::string format_summary(const EvalSummary& summary);

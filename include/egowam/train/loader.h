@@ -30,6 +30,11 @@ namespace egowam::train {
 /// throws naming the dataset when an embodiment has none.
 std::map<std::string, std::vector<io::EpisodeEntry>> training_episodes(const Config& config);
 
+/// Fills options.cache_versions with what `egowam prepare` would write now under `config`
+/// (a cached world-target kind only; it loads the encoder to hash its weights), so the
+/// loader refuses caches made with other weights instead of training on them.
+void expect_current_caches(LoaderOptions& options, const Config& config);
+
 /// One sampled training example before batching (exposed for tests).
 struct SampleRef {
   int64_t episode = 0;  // index into the embodiment's episode list

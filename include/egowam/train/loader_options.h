@@ -26,6 +26,10 @@ struct LoaderOptions {
   std::string world_target;
   /// Query points per sample of a point-query kind (the head's entry's `queries`).
   int64_t world_queries = 0;
+  /// Embodiment -> the version record a cached kind's files must carry (the target
+  /// computer's, targets/target_kind.h: encoder weights hash, horizon, code version), set by
+  /// expect_current_caches (train/loader.h). A cache with another record is stale: an error.
+  std::map<std::string, std::string> cache_versions;
 
   static LoaderOptions from_config(const Config& config, const std::vector<std::string>& embodiments);
 };

@@ -9,6 +9,24 @@
 
 namespace egowam::train {
 
+/// An advisory lock (flock) on <run>/.lock, held while one process writes the run: a
+/// second writer (train, --resume) is refused with a message naming the run. Released on
+/// destruction or when the process dies.
+class RunLock {
+ public:
+  explicit RunLock(const std::string& run_dir);
+  ~RunLock();
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+/// Removes what killed writers left in a run folder: temporaries of checkpoints, config,
+/// stats and `latest` whose writer is gone. Call with the RunLock held. Returns the count.
+int clean_run_temporaries(const std::string& run_dir);
+
 /// "step_0000042".
 std::string step_name(int64_t step);
 /// <run>/checkpoints.

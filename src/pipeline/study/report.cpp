@@ -11,6 +11,7 @@
 #include "egowam/core/runtime.h"
 #include "egowam/eval/bounds.h"
 #include "egowam/train/metrics_log.h"
+#include "egowam/train/run_dir.h"
 #include "egowam/train/trainer.h"
 
 namespace egowam::pipeline::study {
@@ -121,6 +122,17 @@ void write_transfer_section(std::ostringstream& md, const Plan& p, const std::ve
   md << "\n![gradient cosine](figures/grad_cos.png)\n\n![gradient ratio](figures/grad_ratio.png)\n";
 }
 
+// The steps each arm's run actually holds (its latest checkpoint): "3000 steps per arm", or
+// the arms that differ from the plan named with theirs.
+std::string trained_steps(const Plan& p, const std::vector<ArmResult>& results) {
+  std::string odd;
+  for (const auto& r : results) {
+    const int64_t steps = train::latest_step(p.run(r.arm.name));
+    if (steps != p.train_steps) odd += (odd.empty() ? "" : ", ") + r.arm.name + " " + std::to_string(steps);
+  }
+  return std::to_string(p.train_steps) + " steps per arm" + (odd.empty() ? "" : " (except: " + odd + ")");
+}
+
 }  // namespace
 
 std::string write_report(const Plan& p, const std::vector<ArmResult>& results, double seconds) {
@@ -134,7 +146,7 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
      << "in-the-wild scenes and cups of the wild human data, never in the robot's), ood (fully novel: unseen cups, or "
      << "novel tables and heights, outside the human data too). Success with one-sided 95 % lower bounds "
      << "(randomised UMA; Clopper-Pearson) and mean normalised sub-task score with a 95 % t-interval. "
-     << "Training: " << p.train_steps << " steps per arm, seed "
+     << "Training: " << trained_steps(p, results) << ", seed "
      << p.seed << " for every arm (', seed 2' arms: " << p.seed + 1 << "); loss weighting "
      << p.loss_weighting << ", batch " << p.robot_batch
      << " robot + " << p.human_batch << " of the other embodiment. "

@@ -12,6 +12,7 @@
 #include "egowam/eval/rollout.h"
 #include "egowam/io/dataset.h"
 #include "egowam/sim/collect.h"
+#include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/train/trainer.h"
 
@@ -19,6 +20,62 @@ namespace egowam::pipeline::study {
 namespace {
 
 bool run_complete(const Plan& p, const std::string& run, int64_t steps) { return train::latest_step(p.run(run)) >= steps; }
+
+// What a collection was asked for, in collect.json's keys.
+nlohmann::json collect_request(const sim::CollectOptions& o) {
+  return {{"task", o.task},   {"embodiment", o.embodiment}, {"style", o.style},
+          {"scenes", o.scenes}, {"seed", o.seed},           {"image_size", o.record.image_size},
+          {"wrist", o.record.wrist}, {"track_points", o.record.tracks.num_points}, {"placement", o.placement}};
+}
+
+sim::CollectOptions collect_options(const Plan& p, const std::string& dir, const std::string& embodiment,
+                                    const std::string& style, const std::string& scenes, int episodes, uint64_t seed) {
+  sim::CollectOptions o;
+  o.task = p.task;
+  o.embodiment = embodiment;
+  o.style = style;
+  o.scenes = scenes;
+  o.episodes = episodes;
+  o.out = dir;
+  o.overwrite = true;
+  o.seed = seed;
+  o.record.image_size = p.image_size;
+  o.record.wrist = embodiment == "robot";
+  o.record.tracks.num_points = p.tracks;
+  o.placement = p.placement;
+  return o;
+}
+
+// How a dataset folder differs from what `want` asks for: its episode count and every
+// recorded collect setting. Empty: complete and collected under these settings.
+std::vector<std::string> dataset_changes(const std::string& dir, const nlohmann::json& want, int episodes) {
+  if (!fs::exists(fs::join(dir, io::kManifestName))) return {"no manifest"};
+  std::vector<std::string> changes;
+  const int64_t have = io::Dataset::open({dir}).size();
+  if (have != episodes) changes.push_back("episodes: " + std::to_string(have) + " -> " + std::to_string(episodes));
+  const std::string settings = fs::join(dir, "collect.json");
+  auto recorded = fs::exists(settings) ? nlohmann::json::parse(fs::read_text(settings), nullptr, false) : nlohmann::json();
+  if (!recorded.is_object()) return {"no collect.json"};
+  for (const auto& [key, value] : want.items()) {
+    const std::string had = recorded.contains(key) ? recorded[key].dump() : "(none)";
+    if (had != value.dump()) changes.push_back(key + ": " + had + " -> " + value.dump());
+  }
+  return changes;
+}
+
+// How a run folder differs from what the study would train now: its resolved config (the
+// resume-only train.stop_after aside), its datasets and encoders.
+std::vector<std::string> run_changes(const std::string& dir, const Config& want) {
+  const nlohmann::json recorded = train::read_run_provenance(dir);
+  if (recorded.is_null()) return {"no provenance.json (trained before runs recorded it)"};
+  auto changes = train::config_differences(Config::load(fs::join(dir, "config.yaml")), want, {"train.stop_after"});
+  const nlohmann::json now = train::run_provenance(want);
+  for (const char* part : {"datasets", "encoders"}) {
+    auto more = train::json_differences(recorded.value(part, nlohmann::json()), now[part], part);
+    changes.insert(changes.end(), more.begin(), more.end());
+  }
+  return changes;
+}
 
 }  // namespace
 
@@ -37,30 +94,16 @@ void record_stage(const Plan& p, const std::string& stage, double seconds) {
 void ensure_dataset(const Plan& p, const std::string& name, const std::string& embodiment, const std::string& style,
                     const std::string& scenes, int episodes, uint64_t seed) {
   std::string dir = p.dataset(name);
-  if (fs::exists(fs::join(dir, "manifest.json"))) {
-    const int64_t have = io::Dataset::open({dir}).size();
-    const std::string settings = fs::join(dir, "collect.json");
-    const double placement = fs::exists(settings) ? nlohmann::json::parse(fs::read_text(settings)).value("placement", 1.0) : 1.0;
-    if (have == episodes && placement == p.placement) {
+  const sim::CollectOptions o = collect_options(p, dir, embodiment, style, scenes, episodes, seed);
+  if (fs::exists(fs::join(dir, io::kManifestName))) {
+    const auto changes = dataset_changes(dir, collect_request(o), episodes);
+    if (changes.empty()) {
       log_info("study: dataset ", name, " complete, skipped");
       return;
     }
-    log_warn("study: dataset ", name, " has ", have, " episodes at placement ", placement, ", the preset asks for ",
-             episodes, " at ", p.placement, ": collecting anew");
+    log_warn("study: dataset ", name, " was collected under other settings (", train::join_differences(changes),
+             "): collecting anew");
   }
-  sim::CollectOptions o;
-  o.task = p.task;
-  o.embodiment = embodiment;
-  o.style = style;
-  o.scenes = scenes;
-  o.episodes = episodes;
-  o.out = dir;
-  o.overwrite = true;
-  o.seed = seed;
-  o.record.image_size = p.image_size;
-  o.record.wrist = embodiment == "robot";
-  o.record.tracks.num_points = p.tracks;
-  o.placement = p.placement;
   auto summary = sim::collect(o);
   record_stage(p, "collect " + name, summary.seconds);
   log_info("study: dataset ", name, ": ", summary.successes, " episodes, ", summary.failures, " failed demos dropped, ",
@@ -70,15 +113,15 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
 void ensure_relabel(const Plan& p) {
   const std::string dir = p.regime_dataset("relabel");
   const std::string settings = fs::join(dir, "collect.json");
-  if (fs::exists(fs::join(dir, io::kManifestName)) && fs::exists(settings)) {
-    const auto j = nlohmann::json::parse(fs::read_text(settings));
-    if (io::Dataset::open({dir}).size() == p.robot_episodes && j.value("placement", 1.0) == p.placement) {
-      log_info("study: dataset robot_relabel complete, skipped");
-      return;
-    }
+  const uint64_t seed = derive_seed(p.seed, "study/relabel") % 1000000;
+  // The copy carries robot_other's collect.json: the settings it was collected under.
+  const auto want = collect_request(collect_options(p, p.dataset("robot_other"), "robot", "default", "lab",
+                                                    p.robot_episodes, seed));
+  if (dataset_changes(dir, want, p.robot_episodes).empty()) {
+    log_info("study: dataset robot_relabel complete, skipped");
+    return;
   }
-  ensure_dataset(p, "robot_other", "robot", "default", "lab", p.robot_episodes,
-                 derive_seed(p.seed, "study/relabel") % 1000000);
+  ensure_dataset(p, "robot_other", "robot", "default", "lab", p.robot_episodes, seed);
   const auto start = std::chrono::steady_clock::now();
   if (fs::exists(settings)) std::filesystem::remove(settings);  // incomplete until rewritten below
   data::RelabelOptions o;
@@ -122,6 +165,14 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
 void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std::function<Config()>& make_config,
                 const std::string& what) {
   const std::string dir = p.run(run);
+  if (fs::exists(fs::join(dir, "config.yaml"))) {
+    const auto changes = run_changes(dir, make_config());
+    if (!changes.empty()) {
+      log_warn("study: ", what, " in ", dir, " was trained under other settings (", train::join_differences(changes),
+               "): training anew");
+      std::filesystem::remove_all(dir);
+    }
+  }
   if (run_complete(p, run, steps)) {
     log_info("study: ", what, " trained, skipped");
     return;
@@ -157,16 +208,6 @@ void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
 nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split) {
   std::string out = p.eval(arm.name, split);
   std::string summary = fs::join(out, "summary.json");
-  // Complete means evaluated on as many episodes as the preset asks for now.
-  auto j = fs::exists(summary) ? nlohmann::json::parse(fs::read_text(summary), nullptr, false) : nlohmann::json();
-  const int have = j.is_object() ? j.value("episodes", -1) : -1;
-  if (have == p.eval_episodes) {
-    log_info("study: eval ", arm.name, "/", split, " complete, skipped");
-    return j;
-  }
-  if (fs::exists(summary))
-    log_warn("study: eval ", arm.name, "/", split, " has ", have, " episodes, the preset asks for ", p.eval_episodes,
-             ": evaluating anew");
   eval::EvalOptions o;
   o.task = p.task;
   o.split = split;
@@ -176,7 +217,24 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
   o.max_duration_s = p.eval_max_duration_s;
   o.placement = p.placement;
   o.bound_seed = derive_seed(p.seed, arm.name + "/" + split);
-  auto s = eval::evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
+  const std::string checkpoint = train::latest_checkpoint(p.run(arm.name));
+  // Complete means evaluated with these options on the checkpoint there now.
+  if (fs::exists(summary)) {
+    auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
+    const nlohmann::json want = {{"checkpoint_fingerprint", eval::checkpoint_fingerprint(checkpoint)},
+                                 {"options", eval::options_record(o)}};
+    nlohmann::json had = nlohmann::json::object();
+    if (j.is_object())
+      for (const char* key : {"checkpoint_fingerprint", "options"}) had[key] = j.value(key, nlohmann::json());
+    const auto changes = train::json_differences(had, want);
+    if (changes.empty()) {
+      log_info("study: eval ", arm.name, "/", split, " complete, skipped");
+      return j;
+    }
+    log_warn("study: eval ", arm.name, "/", split, " was made under other settings (", train::join_differences(changes),
+             "): evaluating anew");
+  }
+  auto s = eval::evaluate(checkpoint, o, out);
   record_stage(p, "eval " + arm.name + "/" + split, s.seconds);
   log_info("study: ", arm.name, " ", eval::format_summary(s));
   return nlohmann::json::parse(fs::read_text(summary));
@@ -184,7 +242,12 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
 
 nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
-  if (fs::exists(path)) return nlohmann::json::parse(fs::read_text(path));
+  const std::string fingerprint = eval::checkpoint_fingerprint(train::latest_checkpoint(p.run(arm.name)));
+  if (fs::exists(path)) {
+    auto j = nlohmann::json::parse(fs::read_text(path), nullptr, false);
+    if (j.is_object() && j.value("checkpoint_fingerprint", "") == fingerprint) return j;
+    log_warn("study: analysis of ", arm.name, " is of another checkpoint: analysing anew");
+  }
   const auto start = std::chrono::steady_clock::now();
   const std::string figures = fs::join(p.dir, "figures");
   fs::ensure_dir(figures);
@@ -211,6 +274,7 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
       j["world"]["heldout"][embodiment] = {{"explained", f.explained}, {"mse", f.mse}, {"variance", f.variance},
                                            {"samples", f.samples}};
   }
+  j["checkpoint_fingerprint"] = fingerprint;
   fs::write_text_atomic(path, j.dump(2) + "\n");
   record_stage(p, "analyse " + arm.name, seconds_since(start));
   return j;

@@ -1,0 +1,174 @@
+#include "egowam/train/provenance.h"
+
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/io/dataset.h"
+
+namespace egowam::train {
+namespace {
+
+std::string hash_hex(const std::string& text) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+// A value as comparable text: numbers by value (a saved config writes 3.0e-4 as 0.0003),
+// lists element by element, anything else as YAML.
+std::string scalar_text(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "(none)";
+  if (node.IsScalar()) {
+    const std::string& text = node.Scalar();
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (!text.empty() && end == text.c_str() + text.size()) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.17g", value);
+      return buf;
+    }
+    return text;
+  }
+  if (node.IsSequence()) {
+    std::string out = "[";
+    for (size_t i = 0; i < node.size(); ++i) out += (i ? ", " : "") + scalar_text(node[i]);
+    return out + "]";
+  }
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
+void leaf_values(const YAML::Node& node, const std::string& prefix, std::map<std::string, std::string>& out) {
+  if (node.IsMap() && node.size() > 0) {
+    for (const auto& item : node)
+      leaf_values(item.second, prefix.empty() ? item.first.as<std::string>() : prefix + "." + item.first.as<std::string>(),
+                  out);
+    return;
+  }
+  out[prefix] = scalar_text(node);
+}
+
+}  // namespace
+
+std::string code_version() { return EGOWAM_VERSION; }
+
+std::string dataset_fingerprint(const std::string& dir) {
+  const std::string manifest_path = fs::join(dir, io::kManifestName);
+  auto manifest = nlohmann::json::parse(fs::read_text(manifest_path), nullptr, false);
+  check(manifest.is_object() && manifest.contains("episodes"), manifest_path, ": not a dataset manifest");
+  std::string text = manifest["episodes"].dump();
+  for (const auto& episode : manifest["episodes"]) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(fs::join(dir, episode.value("file", "")), ec);
+    text += "|" + std::to_string(ec ? -1 : static_cast<long long>(size));
+  }
+  const std::string settings = fs::join(dir, "collect.json");
+  if (fs::exists(settings)) {
+    auto j = nlohmann::json::parse(fs::read_text(settings), nullptr, false);
+    if (j.is_object()) j.erase("seconds");
+    text += "|" + j.dump();
+  }
+  return hash_hex(text);
+}
+
+std::string file_fingerprint(const std::string& path) {
+  if (!fs::exists(path) || fs::is_directory(path)) return "";
+  return hash_hex(fs::read_text(path));  // the same FNV-1a as io::file_hash_hex
+}
+
+nlohmann::json run_provenance(const Config& config) {
+  nlohmann::json j;
+  j["code_version"] = code_version();
+  nlohmann::json data = nlohmann::json::object();
+  if (config.has("train.data")) {
+    for (const auto& item : config.root()["train"]["data"]) {
+      std::vector<std::string> dirs = item.second.IsSequence() ? item.second.as<std::vector<std::string>>()
+                                                               : std::vector<std::string>{item.second.as<std::string>()};
+      nlohmann::json list = nlohmann::json::array();
+      for (const auto& d : dirs) list.push_back({{"dir", d}, {"fingerprint", dataset_fingerprint(d)}});
+      data[item.first.as<std::string>()] = list;
+    }
+  }
+  j["datasets"] = data;
+  nlohmann::json encoders = nlohmann::json::object();
+  for (const char* key : {"targets.pixel.weights", "targets.dino.weights", "model.vision.dino_weights"}) {
+    if (config.has(key)) encoders[key] = file_fingerprint(config.get<std::string>(key));
+  }
+  if (config.has("model.world.init_from")) {
+    const std::string from = config.get<std::string>("model.world.init_from");
+    encoders["model.world.init_from"] = file_fingerprint(fs::join(from, "model.safetensors"));
+  }
+  j["encoders"] = encoders;
+  return j;
+}
+
+nlohmann::json read_run_provenance(const std::string& run_dir) {
+  const std::string path = fs::join(run_dir, "provenance.json");
+  if (!fs::exists(path)) return nullptr;
+  auto j = nlohmann::json::parse(fs::read_text(path), nullptr, false);
+  check(!j.is_discarded(), path, ": invalid JSON");
+  return j;
+}
+
+void write_run_provenance(const std::string& run_dir, const nlohmann::json& record) {
+  fs::write_text_atomic(fs::join(run_dir, "provenance.json"), record.dump(2) + "\n");
+}
+
+std::vector<std::string> config_differences(const Config& before, const Config& after,
+                                            const std::vector<std::string>& ignore) {
+  std::map<std::string, std::string> a, b;
+  leaf_values(before.root(), "", a);
+  leaf_values(after.root(), "", b);
+  std::set<std::string> keys;
+  for (const auto& [k, _] : a) keys.insert(k);
+  for (const auto& [k, _] : b) keys.insert(k);
+  std::vector<std::string> out;
+  for (const auto& key : keys) {
+    bool skipped = false;
+    for (const auto& prefix : ignore) skipped |= key == prefix || key.rfind(prefix + ".", 0) == 0;
+    if (skipped) continue;
+    const std::string va = a.count(key) ? a[key] : "(none)", vb = b.count(key) ? b[key] : "(none)";
+    if (va != vb) out.push_back(key + ": " + va + " -> " + vb);
+  }
+  return out;
+}
+
+std::vector<std::string> json_differences(const nlohmann::json& before, const nlohmann::json& after,
+                                          const std::string& prefix) {
+  std::vector<std::string> out;
+  if (before.is_object() && after.is_object()) {
+    std::set<std::string> keys;
+    for (const auto& [k, _] : before.items()) keys.insert(k);
+    for (const auto& [k, _] : after.items()) keys.insert(k);
+    for (const auto& k : keys) {
+      const std::string path = prefix.empty() ? k : prefix + "." + k;
+      auto sub = json_differences(before.contains(k) ? before[k] : nlohmann::json(),
+                                  after.contains(k) ? after[k] : nlohmann::json(), path);
+      out.insert(out.end(), sub.begin(), sub.end());
+    }
+    return out;
+  }
+  if (before != after)
+    out.push_back((prefix.empty() ? "record" : prefix) + ": " + (before.is_null() ? "(none)" : before.dump()) + " -> " +
+                  (after.is_null() ? "(none)" : after.dump()));
+  return out;
+}
+
+std::string join_differences(const std::vector<std::string>& lines, size_t max) {
+  std::string out;
+  for (size_t i = 0; i < lines.size() && i < max; ++i) out += (i ? "; " : "") + lines[i];
+  if (lines.size() > max) out += "; ... (" + std::to_string(lines.size() - max) + " more)";
+  return out;
+}
+
+}  // namespace egowam::train
