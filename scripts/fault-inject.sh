@@ -294,7 +294,9 @@ for ((i = 1; i <= rounds; i++)); do
   [ $ok -eq 0 ] && notes+=("(a) after the kill:" "$check_killed")
   rm -rf "$work/last-killed" && cp -a "$dir" "$work/last-killed" 2>/dev/null
   left=$(find "$dir" -type f 2>/dev/null | grep -vc '\.tmp-' || true)
-  left_tmp=$(find "$dir" 2>/dev/null | grep -c '\.tmp-[^/]*$' || true)
+  # Temporaries inside the folder, and beside it (a dataset is staged as <dir>.tmp-*).
+  left_tmp=$(find "$dir" "$dir".tmp-* -maxdepth 0 2>/dev/null | grep -c '\.tmp-[^/]*$' || true)
+  left_tmp=$((left_tmp + $(find "$dir" 2>/dev/null | grep -c '\.tmp-[^/]*$' || true)))
   rerun_cmd "$stage" "$dir"
   s=$(run_timed "$log-rerun.log" "${cmd[@]}")
   rc=$?
@@ -303,6 +305,9 @@ for ((i = 1; i <= rounds; i++)); do
     notes+=("(b) the rerun ($rerun_what) exited $rc: $(tail -1 "$log-rerun.log")")
   fi
   check_final=$("$py" "$work/fi_check.py" final "$dir" "$work/ref/$stage" "$bin" 2>&1) || ok=0
+  for t in "$dir".tmp-*; do
+    [ -e "$t" ] && check_final+=$'\n'"WARN $(basename "$t"): temporary beside the folder left after the rerun" && rm -rf "$t"
+  done
   [ $ok -eq 0 ] && notes+=("(c) after the rerun:" "$check_final")
   warn=$(echo "$check_final" | grep -c '^WARN' || true)
   if [ $ok -eq 1 ]; then
