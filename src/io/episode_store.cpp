@@ -138,9 +138,14 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
   {
     // Built in memory and written in one go: a full disk is one error from save().
+    size_t raw_bytes = (ep.t_ns.size() + ep.gripper.size() / 2) * 8 + ep.joints_q.size() * 8 +
+                       (ep.T_world_ee_left.size() + ep.T_world_ee_right.size()) * 128;
+    for (const auto& [name, cam] : ep.cameras)
+      raw_bytes += cam.rgb.size() + 4 * (cam.depth.size() + cam.segmentation.size()) + cam.T_world_cam.size() * 128;
+    if (ep.tracks) raw_bytes += ep.tracks->xyz_world.size() * 4 + ep.tracks->visible.size();
     std::optional<h5::MemoryFile> file_holder;
     try {
-      file_holder.emplace(path);
+      file_holder.emplace(path, raw_bytes);
     } catch (const H5::Exception& e) {
       h5::rethrow(path, "cannot create episode file", e);
     }

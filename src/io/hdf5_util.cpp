@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -136,11 +137,12 @@ void rethrow(const std::string& file, const std::string& what, const H5::Excepti
   fail(file, ": ", what, " (HDF5: ", detail, ")");
 }
 
-MemoryFile::MemoryFile(const std::string& path) {
+MemoryFile::MemoryFile(const std::string& path, size_t expected_bytes) {
   static std::atomic<int64_t> counter{0};
   const std::string name = path + ".in-memory-" + std::to_string(counter++);
   H5::FileAccPropList access;
-  access.setCore(1 << 20, /*backing_store=*/false);  // grows in 1 MiB steps, never touches the disk
+  // Never touches the disk; grows in steps of the expected size (plus room for metadata).
+  access.setCore(std::max<size_t>(1 << 20, expected_bytes + (1 << 20)), /*backing_store=*/false);
   file_ = H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
 }
 

@@ -18,7 +18,9 @@ std::string cache_path(const std::string& dataset_dir, const std::string& kind, 
 void write_target_cache(const std::string& path, const EpisodeTargets& targets, const std::string& version) {
   io::h5::guarded(path, "cannot write target cache", [&] {
     // Built in memory and written in one go: a full disk is one error from save().
-    io::h5::MemoryFile memory(path);
+    size_t raw_bytes = (targets.t.size() + targets.t_future.size()) * 8;
+    for (const auto& [name, array] : targets.arrays) raw_bytes += array.values.size() * 4;
+    io::h5::MemoryFile memory(path, raw_bytes);
     H5::H5File& file = memory.file();
     io::h5::write_attr(file, "version", version);
     io::h5::write_attr(file, "kind", targets.kind);

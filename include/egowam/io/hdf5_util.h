@@ -71,7 +71,9 @@ auto guarded(const std::string& file, const std::string& what, F&& f) -> decltyp
 class MemoryFile {
  public:
   /// `path` names the file in messages; the in-memory file gets a unique name from it.
-  explicit MemoryFile(const std::string& path);
+  /// `expected_bytes`: about how large the file will be (its buffer grows in steps of that
+  /// size, at least 1 MiB, so a large file is not copied at every step).
+  explicit MemoryFile(const std::string& path, size_t expected_bytes = 0);
   /// Closes the in-memory file without throwing.
   ~MemoryFile();
   MemoryFile(const MemoryFile&) = delete;
