@@ -244,10 +244,14 @@ DatasetWriter::DatasetWriter(std::string dir, DatasetWriterOptions options)
   remove_stale_temporaries(dir_);
   remove_stale_temporaries(fs::join(dir_, "episodes"));
   const std::string manifest = fs::join(dir_, kManifestName);
+  const bool existing = fs::exists(manifest);
+  if (existing && !options_.overwrite)
+    fail(dir_, ": already holds a dataset (", kManifestName, "); choose another folder or overwrite");
+  std::error_code ec;
   write_dir_ = dir_;
-  if (fs::exists(manifest)) {
-    if (!options_.overwrite) fail(dir_, ": already holds a dataset (", kManifestName, "); choose another folder or overwrite");
-    // The new dataset goes beside the old one, which stays complete until finish().
+  if (existing || !fs::exists(dir_) || (fs::is_directory(dir_) && std::filesystem::is_empty(dir_, ec))) {
+    // The new dataset goes beside the folder (and an old dataset in it, which stays complete
+    // until finish()): a writer that stops early leaves nothing at `dir`.
     const std::string target = std::filesystem::weakly_canonical(std::filesystem::absolute(dir_)).string();
     staging_ = std::make_unique<fs::AtomicPath>(target);
     write_dir_ = staging_->tmp();
@@ -255,7 +259,6 @@ DatasetWriter::DatasetWriter(std::string dir, DatasetWriterOptions options)
     // No manifest: episodes of an unfinished collection (not a dataset) and their target
     // caches, which would otherwise pass for the new episodes' caches.
     const std::string episodes_dir = fs::join(dir_, "episodes");
-    std::error_code ec;
     if (fs::is_directory(episodes_dir))
       for (const auto& item : std::filesystem::directory_iterator(episodes_dir))
         if (item.path().filename().string().rfind("ep_", 0) == 0) std::filesystem::remove(item.path(), ec);
@@ -267,7 +270,8 @@ DatasetWriter::DatasetWriter(std::string dir, DatasetWriterOptions options)
 DatasetWriter::~DatasetWriter() {
   if (!finished_ && !entries_.empty()) {
     if (staging_)
-      log_warn(dir_, ": dataset writer stopped before finish(); the dataset there is unchanged");
+      log_warn(dir_, ": dataset writer stopped before finish(); nothing written there (", entries_.size(),
+               " episode files removed)");
     else
       log_warn(dir_, ": dataset writer stopped before finish(); no manifest written, so its ", entries_.size(),
                " episode files are not part of a dataset");
@@ -314,14 +318,16 @@ void DatasetWriter::finish() {
                {"source", options_.source},
                {"episodes", episodes}};
   fs::write_text_atomic(fs::join(write_dir_, kManifestName), root.dump(2) + "\n");
-  if (staging_) {
+  if (staging_ && !fs::exists(staging_->final_path())) {
+    staging_->commit();
+  } else if (staging_) {
     swap_in(staging_->tmp(), staging_->final_path());
-    // staging_'s path now holds the old dataset: removed here (and by its destructor otherwise).
+    // staging_'s path now holds the old folder: removed here (and by its destructor otherwise).
     std::error_code ec;
     std::filesystem::remove_all(staging_->tmp(), ec);
     if (ec) log_warn(staging_->tmp(), ": cannot remove the replaced dataset: ", ec.message());
-    staging_.reset();
   }
+  staging_.reset();
   finished_ = true;
 }
 

@@ -127,6 +127,16 @@ PoseList rows_to_poses(const std::vector<double>& rows) {
   return poses;
 }
 
+// Bytes of the episode's arrays, uncompressed.
+size_t uncompressed_bytes(const Episode& ep) {
+  size_t bytes = ep.t_ns.size() * 8 + ep.gripper.size() * 4 + ep.tracked.size() + ep.joints_q.size() * 8 +
+                 (ep.T_world_ee_left.size() + ep.T_world_ee_right.size()) * 128;
+  for (const auto& [name, cam] : ep.cameras)
+    bytes += cam.rgb.size() + 4 * (cam.depth.size() + cam.segmentation.size()) + cam.T_world_cam.size() * 128;
+  if (ep.tracks) bytes += ep.tracks->xyz_world.size() * 4 + ep.tracks->visible.size() + ep.tracks->query_t.size() * 4;
+  return bytes;
+}
+
 }  // namespace
 
 // -----------------------------------------------------------------------------------------
@@ -138,14 +148,9 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
   {
     // Built in memory and written in one go: a full disk is one error from save().
-    size_t raw_bytes = (ep.t_ns.size() + ep.gripper.size() / 2) * 8 + ep.joints_q.size() * 8 +
-                       (ep.T_world_ee_left.size() + ep.T_world_ee_right.size()) * 128;
-    for (const auto& [name, cam] : ep.cameras)
-      raw_bytes += cam.rgb.size() + 4 * (cam.depth.size() + cam.segmentation.size()) + cam.T_world_cam.size() * 128;
-    if (ep.tracks) raw_bytes += ep.tracks->xyz_world.size() * 4 + ep.tracks->visible.size();
     std::optional<h5::MemoryFile> file_holder;
     try {
-      file_holder.emplace(path, raw_bytes);
+      file_holder.emplace(path, uncompressed_bytes(ep));
     } catch (const H5::Exception& e) {
       h5::rethrow(path, "cannot create episode file", e);
     }

@@ -10,7 +10,6 @@
 #include <cstring>
 #include <sstream>
 
-#include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/io/npy.h"
 

@@ -179,11 +179,19 @@ TEST_F(DatasetTest, UnfinishedWriterLeavesNoManifest) {
   {
     DatasetWriter writer(path("ds"));
     writer.add(data::make_synthetic_episode("robot", 3, tiny()));
-    // Destroyed without finish(): like a killed collection.
+    // Destroyed without finish(): like a failed collection. A new folder appears only complete.
+  }
+  EXPECT_FALSE(stdfs::exists(path("ds")));
+  // Into a folder that already holds other files: episodes without a manifest.
+  fs::write_text_atomic(path("ds/notes.txt"), "mine");
+  {
+    DatasetWriter writer(path("ds"));
+    writer.add(data::make_synthetic_episode("robot", 3, tiny()));
   }
   EXPECT_TRUE(stdfs::exists(path("ds/episodes/ep_000000.h5")));
   EXPECT_FALSE(stdfs::exists(path("ds/manifest.json")));
   EXPECT_NE(open_error(path("ds")).find("no manifest.json"), std::string::npos);
+  EXPECT_EQ(fs::read_text(path("ds/notes.txt")), "mine");
 }
 
 TEST_F(DatasetTest, ExistingDatasetNeedsOverwrite) {

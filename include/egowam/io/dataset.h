@@ -9,9 +9,10 @@
 //
 // The manifest is written last and atomically by DatasetWriter::finish(), so a killed
 // collection never leaves a manifest that lists incomplete files (episodes themselves are
-// written under temporary names and renamed when complete). Overwriting a dataset writes the
-// new one into a temporary sibling folder and swaps it in at finish(): until then the old
-// dataset stays complete and usable, and a failure leaves it as it was.
+// written under temporary names and renamed when complete). A new folder (absent or empty) and
+// the replacement of a dataset are written into a temporary sibling folder and moved (swapped)
+// in at finish(): until then an old dataset stays complete and usable, and a failure leaves
+// nothing at the folder, or the old dataset as it was.
 #include <cstdint>
 #include <memory>
 #include <string>

@@ -16,8 +16,9 @@
 //   tracks/{xyz_world,visible,query_t} [T,N,3] float32, [T,N] uint8, [N] int32 (optional)
 //
 // Every problem with a file is reported as one-line egowam::Error naming the file, the key
-// and the offending value; HDF5's own error printing is switched off. Writes go to a
-// temporary name and are renamed when complete. HDF5 calls are serialised by a process-wide
+// and the offending value; HDF5's own error printing is switched off. A file is assembled in
+// memory and written under a temporary name in one go, renamed when complete, so a full disk
+// is one error naming the file and leaves nothing behind. HDF5 calls are serialised by a process-wide
 // mutex, so readers may be used from several threads (one EpisodeReader per thread or shared).
 #include <cstdint>
 #include <functional>
