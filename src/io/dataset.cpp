@@ -295,7 +295,16 @@ EpisodeEntry DatasetWriter::add(const Episode& episode, const std::string& split
   entry.split = split;
   io::WriteOptions write_options;
   write_options.compression = options_.compression;
-  io::write_episode(fs::join(write_dir_, entry.file), episode, write_options);
+  try {
+    io::write_episode(fs::join(write_dir_, entry.file), episode, write_options);
+  } catch (const Error& e) {
+    if (write_dir_ == dir_) throw;
+    // Name the episode where it would have been, not the temporary folder (removed on unwinding).
+    std::string message = e.what();
+    for (size_t at = message.find(write_dir_); at != std::string::npos; at = message.find(write_dir_, at + dir_.size()))
+      message.replace(at, write_dir_.size(), dir_);
+    throw Error(message);
+  }
   entries_.push_back(entry);
   return entry;
 }

@@ -267,7 +267,8 @@ TEST_F(DatasetTest, FullDiskIsAnErrorNamingTheFileAndLeavesNoTemporaries) {
   });
   if (!result.skip_reason.empty()) GTEST_SKIP() << "no tmpfs for a full disk: " << result.skip_reason;
   EXPECT_EQ(result.error.find("NOT AN EGOWAM ERROR"), std::string::npos) << result.error;
-  EXPECT_NE(result.error.find("/episodes/ep_0000"), std::string::npos) << result.error;
+  EXPECT_NE(result.error.find("/ds/episodes/ep_0000"), std::string::npos) << result.error;
+  EXPECT_EQ(result.error.find(".tmp"), std::string::npos) << "names a temporary: " << result.error;
   EXPECT_NE(result.error.find("No space left on device"), std::string::npos) << result.error;
   EXPECT_EQ(result.error.find("the old dataset is gone"), std::string::npos) << result.error;
   for (const std::string& left : result.leftovers) EXPECT_EQ(left.find(".tmp"), std::string::npos) << left;
