@@ -129,7 +129,13 @@ std::vector<float> simulator_chunk(const policy::ActionChunk& chunk, data::Rotat
 }  // namespace
 
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
-  return train::file_fingerprint(fs::join(checkpoint_dir, "model.safetensors"));
+  // The files model/checkpoint.h names (kWeightsFile, kEmaFile): the weights a policy runs.
+  const std::string weights = fs::join(checkpoint_dir, "weights.safetensors");
+  check(fs::exists(weights), weights, ": missing (not a checkpoint folder?)");
+  std::string fingerprint = train::file_fingerprint(weights);
+  const std::string ema = fs::join(checkpoint_dir, "ema.safetensors");
+  if (fs::exists(ema)) fingerprint += "+" + train::file_fingerprint(ema);
+  return fingerprint;
 }
 
 nlohmann::json options_record(const EvalOptions& o) {

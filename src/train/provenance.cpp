@@ -106,7 +106,7 @@ nlohmann::json run_provenance(const Config& config) {
   }
   if (config.has("model.world.init_from")) {
     const std::string from = config.get<std::string>("model.world.init_from");
-    encoders["model.world.init_from"] = file_fingerprint(fs::join(from, "model.safetensors"));
+    encoders["model.world.init_from"] = file_fingerprint(fs::join(from, "weights.safetensors"));  // model/checkpoint.h
   }
   j["encoders"] = encoders;
   return j;

@@ -63,12 +63,26 @@ std::vector<std::string> dataset_changes(const std::string& dir, const nlohmann:
   return changes;
 }
 
+nlohmann::json encoder_record(const Plan& p, const std::string& section, const std::vector<std::string>& datasets) {
+  nlohmann::json data = nlohmann::json::array();
+  for (const auto& d : datasets) data.push_back({{"dir", d}, {"fingerprint", train::dataset_fingerprint(d)}});
+  return {{"config", p.config.sub(section).dump()},
+          {"seed", p.config.get<uint64_t>("seed", 0)},
+          {"datasets", data}};
+}
+
+std::string encoder_record_path(const Plan& p, const std::string& name) {
+  return fs::join(fs::join(p.dir, "encoders"), name + ".provenance.json");
+}
+
 // How a run folder differs from what the study would train now: its resolved config (the
 // resume-only train.stop_after aside), its datasets and encoders.
 std::vector<std::string> run_changes(const std::string& dir, const Config& want) {
   const nlohmann::json recorded = train::read_run_provenance(dir);
   if (recorded.is_null()) return {"no provenance.json (trained before runs recorded it)"};
-  auto changes = train::config_differences(Config::load(fs::join(dir, "config.yaml")), want, {"train.stop_after"});
+  // Sections nothing in training reads (the study's own keys, the demo, the importers).
+  auto changes = train::config_differences(Config::load(fs::join(dir, "config.yaml")), want,
+                                           {"train.stop_after", "study", "demo", "import"});
   const nlohmann::json now = train::run_provenance(want);
   for (const char* part : {"datasets", "encoders"}) {
     auto more = train::json_differences(recorded.value(part, nlohmann::json()), now[part], part);
@@ -131,6 +145,26 @@ void ensure_relabel(const Plan& p) {
   // collect.json last: it marks the copy complete with the settings it was collected under.
   fs::write_text_atomic(settings, fs::read_text(fs::join(p.dataset("robot_other"), "collect.json")));
   record_stage(p, "relabel robot_relabel", seconds_since(start));
+}
+
+bool encoder_current(const Plan& p, const std::string& name, const std::string& section,
+                     const std::vector<std::string>& datasets) {
+  if (!fs::exists(p.encoder(name))) return false;
+  const std::string path = encoder_record_path(p, name);
+  auto recorded = fs::exists(path) ? nlohmann::json::parse(fs::read_text(path), nullptr, false) : nlohmann::json();
+  if (recorded.is_object()) recorded.erase("code_version");  // recorded, not a reason to retrain
+  const auto changes = train::json_differences(recorded, encoder_record(p, section, datasets));
+  if (changes.empty()) return true;
+  log_warn("study: encoder ", name, " was pretrained under other settings (", train::join_differences(changes),
+           "): pretraining anew");
+  return false;
+}
+
+void record_encoder(const Plan& p, const std::string& name, const std::string& section,
+                    const std::vector<std::string>& datasets) {
+  nlohmann::json record = encoder_record(p, section, datasets);
+  record["code_version"] = train::code_version();
+  fs::write_text_atomic(encoder_record_path(p, name), record.dump(2) + "\n");
 }
 
 Config arm_config(const Plan& p, const StudyArm& arm) {

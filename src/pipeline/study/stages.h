@@ -36,6 +36,14 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
 /// The relabel control's data: as many robot lab episodes as the robot's dataset, from other
 /// seeds, relabelled as embodiment 'relabel' (collected into robot_other, then copied).
 void ensure_relabel(const Plan& p);
+/// Whether encoders/<name>.safetensors exists and was pretrained under the plan's
+/// `section` (targets.pretrain_vae / _dino), seed and on these datasets as they are now
+/// (encoders/<name>.provenance.json); logs what changed when not.
+bool encoder_current(const Plan& p, const std::string& name, const std::string& section,
+                     const std::vector<std::string>& datasets);
+/// Writes encoders/<name>.provenance.json after a pretraining.
+void record_encoder(const Plan& p, const std::string& name, const std::string& section,
+                    const std::vector<std::string>& datasets);
 /// The config of one arm: the preset plus the arm's head and data.
 Config arm_config(const Plan& p, const StudyArm& arm);
 /// Trains runs/<run> to `steps` unless it is there: resumes one with a checkpoint, restarts

@@ -86,14 +86,16 @@ StudyResult run_study(const StudyOptions& options) {
   for (const auto& h : humans)
     if (h != "relabel") datasets.push_back(p.regime_dataset(h));  // the control trains no encoder targets
   Config encoder_config = p.config;
-  if (kinds_used.count("pixel") && !fs::exists(p.encoder("vae"))) {
+  if (kinds_used.count("pixel") && !study::encoder_current(p, "vae", "targets.pretrain_vae", datasets)) {
     auto report =
         timed(p, "pretrain vae", [&] { return pretrain_vae(encoder_config, datasets, p.encoder("vae")); });
+    study::record_encoder(p, "vae", "targets.pretrain_vae", datasets);
     log_info("study: VAE loss ", report.first_loss(), " -> ", report.last_loss());
   }
-  if (kinds_used.count("dino") && !fs::exists(p.encoder("dino"))) {
+  if (kinds_used.count("dino") && !study::encoder_current(p, "dino", "targets.pretrain_dino", datasets)) {
     auto report =
         timed(p, "pretrain dino", [&] { return pretrain_dino(encoder_config, datasets, p.encoder("dino")); });
+    study::record_encoder(p, "dino", "targets.pretrain_dino", datasets);
     log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss(),
              report.collapse().empty() ? "" : "; the teacher collapsed (" + report.collapse() + ")");
   }
