@@ -9,7 +9,8 @@
 # Needs clang++ (Debian clang-14) with libFuzzer, and the project's system libraries (yaml-cpp,
 # HDF5, Eigen, nlohmann-json, libzip, LibTorch for safetensors); prints executions and crashes
 # per target. Crash inputs are $out/crash_<target>_*; tests/io/fuzz/regressions/<target>/ holds
-# past findings, each run once as a check before fuzzing.
+# the inputs of findings, each run once before fuzzing: one that still fails is a finding not
+# fixed yet (bench/RESULTS.md lists them), and marks the target failed.
 set -euo pipefail
 secs=${1:-60}
 out=${2:-build-fuzz}
