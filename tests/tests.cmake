@@ -66,7 +66,7 @@ gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_T
 egowam_add_test(policy TORCH LIBS egowam_policy SOURCES tests/policy/policy_test.cpp)
 egowam_add_test(sim LIBS egowam_sim egowam_data
   SOURCES tests/sim/kinematics_test.cpp tests/sim/recorder_test.cpp tests/sim/tracks_test.cpp tests/sim/env_test.cpp
-          tests/sim/bag_grocery_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_test.cpp)
+          tests/sim/bag_grocery_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_test.cpp tests/sim/replay_test.cpp)
 # Demonstrator success over 20 seeds per demonstrator, and grasp-frame agreement between the
 # embodiments over 20 seeds, take minutes on a small CPU: `slow`, not part of CI.
 egowam_add_test(sim_slow LABEL slow LIBS egowam_sim

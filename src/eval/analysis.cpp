@@ -12,6 +12,7 @@
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/data/action_chunk.h"
 #include "egowam/data/stats.h"
 #include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
@@ -66,6 +67,7 @@ struct LoadedRun {
     train::expect_current_caches(options, config);
     for (auto& [_, b] : options.batch_size) b = batch;
     auto stats = data::NormalizerStats::load(fs::join(checkpoint, "stats.json"));
+    stats.check_rotation(data::to_string(data::rotation_rep_from_config(config)), config.source() + ": data.rotation");
     loader = std::make_unique<train::CoTrainLoader>(episodes, data::chunk_specs_for(config, embodiments), stats,
                                                     options);
   }

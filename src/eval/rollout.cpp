@@ -17,6 +17,7 @@
 #include "egowam/data/action_chunk.h"
 #include "egowam/policy/policy.h"
 #include "egowam/sim/env.h"
+#include "egowam/sim/replay.h"
 #include "egowam/sim/simulation.h"
 #include "egowam/sim/tasks/task.h"
 #include "egowam/train/provenance.h"
@@ -51,18 +52,31 @@ class VideoFile {
       check(writer_.isOpened(), out_.final_path(), ": cannot open a video writer (OpenCV mp4v)");
     }
     writer_.write(frame);
+    ++frames_;
   }
   void finish() {
     if (!writer_.isOpened()) return;
     writer_.release();
-    std::rename((out_.tmp() + ".mp4").c_str(), out_.tmp().c_str());
+    const std::string video = out_.tmp() + ".mp4";
+    try {
+      sim::check_video_frames(video, frames_, out_.final_path());
+    } catch (const Error&) {
+      std::remove(video.c_str());
+      throw;
+    }
+    std::rename(video.c_str(), out_.tmp().c_str());
     out_.commit();
+  }
+  ~VideoFile() {
+    if (writer_.isOpened()) writer_.release();
+    std::remove((out_.tmp() + ".mp4").c_str());  // an unfinished video (an error mid-episode)
   }
 
  private:
   fs::AtomicPath out_;
   cv::VideoWriter writer_;
   double fps_;
+  int64_t frames_ = 0;
 };
 
 std::string results_csv(const EvalSummary& s) {

@@ -53,6 +53,7 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
       dir, *impl->wam, model::parse_inference_weights(options.weights, "policy weights"));
   impl->wam->eval();
   impl->stats = data::NormalizerStats::load(fs::join(dir, "stats.json"));
+  impl->stats.check_rotation(data::to_string(data::rotation_rep_from_config(config)), config.source() + ": data.rotation");
   for (const auto& e : m.embodiments) {
     const std::string stats_file = fs::join(dir, "stats.json");
     check(impl->stats.at(e.name, "action").dims() == m.action_dim, stats_file, ": embodiments.", e.name,

@@ -35,6 +35,13 @@ bool project(const CameraStream& cam, int t, const float* p, double scale, cv::P
 
 }  // namespace
 
+void check_video_frames(const std::string& video, int64_t frames, const std::string& name) {
+  cv::VideoCapture capture(video, cv::CAP_FFMPEG);
+  check(capture.isOpened(), name, ": the video written cannot be read back (disk full?)");
+  const auto have = static_cast<int64_t>(capture.get(cv::CAP_PROP_FRAME_COUNT));
+  check(have == frames, name, ": the video written holds ", have, " of its ", frames, " frames (disk full?)");
+}
+
 void write_replay_video(const Episode& ep, const std::string& out_path, const ReplayOptions& o) {
   check(ep.cameras.count("ego"), "sim: replay: episode has no camera/ego");
   const CameraStream& ego = ep.cameras.at("ego");
@@ -88,6 +95,13 @@ void write_replay_video(const Episode& ep, const std::string& out_path, const Re
       }
       writer.write(canvas);
     }
+  }
+  try {
+    check_video_frames(tmp_video, T, out_path);
+  } catch (const Error&) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp_video, ignored);
+    throw;
   }
   std::error_code ec;
   std::filesystem::rename(tmp_video, atomic.tmp(), ec);

@@ -11,6 +11,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/data/action_chunk.h"
 #include "egowam/data/stats.h"
 #include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
@@ -164,6 +165,7 @@ class Run {
     const std::string stats_path = fs::join(dir_, "stats.json");
     if (resuming) {
       stats_ = data::NormalizerStats::load(stats_path);
+      stats_.check_rotation(data::to_string(data::rotation_rep_from_config(config_)), config_.source() + ": data.rotation");
     } else {
       log_info("train: computing normaliser over ", embodiments.size(), " embodiments");
       stats_ = compute_training_stats(config_, episodes, specs_);

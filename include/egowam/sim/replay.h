@@ -17,6 +17,11 @@ struct ReplayOptions {
 /// Writes `episode` as a video to `out_path` (.mp4: MPEG-4; .avi: Motion-JPEG), atomically.
 void write_replay_video(const Episode& episode, const std::string& out_path, const ReplayOptions& options = {});
 
+/// Checks a finished video file before it is renamed into place: it must open and hold
+/// `frames` frames; else (a full disk truncates what OpenCV writes, silently) throws
+/// naming `name`, the output it was written for.
+void check_video_frames(const std::string& video, int64_t frames, const std::string& name);
+
 /// Reads the episode file `episode_path` and writes its video (default: beside it, .mp4).
 /// Returns the path written.
 std::string replay_episode(const std::string& episode_path, const std::string& out_path = "",
