@@ -9,7 +9,7 @@ namespace egowam::data {
 
 int64_t relabel_dataset(const std::string& src, const std::string& dst, const RelabelOptions& options) {
   check(!options.embodiment.empty(), "relabel: the embodiment name is empty");
-  io::check_embodiment(options.embodiment, "relabel --embodiment");
+  check_embodiment(options.embodiment, "relabel --embodiment");
   check(src != dst, "relabel: source and destination are the same folder '", src, "'");
   const io::Dataset dataset = io::Dataset::open(src);
   check(dataset.size() > 0, src, ": the dataset has no episodes to relabel");
