@@ -19,6 +19,8 @@ std::vector<std::string> split_key(const std::string& key) {
   std::string part;
   while (std::getline(in, part, '.')) {
     if (part.empty()) fail("config key '", key, "' has an empty component");
+    for (unsigned char c : part)
+      if (c < 0x20 || c == 0x7f) fail("config key '", key, "' holds a control character");
     parts.push_back(part);
   }
   if (parts.empty()) fail("empty config key");
@@ -98,7 +100,11 @@ Config Config::load(const std::string& preset_or_path) {
   std::string path = resolve_config_path(preset_or_path);
   std::vector<std::string> open;
   Config config;
-  config.root_ = load_with_defaults(path, open);
+  try {
+    config.root_ = load_with_defaults(path, open);
+  } catch (const YAML::Exception& e) {
+    fail(path, ": invalid config: ", e.what());
+  }
   config.source_ = path;
   return config;
 }
@@ -111,6 +117,7 @@ Config Config::from_string(const std::string& yaml, const std::string& source) {
     fail(source, ": invalid YAML: ", e.what());
   }
   if (!config.root_ || config.root_.IsNull()) config.root_ = YAML::Node(YAML::NodeType::Map);
+  if (!config.root_.IsMap()) fail(source, ": top level of a config must be a map");
   config.source_ = source;
   return config;
 }

@@ -73,7 +73,8 @@ void collect_leaves(const YAML::Node& node, Path& prefix, std::set<Path>& out) {
     return;
   }
   for (const auto& item : node) {
-    std::string key = item.first.as<std::string>();
+    if (!item.first.IsScalar()) continue;
+    std::string key = item.first.Scalar();
     if (prefix.empty() && key == "defaults") continue;
     prefix.push_back(key);
     collect_leaves(item.second, prefix, out);
@@ -124,6 +125,8 @@ class Schema {
       for (size_t i = 0; i < candidate.size(); ++i)
         if (candidate[i] == "*") candidate[i] = key[i];
       std::string text = join(candidate, candidate.size());
+      const size_t gap = text.size() > wanted.size() ? text.size() - wanted.size() : wanted.size() - text.size();
+      if (gap >= best_distance) continue;  // the distance is at least the length difference
       size_t d = edit_distance(wanted, text);
       if (d < best_distance) {
         best_distance = d;
@@ -157,16 +160,27 @@ const Schema& schema() {
   return instance;
 }
 
-void unknown_below(const YAML::Node& node, Path& prefix, std::vector<std::string>& out) {
+// A map key as a name: a plain scalar without control characters (a saved config must
+// read back; yaml-cpp cannot re-read a long escaped key).
+std::string key_name(const YAML::Node& key, const Path& prefix, const std::string& source) {
+  const std::string where = prefix.empty() ? "the top level" : "'" + join(prefix, prefix.size()) + "'";
+  if (!key.IsScalar()) fail(source, ": a config key under ", where, " is not a plain name (a list or map as a key)");
+  const std::string& name = key.Scalar();
+  for (unsigned char c : name)
+    if (c < 0x20 || c == 0x7f) fail(source, ": config key under ", where, " holds a control character");
+  return name;
+}
+
+void unknown_below(const YAML::Node& node, Path& prefix, const std::string& source, std::vector<std::string>& out) {
   if (!node.IsMap()) return;
   for (const auto& item : node) {
-    std::string key = item.first.as<std::string>();
+    std::string key = key_name(item.first, prefix, source);
     if (prefix.empty() && key == "defaults") continue;
     prefix.push_back(key);
     if (!schema().known(prefix))
       out.push_back(join(prefix, prefix.size()));
     else
-      unknown_below(item.second, prefix, out);
+      unknown_below(item.second, prefix, source, out);
     prefix.pop_back();
   }
 }
@@ -180,15 +194,15 @@ bool is_known_key(const std::string& key) { return schema().known(split(key)); }
 
 std::string closest_known_key(const std::string& key) { return schema().closest(split(key)); }
 
-std::vector<std::string> unknown_keys(const YAML::Node& node, const std::string& prefix) {
-  Path path = prefix.empty() ? Path{} : split(prefix);
+std::vector<std::string> unknown_keys(const YAML::Node& node, const std::string& source) {
+  Path path;
   std::vector<std::string> out;
-  unknown_below(node, path, out);
+  unknown_below(node, path, source, out);
   return out;
 }
 
 void check_known_keys(const YAML::Node& node, const std::string& source) {
-  for (const auto& key : unknown_keys(node)) {
+  for (const auto& key : unknown_keys(node, source)) {
     std::string nearest = closest_known_key(key);
     std::string hint = nearest.empty() ? "" : " (did you mean '" + nearest + "'?)";
     if (allow_unknown_keys()) {

@@ -200,7 +200,7 @@ std::map<std::string, NpyArray> parse_npz(const uint8_t* bytes, size_t size, con
     const std::string where = source + ":" + name;
     std::vector<uint8_t> image = read_member(archive.get(), i, st, limit, used, size, where);
     std::string key = name;
-    if (key.size() > 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
+    if (key.size() >= 4 && key.compare(key.size() - 4, 4, ".npy") == 0) key.resize(key.size() - 4);
     if (arrays.count(key)) fail(where, ": a second member for array '", key, "'");
     arrays[key] = parse_npy(image.data(), image.size(), where);
   }

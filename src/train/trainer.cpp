@@ -339,6 +339,8 @@ class Run {
     }
     progress.finish();
     result.last_step = end;
+    // A resume of a finished run trains nothing: its checkpoint is the one it has.
+    if (result.checkpoint.empty() && latest_step(dir_) >= 0) result.checkpoint = latest_checkpoint(dir_);
     plot_losses();
     return result;
   }

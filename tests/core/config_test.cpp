@@ -78,6 +78,29 @@ TEST(Config, UnknownKeyInAFileIsAnErrorNamingFileAndKey) {
   std::filesystem::remove_all(dir);
 }
 
+// Keys that are not plain names (fuzzing found a list as a key escaping as a yaml-cpp
+// exception, and a long escaped key that a saved config could not read back): errors
+// naming the file.
+TEST(Config, KeysThatAreNotPlainNamesAreErrorsNamingTheFile) {
+  auto dir = std::filesystem::temp_directory_path() / "egowam_config_keys";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "bad.yaml").string();
+  for (const std::string& yaml : {std::string("train: {[a]: 1}\n"), std::string("? [a]\n: 1\n"),
+                                  std::string("train: {\"a\\x01b\": 1}\n")}) {
+    fs::write_text_atomic(path, yaml);
+    try {
+      Config::load(path);
+      FAIL() << "expected an error for " << yaml;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+  }
+  Config config = Config::load("smoke");
+  EXPECT_THROW(config.apply_override(std::string("train.data.a\x01b=/x")), Error);
+  EXPECT_THROW(Config::from_string("abc", "scalar.yaml"), Error);
+  std::filesystem::remove_all(dir);
+}
+
 // Every literal dotted key the code reads is in the schema, so strictness never refuses a
 // key some struct reads. (Keys read relative to a sub() are checked through the presets.)
 TEST(Config, EveryKeyTheCodeReadsIsKnown) {

@@ -226,6 +226,13 @@ TEST(Npz, StoredAndDeflatedRoundTrip) {
     EXPECT_EQ(back["intrinsics"].to_double()[2], 32.0);
   }
   EXPECT_LT(stdfs::file_size(dir + "/c.npz"), stdfs::file_size(dir + "/s.npz"));
+  // An array named "" is the member ".npy" and reads back as "" (fuzzing found it coming
+  // back as ".npy": the suffix was only stripped from names longer than 4 characters).
+  std::map<std::string, NpyArray> unnamed{{"", NpyArray::from_float({2}, {1.0f, 2.0f})}};
+  const auto image = serialize_npz(unnamed, false);
+  auto back = parse_npz(image.data(), image.size(), "unnamed.npz");
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back.begin()->first, "");
 }
 
 TEST(Npz, CorruptArchivesFailWithAClearMessage) {

@@ -24,8 +24,9 @@ bool is_known_key(const std::string& key);
 /// The known key nearest to `key` by edit distance ("" when none is close).
 std::string closest_known_key(const std::string& key);
 
-/// Every leaf key of `node` (a config tree, without `defaults`) not in the schema, dotted.
-std::vector<std::string> unknown_keys(const YAML::Node& node, const std::string& prefix = "");
+/// Every key of `node` (a config tree, without `defaults`) not in the schema, dotted; throws
+/// naming `source` for a key that is not a plain name (a list or map, control characters).
+std::vector<std::string> unknown_keys(const YAML::Node& node, const std::string& source);
 
 /// Throws (or warns, with --allow-unknown) naming `source` and each unknown key of `node`,
 /// with the closest known key.
