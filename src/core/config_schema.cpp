@@ -116,18 +116,21 @@ class Schema {
   }
 
   std::string closest(const Path& key) const {
-    std::string wanted = join(key, key.size());
-    std::string best;
+    const std::string wanted = join(key, key.size());
+    std::string best, text;
     size_t best_distance = std::max<size_t>(2, wanted.size() / 4) + 1;
     for (const auto& leaf : leaves_) {
-      // Compare with the leaf cut to the key's depth, its wildcards filled from the key.
-      Path candidate(leaf.begin(), leaf.begin() + std::min(leaf.size(), key.size()));
-      for (size_t i = 0; i < candidate.size(); ++i)
-        if (candidate[i] == "*") candidate[i] = key[i];
-      std::string text = join(candidate, candidate.size());
+      // The leaf cut to the key's depth, its wildcards filled from the key (built in place:
+      // this runs once per unknown key over every leaf).
+      text.clear();
+      const size_t depth = std::min(leaf.size(), key.size());
+      for (size_t i = 0; i < depth; ++i) {
+        if (i) text += '.';
+        text += leaf[i] == "*" ? key[i] : leaf[i];
+      }
       const size_t gap = text.size() > wanted.size() ? text.size() - wanted.size() : wanted.size() - text.size();
       if (gap >= best_distance) continue;  // the distance is at least the length difference
-      size_t d = edit_distance(wanted, text);
+      const size_t d = edit_distance(wanted, text);
       if (d < best_distance) {
         best_distance = d;
         best = text;
@@ -138,7 +141,8 @@ class Schema {
 
  private:
   static size_t edit_distance(const std::string& a, const std::string& b) {
-    std::vector<size_t> row(b.size() + 1);
+    thread_local std::vector<size_t> row;
+    row.assign(b.size() + 1, 0);
     for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
     for (size_t i = 1; i <= a.size(); ++i) {
       size_t diagonal = row[0];
