@@ -40,6 +40,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
+#include "fuzz_common.h"
 #include "egowam/core/log.h"
 #if __has_include("egowam/core/config_schema.h")
 #include "egowam/core/config_schema.h"
@@ -47,39 +48,15 @@
 #endif
 
 namespace {
+using fuzz::finding;
+using fuzz::guarded;
+using fuzz::scratch_dir;
 
 std::string g_dir;
-
-// Scratch files go to $FUZZ_TMPDIR, else /dev/shm (no disk I/O per execution), else /tmp.
-std::string scratch_dir() {
-  if (const char* dir = std::getenv("FUZZ_TMPDIR")) return dir;
-  return std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "/tmp";
-}
 
 void write_file(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
-}
-
-[[noreturn]] void finding(const char* where, const std::exception* e) {
-  std::fprintf(stderr, "fuzz_config: %s: exception other than egowam::Error escaped: %s: %s\n", where,
-               e ? typeid(*e).name() : "(not a std::exception)", e ? e->what() : "");
-  std::abort();
-}
-
-// Runs `body`; egowam::Error is an expected outcome, anything else a finding.
-template <typename F>
-bool guarded(const char* where, F&& body) {
-  try {
-    body();
-    return true;
-  } catch (const egowam::Error&) {
-    return false;
-  } catch (const std::exception& e) {
-    finding(where, &e);
-  } catch (...) {
-    finding(where, nullptr);
-  }
 }
 
 void read_back(const egowam::Config& config, const std::string& key) {

@@ -23,37 +23,16 @@
 #include <typeinfo>
 
 #include "egowam/core/error.h"
+#include "fuzz_common.h"
 #include "egowam/core/log.h"
 #include "egowam/io/dataset.h"
 
 namespace {
+using fuzz::finding;
+using fuzz::guarded;
+using fuzz::scratch_dir;
 std::string g_dir;
 
-// Scratch files go to $FUZZ_TMPDIR, else /dev/shm (no disk I/O per execution), else /tmp.
-std::string scratch_dir() {
-  if (const char* dir = std::getenv("FUZZ_TMPDIR")) return dir;
-  return std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "/tmp";
-}
-
-[[noreturn]] void finding(const char* where, const std::exception* e) {
-  std::fprintf(stderr, "fuzz_manifest: %s: exception other than egowam::Error escaped: %s: %s\n", where,
-               e ? typeid(*e).name() : "(not a std::exception)", e ? e->what() : "");
-  std::abort();
-}
-
-template <typename F>
-bool guarded(const char* where, F&& body) {
-  try {
-    body();
-    return true;
-  } catch (const egowam::Error&) {
-    return false;
-  } catch (const std::exception& e) {
-    finding(where, &e);
-  } catch (...) {
-    finding(where, nullptr);
-  }
-}
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {

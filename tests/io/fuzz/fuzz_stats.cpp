@@ -27,38 +27,16 @@
 #include <vector>
 
 #include "egowam/core/error.h"
+#include "fuzz_common.h"
 #include "egowam/core/log.h"
 #include "egowam/data/normalizer.h"
 #include "egowam/data/stats.h"
 
 namespace {
+using fuzz::finding;
+using fuzz::guarded;
+using fuzz::scratch_dir;
 std::string g_path;
-
-// Scratch files go to $FUZZ_TMPDIR, else /dev/shm (no disk I/O per execution), else /tmp.
-std::string scratch_dir() {
-  if (const char* dir = std::getenv("FUZZ_TMPDIR")) return dir;
-  return std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "/tmp";
-}
-
-[[noreturn]] void finding(const char* where, const std::exception* e) {
-  std::fprintf(stderr, "fuzz_stats: %s: exception other than egowam::Error escaped: %s: %s\n", where,
-               e ? typeid(*e).name() : "(not a std::exception)", e ? e->what() : "");
-  std::abort();
-}
-
-template <typename F>
-bool guarded(const char* where, F&& body) {
-  try {
-    body();
-    return true;
-  } catch (const egowam::Error&) {
-    return false;
-  } catch (const std::exception& e) {
-    finding(where, &e);
-  } catch (...) {
-    finding(where, nullptr);
-  }
-}
 
 void use(const egowam::data::NormalizerStats& stats) {
   using egowam::data::NormalizerStats;
