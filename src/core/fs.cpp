@@ -6,6 +6,8 @@
 #include <cstring>
 
 #include <atomic>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -75,6 +77,18 @@ void ensure_dir(const std::string& path) {
   std::error_code ec;
   stdfs::create_directories(path, ec);
   if (ec) fail(path, ": cannot create directory: ", ec.message());
+}
+
+std::string hash_hex(const void* data, size_t size) {
+  uint64_t h = 1469598103934665603ull;
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) {
+    h ^= bytes[i];
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 std::string join(const std::string& a, const std::string& b) {

@@ -1,5 +1,7 @@
 #include "egowam/io/safetensors.h"
 
+#include "egowam/core/fs.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -219,14 +221,7 @@ void save_safetensors(const std::string& path, const std::map<std::string, torch
 
 std::string file_hash_hex(const std::string& path) {
   std::vector<uint8_t> bytes = read_binary_file(path);
-  uint64_t h = 1469598103934665603ull;
-  for (uint8_t b : bytes) {
-    h ^= b;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return fs::hash_hex(bytes.data(), bytes.size());
 }
 
 }  // namespace egowam::io

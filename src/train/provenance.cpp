@@ -12,17 +12,6 @@
 namespace egowam::train {
 namespace {
 
-std::string hash_hex(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 // A value as comparable text: numbers by value (a saved config writes 3.0e-4 as 0.0003),
 // lists element by element, anything else as YAML.
 std::string scalar_text(const YAML::Node& node) {
@@ -78,12 +67,13 @@ std::string dataset_fingerprint(const std::string& dir) {
     if (j.is_object()) j.erase("seconds");
     text += "|" + j.dump();
   }
-  return hash_hex(text);
+  return fs::hash_hex(text.data(), text.size());
 }
 
 std::string file_fingerprint(const std::string& path) {
   if (!fs::exists(path) || fs::is_directory(path)) return "";
-  return hash_hex(fs::read_text(path));  // the same FNV-1a as io::file_hash_hex
+  const std::string bytes = fs::read_text(path);
+  return fs::hash_hex(bytes.data(), bytes.size());  // as io::file_hash_hex
 }
 
 nlohmann::json run_provenance(const Config& config) {

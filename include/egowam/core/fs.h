@@ -1,6 +1,7 @@
 #pragma once
 // File utilities. Every output is written to a temporary name beside its target and
 // renamed on success, so a killed run never leaves a file that looks complete.
+#include <cstddef>
 #include <string>
 
 namespace egowam::fs {
@@ -33,6 +34,8 @@ bool exists(const std::string& path);
 bool is_directory(const std::string& path);
 /// Creates `path` and its parents if missing.
 void ensure_dir(const std::string& path);
+/// FNV-1a 64 of `size` bytes as 16 hex digits: the content hash of caches and provenance.
+std::string hash_hex(const void* data, size_t size);
 /// Joins path components with '/'.
 std::string join(const std::string& a, const std::string& b);
 
