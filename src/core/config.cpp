@@ -19,8 +19,8 @@ std::vector<std::string> split_key(const std::string& key) {
   std::string part;
   while (std::getline(in, part, '.')) {
     if (part.empty()) fail("config key '", key, "' has an empty component");
-    for (unsigned char c : part)
-      if (c < 0x20 || c == 0x7f) fail("config key '", key, "' holds a control character");
+    std::string problem = key_name_problem(part);
+    if (!problem.empty()) fail("config key '", key.substr(0, 2 * kMaxKeyNameBytes), "': a component ", problem);
     parts.push_back(part);
   }
   if (parts.empty()) fail("empty config key");
@@ -72,6 +72,7 @@ YAML::Node load_with_defaults(const std::string& path, std::vector<std::string>&
     }
     node.remove("defaults");
   }
+  check_key_names(node, path);
   check_known_keys(node, path);
   open.pop_back();
   return merge(merged, node);
@@ -118,6 +119,7 @@ Config Config::from_string(const std::string& yaml, const std::string& source) {
   }
   if (!config.root_ || config.root_.IsNull()) config.root_ = YAML::Node(YAML::NodeType::Map);
   if (!config.root_.IsMap()) fail(source, ": top level of a config must be a map");
+  check_key_names(config.root_, source);
   config.source_ = source;
   return config;
 }
@@ -134,6 +136,12 @@ void Config::apply_override(const std::string& assignment) {
     value = YAML::Node(text);
   }
   if (!value || value.IsNull()) value = YAML::Node(text);
+  // A map value brings keys of its own (`a={"b": 1}`): they must be names a dump can hold.
+  try {
+    check_key_names(value, "override " + key);
+  } catch (const Error& e) {
+    fail_usage(e.what());
+  }
   // A misspelt key would be set and then read by nothing, silently.
   if (!is_known_key(key)) {
     std::string nearest = closest_known_key(key);

@@ -164,15 +164,36 @@ const Schema& schema() {
   return instance;
 }
 
-// A map key as a name: a plain scalar without control characters (a saved config must
-// read back; yaml-cpp cannot re-read a long escaped key).
+// A map key as a name: a plain scalar that key_name_problem accepts.
 std::string key_name(const YAML::Node& key, const Path& prefix, const std::string& source) {
   const std::string where = prefix.empty() ? "the top level" : "'" + join(prefix, prefix.size()) + "'";
   if (!key.IsScalar()) fail(source, ": a config key under ", where, " is not a plain name (a list or map as a key)");
   const std::string& name = key.Scalar();
-  for (unsigned char c : name)
-    if (c < 0x20 || c == 0x7f) fail(source, ": config key under ", where, " holds a control character");
+  std::string problem = key_name_problem(name);
+  if (!problem.empty()) fail(source, ": config key under ", where, " ", problem);
   return name;
+}
+
+void check_names_below(const YAML::Node& node, Path& prefix, const std::string& source) {
+  if (node.IsSequence()) {
+    for (const auto& item : node) check_names_below(item, prefix, source);
+    return;
+  }
+  if (!node.IsMap()) return;
+  for (const auto& item : node) {
+    prefix.push_back(key_name(item.first, prefix, source));
+    check_names_below(item.second, prefix, source);
+    prefix.pop_back();
+  }
+}
+
+// Bytes of the UTF-8 sequence that starts with `lead` (0 for a byte that cannot start one).
+size_t utf8_length(unsigned char lead) {
+  if (lead < 0x80) return 1;
+  if (lead >= 0xc2 && lead <= 0xdf) return 2;
+  if (lead >= 0xe0 && lead <= 0xef) return 3;
+  if (lead >= 0xf0 && lead <= 0xf4) return 4;
+  return 0;
 }
 
 void unknown_below(const YAML::Node& node, Path& prefix, const std::string& source, std::vector<std::string>& out) {
@@ -197,6 +218,35 @@ bool allow_unknown_keys() { return g_allow_unknown; }
 bool is_known_key(const std::string& key) { return schema().known(split(key)); }
 
 std::string closest_known_key(const std::string& key) { return schema().closest(split(key)); }
+
+std::string key_name_problem(const std::string& name) {
+  if (name.empty()) return "is empty";
+  if (name.size() > kMaxKeyNameBytes)
+    return "is " + std::to_string(name.size()) + " bytes long (at most " + std::to_string(kMaxKeyNameBytes) + ")";
+  for (size_t i = 0; i < name.size();) {
+    const auto c = static_cast<unsigned char>(name[i]);
+    if (c < 0x20 || c == 0x7f) return "holds a control character (byte " + std::to_string(i) + ")";
+    const size_t n = utf8_length(c);
+    bool valid = n != 0 && i + n <= name.size();
+    for (size_t j = 1; valid && j < n; ++j) valid = (static_cast<unsigned char>(name[i + j]) & 0xc0) == 0x80;
+    if (valid && n == 3) {  // no overlong forms, no UTF-16 surrogates
+      const auto second = static_cast<unsigned char>(name[i + 1]);
+      valid = !(c == 0xe0 && second < 0xa0) && !(c == 0xed && second >= 0xa0);
+    }
+    if (valid && n == 4) {  // no overlong forms, nothing past U+10FFFF
+      const auto second = static_cast<unsigned char>(name[i + 1]);
+      valid = !(c == 0xf0 && second < 0x90) && !(c == 0xf4 && second >= 0x90);
+    }
+    if (!valid) return "is not valid UTF-8 (byte " + std::to_string(i) + ")";
+    i += n;
+  }
+  return "";
+}
+
+void check_key_names(const YAML::Node& node, const std::string& source) {
+  Path path;
+  check_names_below(node, path, source);
+}
 
 std::vector<std::string> unknown_keys(const YAML::Node& node, const std::string& source) {
   Path path;

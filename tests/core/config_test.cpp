@@ -101,6 +101,39 @@ TEST(Config, KeysThatAreNotPlainNamesAreErrorsNamingTheFile) {
   std::filesystem::remove_all(dir);
 }
 
+// A key name must survive dump() and a parse (RUN/config.yaml is read again by --resume):
+// invalid UTF-8 and over-long names are refused on the way in, valid UTF-8 round-trips.
+TEST(Config, KeyNamesAreValidUtf8OfBoundedLengthAndRoundTrip) {
+  EXPECT_EQ(key_name_problem("train"), "");
+  EXPECT_EQ(key_name_problem("caf\xc3\xa9_\xe6\x89\x8b_\xf0\x9f\xa4\x96"), "");  // é, 手, 🤖
+  EXPECT_EQ(key_name_problem(std::string(kMaxKeyNameBytes, 'a')), "");
+  for (const std::string& bad : {std::string(kMaxKeyNameBytes + 1, 'a'), std::string("a\xe8 b"),  // truncated
+                                 std::string("\xc0\x80"),                                     // overlong NUL
+                                 std::string("\xed\xa0\x80"),                                // surrogate
+                                 std::string("\xf4\x90\x80\x80"),                           // past U+10FFFF
+                                 std::string("\x80"), std::string("a\tb"), std::string()})
+    EXPECT_NE(key_name_problem(bad), "") << bad;
+
+  // The fuzz finding (tests/io/fuzz/regressions/config/dump-long-non-ascii-key): a long key
+  // with a stray byte parsed, and its escaped dump did not parse again.
+  const std::string long_bad = "m" + std::string(600, 'x') + "\xe8 y" + std::string(600, 'z');
+  try {
+    Config::from_string(long_bad + ": 1\n", "long.yaml");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("long.yaml"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(Config::from_string("a: [{\"\xff\": 1}]\n", "list.yaml"), Error);  // keys inside lists too
+  Config config = Config::load("smoke");
+  EXPECT_THROW(config.apply_override("train.data." + std::string(kMaxKeyNameBytes + 1, 'd') + "=/x"), Error);
+  EXPECT_THROW(config.apply_override("train.data={\"a\\x14b\": /x}"), UsageError);  // keys inside the value
+
+  const std::string name = "caf\xc3\xa9";
+  Config utf8 = Config::from_string("train: {data: {" + name + ": /x}}\n", "utf8.yaml");
+  Config again = Config::from_string(utf8.dump(), "dumped.yaml");
+  EXPECT_EQ(again.get<std::string>("train.data." + name), "/x");
+}
+
 // Every literal dotted key the code reads is in the schema, so strictness never refuses a
 // key some struct reads. (Keys read relative to a sub() are checked through the presets.)
 TEST(Config, EveryKeyTheCodeReadsIsKnown) {

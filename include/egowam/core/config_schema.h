@@ -6,6 +6,7 @@
 // user-chosen names (embodiments, datasets) are wildcards: `train.data.*`.
 // tests/core/config_schema_test.cpp scans src/ for every literal dotted key that code
 // reads and requires the schema to know it, so a new struct key cannot be forgotten here.
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,18 @@ bool allow_unknown_keys();
 bool is_known_key(const std::string& key);
 /// The known key nearest to `key` by edit distance ("" when none is close).
 std::string closest_known_key(const std::string& key);
+
+/// The longest config key name (one dotted component), in bytes. A saved config must read
+/// back, and yaml-cpp refuses an implicit key longer than 1024 characters once escaped.
+inline constexpr size_t kMaxKeyNameBytes = 256;
+
+/// Why `name` cannot be a config key name ("" when it can): empty, longer than
+/// kMaxKeyNameBytes, a control character, or not valid UTF-8.
+std::string key_name_problem(const std::string& name);
+
+/// Throws naming `source` for any map key of `node` (at any depth, lists included) that
+/// is not a plain, valid name (key_name_problem).
+void check_key_names(const YAML::Node& node, const std::string& source);
 
 /// Every key of `node` (a config tree, without `defaults`) not in the schema, dotted; throws
 /// naming `source` for a key that is not a plain name (a list or map, control characters).

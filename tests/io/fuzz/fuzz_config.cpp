@@ -74,23 +74,6 @@ void read_back(const egowam::Config& config, const std::string& key) {
   });
 }
 
-// True when some map key (at any depth) holds a byte below 0x20 or 0x7f.
-bool has_control_key(const YAML::Node& node) {
-  if (node.IsSequence()) {
-    for (const auto& item : node)
-      if (has_control_key(item)) return true;
-  }
-  if (!node.IsMap()) return false;
-  for (const auto& item : node) {
-    if (item.first.IsScalar()) {
-      for (unsigned char c : item.first.Scalar())
-        if (c < 0x20 || c == 0x7f) return true;
-    }
-    if (has_control_key(item.second)) return true;
-  }
-  return false;
-}
-
 void exercise(egowam::Config& config, const std::string& override_line, bool with_override) {
   if (with_override) guarded("apply_override", [&] { config.apply_override(override_line); });
   const auto eq = override_line.find('=');
@@ -100,21 +83,17 @@ void exercise(egowam::Config& config, const std::string& override_line, bool wit
   guarded("set", [&] { config.set("fuzz.x", 1.5); });
   std::string text;
   guarded("dump", [&] { text = config.dump(); });
-  // What dump() writes (RUN/config.yaml, read again by --resume) must parse again. Known
-  // finding, left to the config's owner (bench/RESULTS.md, fuzzing): a key with control
-  // characters is emitted double-quoted and escaped (\x01 -> 4 characters), and past 1024
-  // characters yaml-cpp's parser refuses it as an implicit key ("illegal map value"); such
-  // configs skip the check.
-  if (!has_control_key(config.root())) {
-    try {
-      (void)egowam::Config::from_string(text, "dumped.yaml");
-    } catch (const egowam::Error& e) {
-      std::fprintf(stderr, "fuzz_config: the dump of a parsed config does not parse again: %s\n---\n%s---\n",
-                   e.what(), text.c_str());
-      std::abort();
-    } catch (const std::exception& e) {
-      finding("from_string(dump)", &e);
-    }
+  // What dump() writes (RUN/config.yaml, read again by --resume) must parse again. Every
+  // key name was checked on the way in (config_schema.h: key_name_problem), so none needs
+  // escapes that would push it past yaml-cpp's 1024-character implicit-key limit.
+  try {
+    (void)egowam::Config::from_string(text, "dumped.yaml");
+  } catch (const egowam::Error& e) {
+    std::fprintf(stderr, "fuzz_config: the dump of a parsed config does not parse again: %s\n---\n%s---\n",
+                 e.what(), text.c_str());
+    std::abort();
+  } catch (const std::exception& e) {
+    finding("from_string(dump)", &e);
   }
   // Copies are deep (config.h): setting a key in a copy leaves the original alone.
   guarded("copy", [&] {
