@@ -3,7 +3,8 @@
 # the YAML config loader, the dataset manifest and the normaliser stats.
 #   tests/io/fuzz/run_fuzz.sh [seconds per target, default 60] [build dir, default build-fuzz]
 # Environment: FUZZ_TARGETS (default "npy st config manifest stats") picks targets;
-# FUZZ_ARGS adds libFuzzer flags (e.g. -runs=1000000); FUZZ_SEED_DATASET names a dataset folder
+# FUZZ_ARGS adds libFuzzer flags (e.g. -runs=1000000); ASAN_OPTIONS replaces detect_leaks=1
+# (detect_leaks=1:malloc_context_size=2 runs the config target about 4x faster); FUZZ_SEED_DATASET names a dataset folder
 # (manifest.json, stats.json, episodes/) to seed the manifest/stats corpora and episodes with
 # (default: the checked-in seeds under tests/io/fuzz/seeds/ only).
 # Needs clang++ (Debian clang-14) with libFuzzer, and the project's system libraries (yaml-cpp,
@@ -167,7 +168,7 @@ for target in $targets; do
   set +e
   # shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags
   FUZZ_CONFIG_PRESETS="$here/seeds/presets" FUZZ_MANIFEST_EPISODES="${FUZZ_SEED_DATASET:-}" \
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" UBSAN_OPTIONS=print_stacktrace=1 \
     "$bin" "$out/corpus_$target" -max_total_time="$secs" -max_len=4096 -print_final_stats=1 ${FUZZ_ARGS:-} \
     -artifact_prefix="$out/crash_${target}_" >"$log" 2>&1
   frc=$?
