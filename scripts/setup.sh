@@ -14,6 +14,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   python3-torch python3-numpy
+  libzstd-dev python3-numcodecs python3-zstandard python3-crc32c python3-pil
 )
 
 missing=()
