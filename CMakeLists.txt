@@ -23,6 +23,7 @@ find_package(Threads REQUIRED)
 # libzip through pkg-config: Debian's CMake config for it also needs the zip tools' binaries.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 set(LIBZIP_TARGET PkgConfig::LIBZIP)
 find_package(mujoco QUIET)
 if(NOT mujoco_FOUND)

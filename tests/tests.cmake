@@ -49,6 +49,10 @@ egowam_add_test(io_torch TORCH LIBS egowam_io_torch SOURCES tests/io/safetensors
 egowam_add_test(io_import LIBS egowam_sim
   SOURCES tests/io/import/synthetic_aria.cpp tests/io/import/aria_import_test.cpp tests/io/import/fisheye_test.cpp
           tests/io/import/robot_import_test.cpp tests/io/import/tracks_import_test.cpp)
+# EgoVerse Zarr: against the Python fixture and reader (tests/io/zarr/), and the binary's exit codes.
+egowam_add_test(io_egoverse LIBS egowam_io SOURCES tests/io/import/egoverse_test.cpp)
+target_compile_definitions(egowam_test_io_egoverse PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
+add_dependencies(egowam_test_io_egoverse egowam_cli)
 egowam_add_test(data LIBS egowam_data
   SOURCES tests/data/action_chunk_test.cpp tests/data/normalizer_test.cpp tests/data/quantile_test.cpp
           tests/data/stats_test.cpp tests/data/relabel_test.cpp tests/data/synthetic_test.cpp)

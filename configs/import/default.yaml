@@ -35,6 +35,18 @@ import:
       ee: right_ee
       ee_offset: [0, 0, 0]
       gripper_column: gripper_right
+  egoverse:                   # import-egoverse / export-egoverse (docs/egoverse.md)
+    intrinsics: ""            # "" : the episode's attributes.intrinsics, else the Aria constant | aria | FILE
+    extrinsics: identity      # identity | FILE with T_base_cam_left / T_base_cam_right (robot EE poses in arm-base frames)
+    width: 0                  # 0: images as stored
+    height: 0
+    grasp_depth_m: 0.042      # hands: grasp-frame origin in front of the palm centre (as import.aria)
+    grip_closed_m: 0.02       # thumb tip to mean(index, middle tip) distance -> grip 1
+    grip_open_m: 0.08         # ... -> grip 0
+    gripper_open: 0           # robot gripper value meaning open (closure 0)
+    gripper_closed: 1         # ... meaning closed (closure 1)
+    robot_pose: obs           # obs | cmd: which robot EE pose ({side}.obs_ee_pose / cmd_ee_pose) is recorded
+    compression: 4
   tracks:
     align: index              # index | timestamps
     offset: 0                 # index: episode frame of tracker frame 0

@@ -309,10 +309,9 @@ EpisodeEntry DatasetWriter::add(const Episode& episode, const std::string& split
   return entry;
 }
 
-void DatasetWriter::finish() {
-  if (finished_) return;
+void write_manifest(const std::string& dir, const std::string& source, const std::vector<EpisodeEntry>& entries) {
   json episodes = json::array();
-  for (const auto& e : entries_)
+  for (const auto& e : entries)
     episodes.push_back({{"file", e.file},
                         {"embodiment", e.embodiment},
                         {"task", e.task},
@@ -324,9 +323,14 @@ void DatasetWriter::finish() {
   json root = {{"format", kDatasetFormat},
                {"version", kDatasetVersion},
                {"created", utc_now_iso()},
-               {"source", options_.source},
+               {"source", source},
                {"episodes", episodes}};
-  fs::write_text_atomic(fs::join(write_dir_, kManifestName), root.dump(2) + "\n");
+  fs::write_text_atomic(fs::join(dir, kManifestName), root.dump(2) + "\n");
+}
+
+void DatasetWriter::finish() {
+  if (finished_) return;
+  write_manifest(write_dir_, options_.source, entries_);
   if (staging_ && !fs::exists(staging_->final_path())) {
     staging_->commit();
   } else if (staging_) {

@@ -1,8 +1,10 @@
-// Verbs of the import area: real data into the episode store (see docs/aria.md).
+// Verbs of the import area: real data into the episode store and back out (docs/aria.md,
+// docs/egoverse.md).
 #include <iostream>
 
 #include "egowam/core/config.h"
 #include "egowam/io/import/aria_import.h"
+#include "egowam/io/import/egoverse.h"
 #include "egowam/io/import/robot_import.h"
 #include "egowam/io/import/tracks_import.h"
 #include "verbs.h"
@@ -111,6 +113,64 @@ VerbRegistrar import_tracks_verb(
           opts.align = "timestamps";
         }
         std::cout << io::import::import_tracks(opts).to_string();
+      });
+    });
+
+VerbRegistrar import_egoverse_verb(
+    "import-egoverse", "import EgoVerse Zarr episodes (Aria human, Eva robot) as a dataset", [](CLI::App& app) {
+      auto o = std::make_shared<io::import::EgoverseImportOptions>();
+      auto config = std::make_shared<std::string>("import/default");
+      auto overrides = std::make_shared<std::vector<std::string>>();
+      auto intrinsics = std::make_shared<std::string>();
+      auto extrinsics = std::make_shared<std::string>();
+      app.add_option("--zarr", o->inputs, "episode folders (<hash>.zarr) or folders holding them")->required();
+      app.add_option("--out", o->out, "dataset folder (a rerun skips the episodes already imported)")->required();
+      app.add_option("--intrinsics", *intrinsics, "aria | FILE (JSON/YAML fx, fy, cx, cy, width, height); "
+                                                   "default: the episode's attributes, else the Aria constant");
+      app.add_option("--extrinsics", *extrinsics, "identity | FILE (JSON/YAML T_base_cam_left, T_base_cam_right) "
+                                                   "for robot EE poses in the arm-base frames");
+      app.add_option("--jobs", o->jobs, "episodes imported at once (0: the core count)")->capture_default_str();
+      app.add_flag("--overwrite", o->overwrite, "remove what a previous import wrote to --out first");
+      app.add_option("--config", *config, "preset or YAML with an import.egoverse section")->capture_default_str();
+      app.add_option("--set", *overrides, "dotted overrides, e.g. import.egoverse.gripper_open=1");
+      app.callback([=] {
+        io::import::EgoverseImportOptions opts =
+            io::import::EgoverseImportOptions::from_config(import_config(*config, *overrides));
+        opts.inputs = o->inputs;
+        opts.out = o->out;
+        opts.jobs = o->jobs;
+        opts.overwrite = o->overwrite;
+        if (!intrinsics->empty()) opts.intrinsics = *intrinsics;
+        if (!extrinsics->empty()) opts.extrinsics = *extrinsics;
+        std::cout << io::import::import_egoverse(opts).to_string();
+      });
+    });
+
+VerbRegistrar export_egoverse_verb(
+    "export-egoverse", "write a dataset's episodes as EgoVerse Zarr episodes (the inverse of import-egoverse)",
+    [](CLI::App& app) {
+      auto o = std::make_shared<io::import::EgoverseExportOptions>();
+      auto config = std::make_shared<std::string>("import/default");
+      auto overrides = std::make_shared<std::vector<std::string>>();
+      auto extrinsics = std::make_shared<std::string>();
+      app.add_option("dataset", o->dataset, "egowam dataset folder")->required();
+      app.add_option("--out", o->out, "new folder for the <episode>.zarr folders")->required();
+      app.add_option("--extrinsics", *extrinsics, "identity | FILE: robot EE poses are written in the arm-base frames");
+      app.add_option("--jpeg-quality", o->jpeg_quality, "JPEG quality of the frames")->capture_default_str();
+      app.add_option("--jobs", o->jobs, "episodes written at once (0: the core count)")->capture_default_str();
+      app.add_flag("--overwrite", o->overwrite, "replace an existing --out folder");
+      app.add_option("--config", *config, "preset or YAML with an import.egoverse section (hand geometry, grippers)")
+          ->capture_default_str();
+      app.add_option("--set", *overrides, "dotted overrides, e.g. import.egoverse.gripper_open=1");
+      app.callback([=] {
+        const io::import::EgoverseImportOptions shared =
+            io::import::EgoverseImportOptions::from_config(import_config(*config, *overrides));
+        io::import::EgoverseExportOptions opts = *o;
+        opts.hands = shared.hands;
+        opts.gripper_open = shared.gripper_open;
+        opts.gripper_closed = shared.gripper_closed;
+        opts.extrinsics = extrinsics->empty() ? shared.extrinsics : *extrinsics;
+        std::cout << io::import::export_egoverse(opts).to_string();
       });
     });
 

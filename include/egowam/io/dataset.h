@@ -90,6 +90,11 @@ class Dataset {
   std::vector<EpisodeEntry> episodes_;
 };
 
+/// Writes `dir`/manifest.json atomically listing `entries` (their `file` relative to `dir`).
+/// For writers that place the episode files themselves (import-egoverse); DatasetWriter
+/// calls it from finish().
+void write_manifest(const std::string& dir, const std::string& source, const std::vector<EpisodeEntry>& entries);
+
 /// Options of DatasetWriter.
 struct DatasetWriterOptions {
   /// Written into the manifest ("synthetic", "sim", "aria", ...).

@@ -89,12 +89,12 @@ data_src=("${core_src[@]}" "${geometry_src[@]}" "${io_plain_src[@]}")
 if want manifest; then
   mapfile -t objs < <(objects "${data_src[@]}")
   "$CXX" "${lib_flags[@]}" -c "$here/fuzz_manifest.cpp" -o "$out/obj/fuzz_manifest.o"
-  "$CXX" "${link_flags[@]}" "$out/obj/fuzz_manifest.o" "$(archive manifest "${objs[@]}")" -lyaml-cpp "${hdf5_libs[@]}" -lzip -lz -pthread -o "$out/fuzz_manifest"
+  "$CXX" "${link_flags[@]}" "$out/obj/fuzz_manifest.o" "$(archive manifest "${objs[@]}")" -lyaml-cpp "${hdf5_libs[@]}" -lzip -lz -lzstd -pthread -o "$out/fuzz_manifest"
 fi
 if want stats; then
   mapfile -t objs < <(objects "${data_src[@]}" "${data_plain_src[@]}")
   "$CXX" "${lib_flags[@]}" -c "$here/fuzz_stats.cpp" -o "$out/obj/fuzz_stats.o"
-  "$CXX" "${link_flags[@]}" "$out/obj/fuzz_stats.o" "$(archive stats "${objs[@]}")" -lyaml-cpp "${hdf5_libs[@]}" -lzip -lz -pthread -o "$out/fuzz_stats"
+  "$CXX" "${link_flags[@]}" "$out/obj/fuzz_stats.o" "$(archive stats "${objs[@]}")" -lyaml-cpp "${hdf5_libs[@]}" -lzip -lz -lzstd -pthread -o "$out/fuzz_stats"
 fi
 
 # Seed corpora: small valid files.

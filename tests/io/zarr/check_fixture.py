@@ -65,7 +65,7 @@ def compare(out_dir, frames, hw):
         if r.returncode != 0:
             continue
         got = np.load(npz)
-        attrs = json.loads(got["attributes_json"].item())
+        attrs = json.loads(got["attributes_json"].tobytes())
         check(attrs["total_frames"] == frames, f"{ep}: total_frames {attrs['total_frames']}")
         check(attrs["fps"] == 30, f"{ep}: fps")
         check(attrs["embodiment"] == {"aria": "aria_bimanual", "eva": "eva_bimanual"}[ep], f"{ep}: embodiment")

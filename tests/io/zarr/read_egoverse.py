@@ -12,8 +12,9 @@ array to attributes.total_frames rows (except `annotations`), and writes OUT.npz
                   uint8 [T, H, W, 3] decoded RGB (PIL)
   jpeg_len.<key>  int64 [T] stored byte length of each image
   annotations     (if present, not trimmed) 1-D unicode array, one JSON string per element
-  attributes_json the group attributes as a JSON string in a 0-d unicode numpy array
-                  (np.load(...)["attributes_json"].item() -> str; no pickle needed)
+  attributes_json the group attributes as JSON, UTF-8 bytes in a 1-D uint8 array (so that
+                  readers of numeric .npy only, such as egowam's, read it too):
+                  json.loads(np.load(...)["attributes_json"].tobytes())
 On malformed input prints one line `read_egoverse: <file>: <problem>` to stderr, exits 1.
 
 Shares no code with egoverse_fixture.py: the decoding here is written from the Zarr v3
@@ -397,7 +398,7 @@ def read_episode(root):
                 out[f"jpeg_len.{key}"] = lens
         else:
             out[key] = np.ascontiguousarray(arr)
-    out["attributes_json"] = np.array(json.dumps(attrs, sort_keys=True))
+    out["attributes_json"] = np.frombuffer(json.dumps(attrs, sort_keys=True).encode("utf-8"), dtype=np.uint8)
     return out
 
 
