@@ -144,6 +144,13 @@ size_t uncompressed_bytes(const Episode& ep) {
 
 void write_episode(const std::string& path, const Episode& ep, const WriteOptions& options) {
   validate_for_write(ep, path);
+  // The images' deflate runs here, on every core and outside the HDF5 lock, so that episodes
+  // written from several threads compress in parallel (HDF5's own filter would run under it).
+  std::map<std::string, std::vector<std::vector<uint8_t>>> rgb_chunks;
+  if (options.compression > 0)
+    for (const auto& [name, cam] : ep.cameras)
+      rgb_chunks[name] = h5::deflate_frames(cam.rgb.data(), static_cast<size_t>(cam.height) * cam.width * 3,
+                                            ep.t_ns.size(), options.compression);
   h5::quiet();
   std::lock_guard<std::recursive_mutex> lock(h5::mutex());
   {
@@ -179,7 +186,10 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
         const std::string prefix = std::string(kCameraGroup) + "/" + name;
         const hsize_t H = cam.height, W = cam.width;
         key = prefix + "/rgb";
-        h5::write(file, key, {T, H, W, 3}, cam.rgb.data(), {1, H, W, 3}, options.compression);
+        if (options.compression > 0 && T > 0)
+          h5::write_deflated_frames(file, key, h5::DType::kU8, {T, H, W, 3}, options.compression, rgb_chunks.at(name));
+        else
+          h5::write(file, key, {T, H, W, 3}, cam.rgb.data(), {1, H, W, 3}, options.compression);
         done(key);
         if (!cam.T_world_cam.empty()) {
           key = prefix + "/T_world_cam";

@@ -9,8 +9,12 @@
 #include <cerrno>
 #include <cstring>
 #include <sstream>
+#include <thread>
+
+#include <zlib.h>
 
 #include "egowam/core/log.h"
+#include "egowam/core/runtime.h"
 #include "egowam/io/npy.h"
 
 namespace egowam::io::h5 {
@@ -223,6 +227,53 @@ void write(H5::Group& root, const std::string& key, DType dtype, const std::vect
   size_t count = 1;
   for (hsize_t d : dims) count *= d;
   if (count > 0) dataset.write(data, mem_type(dtype));
+}
+
+std::vector<std::vector<uint8_t>> deflate_frames(const void* frames, size_t frame_bytes, size_t count, int level,
+                                                 int threads) {
+  std::vector<std::vector<uint8_t>> out(count);
+  const auto* base = static_cast<const uint8_t*>(frames);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto work = [&] {
+    for (size_t t = next++; t < count && !failed; t = next++) {
+      uLongf size = compressBound(static_cast<uLong>(frame_bytes));
+      std::vector<uint8_t>& chunk = out[t];
+      chunk.resize(size);
+      if (compress2(chunk.data(), &size, base + t * frame_bytes, static_cast<uLong>(frame_bytes), level) != Z_OK) {
+        failed = true;
+        return;
+      }
+      chunk.resize(size);
+    }
+  };
+  const int n = std::max(1, std::min<int>(resolve_workers(threads), static_cast<int>(count)));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n; ++i) pool.emplace_back(work);
+  work();
+  for (auto& thread : pool) thread.join();
+  if (failed) fail("zlib: cannot compress a frame of ", frame_bytes, " bytes");
+  return out;
+}
+
+void write_deflated_frames(H5::Group& root, const std::string& key, DType dtype, const std::vector<hsize_t>& dims,
+                           int compression, const std::vector<std::vector<uint8_t>>& chunks) {
+  ensure_parent_groups(root, key);
+  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
+  std::vector<hsize_t> chunk_dims = dims;
+  chunk_dims[0] = 1;
+  H5::DSetCreatPropList dcpl;
+  dcpl.setChunk(static_cast<int>(chunk_dims.size()), chunk_dims.data());
+  dcpl.setDeflate(compression);
+  H5::DataSet dataset = root.createDataSet(key, file_type(dtype), space, dcpl);
+  if (chunks.size() != dims[0]) fail("write_deflated_frames: ", chunks.size(), " chunks for ", dims[0], " frames");
+  std::vector<hsize_t> offset(dims.size(), 0);
+  for (size_t t = 0; t < chunks.size(); ++t) {
+    offset[0] = t;
+    // Filter mask 0: every filter of the pipeline (deflate) was applied to these bytes.
+    if (H5Dwrite_chunk(dataset.getId(), H5P_DEFAULT, 0, offset.data(), chunks[t].size(), chunks[t].data()) < 0)
+      throw H5::DataSetIException("write_deflated_frames", "H5Dwrite_chunk failed");
+  }
 }
 
 namespace {

@@ -129,6 +129,18 @@ void write(H5::Group& root, const std::string& key, const std::vector<hsize_t>& 
   write(root, key, dtype_of<T>(), dims, data, chunk, compression, shuffle);
 }
 
+/// Deflate-compressed chunks of a dataset chunked one frame at a time ([T, ...] in chunks of
+/// [1, ...]): frame t of `frames` (frame_bytes each) compressed with zlib at `level`, as
+/// HDF5's deflate filter stores it. Runs on `threads` threads (0: the core count) and touches
+/// no HDF5 state, so it can run before taking h5::mutex(), in parallel with other writers.
+std::vector<std::vector<uint8_t>> deflate_frames(const void* frames, size_t frame_bytes, size_t count, int level,
+                                                 int threads = 0);
+
+/// Writes a dataset at `key` chunked [1, dims[1..]] with the deflate filter at `compression`
+/// from chunks that deflate_frames() compressed (one per frame; no HDF5 filter runs here).
+void write_deflated_frames(H5::Group& root, const std::string& key, DType dtype, const std::vector<hsize_t>& dims,
+                           int compression, const std::vector<std::vector<uint8_t>>& chunks);
+
 /// Root attributes.
 void write_attr(H5::H5Object& object, const std::string& name, const std::string& value);
 void write_attr(H5::H5Object& object, const std::string& name, double value);
