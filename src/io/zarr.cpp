@@ -19,7 +19,7 @@ namespace {
 using json = nlohmann::json;
 constexpr uint64_t kAbsent = std::numeric_limits<uint64_t>::max();
 // A chunk larger than this after decompression is refused (a hostile or broken frame).
-constexpr size_t kMaxChunkBytes = size_t{1} << 31;
+constexpr size_t kMaxChunkBytes = size_t{1} << 28;
 
 std::array<uint32_t, 256> make_crc_table() {
   std::array<uint32_t, 256> table{};
@@ -170,24 +170,37 @@ void for_each_run(const std::vector<int64_t>& shape, const std::vector<int64_t>&
   }
 }
 
-// Grid positions of a chunk grid over `shape` in C order.
-std::vector<std::vector<int64_t>> grid_positions(const std::vector<int64_t>& shape, const std::vector<int64_t>& chunk) {
+// Calls fn(position) for each chunk of a chunk grid over `shape`, in C order.
+template <typename Fn>
+void for_each_chunk(const std::vector<int64_t>& shape, const std::vector<int64_t>& chunk, Fn&& fn) {
   std::vector<int64_t> counts(shape.size());
   for (size_t d = 0; d < shape.size(); ++d) counts[d] = (shape[d] + chunk[d] - 1) / chunk[d];
-  std::vector<std::vector<int64_t>> out;
-  if (product(counts) == 0) return out;
+  if (product(counts) == 0) return;
   std::vector<int64_t> idx(shape.size(), 0);
   while (true) {
-    out.push_back(idx);
+    fn(static_cast<const std::vector<int64_t>&>(idx));
     int64_t d = static_cast<int64_t>(shape.size()) - 1;
     for (; d >= 0; --d) {
       if (++idx[static_cast<size_t>(d)] < counts[static_cast<size_t>(d)]) break;
       idx[static_cast<size_t>(d)] = 0;
     }
-    if (d < 0) break;
+    if (d < 0) return;
   }
-  if (shape.empty()) out.assign(1, {});
-  return out;
+}
+
+// Arrays are read whole: larger ones (or absurd shapes) are refused before any allocation.
+constexpr int64_t kMaxArrayBytes = int64_t{1} << 30;
+constexpr int64_t kMaxElements = int64_t{1} << 28;
+constexpr int64_t kMaxChunks = int64_t{1} << 22;
+
+// prod(v), or -1 past `limit`.
+int64_t bounded_product(const std::vector<int64_t>& v, int64_t limit) {
+  int64_t n = 1;
+  for (int64_t x : v) {
+    if (x != 0 && n > limit / x) return -1;
+    n *= x;
+  }
+  return n;
 }
 
 // A decoded chunk: raw little-endian elements, or byte strings.
@@ -251,6 +264,7 @@ class Decoder {
       if (bytes.size() < 4) fail(what_, ": vlen chunk of ", bytes.size(), " bytes has no item count");
       const uint32_t n = load_u32(bytes.data());
       if (static_cast<int64_t>(n) != count) fail(what_, ": vlen chunk holds ", n, " items, expected ", count);
+      if (n > (bytes.size() - 4) / 4) fail(what_, ": vlen chunk of ", bytes.size(), " bytes cannot hold ", n, " items");
       size_t at = 4;
       out.items.reserve(n);
       for (uint32_t i = 0; i < n; ++i) {
@@ -368,6 +382,20 @@ Array Array::open(const std::string& dir) {
   if (!a.codecs_.is_array() || a.codecs_.empty())
     fail(where, ": key 'codecs' = ", a.codecs_.is_null() ? "(missing)" : a.codecs_.dump().substr(0, 80), ", expected a list");
   a.attributes_ = node.value("attributes", json::object());
+  // Whole-array reads: refuse what cannot sensibly be held, before allocating anything.
+  const int64_t es = std::max(a.dtype_.size, 8);  // a vlen element costs at least a string
+  const int64_t elements = bounded_product(a.shape_, kMaxElements);
+  if (elements < 0 || elements * es > kMaxArrayBytes)
+    fail(where, ": shape ", shape_text(a.shape_), " of ", a.dtype_.name, " is larger than the ", kMaxArrayBytes >> 20,
+         " MiB an array may have here");
+  const int64_t chunk_elements = bounded_product(a.chunk_shape_, kMaxElements);
+  if (chunk_elements < 0 || chunk_elements * es > kMaxArrayBytes)
+    fail(where, ": chunk_shape ", shape_text(a.chunk_shape_), " is larger than ", kMaxArrayBytes >> 20, " MiB");
+  std::vector<int64_t> counts(a.shape_.size());
+  for (size_t d = 0; d < counts.size(); ++d) counts[d] = (a.shape_[d] + a.chunk_shape_[d] - 1) / a.chunk_shape_[d];
+  if (bounded_product(counts, kMaxChunks) < 0)
+    fail(where, ": shape ", shape_text(a.shape_), " in chunks of ", shape_text(a.chunk_shape_), " makes more than ",
+         kMaxChunks, " chunks");
   return a;
 }
 
@@ -412,7 +440,8 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
   if (location != "end" && location != "start") fail(file, ": index_location = '", location, "'");
   std::vector<int64_t> counts(chunk.size());
   for (size_t d = 0; d < chunk.size(); ++d) counts[d] = chunk[d] / inner[d];
-  const int64_t n_inner = product(counts);
+  const int64_t n_inner = bounded_product(counts, kMaxChunks);
+  if (n_inner < 0) fail(file, ": shard ", shape_text(chunk), " in inner chunks of ", shape_text(inner), " makes more than ", kMaxChunks, " chunks");
   // The index: n_inner x (u64 offset, u64 nbytes) through index_codecs (bytes + optional crc32c).
   if (!index_codecs.is_array() || index_codecs.empty()) fail(file, ": sharding_indexed has no index_codecs");
   size_t index_size = static_cast<size_t>(n_inner) * 16;
@@ -440,19 +469,20 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
   const size_t body_begin = location == "end" ? 0 : index_size;
   const size_t body_end = location == "end" ? index_at : bytes.size();
   Decoder decoder(type, file);
-  const auto positions = grid_positions(chunk, inner);
-  for (int64_t i = 0; i < n_inner; ++i) {
+  int64_t i = -1;
+  for_each_chunk(chunk, inner, [&](const std::vector<int64_t>& position) {
+    ++i;
     const uint64_t offset = load_u64(index + 16 * i), nbytes = load_u64(index + 16 * i + 8);
-    if (offset == kAbsent && nbytes == kAbsent) continue;
+    if (offset == kAbsent && nbytes == kAbsent) return;
     if (offset < body_begin || offset > body_end || nbytes > body_end - offset)
       fail(file, ": inner chunk ", i, " at offset ", offset, " + ", nbytes, " bytes lies outside the shard's data (",
            body_begin, "..", body_end, ")");
     std::vector<uint8_t> body(bytes.begin() + static_cast<std::ptrdiff_t>(offset),
                               bytes.begin() + static_cast<std::ptrdiff_t>(offset + nbytes));
     std::vector<int64_t> origin(chunk.size());
-    for (size_t d = 0; d < chunk.size(); ++d) origin[d] = positions[static_cast<size_t>(i)][d] * inner[d];
+    for (size_t d = 0; d < chunk.size(); ++d) origin[d] = position[d] * inner[d];
     put(decoder.decode(inner_codecs, std::move(body), product(inner)), inner, origin);
-  }
+  });
 }
 
 }  // namespace
@@ -464,9 +494,9 @@ std::vector<uint8_t> Array::read_raw() const {
   const int64_t n = size();
   std::vector<uint8_t> out(static_cast<size_t>(n) * es);
   for (int64_t i = 0; i < n; ++i) std::memcpy(out.data() + static_cast<size_t>(i) * es, fill.data(), es);
-  for (const auto& pos : grid_positions(shape_, chunk_shape_)) {
+  for_each_chunk(shape_, chunk_shape_, [&](const std::vector<int64_t>& pos) {
     const std::string file = chunk_path(dir_, key_prefix_, separator_, pos);
-    if (!fs::exists(file)) continue;  // all fill value
+    if (!fs::exists(file)) return;  // all fill value
     std::vector<int64_t> chunk_origin(pos.size());
     for (size_t d = 0; d < pos.size(); ++d) chunk_origin[d] = pos[d] * chunk_shape_[d];
     read_chunk(file, codecs_, dtype_, chunk_shape_, [&](const Chunk& c, const std::vector<int64_t>& block,
@@ -478,7 +508,7 @@ std::vector<uint8_t> Array::read_raw() const {
                     static_cast<size_t>(count) * es);
       });
     });
-  }
+  });
   return out;
 }
 
@@ -531,9 +561,9 @@ std::vector<std::string> Array::read_bytes() const {
   if (dtype_.kind != Kind::kBytes) fail(meta_path_, ": data type ", dtype_.name, ", expected variable_length_bytes");
   std::vector<std::string> out(static_cast<size_t>(size()),
                                fill_.is_string() ? fill_.get<std::string>() : std::string());
-  for (const auto& pos : grid_positions(shape_, chunk_shape_)) {
+  for_each_chunk(shape_, chunk_shape_, [&](const std::vector<int64_t>& pos) {
     const std::string file = chunk_path(dir_, key_prefix_, separator_, pos);
-    if (!fs::exists(file)) continue;
+    if (!fs::exists(file)) return;
     std::vector<int64_t> chunk_origin(pos.size());
     for (size_t d = 0; d < pos.size(); ++d) chunk_origin[d] = pos[d] * chunk_shape_[d];
     read_chunk(file, codecs_, dtype_, chunk_shape_, [&](const Chunk& c, const std::vector<int64_t>& block,
@@ -544,7 +574,7 @@ std::vector<std::string> Array::read_bytes() const {
         for (int64_t k = 0; k < count; ++k) out[static_cast<size_t>(dst + k)] = c.items[static_cast<size_t>(src + k)];
       });
     });
-  }
+  });
   return out;
 }
 
@@ -658,7 +688,7 @@ void write_array(const std::string& group_dir, const std::string& key, const Dat
   const auto* src = static_cast<const uint8_t*>(data);
   std::vector<std::vector<uint8_t>> bodies;
   std::vector<uint8_t> block(static_cast<size_t>(product(inner)) * es);
-  for (const auto& pos : grid_positions(shape, inner)) {
+  for_each_chunk(shape, inner, [&](const std::vector<int64_t>& pos) {
     std::vector<int64_t> origin(pos.size());
     for (size_t d = 0; d < pos.size(); ++d) origin[d] = pos[d] * inner[d];
     for_each_run(shape, inner, origin, [&](int64_t dst, int64_t at, int64_t count) {
@@ -667,7 +697,7 @@ void write_array(const std::string& group_dir, const std::string& key, const Dat
     });
     const bool all_fill = std::all_of(block.begin(), block.end(), [](uint8_t b) { return b == 0; });
     bodies.push_back(all_fill ? std::vector<uint8_t>() : zstd_compress(block.data(), block.size(), spec.zstd_level));
-  }
+  });
   write_shard(dir, shape.size(), bodies);
   write_array_meta(dir, shape, dtype.name, dtype.kind == Kind::kFloat ? json(0.0) : json(0), sharded_codecs(inner, false, spec.zstd_level));
 }

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Bounded libFuzzer runs over the file readers (maintenance, not CI): npy/npz, safetensors,
-# the YAML config loader, the dataset manifest and the normaliser stats.
+# the YAML config loader, the dataset manifest, the normaliser stats and Zarr v3 arrays.
 #   tests/io/fuzz/run_fuzz.sh [seconds per target, default 60] [build dir, default build-fuzz]
-# Environment: FUZZ_TARGETS (default "npy st config manifest stats") picks targets;
+# Environment: FUZZ_TARGETS (default "npy st config manifest stats zarr") picks targets;
 # FUZZ_ARGS adds libFuzzer flags (e.g. -runs=1000000); ASAN_OPTIONS replaces detect_leaks=1
 # (detect_leaks=1:malloc_context_size=2 runs the config target about 4x faster); FUZZ_SEED_DATASET names a dataset folder
 # (manifest.json, stats.json, episodes/) to seed the manifest/stats corpora and episodes with
@@ -15,7 +15,7 @@
 set -euo pipefail
 secs=${1:-60}
 out=${2:-build-fuzz}
-targets=${FUZZ_TARGETS:-npy st config manifest stats}
+targets=${FUZZ_TARGETS:-npy st config manifest stats zarr}
 root=$(cd "$(dirname "$0")/../../.." && pwd)
 here=$root/tests/io/fuzz
 CXX=${CXX:-clang++}
@@ -80,6 +80,12 @@ if want config; then
   "$CXX" "${lib_flags[@]}" -c "$here/fuzz_config.cpp" -o "$out/obj/fuzz_config.o"
   "$CXX" "${link_flags[@]}" "$out/obj/fuzz_config.o" "$(archive config "${objs[@]}")" -lyaml-cpp -pthread -o "$out/fuzz_config"
 fi
+# The Zarr v3 reader (EgoVerse episodes) with the core sources it reaches.
+if want zarr; then
+  mapfile -t objs < <(objects "${core_src[@]}" src/io/zarr.cpp src/io/binary_file.cpp)
+  "$CXX" "${lib_flags[@]}" -c "$here/fuzz_zarr.cpp" -o "$out/obj/fuzz_zarr.o"
+  "$CXX" "${link_flags[@]}" "$out/obj/fuzz_zarr.o" "$(archive zarr "${objs[@]}")" -lyaml-cpp -lzstd -pthread -o "$out/fuzz_zarr"
+fi
 # Dataset::open lives beside DatasetWriter (episode files through HDF5), and the stats reader
 # beside `egowam stats` (episodes, chunks, quantiles, geometry): the areas below link whole.
 mapfile -t geometry_src < <(area_sources geometry)
@@ -98,7 +104,7 @@ if want stats; then
 fi
 
 # Seed corpora: small valid files.
-mkdir -p "$out/corpus_npy" "$out/corpus_st" "$out/corpus_config" "$out/corpus_manifest" "$out/corpus_stats"
+mkdir -p "$out/corpus_npy" "$out/corpus_st" "$out/corpus_config" "$out/corpus_manifest" "$out/corpus_stats" "$out/corpus_zarr"
 python3 - "$out" <<'PY' || true
 import json, struct, sys, zipfile, io
 out = sys.argv[1]
@@ -136,6 +142,7 @@ printf 'seed=1\ndefaults: [loop]\n' >"$out/corpus_config/loop.yaml"
 printf 'train.lrr=1\ndefaults: [a.cfg]\nmodle: {trunk: 1}\n' >"$out/corpus_config/cycle_typo.yaml"
 cp "$here"/seeds/manifest/* "$out/corpus_manifest/" 2>/dev/null || true
 cp "$here"/seeds/stats/* "$out/corpus_stats/" 2>/dev/null || true
+cp "$here"/seeds/zarr/* "$out/corpus_zarr/" 2>/dev/null || true
 if [ -n "${FUZZ_SEED_DATASET:-}" ]; then
   cp "$FUZZ_SEED_DATASET/manifest.json" "$out/corpus_manifest/dataset_manifest.json" 2>/dev/null || true
   cp "$FUZZ_SEED_DATASET/stats.json" "$out/corpus_stats/dataset_stats.json" 2>/dev/null || true
