@@ -28,6 +28,20 @@ int step_dims(RotationRep rep) { return 2 * (3 + rotation_dims(rep) + 1); }
 
 int64_t ChunkSpec::horizon_ns() const { return std::llround(horizon_s * 1e9); }
 
+int64_t chunk_last_frame(const std::vector<int64_t>& t_ns, int64_t t, int64_t horizon_ns) {
+  auto it = std::lower_bound(t_ns.begin(), t_ns.end(), t_ns[static_cast<size_t>(t)] + horizon_ns);
+  return std::min<int64_t>(it - t_ns.begin(), static_cast<int64_t>(t_ns.size()) - 1);
+}
+
+bool arm_tracked_over_chunk(const std::vector<uint8_t>& tracked, const std::vector<int64_t>& t_ns, int64_t t,
+                            int64_t horizon_ns, int arm) {
+  if (tracked.empty()) return true;
+  const int64_t last = chunk_last_frame(t_ns, t, horizon_ns);
+  for (int64_t f = t; f <= last; ++f)
+    if (tracked[static_cast<size_t>(2 * f + arm)] == 0) return false;
+  return true;
+}
+
 ChunkSpec ChunkSpec::from_config(const Config& config, const std::string& embodiment) {
   ChunkSpec spec;
   const std::string horizon_key = "data.horizon_s." + embodiment;

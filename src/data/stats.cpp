@@ -59,40 +59,84 @@ NormalizerStats compute_stats(const std::vector<EpisodeSource>& episodes, const 
     }
     if (mine.empty()) fail(dataset, ": no episodes of embodiment '", embodiment, "', which the config names");
 
-    const int D = spec.dims();
-    ExactQuantiles action(D, {options.q_low, options.q_high}, options.quantiles);
-    ExactQuantiles proprio(D, {options.q_low, options.q_high}, options.quantiles);
+    // One estimator per arm and quantity: a chunk counts for an arm only where that arm is
+    // tracked over the whole chunk (arm_tracked_over_chunk), as the loader masks its loss; an
+    // arm never tracked has no rows and its dimensions are degenerate (normalised to 0).
+    const int D = spec.dims(), H = D / 2;
+    std::vector<ExactQuantiles> action, proprio;
+    for (int arm = 0; arm < 2; ++arm) {
+      action.emplace_back(H, std::vector<double>{options.q_low, options.q_high}, options.quantiles);
+      proprio.emplace_back(H, std::vector<double>{options.q_low, options.q_high}, options.quantiles);
+    }
+    bool empty_arm[2] = {false, false};
+    int64_t rows_pass[2] = {0, 0}, frames_seen = 0, chunks_masked[2] = {0, 0};
     std::vector<float> chunk(static_cast<size_t>(spec.k) * D);  // [k, D]
     std::vector<float> state(D);                                 // [D]
-    while (!action.done() || !proprio.done()) {
-      Progress progress("stats " + embodiment + " pass " + std::to_string(action.passes() + 1), mine.size(),
-                        "episodes");
+    std::vector<float> half(static_cast<size_t>(spec.k) * H);   // [k, D/2]
+    auto all_done = [&] {
+      for (int arm = 0; arm < 2; ++arm)
+        if (!empty_arm[arm] && (!action[arm].done() || !proprio[arm].done())) return false;
+      return true;
+    };
+    int pass = 0;
+    while (!all_done()) {
+      ++pass;
+      Progress progress("stats " + embodiment + " pass " + std::to_string(pass), mine.size(), "episodes");
+      rows_pass[0] = rows_pass[1] = 0;
       for (const EpisodeSource* source : mine) {
-        const EpisodePoses poses(source->load(), source->name);
+        const Episode episode = source->load();
+        const EpisodePoses poses(episode, source->name);
         const int64_t frames = poses.num_valid_frames(spec);
+        if (pass == 1) frames_seen += frames;
         for (int64_t t = 0; t < frames; ++t) {
-          if (!action.done()) {
-            poses.action_chunk(t, spec, chunk.data());
-            action.add(chunk.data(), spec.k);
-          }
-          if (!proprio.done()) {
-            poses.proprio(t, spec.rotation, state.data());
-            proprio.add(state.data(), 1);
+          poses.action_chunk(t, spec, chunk.data());
+          poses.proprio(t, spec.rotation, state.data());
+          for (int arm = 0; arm < 2; ++arm) {
+            if (empty_arm[arm]) continue;
+            if (!arm_tracked_over_chunk(episode.tracked, episode.t_ns, t, spec.horizon_ns(), arm)) {
+              if (pass == 1) ++chunks_masked[arm];
+              continue;
+            }
+            ++rows_pass[arm];
+            if (!action[arm].done()) {
+              for (int i = 0; i < spec.k; ++i)
+                std::copy_n(&chunk[static_cast<size_t>(i * D + arm * H)], H, &half[static_cast<size_t>(i * H)]);
+              action[arm].add(half.data(), spec.k);
+            }
+            if (!proprio[arm].done()) proprio[arm].add(&state[static_cast<size_t>(arm * H)], 1);
           }
         }
         progress.tick();
       }
-      if (!action.done()) action.finish_pass();
-      if (!proprio.done()) proprio.finish_pass();
+      for (int arm = 0; arm < 2; ++arm) {
+        if (empty_arm[arm]) continue;
+        if (pass == 1 && rows_pass[arm] == 0) {
+          empty_arm[arm] = true;
+          log_warn("stats ", embodiment, ": the ", arm == 0 ? "left" : "right",
+                   " arm is not tracked over any chunk; its dimensions are degenerate (normalised to 0)");
+          continue;
+        }
+        if (!action[arm].done()) action[arm].finish_pass();
+        if (!proprio[arm].done()) proprio[arm].finish_pass();
+      }
     }
-    log_info("stats ", embodiment, ": ", mine.size(), " episodes, ", proprio.count(), " frames, ", action.passes(),
-             " passes");
-    const std::pair<const char*, const ExactQuantiles*> estimators[] = {{"action", &action}, {"proprio", &proprio}};
-    for (const auto& [name, estimator] : estimators) {
+    for (int arm = 0; arm < 2; ++arm)
+      if (chunks_masked[arm] > 0)
+        log_info("stats ", embodiment, ": ", chunks_masked[arm], " of ", frames_seen, " chunks left out of the ",
+                 arm == 0 ? "left" : "right", " arm (not tracked over the chunk)");
+    log_info("stats ", embodiment, ": ", mine.size(), " episodes, ", frames_seen, " frames, ", pass, " passes");
+    for (const char* name : {"action", "proprio"}) {
+      std::vector<ExactQuantiles>& estimators = std::string(name) == "action" ? action : proprio;
       QuantileRange range;
-      range.q01 = estimator->quantile(0);
-      range.q99 = estimator->quantile(1);
-      range.count = estimator->count();
+      range.q01.assign(static_cast<size_t>(D), 0.0);
+      range.q99.assign(static_cast<size_t>(D), 0.0);
+      for (int arm = 0; arm < 2; ++arm) {
+        if (empty_arm[arm]) continue;
+        const std::vector<double> lo = estimators[arm].quantile(0), hi = estimators[arm].quantile(1);
+        std::copy(lo.begin(), lo.end(), range.q01.begin() + arm * H);
+        std::copy(hi.begin(), hi.end(), range.q99.begin() + arm * H);
+        range.count = std::max(range.count, estimators[arm].count());
+      }
       range.mark_degenerate(options.floors(spec.rotation));
       range.clip = options.clip;
       const auto degenerate = range.degenerate_dims();

@@ -21,16 +21,6 @@ constexpr uint64_t kAbsent = std::numeric_limits<uint64_t>::max();
 // A chunk larger than this after decompression is refused (a hostile or broken frame).
 constexpr size_t kMaxChunkBytes = size_t{1} << 28;
 
-std::array<uint32_t, 256> make_crc_table() {
-  std::array<uint32_t, 256> table{};
-  for (uint32_t i = 0; i < 256; ++i) {
-    uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0x82F63B78u ^ (c >> 1) : c >> 1;
-    table[i] = c;
-  }
-  return table;
-}
-
 int64_t product(const std::vector<int64_t>& v) {
   int64_t n = 1;
   for (int64_t x : v) n *= x;
@@ -233,7 +223,7 @@ class Decoder {
     if (name == "crc32c") {
       if (bytes.size() < 4) fail(what_, ": crc32c codec: ", bytes.size(), " bytes, shorter than the checksum");
       const size_t n = bytes.size() - 4;
-      const uint32_t stored = load_u32(bytes.data() + n), actual = crc32c(bytes.data(), n);
+      const uint32_t stored = load_u32(bytes.data() + n), actual = fs::crc32c(bytes.data(), n);
       if (stored != actual) fail(what_, ": crc32c mismatch (stored ", stored, ", computed ", actual, ")");
       bytes.resize(n);
       return bytes;
@@ -286,14 +276,6 @@ class Decoder {
 };
 
 }  // namespace
-
-uint32_t crc32c(const void* data, size_t size, uint32_t crc) {
-  static const std::array<uint32_t, 256> table = make_crc_table();
-  const auto* p = static_cast<const uint8_t*>(data);
-  crc = ~crc;
-  for (size_t i = 0; i < size; ++i) crc = table[(crc ^ p[i]) & 0xff] ^ (crc >> 8);
-  return ~crc;
-}
 
 std::vector<uint8_t> zstd_compress(const void* data, size_t size, int level) {
   std::vector<uint8_t> out(ZSTD_compressBound(size));
@@ -462,7 +444,7 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
   const uint8_t* index = bytes.data() + index_at;
   if (index_crc) {
     const size_t n = index_size - 4;
-    const uint32_t stored = load_u32(index + n), actual = crc32c(index, n);
+    const uint32_t stored = load_u32(index + n), actual = fs::crc32c(index, n);
     if (stored != actual)
       fail(file, ": shard index crc32c mismatch (stored ", stored, ", computed ", actual, "): corrupted or truncated shard");
   }
@@ -591,10 +573,10 @@ Group Group::open(const std::string& dir) {
   return g;
 }
 
-bool Group::has(const std::string& key) const { return fs::exists(fs::join(fs::join(dir_, key), "zarr.json")); }
+bool Group::contains(const std::string& key) const { return fs::exists(fs::join(fs::join(dir_, key), "zarr.json")); }
 
 Array Group::array(const std::string& key) const {
-  if (!has(key)) fail(dir_, ": no array '", key, "'");
+  if (!contains(key)) fail(dir_, ": no array '", key, "'");
   return Array::open(fs::join(dir_, key));
 }
 
@@ -653,7 +635,7 @@ void write_shard(const std::string& dir, size_t rank, const std::vector<std::vec
     store_u64(index, body.size());
     shard.insert(shard.end(), body.begin(), body.end());
   }
-  store_u32(index, crc32c(index.data(), index.size()));
+  store_u32(index, fs::crc32c(index.data(), index.size()));
   shard.insert(shard.end(), index.begin(), index.end());
   std::string file = fs::join(dir, "c");
   for (size_t d = 0; d < std::max<size_t>(rank, 1); ++d) file = fs::join(file, "0");

@@ -152,10 +152,7 @@ SampleRef EmbodimentSource::locate(int64_t i) const {
 }
 
 int64_t EmbodimentSource::future_frame(int64_t episode, int64_t t) const {
-  const auto& times = episodes_[episode]->poses.t_ns();
-  int64_t target = times[t] + spec_.horizon_ns();
-  auto it = std::lower_bound(times.begin(), times.end(), target);
-  return std::min<int64_t>(it - times.begin(), static_cast<int64_t>(times.size()) - 1);
+  return data::chunk_last_frame(episodes_[episode]->poses.t_ns(), t, spec_.horizon_ns());
 }
 
 namespace {
@@ -276,11 +273,8 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     proprio_range_.normalize(proprio_row, 1);
     if (ep.untracked) {
       const auto& tracked = ep.reader.episode().tracked;  // [T, 2]
-      const int64_t last = future_frame(refs[b].episode, t);
-      for (int64_t arm = 0; arm < 2; ++arm) {
-        bool all = true;
-        for (int64_t f = t; f <= last && all; ++f) all = tracked[2 * f + arm] != 0;
-        if (all) continue;
+      for (int arm = 0; arm < 2; ++arm) {
+        if (data::arm_tracked_over_chunk(tracked, ep.poses.t_ns(), t, spec_.horizon_ns(), arm)) continue;
         std::fill_n(action_mask.data_ptr<float>() + b * D + arm * (D / 2), D / 2, 0.0f);
         std::fill_n(proprio_row + arm * (D / 2), D / 2, 0.0f);
       }

@@ -69,7 +69,7 @@ std::string scalar_event(int64_t step, const std::map<std::string, double>& valu
 }
 
 uint32_t masked_crc(const void* data, size_t size) {
-  uint32_t crc = crc32c(data, size);
+  uint32_t crc = fs::crc32c(data, size);
   return ((crc >> 15) | (crc << 17)) + 0xa282ead8u;
 }
 
@@ -89,23 +89,6 @@ std::vector<std::string> split_row(const std::string& line) {
 }
 
 }  // namespace
-
-uint32_t crc32c(const void* data, size_t size) {
-  static uint32_t table[256] = {0};
-  static bool ready = false;
-  if (!ready) {
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0x82f63b78u ^ (c >> 1) : c >> 1;
-      table[i] = c;
-    }
-    ready = true;
-  }
-  uint32_t crc = 0xffffffffu;
-  auto* bytes = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < size; ++i) crc = table[(crc ^ bytes[i]) & 0xff] ^ (crc >> 8);
-  return crc ^ 0xffffffffu;
-}
 
 namespace {
 // A cell as a number; throws naming the file, line and column on anything else.

@@ -46,6 +46,12 @@ TEST(AtomicPath, DirectoriesCommitOverAnOldDirectory) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Crc32c, KnownCheckValueAndContinuation) {
+  EXPECT_EQ(fs::crc32c("123456789", 9), 0xE3069283u);  // the CRC-32C check value
+  EXPECT_EQ(fs::crc32c("", 0), 0u);
+  EXPECT_EQ(fs::crc32c("6789", 4, fs::crc32c("12345", 5)), 0xE3069283u);  // in pieces
+}
+
 TEST(ReadText, MissingFileNamesThePath) {
   try {
     fs::read_text("/nonexistent/egowam/file.yaml");

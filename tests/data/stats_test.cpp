@@ -117,6 +117,43 @@ TEST(Stats, IdleDimensionsAreDegenerateAndEveryNormalisedValueIsBounded) {
   EXPECT_THROW(StatsOptions::from_config(config), Error);
 }
 
+// Frames where an arm is not tracked (pose/tracked, e.g. a hand the Aria tracker lost) hold
+// meaningless poses: chunks over them count for neither that arm's action nor its proprio
+// statistics, as the loader leaves them out of that arm's loss; the other arm keeps every chunk.
+TEST(Stats, UntrackedArmFramesAreLeftOutOfThatArmsStatistics) {
+  std::vector<Episode> clean, lost, unmarked;
+  for (int i = 0; i < 4; ++i) {
+    Episode ep = wobbling_episode(i, "human", 60);
+    clean.push_back(ep);
+    ep.tracked.assign(static_cast<size_t>(2 * ep.length()), 1);
+    for (int f = 20; f < 26; ++f) {
+      ep.T_world_ee_left[static_cast<size_t>(f)](0, 3) = 50.0;  // far off: a tracker glitch
+      ep.tracked[static_cast<size_t>(2 * f)] = 0;
+    }
+    lost.push_back(ep);
+    ep.tracked.clear();  // the same glitch, not marked
+    unmarked.push_back(ep);
+  }
+  const ChunkSpec spec{1.0, 8, RotationRep::kYpr};
+  auto stats_of = [&](std::vector<Episode>& episodes) {
+    return compute_stats(make_sources(episodes), {{"human", spec}}, StatsOptions{}, "ds");
+  };
+  const NormalizerStats with_clean = stats_of(clean), with_lost = stats_of(lost), with_unmarked = stats_of(unmarked);
+  for (const char* q : {"action", "proprio"}) {
+    EXPECT_GT(with_unmarked.at("human", q).q99[0], 10.0) << q;  // the glitch is in the data
+    EXPECT_LT(with_lost.at("human", q).q99[0], 1.0) << q;       // and left out when marked
+    for (int d = 7; d < 14; ++d)  // the right arm is tracked throughout: untouched
+      EXPECT_EQ(with_lost.at("human", q).q99[d], with_clean.at("human", q).q99[d]) << q << " " << d;
+  }
+  // An arm tracked nowhere has no rows: its dimensions are degenerate, not an error.
+  for (auto& ep : lost)
+    for (size_t f = 0; f < static_cast<size_t>(ep.length()); ++f) ep.tracked[2 * f] = 0;
+  const NormalizerStats never = stats_of(lost);
+  const QuantileRange& a = never.at("human", "action");
+  for (int d = 0; d < 7; ++d) EXPECT_TRUE(a.is_degenerate(d)) << d;
+  for (int d = 7; d < 9; ++d) EXPECT_FALSE(a.is_degenerate(d)) << d;  // right x, y move (z is fixed)
+}
+
 TEST(Stats, MissingEmbodimentAndShortEpisodeAreErrors) {
   std::vector<Episode> episodes = {wobbling_episode(1, "robot", 60)};
   const auto sources = make_sources(episodes);

@@ -11,13 +11,11 @@
 namespace egowam::train {
 namespace {
 
-TEST(Crc32c, KnownCheckValue) { EXPECT_EQ(crc32c("123456789", 9), 0xE3069283u); }
-
 // Reads TFRecord frames, verifying both masked CRCs; returns the payloads.
 std::vector<std::string> read_records(const std::string& path) {
   std::string bytes = fs::read_text(path);
   auto masked = [](const void* data, size_t n) {
-    uint32_t crc = crc32c(data, n);
+    uint32_t crc = fs::crc32c(data, n);
     return ((crc >> 15) | (crc << 17)) + 0xa282ead8u;
   };
   std::vector<std::string> records;

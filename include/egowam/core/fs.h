@@ -36,6 +36,9 @@ bool is_directory(const std::string& path);
 void ensure_dir(const std::string& path);
 /// FNV-1a 64 of `size` bytes as 16 hex digits: the content hash of caches and provenance.
 std::string hash_hex(const void* data, size_t size);
+/// CRC-32C (Castagnoli, reflected polynomial 0x82F63B78) of `size` bytes, continuing from
+/// `crc` (0 to start): TFRecord framing (train/metrics_log) and Zarr's crc32c codec (io/zarr).
+uint32_t crc32c(const void* data, size_t size, uint32_t crc = 0);
 /// Joins path components with '/'.
 std::string join(const std::string& a, const std::string& b);
 

@@ -66,6 +66,16 @@ struct ChunkSpec {
   static ChunkSpec from_config(const Config& config, const std::string& embodiment);
 };
 
+/// The last frame a chunk at frame t spans: the first frame at or after t_ns[t] + horizon (the
+/// last frame of the episode when none is).
+int64_t chunk_last_frame(const std::vector<int64_t>& t_ns, int64_t t, int64_t horizon_ns);
+
+/// True when arm `arm` (0 left, 1 right) is tracked at every frame t .. chunk_last_frame
+/// (`tracked` [T, 2] as io/episode.h; empty: all tracked). A chunk whose arm is not is left out
+/// of that arm's loss (train/loader) and of its normaliser statistics (data/stats).
+bool arm_tracked_over_chunk(const std::vector<uint8_t>& tracked, const std::vector<int64_t>& t_ns, int64_t t,
+                            int64_t horizon_ns, int arm);
+
 /// The timestamps, camera and end-effector poses and grippers of one episode, validated once
 /// (finite, orthonormal, strictly increasing time) so that chunks can be cut quickly.
 class EpisodePoses {

@@ -23,8 +23,6 @@
 
 namespace egowam::io::zarr {
 
-/// CRC-32C (Castagnoli, reflected polynomial 0x82F63B78) of `size` bytes.
-uint32_t crc32c(const void* data, size_t size, uint32_t crc = 0);
 /// zstd frame of `size` bytes at `level` (content size recorded).
 std::vector<uint8_t> zstd_compress(const void* data, size_t size, int level);
 /// All frames of `in` decompressed; `max_size` bounds the output (a bad or hostile frame is an
@@ -81,7 +79,7 @@ class Group {
 
   const std::string& dir() const { return dir_; }
   const nlohmann::json& attributes() const { return attributes_; }
-  bool has(const std::string& key) const;
+  bool contains(const std::string& key) const;
   /// The array `key`; throws naming the group and the key when absent.
   Array array(const std::string& key) const;
   /// Names of the arrays directly below the group, sorted.

@@ -33,7 +33,4 @@ class MetricsLog {
 /// Reads a metrics CSV back: column name -> values (NaN where empty), plus "step".
 std::map<std::string, std::vector<double>> read_metrics_csv(const std::string& path);
 
-/// CRC-32C (Castagnoli), as TFRecord framing uses; exposed for tests.
-uint32_t crc32c(const void* data, size_t size);
-
 }  // namespace egowam::train

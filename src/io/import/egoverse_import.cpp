@@ -379,7 +379,7 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
   ep.meta.fps = src.fps();
   ep.meta.source = "egoverse";
   // Time.
-  if (src.group().has("obs_rgb_timestamps_ns")) {
+  if (src.group().contains("obs_rgb_timestamps_ns")) {
     ep.t_ns = src.int_rows("obs_rgb_timestamps_ns");
     for (int64_t t = 1; t < T; ++t)
       if (ep.t_ns[static_cast<size_t>(t)] <= ep.t_ns[static_cast<size_t>(t - 1)])
@@ -417,7 +417,7 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
     }
     if (std::find(tracked.begin(), tracked.end(), 0) != tracked.end()) ep.tracked = tracked;
   } else {
-    ego.T_world_cam = src.group().has("obs_head_pose") ? src.poses("obs_head_pose") : PoseList(static_cast<size_t>(T), Pose::Identity());
+    ego.T_world_cam = src.group().contains("obs_head_pose") ? src.poses("obs_head_pose") : PoseList(static_cast<size_t>(T), Pose::Identity());
     const std::array<geo::SE3, 2> T_base_cam = load_extrinsics(options.extrinsics);
     for (int side = 0; side < 2; ++side) {
       const std::string prefix = sides[side];
@@ -428,7 +428,7 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
         (*ee[side])[static_cast<size_t>(t)] = ego.T_world_cam[static_cast<size_t>(t)] * cam_base * base_ee[static_cast<size_t>(t)];
       std::string gripper_key;
       for (const char* name : {".gripper", ".obs_gripper", ".cmd_gripper"})
-        if (gripper_key.empty() && src.group().has(prefix + name)) gripper_key = prefix + name;
+        if (gripper_key.empty() && src.group().contains(prefix + name)) gripper_key = prefix + name;
       if (gripper_key.empty()) fail(zarr_dir, ": no gripper array for the ", prefix, " arm (", prefix, ".gripper, .obs_gripper or .cmd_gripper)");
       const std::vector<double> g = src.rows(gripper_key, 1);
       for (int64_t t = 0; t < T; ++t) {
@@ -438,7 +438,7 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
             std::clamp((v - options.gripper_open) / (options.gripper_closed - options.gripper_open), 0.0, 1.0));
       }
     }
-    if (src.group().has("left.obs_joints") && src.group().has("right.obs_joints")) {
+    if (src.group().contains("left.obs_joints") && src.group().contains("right.obs_joints")) {
       const zarr::Array l = src.group().array("left.obs_joints"), r = src.group().array("right.obs_joints");
       const int64_t jl = l.shape().size() == 2 ? l.shape()[1] : 0, jr = r.shape().size() == 2 ? r.shape()[1] : 0;
       if (jl < 1 || jr < 1) fail(src.array_where("left.obs_joints"), ": joints must be [T, J] on both arms");
@@ -452,7 +452,7 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
     }
     const std::pair<const char*, const char*> wrists[2] = {{"left_wrist", "wrist_left"}, {"right_wrist", "wrist_right"}};
     for (const auto& [source_name, name] : wrists)
-      if (src.group().has(std::string("images.") + source_name))
+      if (src.group().contains(std::string("images.") + source_name))
         ep.cameras[name] = src.camera(source_name, src.intrinsics(source_name));
   }
   ep.cameras["ego"] = std::move(ego);
