@@ -9,7 +9,6 @@
 #include <cerrno>
 #include <cstring>
 #include <sstream>
-#include <thread>
 
 #include <zlib.h>
 
@@ -233,26 +232,14 @@ std::vector<std::vector<uint8_t>> deflate_frames(const void* frames, size_t fram
                                                  int threads) {
   std::vector<std::vector<uint8_t>> out(count);
   const auto* base = static_cast<const uint8_t*>(frames);
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
-  auto work = [&] {
-    for (size_t t = next++; t < count && !failed; t = next++) {
-      uLongf size = compressBound(static_cast<uLong>(frame_bytes));
-      std::vector<uint8_t>& chunk = out[t];
-      chunk.resize(size);
-      if (compress2(chunk.data(), &size, base + t * frame_bytes, static_cast<uLong>(frame_bytes), level) != Z_OK) {
-        failed = true;
-        return;
-      }
-      chunk.resize(size);
-    }
-  };
-  const int n = std::max(1, std::min<int>(resolve_workers(threads), static_cast<int>(count)));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < n; ++i) pool.emplace_back(work);
-  work();
-  for (auto& thread : pool) thread.join();
-  if (failed) fail("zlib: cannot compress a frame of ", frame_bytes, " bytes");
+  parallel_for(count, threads, [&](size_t t) {
+    uLongf size = compressBound(static_cast<uLong>(frame_bytes));
+    std::vector<uint8_t>& chunk = out[t];
+    chunk.resize(size);
+    if (compress2(chunk.data(), &size, base + t * frame_bytes, static_cast<uLong>(frame_bytes), level) != Z_OK)
+      fail("zlib: cannot compress a frame of ", frame_bytes, " bytes at level ", level);
+    chunk.resize(size);
+  });
   return out;
 }
 

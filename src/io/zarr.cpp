@@ -467,6 +467,26 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
   });
 }
 
+// Decodes every stored chunk of an array (a missing chunk file is all fill value) and calls
+// copy(chunk, chunk_offset, array_offset, count) for each run of elements inside the array.
+template <typename Copy>
+void walk_chunks(const std::string& dir, const std::string& prefix, char sep, const std::vector<int64_t>& shape,
+                 const std::vector<int64_t>& chunk_shape, const json& codecs, const DataType& type, Copy&& copy) {
+  for_each_chunk(shape, chunk_shape, [&](const std::vector<int64_t>& pos) {
+    const std::string file = chunk_path(dir, prefix, sep, pos);
+    if (!fs::exists(file)) return;
+    std::vector<int64_t> chunk_origin(pos.size());
+    for (size_t d = 0; d < pos.size(); ++d) chunk_origin[d] = pos[d] * chunk_shape[d];
+    read_chunk(file, codecs, type, chunk_shape,
+               [&](const Chunk& c, const std::vector<int64_t>& block, const std::vector<int64_t>& origin) {
+                 std::vector<int64_t> at(origin.size());
+                 for (size_t d = 0; d < origin.size(); ++d) at[d] = chunk_origin[d] + origin[d];
+                 for_each_run(shape, block, at,
+                              [&](int64_t src, int64_t dst, int64_t count) { copy(c, src, dst, count); });
+               });
+  });
+}
+
 }  // namespace
 
 std::vector<uint8_t> Array::read_raw() const {
@@ -476,21 +496,11 @@ std::vector<uint8_t> Array::read_raw() const {
   const int64_t n = size();
   std::vector<uint8_t> out(static_cast<size_t>(n) * es);
   for (int64_t i = 0; i < n; ++i) std::memcpy(out.data() + static_cast<size_t>(i) * es, fill.data(), es);
-  for_each_chunk(shape_, chunk_shape_, [&](const std::vector<int64_t>& pos) {
-    const std::string file = chunk_path(dir_, key_prefix_, separator_, pos);
-    if (!fs::exists(file)) return;  // all fill value
-    std::vector<int64_t> chunk_origin(pos.size());
-    for (size_t d = 0; d < pos.size(); ++d) chunk_origin[d] = pos[d] * chunk_shape_[d];
-    read_chunk(file, codecs_, dtype_, chunk_shape_, [&](const Chunk& c, const std::vector<int64_t>& block,
-                                                         const std::vector<int64_t>& origin) {
-      std::vector<int64_t> at(origin.size());
-      for (size_t d = 0; d < origin.size(); ++d) at[d] = chunk_origin[d] + origin[d];
-      for_each_run(shape_, block, at, [&](int64_t src, int64_t dst, int64_t count) {
-        std::memcpy(out.data() + static_cast<size_t>(dst) * es, c.raw.data() + static_cast<size_t>(src) * es,
-                    static_cast<size_t>(count) * es);
-      });
-    });
-  });
+  walk_chunks(dir_, key_prefix_, separator_, shape_, chunk_shape_, codecs_, dtype_,
+              [&](const Chunk& c, int64_t src, int64_t dst, int64_t count) {
+                std::memcpy(out.data() + static_cast<size_t>(dst) * es, c.raw.data() + static_cast<size_t>(src) * es,
+                            static_cast<size_t>(count) * es);
+              });
   return out;
 }
 
@@ -543,20 +553,10 @@ std::vector<std::string> Array::read_bytes() const {
   if (dtype_.kind != Kind::kBytes) fail(meta_path_, ": data type ", dtype_.name, ", expected variable_length_bytes");
   std::vector<std::string> out(static_cast<size_t>(size()),
                                fill_.is_string() ? fill_.get<std::string>() : std::string());
-  for_each_chunk(shape_, chunk_shape_, [&](const std::vector<int64_t>& pos) {
-    const std::string file = chunk_path(dir_, key_prefix_, separator_, pos);
-    if (!fs::exists(file)) return;
-    std::vector<int64_t> chunk_origin(pos.size());
-    for (size_t d = 0; d < pos.size(); ++d) chunk_origin[d] = pos[d] * chunk_shape_[d];
-    read_chunk(file, codecs_, dtype_, chunk_shape_, [&](const Chunk& c, const std::vector<int64_t>& block,
-                                                         const std::vector<int64_t>& origin) {
-      std::vector<int64_t> at(origin.size());
-      for (size_t d = 0; d < origin.size(); ++d) at[d] = chunk_origin[d] + origin[d];
-      for_each_run(shape_, block, at, [&](int64_t src, int64_t dst, int64_t count) {
-        for (int64_t k = 0; k < count; ++k) out[static_cast<size_t>(dst + k)] = c.items[static_cast<size_t>(src + k)];
-      });
-    });
-  });
+  walk_chunks(dir_, key_prefix_, separator_, shape_, chunk_shape_, codecs_, dtype_,
+              [&](const Chunk& c, int64_t src, int64_t dst, int64_t count) {
+                for (int64_t k = 0; k < count; ++k) out[static_cast<size_t>(dst + k)] = c.items[static_cast<size_t>(src + k)];
+              });
   return out;
 }
 

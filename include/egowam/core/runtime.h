@@ -3,6 +3,7 @@
 // plain translation units can call them; configure_runtime, runtime_threads and seed_torch
 // live in library egowam_core_torch (src/core/torch_runtime.cpp), the rest in egowam_core.
 #include <cstdint>
+#include <functional>
 #include <string_view>
 
 namespace egowam {
@@ -12,6 +13,10 @@ namespace egowam {
 int configure_runtime(int threads);
 /// `requested` when positive, else the machine's core count (at least 1): thread and worker counts.
 int resolve_workers(int requested);
+/// Runs fn(i) for i in [0, count) on `workers` threads (resolve_workers; at most `count`),
+/// each taking the next index. The first exception stops the others from starting new items
+/// and is rethrown here once all have finished.
+void parallel_for(size_t count, int workers, const std::function<void(size_t)>& fn);
 /// LibTorch's current intra-op thread count.
 int runtime_threads();
 

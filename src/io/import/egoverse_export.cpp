@@ -1,10 +1,8 @@
 // `egowam export-egoverse`: egowam episodes -> EgoVerse Zarr episodes (io/import/egoverse.h,
 // docs/egoverse.md), the inverse of import-egoverse.
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <filesystem>
 #include <functional>
 #include <mutex>
@@ -12,7 +10,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
-#include <thread>
 
 #include "egoverse_common.h"
 #include "egowam/core/error.h"
@@ -210,36 +207,18 @@ EgoverseExportSummary export_egoverse(const EgoverseExportOptions& o) {
   fs::AtomicPath target(std::filesystem::absolute(o.out).lexically_normal().string());
   fs::ensure_dir(target.tmp());
   std::mutex mutex;
-  std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
   EgoverseExportSummary summary;
   const auto& entries = dataset.episodes();
   Progress progress("export-egoverse", static_cast<int64_t>(entries.size()), "episodes");
-  auto worker = [&] {
-    while (!stop) {
-      const size_t i = next++;
-      if (i >= entries.size()) return;
-      try {
-        const Episode ep = read_episode(entries[i].path);
-        const std::string stem = std::filesystem::path(entries[i].file).stem().string();
-        write_egoverse_episode(ep, fs::join(target.tmp(), stem + ".zarr"), o);
-        std::lock_guard<std::mutex> lock(mutex);
-        ++summary.episodes;
-        summary.frames += ep.length();
-        progress.tick(1, stem);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        stop = true;
-      }
-    }
-  };
-  const int n_workers = std::max(1, std::min<int>(resolve_workers(o.jobs), static_cast<int>(entries.size())));
-  std::vector<std::thread> threads;
-  for (int w = 0; w < n_workers; ++w) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(entries.size(), o.jobs, [&](size_t i) {
+    const Episode ep = read_episode(entries[i].path);
+    const std::string stem = std::filesystem::path(entries[i].file).stem().string();
+    write_egoverse_episode(ep, fs::join(target.tmp(), stem + ".zarr"), o);
+    std::lock_guard<std::mutex> lock(mutex);
+    ++summary.episodes;
+    summary.frames += ep.length();
+    progress.tick(1, stem);
+  });
   progress.finish();
   target.commit();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -3,10 +3,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -14,7 +12,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
-#include <thread>
 
 #include "egoverse_common.h"
 #include "egowam/core/error.h"
@@ -650,47 +647,29 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
   if (summary.skipped > 0) log_info(out, ": ", summary.skipped, " episodes unchanged since the previous run, kept");
 
   std::mutex mutex;
-  std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
   Progress progress("import-egoverse", static_cast<int64_t>(todo.size()), "episodes");
-  auto worker = [&] {
-    while (!stop) {
-      const size_t k = next++;
-      if (k >= todo.size()) return;
-      const size_t i = todo[k];
-      try {
-        const std::string stem = stem_of(episodes[i]);
-        const Episode ep = read_egoverse_episode(episodes[i], options);
-        const std::string file = "episodes/" + stem + ".h5";
-        WriteOptions write;
-        write.compression = options.compression;
-        write_episode(fs::join(out, file), ep, write);
-        int64_t untracked[2] = {0, 0};
-        for (size_t t = 0; t < ep.tracked.size(); ++t) untracked[t % 2] += ep.tracked[t] == 0;
-        std::lock_guard<std::mutex> lock(mutex);
-        record["episodes"][stem] = {{"input", std::filesystem::absolute(episodes[i]).string()},
-                                    {"fingerprint", fingerprints[i]},
-                                    {"file", file}};
-        fs::write_text_atomic(record_path, record.dump(2) + "\n");
-        ++summary.episodes;
-        ++(ep.meta.embodiment == "human" ? summary.human : summary.robot);
-        summary.frames += ep.length();
-        summary.untracked_left += untracked[0];
-        summary.untracked_right += untracked[1];
-        progress.tick(1, stem);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        stop = true;
-      }
-    }
-  };
-  const int n_workers = std::max(1, std::min<int>(resolve_workers(options.jobs), static_cast<int>(todo.size())));
-  std::vector<std::thread> threads;
-  for (int w = 0; w < n_workers; ++w) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(todo.size(), options.jobs, [&](size_t k) {
+    const size_t i = todo[k];
+    const std::string stem = stem_of(episodes[i]);
+    const Episode ep = read_egoverse_episode(episodes[i], options);
+    const std::string file = "episodes/" + stem + ".h5";
+    WriteOptions write;
+    write.compression = options.compression;
+    write_episode(fs::join(out, file), ep, write);
+    int64_t untracked[2] = {0, 0};
+    for (size_t t = 0; t < ep.tracked.size(); ++t) untracked[t % 2] += ep.tracked[t] == 0;
+    std::lock_guard<std::mutex> lock(mutex);
+    record["episodes"][stem] = {{"input", std::filesystem::absolute(episodes[i]).string()},
+                                {"fingerprint", fingerprints[i]},
+                                {"file", file}};
+    fs::write_text_atomic(record_path, record.dump(2) + "\n");
+    ++summary.episodes;
+    ++(ep.meta.embodiment == "human" ? summary.human : summary.robot);
+    summary.frames += ep.length();
+    summary.untracked_left += untracked[0];
+    summary.untracked_right += untracked[1];
+    progress.tick(1, stem);
+  });
   progress.finish();
 
   // The manifest, in input order, from the files themselves.
