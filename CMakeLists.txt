@@ -67,7 +67,7 @@ function(egowam_library name)
   endif()
 endfunction()
 
-set(EGOWAM_AREAS core geometry io data targets model train policy sim eval pipeline)
+set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
 foreach(area ${EGOWAM_AREAS})
   include(${CMAKE_SOURCE_DIR}/src/${area}/sources.cmake)
 endforeach()
@@ -76,7 +76,7 @@ endforeach()
 add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/verbs_core.cpp tools/egowam/verbs_data.cpp
                tools/egowam/verbs_eval.cpp tools/egowam/verbs_import.cpp tools/egowam/verbs_io.cpp
                tools/egowam/verbs_model.cpp tools/egowam/verbs_sim.cpp tools/egowam/verbs_study.cpp
-               tools/egowam/verbs_targets.cpp tools/egowam/verbs_train.cpp)
+               tools/egowam/verbs_serve.cpp tools/egowam/verbs_targets.cpp tools/egowam/verbs_train.cpp)
 set_target_properties(egowam_cli PROPERTIES OUTPUT_NAME egowam RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 target_link_libraries(egowam_cli PRIVATE egowam_pipeline CLI11::CLI11)
 # The verbs are torch-free; CLI11 (header-only, ~6 s a file) is precompiled once for them.

@@ -15,6 +15,7 @@ packages=(
   gnuplot-nox
   python3-torch python3-numpy
   libzstd-dev python3-numcodecs python3-zstandard python3-crc32c python3-pil
+  libboost-dev python3-websockets python3-msgpack
 )
 
 missing=()

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <iomanip>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -16,6 +17,7 @@
 #include "egowam/core/runtime.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/policy/policy.h"
+#include "egowam/serve/client.h"
 #include "egowam/sim/env.h"
 #include "egowam/sim/replay.h"
 #include "egowam/sim/simulation.h"
@@ -140,16 +142,43 @@ std::vector<float> simulator_chunk(const policy::ActionChunk& chunk, data::Rotat
   return out;
 }
 
+// Where the rollouts get their chunks: the policy in this process, or `egowam serve`.
+class ChunkSource {
+ public:
+  virtual ~ChunkSource() = default;
+  /// Restarts the policy's noise at `seed`.
+  virtual void reseed(uint64_t seed) = 0;
+  virtual policy::ActionChunk act(const policy::Observation& observation) = 0;
+};
+
+class LocalPolicy : public ChunkSource {
+ public:
+  explicit LocalPolicy(policy::Policy policy) : policy_(std::move(policy)) {}
+  void reseed(uint64_t seed) override { policy_.reseed(seed); }
+  policy::ActionChunk act(const policy::Observation& observation) override { return policy_.act(observation); }
+
+ private:
+  policy::Policy policy_;
+};
+
+// The server keeps one noise stream per connection; a reseed travels with the next request.
+class RemotePolicy : public ChunkSource {
+ public:
+  explicit RemotePolicy(serve::Client client) : client_(std::move(client)) {}
+  void reseed(uint64_t seed) override { seed_ = seed; }
+  policy::ActionChunk act(const policy::Observation& observation) override {
+    return client_.act(observation, std::exchange(seed_, std::nullopt));
+  }
+
+ private:
+  serve::Client client_;
+  std::optional<uint64_t> seed_;
+};
+
 }  // namespace
 
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
-  // The files model/checkpoint.h names (kWeightsFile, kEmaFile): the weights a policy runs.
-  const std::string weights = fs::join(checkpoint_dir, "weights.safetensors");
-  check(fs::exists(weights), weights, ": missing (not a checkpoint folder?)");
-  std::string fingerprint = train::file_fingerprint(weights);
-  const std::string ema = fs::join(checkpoint_dir, "ema.safetensors");
-  if (fs::exists(ema)) fingerprint += "+" + train::file_fingerprint(ema);
-  return fingerprint;
+  return train::checkpoint_fingerprint(checkpoint_dir);
 }
 
 nlohmann::json options_record(const EvalOptions& o) {
@@ -195,28 +224,60 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   check(options.split == "id" || options.split == "ood" || options.split == "wild",
         "eval: --split must be id, wild or ood, got '", options.split, "'");
   auto start = std::chrono::steady_clock::now();
-  Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
-  const double horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
-  const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
-  // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
-  const data::RotationRep rotation = data::rotation_rep_from_config(config);
+  // What the rollouts need to know about the policy: from the checkpoint, or the server's metadata.
+  std::unique_ptr<ChunkSource> source;
+  std::string checkpoint = checkpoint_dir, fingerprint, weights;
+  double horizon_s = 1.5;
+  data::RotationRep rotation = data::RotationRep::kYpr;
+  bool wrist = false;
+  if (options.server.empty()) {
+    Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
+    horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
+    // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
+    rotation = data::rotation_rep_from_config(config);
 
-  // The simulator renders at --image-size; a policy trained on other sizes would see
-  // resampled images it never trained on.
-  if (config.has("model.image_size")) {
-    const auto trained = config.get<std::vector<int64_t>>("model.image_size");
-    check(trained.size() == 2 && trained[0] == options.image_size && trained[1] == options.image_size, checkpoint_dir,
-          ": trained on ", trained.size() == 2 ? std::to_string(trained[0]) + "x" + std::to_string(trained[1]) : "?",
-          " images (model.image_size), --image-size is ", options.image_size, "; evaluate at the training size");
+    // The simulator renders at --image-size; a policy trained on other sizes would see
+    // resampled images it never trained on.
+    if (config.has("model.image_size")) {
+      const auto trained = config.get<std::vector<int64_t>>("model.image_size");
+      check(trained.size() == 2 && trained[0] == options.image_size && trained[1] == options.image_size,
+            checkpoint_dir, ": trained on ",
+            trained.size() == 2 ? std::to_string(trained[0]) + "x" + std::to_string(trained[1]) : "?",
+            " images (model.image_size), --image-size is ", options.image_size, "; evaluate at the training size");
+    }
+    policy::PolicyOptions policy_options;
+    policy_options.seed = options.policy_seed;
+    policy_options.threads = options.threads;
+    policy_options.weights = options.weights;
+    policy::Policy policy = policy::Policy::load(checkpoint_dir, policy_options);
+    weights = policy.uses_ema() ? "ema" : "raw";
+    fingerprint = checkpoint_fingerprint(checkpoint_dir);
+    wrist = config.get<int>("model.embodiments.robot.wrist_cameras", 0) > 0;
+    source = std::make_unique<LocalPolicy>(std::move(policy));
+  } else {
+    serve::Client client = serve::Client::connect(options.server, options.api_key);
+    const serve::ModelSpec& spec = client.metadata();
+    check(spec.image_height == options.image_size && spec.image_width == options.image_size, options.server,
+          ": serves a model of ", spec.image_height, "x", spec.image_width, " images, --image-size is ",
+          options.image_size, "; evaluate at the training size");
+    const auto& robot = spec.embodiment("robot");
+    horizon_s = robot.horizon_s;
+    rotation = data::parse_rotation_rep(spec.rotation, options.server + ": metadata rotation");
+    wrist = robot.wrist_cameras > 0;
+    weights = spec.weights;
+    check(options.weights == "auto" || options.weights == weights, options.server, ": serves the ", weights,
+          " weights, --weights is ", options.weights, " (set it with egowam serve --weights)");
+    fingerprint = spec.checkpoint_fingerprint;
+    if (checkpoint.empty()) {
+      checkpoint = spec.checkpoint;
+    } else {
+      check(checkpoint_fingerprint(checkpoint_dir) == fingerprint, options.server, ": serves ", spec.checkpoint,
+            " (weights ", fingerprint, "), not ", checkpoint_dir);
+    }
+    source = std::make_unique<RemotePolicy>(std::move(client));
   }
+  const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
   check(options.episodes > 0, "eval: --episodes = ", options.episodes, " must be positive");
-
-  policy::PolicyOptions policy_options;
-  policy_options.seed = options.policy_seed;
-  policy_options.threads = options.threads;
-  policy_options.weights = options.weights;
-  policy::Policy policy = policy::Policy::load(checkpoint_dir, policy_options);
-  const bool wrist = config.get<int>("model.embodiments.robot.wrist_cameras", 0) > 0;
 
   sim::EnvOptions env_options;
   env_options.image_size = options.image_size;
@@ -238,7 +299,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   for (uint64_t seed : seeds) {
     EpisodeResult r;
     r.seed = seed;
-    policy.reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
+    source->reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
     sim::Observation obs = env.reset(options.task, options.split, seed);
     std::unique_ptr<VideoFile> video;
     if (!out_dir.empty() && int(results.size()) < options.videos) {
@@ -255,7 +316,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
         p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};
       }
       p.proprio = policy_proprio(obs, rotation);
-      policy::ActionChunk chunk = policy.act(p);
+      policy::ActionChunk chunk = source->act(p);
       obs = env.step(simulator_chunk(chunk, rotation), static_cast<int>(chunk.steps), horizon_s, execute_s);
       ++r.chunks;
       if (video) video->add(video_frame(obs));
@@ -272,14 +333,14 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   }
   progress.finish();
   EvalSummary summary = summarise(results, options.bound_seed);
-  summary.checkpoint = checkpoint_dir;
-  summary.checkpoint_fingerprint = checkpoint_fingerprint(checkpoint_dir);
+  summary.checkpoint = checkpoint;
+  summary.checkpoint_fingerprint = fingerprint;
   summary.options = options_record(options);
   summary.task = options.task;
   summary.split = options.split;
   summary.seeds = options.first_seed >= 0 ? std::to_string(options.first_seed) + ":" + std::to_string(options.episodes)
                                           : "fixed";
-  summary.weights = policy.uses_ema() ? "ema" : "raw";
+  summary.weights = weights;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!out_dir.empty()) {
     fs::write_text_atomic(fs::join(out_dir, "episodes.csv"), results_csv(summary));

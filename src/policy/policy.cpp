@@ -12,11 +12,18 @@
 
 namespace egowam::policy {
 
+struct NoiseStream::Impl {
+  at::Generator generator;
+};
+
+NoiseStream::NoiseStream(uint64_t seed) : impl_(std::make_shared<Impl>()) { reseed(seed); }
+void NoiseStream::reseed(uint64_t seed) { impl_->generator = at::make_generator<at::CPUGeneratorImpl>(seed); }
+
 struct Policy::Impl {
   std::string dir;
   model::Wam wam = nullptr;
   data::NormalizerStats stats;
-  at::Generator generator;
+  NoiseStream noise;
   int64_t steps = 10;
   bool ema = false;
   data::RotationRep rotation = data::RotationRep::kYpr;
@@ -66,7 +73,7 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
   check(data::step_dims(impl->rotation) == m.action_dim, dir, ": model.action_dim = ", m.action_dim,
         " does not match data.rotation (", data::step_dims(impl->rotation), " values per step)");
   impl->steps = options.steps > 0 ? options.steps : m.action_head.steps;
-  impl->generator = at::make_generator<at::CPUGeneratorImpl>(options.seed);
+  impl->noise.reseed(options.seed);
   return Policy(std::move(impl));
 }
 
@@ -87,9 +94,11 @@ WorldSteps Policy::world_poses(const ActionChunk& chunk, const Eigen::Matrix4d& 
   return out;
 }
 
-void Policy::reseed(uint64_t seed) { impl_->generator = at::make_generator<at::CPUGeneratorImpl>(seed); }
+void Policy::reseed(uint64_t seed) { impl_->noise.reseed(seed); }
 
-ActionChunk Policy::act(const Observation& obs) {
+ActionChunk Policy::act(const Observation& obs) { return act(obs, impl_->noise); }
+
+ActionChunk Policy::act(const Observation& obs, NoiseStream& noise_stream) {
   auto& p = *impl_;
   const auto& m = p.wam->config();
   const auto& spec = m.embodiment(obs.embodiment);  // throws for an embodiment without stems
@@ -110,7 +119,7 @@ ActionChunk Policy::act(const Observation& obs) {
   std::vector<float> proprio = obs.proprio;
   p.stats.at(obs.embodiment, "proprio").normalize(proprio.data(), 1);
   batch.proprio = torch::from_blob(proprio.data(), {1, spec.proprio_dim}, torch::kFloat).clone();  // [1, d_p]
-  auto noise = torch::randn({1, m.chunk_k, m.action_dim}, p.generator, torch::kFloat);             // [1, k, d_a]
+  auto noise = torch::randn({1, m.chunk_k, m.action_dim}, noise_stream.impl_->generator, torch::kFloat);             // [1, k, d_a]
   auto chunk = p.wam->sample_actions(batch, noise, p.steps).contiguous();                          // [1, k, d_a]
   check(torch::isfinite(chunk).all().item<bool>(), p.dir,
         ": the policy produced non-finite actions (NaN or inf in its weights or inputs?)");
@@ -127,6 +136,7 @@ bool Policy::uses_ema() const { return impl_->ema; }
 int64_t Policy::parameter_count() const { return model::parameter_count(*impl_->wam); }
 int64_t Policy::chunk_steps() const { return impl_->wam->config().chunk_k; }
 int64_t Policy::action_dims() const { return impl_->wam->config().action_dim; }
+const model::ModelConfig& Policy::model_config() const { return impl_->wam->config(); }
 std::vector<std::string> Policy::embodiments() const {
   std::vector<std::string> names;
   for (const auto& e : impl_->wam->config().embodiments) names.push_back(e.name);

@@ -76,6 +76,16 @@ std::string file_fingerprint(const std::string& path) {
   return fs::hash_hex(bytes.data(), bytes.size());  // as io::file_hash_hex
 }
 
+std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
+  // The files model/checkpoint.h names (kWeightsFile, kEmaFile): the weights a policy runs.
+  const std::string weights = fs::join(checkpoint_dir, "weights.safetensors");
+  check(fs::exists(weights), weights, ": missing (not a checkpoint folder?)");
+  std::string fingerprint = file_fingerprint(weights);
+  const std::string ema = fs::join(checkpoint_dir, "ema.safetensors");
+  if (fs::exists(ema)) fingerprint += "+" + file_fingerprint(ema);
+  return fingerprint;
+}
+
 nlohmann::json run_provenance(const Config& config) {
   nlohmann::json j;
   j["code_version"] = code_version();

@@ -37,6 +37,12 @@ struct EvalOptions {
   uint64_t bound_seed = 0;
   /// 0 leaves the process's thread setting alone.
   int threads = 0;
+  /// ws://HOST:PORT of `egowam serve`: the rollouts query that server instead of loading the
+  /// policy (the checkpoint folder may then be empty; the server's metadata says the model).
+  /// The server's noise seed is restarted per episode as in process, so results are equal.
+  std::string server;
+  /// The server's api key (serve --api-key), if it has one.
+  std::string api_key;
 };
 
 struct EpisodeResult {
@@ -67,7 +73,8 @@ struct EvalSummary {
 };
 
 /// Runs the rollouts; writes `out_dir`/episodes.csv, summary.json and videos/ when out_dir
-/// is not empty (atomically per file). Shows progress.
+/// is not empty (atomically per file). Shows progress. With options.server set and a
+/// checkpoint folder given, the server must serve that checkpoint (same weights hash).
 EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& options, const std::string& out_dir);
 
 /// Summary statistics from per-episode results (exposed for the study and tests).

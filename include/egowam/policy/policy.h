@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "egowam/model/model_config.h"
+
 namespace egowam::policy {
 
 /// A borrowed RGB image, row-major [H, W, 3] uint8.
@@ -52,6 +54,21 @@ struct PolicyOptions {
   std::string weights = "auto";
 };
 
+/// A generator of the initial action noise: the same seed gives the same draws. A policy owns
+/// one (Policy::act(observation)); a caller that interleaves several streams over one policy
+/// (a server's clients) keeps one per stream and passes it to Policy::act.
+class NoiseStream {
+ public:
+  explicit NoiseStream(uint64_t seed = 0);
+  /// Restarts the stream at `seed`.
+  void reseed(uint64_t seed);
+
+ private:
+  friend class Policy;
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
 class Policy {
  public:
   /// Loads `checkpoint_dir` (weights.safetensors, config.yaml, stats.json); the world head is not
@@ -64,6 +81,8 @@ class Policy {
   /// The de-normalised chunk for one observation; draws the initial noise from the
   /// policy's generator. Throws egowam::Error on an unknown embodiment or wrong sizes.
   ActionChunk act(const Observation& observation);
+  /// The same, drawing the initial noise from `noise` instead of the policy's own stream.
+  ActionChunk act(const Observation& observation, NoiseStream& noise);
   /// The chunk as absolute world-frame poses, T_world_ee = T_world_cam * T_cam_ee, given the
   /// ego camera's pose at t (decoded with the checkpoint's data.rotation).
   WorldSteps world_poses(const ActionChunk& chunk, const Eigen::Matrix4d& T_world_cam) const;
@@ -76,6 +95,8 @@ class Policy {
   int64_t chunk_steps() const;
   int64_t action_dims() const;
   std::vector<std::string> embodiments() const;
+  /// The model's settings (image size, embodiments and their inputs, chunk length).
+  const model::ModelConfig& model_config() const;
 
  private:
   struct Impl;

@@ -25,6 +25,10 @@ std::string dataset_fingerprint(const std::string& dir);
 /// A file's content hash (hex), "" when the file is absent.
 std::string file_fingerprint(const std::string& path);
 
+/// A checkpoint folder's weights hash: weights.safetensors, "+" the EMA weights' hash when the
+/// folder has them (model/checkpoint.h). Throws naming the file when the weights are missing.
+std::string checkpoint_fingerprint(const std::string& checkpoint_dir);
+
 /// What a run trained from, under `config`: code version, {embodiment: [{dir,
 /// fingerprint}]} of train.data, and {config key: hash} of the encoder weights it names.
 nlohmann::json run_provenance(const Config& config);

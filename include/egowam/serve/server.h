@@ -1,0 +1,61 @@
+#pragma once
+// `egowam serve`: one policy behind a websocket that speaks openpi's remote-inference protocol
+// (serve/protocol.h, docs/serve.md). Each client gets the metadata message on connect, then one
+// action reply (or one text-frame error) per observation message. One model: requests from
+// every client are queued and run one at a time in arrival order, each with its client's own
+// noise stream. An HTTP `GET /healthz` answers 200. Torch- and Boost-free header.
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "egowam/policy/policy.h"
+#include "egowam/serve/protocol.h"
+
+namespace egowam::serve {
+
+struct ServerOptions {
+  /// Address to bind. Default: loopback only.
+  std::string host = "127.0.0.1";
+  /// Port; 0 picks a free one (Server::port() says which).
+  int port = 8000;
+  /// Non-empty: a client must send `Authorization: Api-Key <key>` (openpi's header) on connect.
+  std::string api_key;
+  /// Largest accepted message; a longer one is drained without decoding and answered with an
+  /// error. Default: 16 MiB.
+  int64_t max_message_bytes = int64_t(16) << 20;
+  /// Connections served at once; further ones get HTTP 503.
+  int max_clients = 64;
+  /// Every connection's noise stream starts at this seed (a request's noise_seed restarts it).
+  uint64_t seed = 0;
+};
+
+/// Counters since start (for logs and tests).
+struct ServerStats {
+  int64_t connections = 0;  // websocket connections accepted
+  int64_t requests = 0;     // observation messages received
+  int64_t replies = 0;      // action replies sent
+  int64_t errors = 0;       // error replies sent
+  int64_t open = 0;         // connections open now
+};
+
+class Server {
+ public:
+  /// Binds and listens (throws egowam::Error naming host:port when it cannot), then accepts on
+  /// a background thread. `spec` is what the metadata message says (serve::model_spec).
+  Server(policy::Policy policy, ModelSpec spec, const ServerOptions& options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// The bound port.
+  int port() const;
+  ServerStats stats() const;
+  /// Closes the listener and every connection and waits for their threads; idempotent.
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace egowam::serve

@@ -1,0 +1,7 @@
+# The policy server (egowam serve), its C++ client and its benchmark. Boost.Beast/Asio
+# (header-only) only inside server.cpp and client.cpp; only the benchmark needs LibTorch.
+find_package(Boost 1.74 REQUIRED)
+egowam_library(egowam_serve TORCH
+  SOURCES src/serve/bench.cpp
+  PLAIN src/serve/client.cpp src/serve/msgpack.cpp src/serve/protocol.cpp src/serve/server.cpp
+  DEPS egowam_policy egowam_train Boost::boost Threads::Threads)
