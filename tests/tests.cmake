@@ -75,8 +75,14 @@ egowam_add_test(sim LIBS egowam_sim egowam_data
 # embodiments over 20 seeds, take minutes on a small CPU: `slow`, not part of CI.
 egowam_add_test(sim_slow LABEL slow LIBS egowam_sim
   SOURCES tests/sim/demonstrator_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_alignment_test.cpp)
+# The serving area: the codec and wire format (no model), then a live server of a smoke
+# checkpoint on loopback (C++ and Python clients, concurrency, fuzzing, the CLI verb).
+egowam_add_test(serve LIBS egowam_serve SOURCES tests/serve/msgpack_test.cpp tests/serve/protocol_test.cpp)
+egowam_add_test(serve_server TORCH LIBS egowam_serve SOURCES tests/serve/server_test.cpp tests/serve/fuzz_test.cpp)
+target_compile_definitions(egowam_test_serve_server PRIVATE EGOWAM_CLI="$<TARGET_FILE:egowam_cli>")
+add_dependencies(egowam_test_serve_server egowam_cli)
 egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
-          tests/eval/rollout_test.cpp)
+          tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline
   SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp)
 egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline

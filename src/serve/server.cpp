@@ -267,9 +267,9 @@ struct Server::Impl {
           reply = std::string("egowam serve: error: ") + e.what();
           error = true;
         }
+        count(error ? &ServerStats::errors : &ServerStats::replies);
         ws.text(error);
         ws.write(asio::buffer(reply));
-        count(error ? &ServerStats::errors : &ServerStats::replies);
         prev_total_ms = ms_since(start);
       }
     } catch (const beast::system_error& e) {

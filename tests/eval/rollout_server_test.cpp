@@ -1,0 +1,110 @@
+// egowam eval --server: the rollouts query a live `egowam serve` on loopback and give the
+// in-process evaluation's results, episode by episode, and the same rollout videos.
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <filesystem>
+
+#include "../serve/fixture.h"
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/eval/rollout.h"
+
+namespace egowam::eval {
+namespace {
+
+// The frames of a rollout video, decoded.
+std::vector<cv::Mat> frames(const std::string& path) {
+  cv::VideoCapture video(path);
+  std::vector<cv::Mat> out;
+  cv::Mat frame;
+  while (video.read(frame)) out.push_back(frame.clone());
+  return out;
+}
+
+bool same_frames(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].size() != b[i].size() || cv::norm(a[i], b[i], cv::NORM_INF) != 0) return false;
+  return true;
+}
+
+using EvalServerTest = serve::testing::ServeTest;
+
+TEST_F(EvalServerTest, EvalThroughTheServerEqualsInProcess) {
+  EvalOptions options;
+  options.episodes = 2;
+  options.image_size = 32;
+  options.max_duration_s = 2.0;
+  options.videos = 2;
+  options.policy_seed = 3;
+  const EvalSummary local = evaluate(dir_, options, fs::join(dir_, "eval_local"));
+
+  auto server = serve::testing::start_server(dir_);
+  options.server = "ws://127.0.0.1:" + std::to_string(server->port());
+  const EvalSummary remote = evaluate("", options, fs::join(dir_, "eval_server"));
+
+  ASSERT_EQ(remote.episodes.size(), 2u);
+  ASSERT_EQ(local.episodes.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    const auto &a = local.episodes[i], &b = remote.episodes[i];
+    EXPECT_EQ(a.seed, b.seed);
+    EXPECT_EQ(a.success, b.success);
+    EXPECT_EQ(a.stage, b.stage);
+    EXPECT_EQ(a.score, b.score);
+    EXPECT_EQ(a.duration_s, b.duration_s);
+    EXPECT_EQ(a.chunks, b.chunks);
+    EXPECT_GE(a.chunks, 2);
+  }
+  EXPECT_EQ(remote.checkpoint, dir_);
+  EXPECT_EQ(remote.checkpoint_fingerprint, local.checkpoint_fingerprint);
+  EXPECT_EQ(remote.weights, local.weights);
+  EXPECT_EQ(remote.success_rate, local.success_rate);
+  EXPECT_EQ(remote.score.mean, local.score.mean);
+  EXPECT_EQ(remote.options, local.options);
+  EXPECT_EQ(server->stats().replies, local.episodes[0].chunks + local.episodes[1].chunks);
+
+  // The robot moved the same way: the videos' frames are equal ...
+  for (const auto& e : local.episodes) {
+    const std::string name = "videos/id_seed" + std::to_string(e.seed) + ".mp4";
+    const auto a = frames(fs::join(dir_, "eval_local/" + name)), b = frames(fs::join(dir_, "eval_server/" + name));
+    ASSERT_GE(a.size(), 3u) << name;
+    EXPECT_TRUE(same_frames(a, b)) << name;
+  }
+  // ... and another noise seed moves it otherwise (the comparison above can fail).
+  options.policy_seed = 4;
+  options.episodes = 1;
+  options.videos = 1;
+  evaluate("", options, fs::join(dir_, "eval_other"));
+  const std::string first = "videos/id_seed" + std::to_string(local.episodes[0].seed) + ".mp4";
+  EXPECT_FALSE(same_frames(frames(fs::join(dir_, "eval_local/" + first)), frames(fs::join(dir_, "eval_other/" + first))));
+}
+
+TEST_F(EvalServerTest, AServerOfAnotherCheckpointIsRefused) {
+  auto server = serve::testing::start_server(dir_);
+  const std::string other = dir_ + "_other";
+  serve::testing::write_checkpoint(other);
+  EvalOptions options;
+  options.episodes = 1;
+  options.image_size = 32;
+  options.server = "ws://127.0.0.1:" + std::to_string(server->port());
+  try {
+    evaluate(other, options, "");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not " + other), std::string::npos) << e.what();
+  }
+  options.image_size = 64;
+  try {
+    evaluate("", options, "");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("32x32"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(other);
+}
+
+}  // namespace
+}  // namespace egowam::eval
