@@ -12,7 +12,12 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
   auto checkpoint = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto o = std::make_shared<eval::EvalOptions>();
-  app.add_option("--checkpoint", *checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
+  app.add_option("--checkpoint", *checkpoint,
+                 "checkpoint folder (a run's checkpoints/step_N); with --server optional (then checked against "
+                 "the served one)");
+  app.add_option("--server", o->server,
+                 "ws://HOST:PORT of `egowam serve`: the rollouts query it instead of loading the policy");
+  app.add_option("--api-key", o->api_key, "the server's api key (serve --api-key)");
   app.add_option("--task", o->task, "simulator task");
   app.add_option("--split", o->split, "id | wild (the wild human data's scenes and cups) | ood (fully novel)")
       ->check(CLI::IsMember({"id", "wild", "ood"}));
@@ -32,6 +37,8 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
       ->check(CLI::IsMember({"auto", "raw", "ema"}));
   app.add_option("--out", *out, "folder for episodes.csv, summary.json and videos/ (default: <checkpoint>/eval_<split>)");
   app.callback([=] {
+    if (checkpoint->empty() && o->server.empty()) throw CLI::RequiredError("--checkpoint (or --server)");
+    if (checkpoint->empty() && out->empty()) throw CLI::RequiredError("--out (with --server and no --checkpoint)");
     if (!seeds->empty()) {
       const auto colon = seeds->find(':');
       try {
