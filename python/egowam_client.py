@@ -60,11 +60,17 @@ class Client:
     """A blocking client: one websocket, one request at a time."""
 
     def __init__(self, host="127.0.0.1", port=8000, api_key=None):
+        self._ws = None
         self._loop = asyncio.new_event_loop()
         headers = {"Authorization": f"Api-Key {api_key}"} if api_key else None
-        # No keepalive pings: the event loop runs only inside calls.
-        self._ws = self._run(websockets.connect(f"ws://{host}:{port}", compression=None, max_size=None,
-                                                extra_headers=headers, ping_interval=None))
+
+        # Connected from inside the loop (websockets 10 binds to the running loop). No
+        # keepalive pings: the loop runs only inside calls.
+        async def connect():
+            return await websockets.connect(f"ws://{host}:{port}", compression=None, max_size=None,
+                                            extra_headers=headers, ping_interval=None)
+
+        self._ws = self._run(connect())
         self.metadata = unpackb(self._run(self._ws.recv()))
 
     def _run(self, coroutine):
@@ -93,7 +99,14 @@ class Client:
         if self._ws is not None:
             self._run(self._ws.close())
             self._ws = None
-        self._loop.close()
+        if not self._loop.is_closed():
+            self._loop.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: nothing left to close cleanly
+            pass
 
     def __enter__(self):
         return self

@@ -207,6 +207,11 @@ void Writer::integer(int64_t value) {
   }
 }
 
+void Writer::uinteger(uint64_t value) {
+  if (value <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) return integer(static_cast<int64_t>(value));
+  header(0xcf, value, 8);
+}
+
 void Writer::float32(float value) {
   uint32_t bits;
   std::memcpy(&bits, &value, 4);

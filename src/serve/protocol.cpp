@@ -358,7 +358,7 @@ std::string request_message(const policy::Observation& obs, std::optional<uint64
                 {static_cast<int64_t>(obs.proprio.size())});
   if (noise_seed) {
     w.str(kNoiseSeedKey);
-    w.integer(static_cast<int64_t>(*noise_seed));
+    w.uinteger(*noise_seed);
   }
   if (resize) {
     w.str(kResizeKey);

@@ -56,6 +56,9 @@ TEST(Msgpack, UnsignedAboveInt64IsKept) {
   const Value v = decode(bytes);
   EXPECT_TRUE(v.is_unsigned);
   EXPECT_EQ(v.uinteger, ~uint64_t(0));
+  Writer w;
+  w.uinteger(~uint64_t(0));
+  EXPECT_EQ(w.bytes(), bytes);
 }
 
 void expect_error(const std::string& bytes, const std::string& part, const DecodeLimits& limits = {}) {

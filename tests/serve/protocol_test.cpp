@@ -55,6 +55,9 @@ TEST(Protocol, RequestRoundTrips) {
   parse_request(request_message(images.obs), spec(), {}, r);
   EXPECT_FALSE(r.noise_seed.has_value());
   EXPECT_TRUE(r.observation.wrist.empty());
+  // Seeds above INT64_MAX (derive_seed's) travel as msgpack uint64.
+  parse_request(request_message(images.obs, ~uint64_t(0) - 5), spec(), {}, r);
+  EXPECT_EQ(*r.noise_seed, ~uint64_t(0) - 5);
 }
 
 TEST(Protocol, ResizeAcceptsOtherImageSizes) {
@@ -111,7 +114,8 @@ TEST(Protocol, ReplyRoundTripsWithTiming) {
   EXPECT_EQ(back.total_ms, 13.0);
   EXPECT_EQ(back.prev_total_ms, 20.0);
   // numpy's marker keys are bin, the rest str (openpi's packer).
-  const auto v = msgpack::decode(action_reply(chunk, {}));
+  const std::string reply = action_reply(chunk, {});  // the decoded value points into it
+  const auto v = msgpack::decode(reply);
   EXPECT_EQ(v.map[0].first.type, msgpack::Value::Type::kStr);
   EXPECT_EQ(v.find("actions")->map[0].first.type, msgpack::Value::Type::kBin);
   EXPECT_EQ(v.find("actions")->find("dtype")->bytes, "<f4");

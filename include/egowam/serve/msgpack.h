@@ -58,6 +58,7 @@ class Writer {
   void nil();
   void boolean(bool value);
   void integer(int64_t value);
+  void uinteger(uint64_t value);
   void float32(float value);
   void float64(double value);
   void str(std::string_view value);
