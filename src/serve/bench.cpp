@@ -77,7 +77,7 @@ void make_observation(const ModelSpec& spec, BenchObservation& b) {
   for (int64_t i = 0; i < robot.proprio_dim; ++i) b.obs.proprio.push_back(0.05f * static_cast<float>(i));
 }
 
-// Requests a measurement times: `iters`, fewer when one takes longer than budget / iters.
+// Requests a measurement times: `iters`, fewer when `one_ms` each would overrun the budget.
 int iterations(const ServeBenchOptions& o, double one_ms) {
   const int by_budget = static_cast<int>(o.budget_s * 1000.0 / std::max(one_ms, 1e-3));
   return std::max(10, std::min(o.iters, by_budget));
@@ -109,49 +109,48 @@ ServeBenchRow bench_preset(const std::string& preset, const ServeBenchOptions& o
   make_observation(spec, b);
   row.request_bytes = static_cast<int64_t>(request_message(b.obs, 1).size());
 
-  // In process.
-  auto t0 = Clock::now();
-  local.act(b.obs);
-  const int n = iterations(o, ms_since(t0));
-  std::vector<double> ms;
-  Progress progress("bench serve " + preset, 2 * n, "req");
-  for (int i = 0; i < n; ++i) {
-    t0 = Clock::now();
-    local.act(b.obs);
-    ms.push_back(ms_since(t0));
-    progress.tick();
-  }
-  row.in_process = stats_of(ms);
-
-  // Through the server on loopback, one client.
+  // In process and through a loopback server (its own copy of the policy), interleaved
+  // request by request so that both see the same machine load.
   ServerOptions so;
   so.host = "127.0.0.1";
   so.port = 0;
-  Server server(std::move(local), spec, so);
+  Server server(policy::Policy::load(dir, po), spec, so);
   const std::string url = "ws://127.0.0.1:" + std::to_string(server.port());
-  {
-    Client client = Client::connect(url);
-    for (int i = 0; i < 3; ++i) client.act(b.obs);
-    std::vector<double> rtt, infer, overhead;
-    for (int i = 0; i < n; ++i) {
-      ServerTiming timing;
-      t0 = Clock::now();
-      client.act(b.obs, std::nullopt, &timing);
-      const double rt = ms_since(t0);
-      rtt.push_back(rt);
-      infer.push_back(timing.infer_ms);
-      overhead.push_back(rt - timing.infer_ms);
-      progress.tick();
-    }
-    row.round_trip = stats_of(rtt);
-    row.server_infer = stats_of(infer);
-    row.overhead = stats_of(overhead);
-    row.reply_bytes = static_cast<int64_t>(action_reply(client.act(b.obs), {}).size());
+  Client client = Client::connect(url);
+  std::vector<double> warm;
+  for (int i = 0; i < 5; ++i) {
+    client.act(b.obs);
+    const auto t = Clock::now();
+    local.act(b.obs);
+    warm.push_back(ms_since(t));
   }
+  const int n = iterations(o, 2 * stats_of(warm).p50_ms);
+  Progress progress("bench serve " + preset, n, "req");
+  std::vector<double> in_process, rtt, infer, overhead;
+  for (int i = 0; i < n; ++i) {
+    auto t = Clock::now();
+    local.act(b.obs);
+    in_process.push_back(ms_since(t));
+    ServerTiming timing;
+    t = Clock::now();
+    client.act(b.obs, std::nullopt, &timing);
+    const double rt = ms_since(t);
+    rtt.push_back(rt);
+    infer.push_back(timing.infer_ms);
+    overhead.push_back(rt - timing.infer_ms);
+    progress.tick();
+  }
+  progress.finish();
+  row.in_process = stats_of(in_process);
+  row.round_trip = stats_of(rtt);
+  row.server_infer = stats_of(infer);
+  row.overhead = stats_of(overhead);
+  row.reply_bytes = static_cast<int64_t>(action_reply(client.act(b.obs), {}).size());
+  client.close();
 
   // Throughput: 1 client, then `clients` clients each sending the same number of requests.
   auto throughput = [&](int clients, std::vector<double>& latencies) {
-    const int per_client = std::max(5, n / clients);
+    const int per_client = std::max(10, n / clients);
     std::vector<std::vector<double>> per(static_cast<size_t>(clients));
     std::vector<Client> connected;
     for (int c = 0; c < clients; ++c) connected.push_back(Client::connect(url));
@@ -175,7 +174,6 @@ ServeBenchRow bench_preset(const std::string& preset, const ServeBenchOptions& o
   row.rps_1 = throughput(1, one);
   row.rps_n = throughput(o.clients, many);
   row.round_trip_n = stats_of(many);
-  progress.finish();
   server.stop();
   std::filesystem::remove_all(dir);
   return row;

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "egowam/core/log.h"
+#include "egowam/core/runtime.h"
 
 namespace egowam::serve {
 namespace {
@@ -299,7 +300,12 @@ Server::Server(policy::Policy policy, ModelSpec spec, const ServerOptions& optio
   if (!ec) s.acceptor.listen(asio::socket_base::max_listen_connections, ec);
   check(!ec, "serve: cannot listen on ", options.host, ":", options.port, ": ", ec.message());
   s.port = s.acceptor.local_endpoint().port();
-  s.infer_thread = std::thread([&s] { s.infer_loop(); });
+  // OpenMP's thread count is per thread: the inference thread takes this thread's (--threads).
+  const int threads = runtime_threads();
+  s.infer_thread = std::thread([&s, threads] {
+    configure_runtime(threads);
+    s.infer_loop();
+  });
   s.accept_thread = std::thread([&s] { s.accept_loop(); });
 }
 
