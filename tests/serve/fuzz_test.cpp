@@ -135,6 +135,7 @@ TEST_F(ServeFuzzTest, ThousandsOfBadMessagesNeitherCrashNorLeak) {
   }
   EXPECT_GE(errors + chunks, kMessages);
   EXPECT_GT(errors, kMessages / 2);
+  EXPECT_GT(chunks, 10);  // mutations that stay valid (an image byte changed) are answered with chunks
   const int64_t growth = resident_bytes() - rss_warm;
   EXPECT_LT(growth, int64_t(32) << 20) << "resident memory grew by " << growth << " bytes over " << kMessages - 300
                                        << " messages";
