@@ -76,6 +76,14 @@ json read_json(const std::string& path) {
   return node;
 }
 
+// The string at `key` of an object, `fallback` when absent; any other type is an error.
+std::string text_at(const json& node, const char* key, const std::string& fallback, const std::string& where) {
+  auto it = node.find(key);
+  if (it == node.end()) return fallback;
+  if (!it->is_string()) fail(where, ": key '", key, "' = ", it->dump().substr(0, 80), ", expected a string");
+  return it->get<std::string>();
+}
+
 std::string codec_name(const json& codec, const std::string& where) {
   if (codec.is_string()) return codec.get<std::string>();
   if (!codec.is_object() || !codec.contains("name") || !codec["name"].is_string())
@@ -241,7 +249,7 @@ class Decoder {
         fail(what_, ": chunk holds ", bytes.size(), " bytes, expected ", want, " (", count, " x ", type_.name, ")");
       out.raw = bytes;
       const json config = codec_config(codec);
-      const std::string endian = config.value("endian", std::string("little"));
+      const std::string endian = text_at(config, "endian", "little", what_);
       if (endian != "little" && endian != "big") fail(what_, ": bytes codec endian = '", endian, "'");
       if (endian == "big" && type_.size > 1)
         for (size_t i = 0; i < out.raw.size(); i += static_cast<size_t>(type_.size))
@@ -326,7 +334,7 @@ Array Array::open(const std::string& dir) {
   a.meta_path_ = fs::join(dir, "zarr.json");
   const json node = read_json(a.meta_path_);
   const std::string& where = a.meta_path_;
-  if (node.value("node_type", std::string()) != "array")
+  if (text_at(node, "node_type", "", where) != "array")
     fail(where, ": key 'node_type' = ", node.contains("node_type") ? node["node_type"].dump() : "(missing)", ", expected \"array\"");
   a.shape_ = read_extents(node, "shape", where, false);
   const json& type = node.contains("data_type") ? node["data_type"] : json();
@@ -336,13 +344,13 @@ Array Array::open(const std::string& dir) {
   else
     fail(where, ": key 'data_type' = ", type.is_null() ? "(missing)" : type.dump(), ", expected a name");
   const json grid = node.value("chunk_grid", json());
-  if (!grid.is_object() || grid.value("name", std::string()) != "regular")
+  if (!grid.is_object() || text_at(grid, "name", "", where) != "regular")
     fail(where, ": key 'chunk_grid' = ", grid.dump().substr(0, 80), ", expected a regular grid");
   a.chunk_shape_ = read_extents(codec_config(grid), "chunk_shape", where + " chunk_grid", true);
   if (a.chunk_shape_.size() != a.shape_.size())
     fail(where, ": chunk_shape ", shape_text(a.chunk_shape_), " and shape ", shape_text(a.shape_), " differ in rank");
   const json keys = node.value("chunk_key_encoding", json{{"name", "default"}});
-  const std::string encoding = keys.is_object() ? keys.value("name", std::string()) : std::string();
+  const std::string encoding = keys.is_object() ? text_at(keys, "name", "", where) : std::string();
   const json key_config = codec_config(keys);
   if (encoding == "default") {
     a.key_prefix_ = "c";
@@ -418,7 +426,7 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
       fail(file, ": shard shape ", shape_text(chunk), " is not a multiple of the inner chunk_shape ", shape_text(inner));
   const json inner_codecs = config.value("codecs", json());
   const json index_codecs = config.value("index_codecs", json());
-  const std::string location = config.value("index_location", std::string("end"));
+  const std::string location = text_at(config, "index_location", "end", file);
   if (location != "end" && location != "start") fail(file, ": index_location = '", location, "'");
   std::vector<int64_t> counts(chunk.size());
   for (size_t d = 0; d < chunk.size(); ++d) counts[d] = chunk[d] / inner[d];
@@ -566,7 +574,7 @@ Group Group::open(const std::string& dir) {
   const std::string path = fs::join(dir, "zarr.json");
   if (!fs::is_directory(dir)) fail(dir, ": not a folder (expected a Zarr v3 group)");
   const json node = read_json(path);
-  if (node.value("node_type", std::string()) != "group")
+  if (text_at(node, "node_type", "", path) != "group")
     fail(path, ": key 'node_type' = ", node.contains("node_type") ? node["node_type"].dump() : "(missing)", ", expected \"group\"");
   g.attributes_ = node.value("attributes", json::object());
   if (!g.attributes_.is_object()) fail(path, ": key 'attributes' = ", g.attributes_.dump().substr(0, 60), ", expected an object");

@@ -506,7 +506,8 @@ bool is_group(const std::string& dir) {
   const std::string meta = fs::join(dir, "zarr.json");
   if (!fs::exists(meta)) return false;
   try {
-    return json::parse(fs::read_text(meta)).value("node_type", std::string()) == "group";
+    const json node = json::parse(fs::read_text(meta));
+    return node.is_object() && node.contains("node_type") && node["node_type"] == "group";
   } catch (const json::exception& e) {
     fail(meta, ": invalid JSON: ", e.what());
   }
@@ -638,8 +639,8 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
     fingerprints[i] = input_fingerprint(episodes[i]);
     const std::string stem = stem_of(episodes[i]);
     const json& done = record["episodes"].contains(stem) ? record["episodes"][stem] : json();
-    if (done.is_object() && done.value("fingerprint", std::string()) == fingerprints[i] &&
-        fs::exists(fs::join(out, done.value("file", std::string()))))
+    if (done.is_object() && done.contains("fingerprint") && done["fingerprint"] == fingerprints[i] &&
+        done.contains("file") && done["file"].is_string() && fs::exists(fs::join(out, done["file"].get<std::string>())))
       ++summary.skipped;
     else
       todo.push_back(i);

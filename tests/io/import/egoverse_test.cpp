@@ -333,6 +333,35 @@ TEST_F(Egoverse, ExportRoundTripsAndTheIndependentReaderAgrees) {
   }
 }
 
+// Metadata of the wrong JSON types is an egowam::Error naming the file, never a JSON library
+// exception (fuzz_zarr found `"node_type": {...}`: tests/io/fuzz/regressions/zarr/).
+TEST_F(Egoverse, MetadataOfWrongTypesIsAnErrorNamingTheFile) {
+  const std::string src = fs::join(aria(), "obs_head_pose/zarr.json");
+  const json good = json::parse(fs::read_text(src));
+  std::vector<json> bad;
+  for (const char* key : {"node_type", "data_type", "chunk_grid", "chunk_key_encoding", "codecs", "shape"}) {
+    json j = good;
+    j[key] = json::object({{"name", json::array({1})}});
+    bad.push_back(j);
+  }
+  json endian = good;
+  endian["codecs"][0]["configuration"]["codecs"][0]["configuration"]["endian"] = 7;
+  bad.push_back(endian);
+  json location = good;
+  location["codecs"][0]["configuration"]["index_location"] = json::array();
+  bad.push_back(location);
+  const std::string dir = copy_of(fs::join(aria(), "obs_head_pose"), "array");
+  for (const json& j : bad) {
+    fs::write_text_atomic(fs::join(dir, "zarr.json"), j.dump());
+    try {
+      (void)zarr::Array::open(dir).read_double();
+      ADD_FAILURE() << "accepted " << j.dump();
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(dir), std::string::npos) << e.what();
+    }
+  }
+}
+
 // Damaged inputs: exit 1 with one line naming the file, and no manifest (no complete-looking
 // dataset) at --out.
 TEST_F(Egoverse, DamagedEpisodesFailWithOneLineAndLeaveNoDataset) {
