@@ -8,6 +8,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/core/runtime.h"
+#include "egowam/data/normalizer.h"
 #include "egowam/model/batch.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/world_heads/registry.h"
@@ -63,6 +64,25 @@ inline bool has_gradient(const torch::nn::Module& module) {
   for (const auto& p : module.parameters())
     if (p.grad().defined() && p.grad().abs().sum().item<double>() > 0) return true;
   return false;
+}
+
+// Normaliser stats whose ranges differ per dimension, so de-normalisation shows in actions.
+inline data::NormalizerStats varied_stats(const ModelConfig& m) {
+  data::NormalizerStats stats;
+  for (const auto& e : m.embodiments) {
+    data::QuantileRange action, proprio;
+    for (int64_t i = 0; i < m.action_dim; ++i) {
+      action.q01.push_back(-0.1 * static_cast<double>(i + 1));
+      action.q99.push_back(0.2 * static_cast<double>(i + 1));
+    }
+    for (int64_t i = 0; i < e.proprio_dim; ++i) {
+      proprio.q01.push_back(-1.0 - static_cast<double>(i));
+      proprio.q99.push_back(2.0);
+    }
+    stats.ranges[e.name]["action"] = action;
+    stats.ranges[e.name]["proprio"] = proprio;
+  }
+  return stats;
 }
 
 }  // namespace egowam::model::testing

@@ -20,24 +20,7 @@ namespace {
 
 namespace stdfs = std::filesystem;
 
-// Stats whose ranges differ per dimension, so de-normalisation is visible.
-data::NormalizerStats make_stats(const model::ModelConfig& m) {
-  data::NormalizerStats stats;
-  for (const auto& e : m.embodiments) {
-    data::QuantileRange action, proprio;
-    for (int64_t i = 0; i < m.action_dim; ++i) {
-      action.q01.push_back(-0.1 * static_cast<double>(i + 1));
-      action.q99.push_back(0.2 * static_cast<double>(i + 1));
-    }
-    for (int64_t i = 0; i < e.proprio_dim; ++i) {
-      proprio.q01.push_back(-1.0 - static_cast<double>(i));
-      proprio.q99.push_back(2.0);
-    }
-    stats.ranges[e.name]["action"] = action;
-    stats.ranges[e.name]["proprio"] = proprio;
-  }
-  return stats;
-}
+using model::testing::varied_stats;
 
 class PolicyTest : public model::testing::ModelTest {
  protected:
@@ -49,7 +32,7 @@ class PolicyTest : public model::testing::ModelTest {
     config_.apply_override("model.image_size=[32, 32]");
     m_ = model::ModelConfig::from_config(config_);
     wam_ = model::Wam(m_);
-    stats_ = make_stats(m_);
+    stats_ = varied_stats(m_);
     model::save_checkpoint(dir_, *wam_, config_, stats_);
     // A raw robot observation.
     ego_ = std::vector<uint8_t>(48 * 40 * 3);

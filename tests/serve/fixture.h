@@ -17,24 +17,7 @@
 
 namespace egowam::serve::testing {
 
-// Ranges that differ per dimension, so de-normalisation shows in the chunks.
-inline data::NormalizerStats varied_stats(const model::ModelConfig& m) {
-  data::NormalizerStats stats;
-  for (const auto& e : m.embodiments) {
-    data::QuantileRange action, proprio;
-    for (int64_t i = 0; i < m.action_dim; ++i) {
-      action.q01.push_back(-0.1 * static_cast<double>(i + 1));
-      action.q99.push_back(0.2 * static_cast<double>(i + 1));
-    }
-    for (int64_t i = 0; i < e.proprio_dim; ++i) {
-      proprio.q01.push_back(-1.0 - static_cast<double>(i));
-      proprio.q99.push_back(2.0);
-    }
-    stats.ranges[e.name]["action"] = action;
-    stats.ranges[e.name]["proprio"] = proprio;
-  }
-  return stats;
-}
+using model::testing::varied_stats;
 
 /// Writes a smoke checkpoint with random weights to `dir`.
 inline void write_checkpoint(const std::string& dir, int image_size = 32) {
