@@ -4,7 +4,9 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <atomic>
 #include <chrono>
+#include <mutex>
 #include <iomanip>
 #include <optional>
 #include <random>
@@ -223,13 +225,32 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   check(options.episodes > 0, "eval: --episodes must be positive, got ", options.episodes);
   check(options.split == "id" || options.split == "ood" || options.split == "wild",
         "eval: --split must be id, wild or ood, got '", options.split, "'");
+  check(options.workers >= 0, "eval: --workers must be 0 (every core) or more, got ", options.workers);
   auto start = std::chrono::steady_clock::now();
+  std::vector<uint64_t> seeds;
+  if (options.first_seed >= 0) {
+    for (int i = 0; i < options.episodes; ++i) seeds.push_back(static_cast<uint64_t>(options.first_seed) + i);
+  } else {
+    seeds = sim::split_seeds(options.split, options.episodes);
+  }
+  // Episodes run on `workers` threads, each with its own simulator and policy (or server
+  // connection) and an equal share of the intra-op threads. Every episode restarts the policy's
+  // noise from its seed, so the results do not depend on the worker count.
+  const int process_threads = runtime_threads();
+  const int workers = std::min(resolve_workers(options.workers), static_cast<int>(seeds.size()));
+  const int total_threads = options.threads > 0 ? options.threads : process_threads;
+  const int worker_threads = workers > 1 ? std::max(1, total_threads / workers) : options.threads;
+
   // What the rollouts need to know about the policy: from the checkpoint, or the server's metadata.
-  std::unique_ptr<ChunkSource> source;
+  std::unique_ptr<ChunkSource> first_source;
   std::string checkpoint = checkpoint_dir, fingerprint, weights;
   double horizon_s = 1.5;
   data::RotationRep rotation = data::RotationRep::kYpr;
   bool wrist = false;
+  policy::PolicyOptions policy_options;
+  policy_options.seed = options.policy_seed;
+  policy_options.threads = worker_threads;
+  policy_options.weights = options.weights;
   if (options.server.empty()) {
     Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
     horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
@@ -245,15 +266,11 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
             trained.size() == 2 ? std::to_string(trained[0]) + "x" + std::to_string(trained[1]) : "?",
             " images (model.image_size), --image-size is ", options.image_size, "; evaluate at the training size");
     }
-    policy::PolicyOptions policy_options;
-    policy_options.seed = options.policy_seed;
-    policy_options.threads = options.threads;
-    policy_options.weights = options.weights;
     policy::Policy policy = policy::Policy::load(checkpoint_dir, policy_options);
     weights = policy.uses_ema() ? "ema" : "raw";
     fingerprint = checkpoint_fingerprint(checkpoint_dir);
     wrist = config.get<int>("model.embodiments.robot.wrist_cameras", 0) > 0;
-    source = std::make_unique<LocalPolicy>(std::move(policy));
+    first_source = std::make_unique<LocalPolicy>(std::move(policy));
   } else {
     serve::Client client = serve::Client::connect(options.server, options.api_key);
     const serve::ModelSpec& spec = client.metadata();
@@ -274,10 +291,15 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
       check(checkpoint_fingerprint(checkpoint_dir) == fingerprint, options.server, ": serves ", spec.checkpoint,
             " (weights ", fingerprint, "), not ", checkpoint_dir);
     }
-    source = std::make_unique<RemotePolicy>(std::move(client));
+    first_source = std::make_unique<RemotePolicy>(std::move(client));
   }
+  // Another worker's policy: loaded (or connected) in that worker's thread, whose intra-op
+  // thread setting it takes.
+  auto make_source = [&]() -> std::unique_ptr<ChunkSource> {
+    if (options.server.empty()) return std::make_unique<LocalPolicy>(policy::Policy::load(checkpoint_dir, policy_options));
+    return std::make_unique<RemotePolicy>(serve::Client::connect(options.server, options.api_key));
+  };
   const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
-  check(options.episodes > 0, "eval: --episodes = ", options.episodes, " must be positive");
 
   sim::EnvOptions env_options;
   env_options.image_size = options.image_size;
@@ -285,24 +307,20 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   env_options.max_duration_s =
       options.max_duration_s > 0 ? options.max_duration_s : sim::make_task(options.task)->time_limit_s();
   env_options.placement = options.placement;
-  sim::SimEnv env(env_options);
 
   if (!out_dir.empty()) fs::ensure_dir(fs::join(out_dir, "videos"));
-  std::vector<EpisodeResult> results;
+  std::vector<EpisodeResult> results(seeds.size());
   Progress progress("eval " + options.task + "/" + options.split, options.episodes, "ep");
-  std::vector<uint64_t> seeds;
-  if (options.first_seed >= 0) {
-    for (int i = 0; i < options.episodes; ++i) seeds.push_back(static_cast<uint64_t>(options.first_seed) + i);
-  } else {
-    seeds = sim::split_seeds(options.split, options.episodes);
-  }
-  for (uint64_t seed : seeds) {
+  std::mutex progress_mutex;
+  int finished = 0, successes = 0;
+  auto run_episode = [&](sim::SimEnv& env, ChunkSource& source, size_t index) {
+    const uint64_t seed = seeds[index];
     EpisodeResult r;
     r.seed = seed;
-    source->reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
+    source.reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
     sim::Observation obs = env.reset(options.task, options.split, seed);
     std::unique_ptr<VideoFile> video;
-    if (!out_dir.empty() && int(results.size()) < options.videos) {
+    if (!out_dir.empty() && static_cast<int>(index) < options.videos) {
       std::ostringstream name;
       name << "videos/" << options.split << "_seed" << seed << ".mp4";
       video = std::make_unique<VideoFile>(fs::join(out_dir, name.str()), 1.0 / execute_s);
@@ -316,7 +334,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
         p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};
       }
       p.proprio = policy_proprio(obs, rotation);
-      policy::ActionChunk chunk = source->act(p);
+      policy::ActionChunk chunk = source.act(p);
       obs = env.step(simulator_chunk(chunk, rotation), static_cast<int>(chunk.steps), horizon_s, execute_s);
       ++r.chunks;
       if (video) video->add(video_frame(obs));
@@ -326,11 +344,30 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     r.stage = env.stage();
     r.score = env.score();
     r.duration_s = obs.t_s;
-    results.push_back(r);
-    progress.tick(1, "success " + std::to_string(std::count_if(results.begin(), results.end(),
-                                                                [](const auto& e) { return e.success; })) +
-                         "/" + std::to_string(results.size()));
+    results[index] = r;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++finished;
+    successes += r.success;
+    progress.tick(1, "success " + std::to_string(successes) + "/" + std::to_string(finished));
+  };
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  try {
+    parallel_for(static_cast<size_t>(workers), workers, [&](size_t worker) {
+      try {
+        std::unique_ptr<ChunkSource> own = worker == 0 ? std::move(first_source) : make_source();
+        sim::SimEnv env(env_options);
+        for (size_t i = next++; i < seeds.size() && !failed; i = next++) run_episode(env, *own, i);
+      } catch (...) {
+        failed = true;
+        throw;
+      }
+    });
+  } catch (...) {
+    if (workers > 1) configure_runtime(process_threads);
+    throw;
   }
+  if (workers > 1) configure_runtime(process_threads);  // worker 0 ran on this thread
   progress.finish();
   EvalSummary summary = summarise(results, options.bound_seed);
   summary.checkpoint = checkpoint;

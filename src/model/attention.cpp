@@ -39,11 +39,19 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& x, const torch::Tensor
     k = kv[0];
     v = kv[1];
   }
-  auto scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(dh)));  // [B, h, N, M]
+  const int64_t m = k.size(2);
+  // LibTorch's CPU bmm (without MKL) runs one small GEMM per batch*head, with three tensor selects
+  // each: for the few-token attentions here that overhead exceeds the arithmetic. Below a size
+  // bound the products are broadcast multiplies and sums (the same sums, one kernel each).
+  const bool broadcast = n * m * dh <= options.broadcast_limit();
+  const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
+  auto scores = broadcast ? (q.unsqueeze(3) * k.unsqueeze(2)).sum(-1) * scale      // [B, h, N, M]
+                          : torch::matmul(q, k.transpose(-2, -1)) * scale;
   auto weights = torch::softmax(scores, -1);
   if (options.dropout() > 0 && is_training()) weights = torch::dropout(weights, options.dropout(), true);
-  auto y = torch::matmul(weights, v).transpose(1, 2).reshape({b, n, options.width()});  // [B, N, D]
-  return out_->forward(y);
+  auto y = broadcast ? (weights.unsqueeze(-1) * v.unsqueeze(2)).sum(3)           // [B, h, N, dh]
+                     : torch::matmul(weights, v);
+  return out_->forward(y.transpose(1, 2).reshape({b, n, options.width()}));  // [B, N, D]
 }
 
 }  // namespace egowam::model

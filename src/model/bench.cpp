@@ -10,6 +10,7 @@
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 #include "egowam/model/flops.h"
+#include "egowam/model/op_profile.h"
 #include "egowam/model/wam.h"
 #include "egowam/model/world_heads/world_head.h"
 
@@ -75,7 +76,7 @@ double forward_flops(const ModelConfig& m, const EmbodimentSpec& spec, const Wor
   f += linear(1, static_cast<double>(spec.proprio_dim), static_cast<double>(m.proprio.hidden)) +
        linear(1, static_cast<double>(m.proprio.hidden), static_cast<double>(m.proprio.tokens) * d);
   const double n = static_cast<double>(m.vision.tokens * (1 + spec.wrist_cameras) + m.proprio.tokens +
-                                       m.action_tokens + m.future_tokens);
+                                       m.action_tokens + m.trunk_future_tokens());
   f += static_cast<double>(m.trunk.depth) * block(n, d, m.trunk.mlp_ratio);
   const auto& a = m.action_head;
   const double da = static_cast<double>(a.width), k = static_cast<double>(m.chunk_k);
@@ -158,6 +159,16 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     progress.tick(1);
   }
   progress.finish();
+  if (opt.profile_top > 0) {
+    auto step = [&] {
+      auto terms = wam->loss(batches);
+      optimizer.zero_grad();
+      terms["total"].backward();
+      optimizer.step();
+    };
+    r.profile += format_op_profile(profile_ops(step, opt.profile_reps),
+                                   "train step (" + std::to_string(opt.batch) + " per embodiment)", opt.profile_top);
+  }
   r.step_s_median = percentile(step_s, 0.5);
   r.step_s_min = *std::min_element(step_s.begin(), step_s.end());
   r.step_cpu_s_median = percentile(step_cpu_s, 0.5);
@@ -188,6 +199,10 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
       latency_cpu_ms.push_back((process_cpu_s() - cpu_start) * 1e3);
     }
   }
+  if (opt.profile_top > 0) {
+    auto infer = [&] { policy->sample_actions(obs, torch::randn({1, m.chunk_k, m.action_dim}), opt.euler_steps); };
+    r.profile += format_op_profile(profile_ops(infer, 10 * opt.profile_reps), "inference (batch 1)", opt.profile_top);
+  }
   r.latency_ms_p50 = percentile(latency_ms, 0.5);
   r.latency_ms_p99 = percentile(latency_ms, 0.99);
   r.latency_cpu_ms_p50 = percentile(latency_cpu_ms, 0.5);
@@ -212,6 +227,7 @@ std::string format_model_bench(const ModelBenchResult& r) {
   out << std::setprecision(2) << "FLOPs (analytic, matmul+conv shapes, backward = 2x forward): " << r.step_gflop
       << " GFLOP/step, " << r.achieved_gflops << " GFLOP/s achieved, sgemm peak " << r.sgemm_gflops
       << " GFLOP/s, MFU " << std::setprecision(1) << 100 * r.mfu << " %\n";
+  out << r.profile;
   return out.str();
 }
 

@@ -25,13 +25,14 @@ TrunkImpl::TrunkImpl(const TrunkOptions& options_) : options(options_) {
                             options.proprio_tokens()};
   for (int g = 0; g < 4; ++g) group_pos_.push_back(register_parameter(names[g], torch::randn({sizes[g], d}) * 0.02));
   action_tokens_ = register_parameter("action_tokens", torch::randn({options.action_tokens(), d}) * 0.02);
-  future_tokens_ = register_parameter("future_tokens", torch::randn({options.future_tokens(), d}) * 0.02);
+  if (options.future_tokens() > 0)
+    future_tokens_ = register_parameter("future_tokens", torch::randn({options.future_tokens(), d}) * 0.02);
 }
 
 TrunkOutput TrunkImpl::forward(const std::vector<std::pair<TokenGroup, torch::Tensor>>& stem_tokens,
                                int64_t embodiment) {
   TORCH_CHECK(!stem_tokens.empty(), "trunk needs at least one stem's tokens");
-  const int64_t b = stem_tokens.front().second.size(0), d = options.width();
+  const int64_t b = stem_tokens.front().second.size(0), d = options.width(), nf = options.future_tokens();
   std::vector<torch::Tensor> parts;
   for (const auto& [group, tokens] : stem_tokens) {
     const auto& pos = group_pos_[static_cast<size_t>(group)];
@@ -41,13 +42,13 @@ TrunkOutput TrunkImpl::forward(const std::vector<std::pair<TokenGroup, torch::Te
     parts.push_back(tokens + pos.unsqueeze(0));
   }
   parts.push_back(action_tokens_.unsqueeze(0).expand({b, -1, -1}));
-  parts.push_back(future_tokens_.unsqueeze(0).expand({b, -1, -1}));
+  if (nf > 0) parts.push_back(future_tokens_.unsqueeze(0).expand({b, -1, -1}));
   auto x = torch::cat(parts, 1);  // [B, N, D]
   x = x + embodiment_->weight[embodiment].view({1, 1, d});
   for (const auto& block : *blocks_) x = block->as<Block>()->forward(x);
   x = norm_->forward(x);
-  const int64_t n = x.size(1), na = options.action_tokens(), nf = options.future_tokens();
-  return {x.narrow(1, n - na - nf, na), x.narrow(1, n - nf, nf)};
+  const int64_t n = x.size(1), na = options.action_tokens();
+  return {x.narrow(1, n - na - nf, na), nf > 0 ? x.narrow(1, n - nf, nf) : torch::Tensor()};
 }
 
 }  // namespace egowam::model

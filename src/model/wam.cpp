@@ -32,7 +32,7 @@ WamImpl::WamImpl(ModelConfig config, bool with_world_head) : config_(std::move(c
                                               .vision_tokens(config_.vision.tokens)
                                               .proprio_tokens(config_.proprio.tokens)
                                               .action_tokens(config_.action_tokens)
-                                              .future_tokens(config_.future_tokens)));
+                                              .future_tokens(config_.trunk_future_tokens())));
   const auto& a = config_.action_head;
   action_head_ = register_module(
       "action_head", ActionHead(ActionHeadOptions(config_.action_dim, config_.chunk_k, a.width, d)

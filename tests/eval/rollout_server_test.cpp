@@ -82,6 +82,50 @@ TEST_F(EvalServerTest, EvalThroughTheServerEqualsInProcess) {
   EXPECT_FALSE(same_frames(frames(fs::join(dir_, "eval_local/" + first)), frames(fs::join(dir_, "eval_other/" + first))));
 }
 
+// Parallel rollouts (--workers): each worker owns a simulator and a policy (or a server
+// connection) and every episode reseeds the policy, so two workers give one worker's results,
+// episode by episode and frame by frame, in seed order.
+TEST_F(EvalServerTest, TwoWorkersGiveOneWorkersResults) {
+  EvalOptions options;
+  options.episodes = 3;
+  options.image_size = 32;
+  options.max_duration_s = 2.0;
+  options.videos = 3;
+  options.policy_seed = 5;
+  options.workers = 1;
+  const EvalSummary one = evaluate(dir_, options, fs::join(dir_, "eval_one"));
+  options.workers = 2;
+  const EvalSummary two = evaluate(dir_, options, fs::join(dir_, "eval_two"));
+  auto server = serve::testing::start_server(dir_);
+  options.server = "ws://127.0.0.1:" + std::to_string(server->port());
+  const EvalSummary remote = evaluate("", options, fs::join(dir_, "eval_two_server"));
+
+  ASSERT_EQ(one.episodes.size(), 3u);
+  for (const EvalSummary* other : {&two, &remote}) {
+    ASSERT_EQ(other->episodes.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+      const auto &a = one.episodes[i], &b = other->episodes[i];
+      EXPECT_EQ(a.seed, b.seed);
+      EXPECT_EQ(a.success, b.success);
+      EXPECT_EQ(a.score, b.score);
+      EXPECT_EQ(a.duration_s, b.duration_s);
+      EXPECT_EQ(a.chunks, b.chunks);
+    }
+    EXPECT_EQ(other->options, one.options);  // the worker count is not part of the result's record
+  }
+  EXPECT_LT(one.episodes[0].seed, one.episodes[1].seed);
+  int chunks = 0;
+  for (const auto& e : one.episodes) {
+    chunks += e.chunks;
+    const std::string name = "videos/id_seed" + std::to_string(e.seed) + ".mp4";
+    const auto a = frames(fs::join(dir_, "eval_one/" + name));
+    ASSERT_GE(a.size(), 3u) << name;
+    EXPECT_TRUE(same_frames(a, frames(fs::join(dir_, "eval_two/" + name)))) << name;
+    EXPECT_TRUE(same_frames(a, frames(fs::join(dir_, "eval_two_server/" + name)))) << name;
+  }
+  EXPECT_EQ(server->stats().replies, chunks);
+}
+
 TEST_F(EvalServerTest, AServerOfAnotherCheckpointIsRefused) {
   auto server = serve::testing::start_server(dir_);
   const std::string other = dir_ + "_other";

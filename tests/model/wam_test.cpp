@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "egowam/model/attention.h"
 #include "fixture.h"
 
 namespace egowam::model {
@@ -187,6 +188,59 @@ TEST_F(ModelTest, PolicyModeHasNoWorldHeadParameters) {
   EXPECT_GT(head, 0);
   EXPECT_EQ(parameter_count(*action_only, "world_head."), 0);
   EXPECT_EQ(parameter_count(*action_only), parameter_count(*full) - head);
+}
+
+// A model without a world head carries no future tokens through its trunk (issue 22: they cost
+// trunk compute and nothing reads them); a WAM keeps them in policy mode too, because its action
+// tokens attend to them.
+TEST_F(ModelTest, OnlyModelsWithAWorldHeadCarryFutureTokens) {
+  auto has_future = [](Wam& wam) {
+    for (const auto& item : wam->named_parameters(true))
+      if (item.key() == "trunk.future_tokens") return true;
+    return false;
+  };
+  auto bc = testing::smoke_model("none");
+  auto wam_m = testing::smoke_model("flow3d");
+  ASSERT_GT(bc.future_tokens, 0);
+  EXPECT_EQ(bc.trunk_future_tokens(), 0);
+  EXPECT_EQ(wam_m.trunk_future_tokens(), wam_m.future_tokens);
+  Wam bc_model(bc), wam_model(wam_m), wam_policy(wam_m, /*with_world_head=*/false);
+  EXPECT_FALSE(has_future(bc_model));
+  EXPECT_TRUE(has_future(wam_model));
+  EXPECT_TRUE(has_future(wam_policy));
+  auto batch = testing::random_batch(bc, "robot", 2);
+  auto out = bc_model->encode(batch);
+  EXPECT_FALSE(out.future.defined());
+  EXPECT_EQ(out.action.size(1), bc.action_tokens);
+  EXPECT_EQ(wam_model->encode(batch).future.size(1), wam_m.future_tokens);
+  torch::NoGradGuard no_grad;
+  auto chunk = bc_model->sample_actions(batch, torch::randn({2, bc.chunk_k, bc.action_dim}), 2);
+  EXPECT_TRUE(torch::isfinite(chunk).all().item<bool>());
+}
+
+// The few-token attention path (broadcast products) computes what the matmul path computes,
+// forward and backward, for self- and cross-attention.
+TEST_F(ModelTest, BroadcastAttentionEqualsMatmulAttention) {
+  for (const int64_t context : {int64_t{0}, int64_t{24}}) {
+    AttentionOptions options(32, 4);
+    options.context_width(context);
+    Attention broadcast(AttentionOptions(options).broadcast_limit(1 << 20));
+    Attention matmul(AttentionOptions(options).broadcast_limit(0));
+    {
+      torch::NoGradGuard no_grad;
+      auto from = broadcast->named_parameters(true);
+      for (auto& item : matmul->named_parameters(true)) item.value().copy_(from[item.key()]);
+    }
+    auto x = torch::randn({3, 7, 32}, torch::requires_grad());
+    auto c = context > 0 ? torch::randn({3, 5, context}) : torch::Tensor();
+    auto a = broadcast->forward(x, c), b = matmul->forward(x, c);
+    EXPECT_TRUE(torch::allclose(a, b, 1e-5, 1e-6)) << "context " << context;
+    auto ga = torch::autograd::grad({a.pow(2).sum()}, {x})[0];
+    auto gb = torch::autograd::grad({b.pow(2).sum()}, {x})[0];
+    EXPECT_TRUE(torch::allclose(ga, gb, 1e-4, 1e-5)) << "context " << context;
+    EXPECT_GT(ga.abs().max().item<double>(), 1e-3);  // a real gradient was compared
+    EXPECT_GT((a - matmul->forward(x * 1.5, c)).abs().max().item<double>(), 1e-3);  // the inputs matter
+  }
 }
 
 }  // namespace

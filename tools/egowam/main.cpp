@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "egowam/core/allocator.h"
 #include "egowam/core/config_schema.h"
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
@@ -28,6 +29,7 @@ GlobalOptions& global_options() {
 
 int main(int argc, char** argv) {
   using namespace egowam;
+  const std::string allocator = tune_allocator();  // before LibTorch allocates anything
   CLI::App app{"egowam: World Action Model co-training on robot and egocentric human data"};
   app.require_subcommand(1);
   app.set_version_flag("--version", EGOWAM_VERSION);
@@ -44,6 +46,7 @@ int main(int argc, char** argv) {
     if (global.verbose) set_log_level(LogLevel::kDebug);
     set_allow_unknown_keys(global.allow_unknown);
     configure_runtime(global.threads);
+    log_debug(allocator);
   });
 
   auto verbs = cli::verb_registry();

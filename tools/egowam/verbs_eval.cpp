@@ -28,6 +28,10 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
                  "and placement distributions; the fixed lists start at 1000000 id, 2000000 ood, 3000000 wild)");
   app.add_option("--execute-s", o->execute_s, "seconds of each chunk executed before re-planning (0: half the horizon)");
   app.add_option("--videos", o->videos, "rollout videos for the first N episodes");
+  o->workers = 0;
+  app.add_option("--workers", o->workers,
+                 "episodes in parallel, each worker with its own simulator and policy and a share of --threads "
+                 "(0: every core; the results do not depend on it)");
   app.add_option("--image-size", o->image_size, "observation size (must match training)");
   app.add_option("--max-duration-s", o->max_duration_s, "episode time limit (0: the task's, 15 s cup-on-saucer, 30 s bag-grocery)");
   app.add_option("--placement", o->placement, "object placement range scale (as the training data was collected)")

@@ -19,6 +19,9 @@ BenchRegistrar model_bench("model",
   app.add_option("--steps", options->train_steps, "timed co-training steps")->capture_default_str();
   app.add_option("--latency-iters", options->latency_iters, "timed inferences at batch 1")->capture_default_str();
   app.add_option("--euler-steps", options->euler_steps, "Euler steps per action chunk")->capture_default_str();
+  app.add_option("--profile", options->profile_top,
+                 "also print the N ops with the most self time in a train step and an inference (0: off)")
+      ->capture_default_str();
   app.add_option("--bench-threads", options->threads, "intra-op threads for the measurements")->capture_default_str();
   app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.head=flow3d)");
   app.callback([=] {

@@ -35,8 +35,11 @@ struct EvalOptions {
   std::string weights = "auto";
   /// Seed of the UMA bound's auxiliary uniform draw (reported with the bound).
   uint64_t bound_seed = 0;
-  /// 0 leaves the process's thread setting alone.
+  /// Intra-op threads in all (shared among the workers); 0: the process's setting.
   int threads = 0;
+  /// Episodes run in parallel on this many threads, each with its own simulator and policy
+  /// (0: every core). The results do not depend on it (each episode reseeds the policy).
+  int workers = 1;
   /// ws://HOST:PORT of `egowam serve`: the rollouts query that server instead of loading the
   /// policy (the checkpoint folder may then be empty; the server's metadata says the model).
   /// The server's noise seed is restarted per episode as in process, so results are equal.

@@ -15,6 +15,9 @@ struct AttentionOptions {
   TORCH_ARG(int64_t, context_width) = 0;
   /// Dropout on the attention weights. Default: 0
   TORCH_ARG(double, dropout) = 0.0;
+  /// Queries x keys x head width at or below which the two products are broadcast multiplies and
+  /// sums instead of batched matmuls (faster for few tokens on CPU); 0: always matmul.
+  TORCH_ARG(int64_t, broadcast_limit) = 8192;
 };
 
 class AttentionImpl : public torch::nn::Module {

@@ -18,6 +18,8 @@ struct ModelBenchOptions {
   int warmup_steps = 2;
   int latency_iters = 50;    // timed action-chunk inferences at batch 1
   int euler_steps = 10;
+  int profile_top = 0;       // > 0: also profile a train step and an inference, this many ops each
+  int profile_reps = 5;
   uint64_t seed = 0;
 };
 
@@ -34,6 +36,7 @@ struct ModelBenchResult {
   double achieved_gflops = 0;                 // step_gflop / step_s_median
   double sgemm_gflops = 0;                    // peak of a 1024^3 float matmul, same threads
   double mfu = 0;                             // achieved / sgemm peak
+  std::string profile;                        // per-op tables when profile_top > 0
 };
 
 /// Runs the benchmark for `config` (a resolved preset); synthetic inputs of the configured shapes.

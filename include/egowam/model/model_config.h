@@ -120,6 +120,9 @@ struct ModelConfig {
   /// Index of an embodiment; throws naming the embodiments that have stems.
   int64_t embodiment_index(const std::string& name) const;
   const EmbodimentSpec& embodiment(const std::string& name) const;
+  /// Future tokens the trunk carries: `future_tokens` with a world head, 0 without one (a BC
+  /// model has nothing to read them; they would only cost trunk compute).
+  int64_t trunk_future_tokens() const { return world.head == "none" ? 0 : future_tokens; }
 };
 
 }  // namespace egowam::model

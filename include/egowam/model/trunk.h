@@ -31,13 +31,14 @@ struct TrunkOptions {
   TORCH_ARG(int64_t, vision_tokens) = 16;
   TORCH_ARG(int64_t, proprio_tokens) = 2;
   TORCH_ARG(int64_t, action_tokens) = 16;
+  /// 0: no future tokens (a model without a world head); the output's `future` is undefined.
   TORCH_ARG(int64_t, future_tokens) = 16;
 };
 
 /// The trunk's read-outs.
 struct TrunkOutput {
   torch::Tensor action;  // [B, n_action, D]
-  torch::Tensor future;  // [B, n_future, D]
+  torch::Tensor future;  // [B, n_future, D]; undefined without future tokens
 };
 
 class TrunkImpl : public torch::nn::Module {

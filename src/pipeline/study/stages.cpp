@@ -251,6 +251,7 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
   o.max_duration_s = p.eval_max_duration_s;
   o.placement = p.placement;
   o.bound_seed = derive_seed(p.seed, arm.name + "/" + split);
+  o.workers = 0;  // every core: the rollouts are single-threaded simulation plus batch-1 inference
   const std::string checkpoint = train::latest_checkpoint(p.run(arm.name));
   // Complete means evaluated with these options on the checkpoint there now.
   if (fs::exists(summary)) {
