@@ -19,6 +19,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
+find_package(Snappy REQUIRED)  # libsnappy-dev: Parquet pages (io/parquet)
 find_package(Threads REQUIRED)
 # libzip through pkg-config: Debian's CMake config for it also needs the zip tools' binaries.
 find_package(PkgConfig REQUIRED)

@@ -16,7 +16,11 @@ packages=(
   python3-torch python3-numpy
   libzstd-dev python3-numcodecs python3-zstandard python3-crc32c python3-pil
   libboost-dev python3-websockets python3-msgpack
+  libsnappy-dev
 )
+# Node.js runs the independent Parquet implementations the io tests compare against
+# (tests/io/parquet/js); Debian's packages unless a Node.js with npm is already installed.
+if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -25,8 +29,19 @@ for p in "${packages[@]}"; do
   fi
 done
 
+install_node_modules() {
+  # The npm packages of tests/io/parquet/js, pinned by its package-lock.json.
+  local dir
+  dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/io/parquet/js"
+  if [ ! -d "$dir/node_modules" ] || [ "$dir/package-lock.json" -nt "$dir/node_modules" ]; then
+    echo "setup: npm ci in tests/io/parquet/js"
+    (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error && touch node_modules)
+  fi
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
+  install_node_modules
   exit 0
 fi
 
@@ -46,4 +61,5 @@ for alt in libblas.so.3-x86_64-linux-gnu liblapack.so.3-x86_64-linux-gnu; do
   target=$(update-alternatives --list "$alt" 2>/dev/null | grep openblas-openmp | head -1 || true)
   if [ -n "$target" ]; then $SUDO update-alternatives --set "$alt" "$target" >/dev/null; fi
 done
+install_node_modules
 echo "setup: done"

@@ -21,7 +21,9 @@ study:
   tracks: 256
 targets:
   dino: {image_size: [64, 64]}
-  pretrain_vae: {steps: 300, latent_channels: 4}
+  # 300 steps at kl_weight 1e-3 decoded to grey blurs without the objects (2026-12-13 report,
+  # world_wam_pixel_wild.png): more steps and a lighter KL so the latents keep the scene.
+  pretrain_vae: {steps: 1500, latent_channels: 4, kl_weight: 1.0e-4}
   pretrain_dino: {steps: 300, dim: 96, patch: 16}
 model:
   world:

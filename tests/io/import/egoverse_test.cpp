@@ -23,6 +23,7 @@
 #include "egowam/io/import/egoverse.h"
 #include "egowam/io/npy.h"
 #include "egowam/io/zarr.h"
+#include "shell.h"
 
 namespace egowam::io::import {
 namespace {
@@ -32,18 +33,8 @@ using json = nlohmann::json;
 constexpr int64_t kFrames = 130;
 const std::string kPython = "/usr/bin/python3";
 
-std::string source_path(const std::string& rel) { return fs::join(EGOWAM_SOURCE_DIR, rel); }
-
-// Runs a shell command; returns its exit status and (stdout + stderr) text.
-std::pair<int, std::string> run(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return {-1, ""};
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using egowam::testing::source_path;
+std::pair<int, std::string> run(const std::string& command) { return egowam::testing::run_command(command); }
 
 class Egoverse : public ::testing::Test {
  protected:
