@@ -25,6 +25,8 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+# FFmpeg's libraries (libavformat-dev, libavcodec-dev, libswscale-dev): io/video.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 set(LIBZIP_TARGET PkgConfig::LIBZIP)
 find_package(mujoco QUIET)
 if(NOT mujoco_FOUND)

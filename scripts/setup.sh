@@ -16,7 +16,7 @@ packages=(
   python3-torch python3-numpy
   libzstd-dev python3-numcodecs python3-zstandard python3-crc32c python3-pil
   libboost-dev python3-websockets python3-msgpack
-  libsnappy-dev
+  libsnappy-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev ffmpeg
 )
 # Node.js runs the independent Parquet implementations the io tests compare against
 # (tests/io/parquet/js); Debian's packages unless a Node.js with npm is already installed.

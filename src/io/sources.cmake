@@ -5,12 +5,13 @@ egowam_library(egowam_io
           src/io/temporaries.cpp
           src/io/npz.cpp src/io/binary_file.cpp src/io/zarr.cpp
           src/io/parquet/thrift.cpp src/io/parquet/encoding.cpp src/io/parquet/reader.cpp src/io/parquet/writer.cpp
+          src/io/video.cpp
           src/io/import/csv.cpp src/io/import/pose_track.cpp src/io/import/point_tracks.cpp
           src/io/import/aria_mps.cpp src/io/import/fisheye.cpp src/io/import/frames.cpp
           src/io/import/hand_resample.cpp src/io/import/episode_batch.cpp src/io/import/aria_import.cpp
           src/io/import/robot_import.cpp src/io/import/tracks_import.cpp
           src/io/import/egoverse_import.cpp src/io/import/egoverse_export.cpp
-  DEPS egowam_geometry ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} ${OpenCV_LIBS} ZLIB::ZLIB ${LIBZIP_TARGET} PkgConfig::ZSTD Snappy::snappy
+  DEPS egowam_geometry ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} ${OpenCV_LIBS} ZLIB::ZLIB ${LIBZIP_TARGET} PkgConfig::ZSTD Snappy::snappy PkgConfig::LIBAV
   INCLUDES ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # safetensors reads and writes torch tensors.
 egowam_library(egowam_io_torch TORCH
