@@ -53,6 +53,9 @@ egowam_add_test(io_import LIBS egowam_sim
 egowam_add_test(io_egoverse LIBS egowam_io SOURCES tests/io/import/egoverse_test.cpp)
 egowam_add_test(io_parquet LIBS egowam_io SOURCES tests/io/parquet/parquet_test.cpp)
 egowam_add_test(io_video LIBS egowam_io SOURCES tests/io/video/video_test.cpp)
+egowam_add_test(io_lerobot LIBS egowam_io SOURCES tests/io/import/lerobot_test.cpp)
+target_compile_definitions(egowam_test_io_lerobot PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
+add_dependencies(egowam_test_io_lerobot egowam_cli)
 target_compile_definitions(egowam_test_io_egoverse PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
 add_dependencies(egowam_test_io_egoverse egowam_cli)
 egowam_add_test(data LIBS egowam_data

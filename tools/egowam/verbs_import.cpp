@@ -5,6 +5,7 @@
 #include "egowam/core/config.h"
 #include "egowam/io/import/aria_import.h"
 #include "egowam/io/import/egoverse.h"
+#include "egowam/io/import/lerobot.h"
 #include "egowam/io/import/robot_import.h"
 #include "egowam/io/import/tracks_import.h"
 #include "verbs.h"
@@ -172,6 +173,40 @@ VerbRegistrar export_egoverse_verb(
         opts.extrinsics = extrinsics->empty() ? shared.extrinsics : *extrinsics;
         std::cout << io::import::export_egoverse(opts).to_string();
       });
+    });
+
+VerbRegistrar import_lerobot_verb(
+    "import-lerobot", "import a LeRobot dataset (v2.0, v2.1 or v3.0: Parquet tables and MP4 videos) as egowam episodes",
+    [](CLI::App& app) {
+      auto o = std::make_shared<io::import::LerobotImportOptions>();
+      app.add_option("root", o->root, "LeRobot dataset root (the folder holding meta/info.json)")->required();
+      app.add_option("--out", o->out, "new dataset folder")->required();
+      app.add_option("--embodiment", o->embodiment, "robot | human | relabel")->capture_default_str();
+      app.add_option("--map", o->map,
+                     "egowam (the layout of egowam export-lerobot) or a YAML map naming which features hold the "
+                     "end-effector poses, grippers, camera pose and cameras (docs/lerobot.md)")
+          ->capture_default_str();
+      app.add_option("--extrinsics", o->extrinsics, "identity | FILE {T_base_cam_left, T_base_cam_right}: for maps with frame: base")
+          ->capture_default_str();
+      app.add_option("--compression", o->compression, "deflate level of the episode images")->capture_default_str();
+      app.add_flag("--overwrite", o->overwrite, "replace an existing dataset in --out");
+      app.callback([=] { std::cout << io::import::import_lerobot(*o).to_string("import-lerobot"); });
+    });
+
+VerbRegistrar export_lerobot_verb(
+    "export-lerobot", "write a dataset's episodes as a LeRobot dataset (v3.0 or v2.1: Parquet tables, MP4 videos, meta/)",
+    [](CLI::App& app) {
+      auto o = std::make_shared<io::import::LerobotExportOptions>();
+      app.add_option("dataset", o->dataset, "egowam dataset folder")->required();
+      app.add_option("--out", o->out, "new LeRobot dataset root")->required();
+      app.add_option("--version", o->version, "v3.0 | v2.1")->capture_default_str()->check(CLI::IsMember({"v3.0", "v2.1"}));
+      app.add_option("--codec", o->codec, "video encoder: auto (libx264, else AV1) or an FFmpeg encoder name")
+          ->capture_default_str();
+      app.add_option("--crf", o->crf, "video quality (lower is better)")->capture_default_str();
+      app.add_option("--episodes-per-file", o->episodes_per_file, "v3.0: episodes per Parquet data file and per video")
+          ->capture_default_str();
+      app.add_flag("--overwrite", o->overwrite, "replace an existing --out folder");
+      app.callback([=] { std::cout << io::import::export_lerobot(*o).to_string("export-lerobot"); });
     });
 
 }  // namespace

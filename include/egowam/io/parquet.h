@@ -8,7 +8,7 @@
 // gzip, zstd; physical types boolean, int32, int64, float, double, byte arrays and fixed-length
 // byte arrays; flat columns, members of structs (an image's `bytes`) and one level of LIST
 // (3-level lists, as Arrow writes fixed-size vectors such as `observation.state`).
-// Writing: required flat columns and required fixed-size float lists, PLAIN, data pages v1,
+// Writing: required flat columns and required fixed-size lists, PLAIN, data pages v1,
 // uncompressed / snappy / gzip / zstd, key-value metadata, row groups of a chosen size.
 //
 // Every malformed file gives one egowam::Error naming the file (and the column): a bad magic or
@@ -106,8 +106,11 @@ class Table {
   void add_double(const std::string& name, std::vector<double> values);
   void add_string(const std::string& name, std::vector<std::string> values);  // UTF-8 annotated
   void add_binary(const std::string& name, std::vector<std::string> values);
-  /// A fixed-size float vector per row (a 3-level LIST of required floats): row-major values.
+  /// A fixed-size vector per row (a 3-level LIST of required elements): row-major values.
   void add_float_list(const std::string& name, std::vector<float> values, int64_t width);
+  void add_double_list(const std::string& name, std::vector<double> values, int64_t width);
+  void add_int64_list(const std::string& name, std::vector<int64_t> values, int64_t width);
+  void add_string_list(const std::string& name, std::vector<std::string> values, int64_t width);
   void set_metadata(const std::string& key, const std::string& value) { metadata_[key] = value; }
 
   struct Entry {

@@ -140,6 +140,21 @@ void Table::add_float_list(const std::string& name, std::vector<float> values, i
   const size_t n = values.size();
   add({name, Physical::kFloat, false, width, {}, std::vector<double>(values.begin(), values.end()), {}}, n);
 }
+void Table::add_double_list(const std::string& name, std::vector<double> values, int64_t width) {
+  check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
+  const size_t n = values.size();
+  add({name, Physical::kDouble, false, width, {}, std::move(values), {}}, n);
+}
+void Table::add_int64_list(const std::string& name, std::vector<int64_t> values, int64_t width) {
+  check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
+  const size_t n = values.size();
+  add({name, Physical::kInt64, false, width, std::move(values), {}, {}}, n);
+}
+void Table::add_string_list(const std::string& name, std::vector<std::string> values, int64_t width) {
+  check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
+  const size_t n = values.size();
+  add({name, Physical::kByteArray, true, width, {}, {}, std::move(values)}, n);
+}
 
 void write(const std::string& path, const Table& table, const WriteOptions& options) {
   check(options.row_group_rows > 0, path, ": row_group_rows must be positive, got ", options.row_group_rows);
@@ -206,7 +221,7 @@ void write(const std::string& path, const Table& table, const WriteOptions& opti
     if (e.width > 0) {
       schema_group(w, kRequired, e.name, 1, true);
       schema_group(w, kRepeated, "list", 1, false);
-      schema_leaf(w, e.type, kRequired, "element", false);
+      schema_leaf(w, e.type, kRequired, "element", e.utf8);
     } else {
       schema_leaf(w, e.type, kRequired, e.name, e.utf8);
     }
