@@ -11,7 +11,17 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 
 option(EGOWAM_BUILD_TESTS "Build GoogleTest suites" ON)
 
+# LibTorch: Debian's (libtorch-dev, 1.13, CPU) by default; any other, e.g. the CUDA LibTorch
+# inside a Python torch wheel, through Torch_DIR or CMAKE_PREFIX_PATH (scripts/build.sh passes
+# EGOWAM_TORCH_DIR). Its C++ ABI must match the Debian libraries linked beside it.
 find_package(Torch REQUIRED)
+message(STATUS "egowam: LibTorch ${Torch_VERSION} from ${Torch_DIR}")
+if("${TORCH_CXX_FLAGS}" MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
+  message(FATAL_ERROR "egowam: the LibTorch at ${Torch_DIR} is built with _GLIBCXX_USE_CXX11_ABI=0, "
+          "but Debian's C++ libraries (yaml-cpp, HDF5, OpenCV, MuJoCo) use the C++11 ABI (=1): "
+          "linking them together fails. Use a cxx11-ABI LibTorch (the 'cxx11 ABI' LibTorch download, "
+          "or a torch wheel built with it) or Debian's libtorch-dev.")
+endif()
 find_package(HDF5 REQUIRED COMPONENTS CXX)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(yaml-cpp REQUIRED)

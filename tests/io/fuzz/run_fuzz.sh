@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Bounded libFuzzer runs over the file readers (maintenance, not CI): npy/npz, safetensors,
-# the YAML config loader, the dataset manifest, the normaliser stats and Zarr v3 arrays.
+# the YAML config loader, the dataset manifest, the normaliser stats, Zarr v3 arrays and Parquet files.
 #   tests/io/fuzz/run_fuzz.sh [seconds per target, default 60] [build dir, default build-fuzz]
-# Environment: FUZZ_TARGETS (default "npy st config manifest stats zarr") picks targets;
+# Environment: FUZZ_TARGETS (default "npy st config manifest stats zarr parquet") picks targets;
 # FUZZ_ARGS adds libFuzzer flags (e.g. -runs=1000000); ASAN_OPTIONS replaces detect_leaks=1
 # (detect_leaks=1:malloc_context_size=2 runs the config target about 4x faster); FUZZ_SEED_DATASET names a dataset folder
 # (manifest.json, stats.json, episodes/) to seed the manifest/stats corpora and episodes with
@@ -15,7 +15,7 @@
 set -euo pipefail
 secs=${1:-60}
 out=${2:-build-fuzz}
-targets=${FUZZ_TARGETS:-npy st config manifest stats zarr}
+targets=${FUZZ_TARGETS:-npy st config manifest stats zarr parquet}
 root=$(cd "$(dirname "$0")/../../.." && pwd)
 here=$root/tests/io/fuzz
 CXX=${CXX:-clang++}
@@ -86,6 +86,13 @@ if want zarr; then
   "$CXX" "${lib_flags[@]}" -c "$here/fuzz_zarr.cpp" -o "$out/obj/fuzz_zarr.o"
   "$CXX" "${link_flags[@]}" "$out/obj/fuzz_zarr.o" "$(archive zarr "${objs[@]}")" -lyaml-cpp -lzstd -pthread -o "$out/fuzz_zarr"
 fi
+# The Parquet reader (LeRobot tables) with the core sources and the zstd helpers it reaches.
+if want parquet; then
+  mapfile -t objs < <(objects "${core_src[@]}" src/io/zarr.cpp src/io/binary_file.cpp src/io/parquet/thrift.cpp \
+    src/io/parquet/encoding.cpp src/io/parquet/reader.cpp src/io/parquet/writer.cpp)
+  "$CXX" "${lib_flags[@]}" -c "$here/fuzz_parquet.cpp" -o "$out/obj/fuzz_parquet.o"
+  "$CXX" "${link_flags[@]}" "$out/obj/fuzz_parquet.o" "$(archive parquet "${objs[@]}")" -lyaml-cpp -lzstd -lsnappy -lz -pthread -o "$out/fuzz_parquet"
+fi
 # Dataset::open lives beside DatasetWriter (episode files through HDF5), and the stats reader
 # beside `egowam stats` (episodes, chunks, quantiles, geometry): the areas below link whole.
 mapfile -t geometry_src < <(area_sources geometry)
@@ -104,7 +111,8 @@ if want stats; then
 fi
 
 # Seed corpora: small valid files.
-mkdir -p "$out/corpus_npy" "$out/corpus_st" "$out/corpus_config" "$out/corpus_manifest" "$out/corpus_stats" "$out/corpus_zarr"
+mkdir -p "$out/corpus_npy" "$out/corpus_st" "$out/corpus_config" "$out/corpus_manifest" "$out/corpus_stats" "$out/corpus_zarr" \
+  "$out/corpus_parquet"
 python3 - "$out" <<'PY' || true
 import json, struct, sys, zipfile, io
 out = sys.argv[1]
@@ -143,6 +151,8 @@ printf 'train.lrr=1\ndefaults: [a.cfg]\nmodle: {trunk: 1}\n' >"$out/corpus_confi
 cp "$here"/seeds/manifest/* "$out/corpus_manifest/" 2>/dev/null || true
 cp "$here"/seeds/stats/* "$out/corpus_stats/" 2>/dev/null || true
 cp "$here"/seeds/zarr/* "$out/corpus_zarr/" 2>/dev/null || true
+# Parquet seeds: the arrow-rs fixtures of tests/io/parquet (v1/v2 pages, every codec and encoding).
+cp "$root"/tests/io/parquet/fixtures/*.parquet "$out/corpus_parquet/" 2>/dev/null || true
 if [ -n "${FUZZ_SEED_DATASET:-}" ]; then
   cp "$FUZZ_SEED_DATASET/manifest.json" "$out/corpus_manifest/dataset_manifest.json" 2>/dev/null || true
   cp "$FUZZ_SEED_DATASET/stats.json" "$out/corpus_stats/dataset_stats.json" 2>/dev/null || true
@@ -155,6 +165,8 @@ for target in $targets; do
     st) bin=$out/fuzz_safetensors ;;
     *) bin=$out/fuzz_$target ;;
   esac
+  max_len=4096
+  [ "$target" = parquet ] && max_len=32768  # the seed files are 8-25 KB
   log=$out/fuzz_$target.log
   # Past findings first: each must now run clean (a regression fails the target).
   regress=()
@@ -176,7 +188,7 @@ for target in $targets; do
   # shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags
   FUZZ_CONFIG_PRESETS="$here/seeds/presets" FUZZ_MANIFEST_EPISODES="${FUZZ_SEED_DATASET:-}" \
     ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" UBSAN_OPTIONS=print_stacktrace=1 \
-    "$bin" "$out/corpus_$target" -max_total_time="$secs" -max_len=4096 -print_final_stats=1 ${FUZZ_ARGS:-} \
+    "$bin" "$out/corpus_$target" -max_total_time="$secs" -max_len="$max_len" -print_final_stats=1 ${FUZZ_ARGS:-} \
     -artifact_prefix="$out/crash_${target}_" >"$log" 2>&1
   frc=$?
   set -e
