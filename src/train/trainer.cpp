@@ -274,6 +274,13 @@ class Run {
         for (const auto& g : kSharedGradGroups) columns.push_back("grad_cos/" + g);
         columns.push_back("grad_cos/shared");
       }
+      if (wam_->has_world_head()) {
+        for (const auto& g : encoder_groups()) {
+          columns.push_back("grad_term/action/" + g);
+          columns.push_back("grad_term/world/" + g);
+          columns.push_back("grad_cos_term/" + g);
+        }
+      }
     }
     MetricsLog metrics(dir_, columns, /*append=*/first_step > 0, first_step);
     int64_t per_step = 0;
@@ -422,7 +429,41 @@ class Run {
       for (const auto& [group, a] : acc)
         if (a[1] > 0 && a[2] > 0) out["grad_cos/" + group] = a[0] / std::sqrt(a[1] * a[2]);
     }
+    // With a world head: the action term's and the (lambda-weighted) world term's gradients over
+    // the encoder both reach, their norms and cosine: whether the world head's signal pulls the
+    // shared representation with the action's, against it, or drowns it.
+    if (wam_->has_world_head() && terms.count("world")) {
+      const auto& m = wam_->config();
+      const auto action = terms.at("action") * m.world.action_weight, world = terms.at("world") * m.world.lambda;
+      const auto ga = torch::autograd::grad({action}, params, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
+      const auto gw = torch::autograd::grad({world}, params, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
+      const auto groups = encoder_groups();
+      std::map<std::string, std::array<double, 3>> acc;  // group -> (a.a, w.w, a.w)
+      for (size_t p = 0; p < params.size(); ++p) {
+        if (group_of[p] < 0 || group_of[p] > 3) continue;  // the stems and the trunk
+        const double aa = ga[p].defined() ? ga[p].pow(2).sum().item<double>() : 0.0;
+        const double ww = gw[p].defined() ? gw[p].pow(2).sum().item<double>() : 0.0;
+        const double aw = ga[p].defined() && gw[p].defined() ? (ga[p] * gw[p]).sum().item<double>() : 0.0;
+        for (const std::string& key : {kGradGroups[static_cast<size_t>(group_of[p])], std::string("encoder")}) {
+          auto& a = acc[key];
+          a[0] += aa;
+          a[1] += ww;
+          a[2] += aw;
+        }
+      }
+      for (const auto& g : groups) {
+        const auto& a = acc[g];
+        out["grad_term/action/" + g] = std::sqrt(a[0]);
+        out["grad_term/world/" + g] = std::sqrt(a[1]);
+        if (a[0] > 0 && a[1] > 0) out["grad_cos_term/" + g] = a[2] / std::sqrt(a[0] * a[1]);
+      }
+    }
     return out;
+  }
+
+  // The groups below the heads (every term's gradient reaches them) and their union.
+  static std::vector<std::string> encoder_groups() {
+    return {kGradGroups[0], kGradGroups[1], kGradGroups[2], kGradGroups[3], "encoder"};
   }
 
   double total_grad_norm() {

@@ -263,7 +263,36 @@ TEST_F(TrainerTest, TransferDiagnosticsLogPerEmbodimentGradientsWithoutChangingT
       const double c = table.at(std::string("grad_cos/") + g)[i];
       EXPECT_TRUE(c >= -1 - 1e-9 && c <= 1 + 1e-9) << g << " " << c;
     }
+    // Action term vs world term over the encoder: both reach the trunk and the ego stem, and
+    // the union (encoder) holds at least each part.
+    for (const char* g : {"ego_stem", "trunk", "encoder"}) {
+      EXPECT_GT(table.at(std::string("grad_term/action/") + g)[i], 0) << g;
+      EXPECT_GT(table.at(std::string("grad_term/world/") + g)[i], 0) << g;
+      const double c = table.at(std::string("grad_cos_term/") + g)[i];
+      EXPECT_TRUE(c >= -1 - 1e-9 && c <= 1 + 1e-9) << g << " " << c;
+    }
+    EXPECT_GE(table.at("grad_term/world/encoder")[i] + 1e-12, table.at("grad_term/world/trunk")[i]);
   }
+}
+
+// The world term's share of the encoder gradient scales with model.world.lambda (lambda 0: none).
+TEST_F(TrainerTest, TermDiagnosticsScaleWithLambda) {
+  std::map<double, double> world_trunk, action_trunk;
+  for (const double lambda : {0.0, 1.0, 2.0}) {
+    Config c = config("flow3d");
+    c.apply_override("train.diagnostics_every=1");
+    c.apply_override("train.steps=1");
+    c.apply_override("model.world.lambda=" + std::to_string(lambda));
+    const std::string dir = run_dir("lambda_" + std::to_string(static_cast<int>(lambda)));
+    train(c, dir);
+    auto table = read_metrics_csv(dir + "/metrics.csv");
+    world_trunk[lambda] = table.at("grad_term/world/trunk")[0];
+    action_trunk[lambda] = table.at("grad_term/action/trunk")[0];
+  }
+  EXPECT_EQ(world_trunk[0.0], 0.0);
+  EXPECT_GT(world_trunk[1.0], 0.0);
+  EXPECT_NEAR(world_trunk[2.0], 2 * world_trunk[1.0], 1e-6 * world_trunk[1.0]);
+  EXPECT_NEAR(action_trunk[2.0], action_trunk[1.0], 1e-6 * action_trunk[1.0]);  // same first step
 }
 
 TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {

@@ -13,6 +13,11 @@
 //                        grad_cos/<group>    cosine between the first two embodiments' (in
 //                                            name order: human, robot) gradients over a
 //                                            shared group; grad_cos/shared over all of them
+//                        with a world head: grad_term/{action,world}/<group> norms of the
+//                                            action term's and the lambda-weighted world
+//                                            term's gradients over the stems, the trunk and
+//                                            their union (encoder); grad_cos_term/<group> the
+//                                            cosine between the two
 //   events.out.tfevents.* TensorBoard scalars (same values)
 //   checkpoints/step_<N>/ model checkpoint (model/checkpoint.h) + optimizer.pt,
 //                        trainer_state.pt (step, RNG), ema.safetensors (when EMA is on)
