@@ -31,33 +31,43 @@ bool same_frames(const std::vector<cv::Mat>& a, const std::vector<cv::Mat>& b) {
   return true;
 }
 
+// Short rollouts of the fixture's checkpoint at 32 px.
+EvalOptions short_rollouts(int episodes, uint64_t policy_seed) {
+  EvalOptions options;
+  options.episodes = episodes;
+  options.image_size = 32;
+  options.max_duration_s = 2.0;
+  options.videos = episodes;
+  options.policy_seed = policy_seed;
+  return options;
+}
+
+// The same episodes, result by result.
+void expect_same_episodes(const EvalSummary& a, const EvalSummary& b, size_t count) {
+  ASSERT_EQ(a.episodes.size(), count);
+  ASSERT_EQ(b.episodes.size(), count);
+  for (size_t i = 0; i < count; ++i) {
+    const auto &x = a.episodes[i], &y = b.episodes[i];
+    EXPECT_EQ(x.seed, y.seed) << i;
+    EXPECT_EQ(x.success, y.success) << i;
+    EXPECT_EQ(x.stage, y.stage) << i;
+    EXPECT_EQ(x.score, y.score) << i;
+    EXPECT_EQ(x.duration_s, y.duration_s) << i;
+    EXPECT_EQ(x.chunks, y.chunks) << i;
+    EXPECT_GE(x.chunks, 2) << i;
+  }
+}
+
 using EvalServerTest = serve::testing::ServeTest;
 
 TEST_F(EvalServerTest, EvalThroughTheServerEqualsInProcess) {
-  EvalOptions options;
-  options.episodes = 2;
-  options.image_size = 32;
-  options.max_duration_s = 2.0;
-  options.videos = 2;
-  options.policy_seed = 3;
+  EvalOptions options = short_rollouts(2, 3);
   const EvalSummary local = evaluate(dir_, options, fs::join(dir_, "eval_local"));
 
   auto server = serve::testing::start_server(dir_);
   options.server = "ws://127.0.0.1:" + std::to_string(server->port());
   const EvalSummary remote = evaluate("", options, fs::join(dir_, "eval_server"));
-
-  ASSERT_EQ(remote.episodes.size(), 2u);
-  ASSERT_EQ(local.episodes.size(), 2u);
-  for (size_t i = 0; i < 2; ++i) {
-    const auto &a = local.episodes[i], &b = remote.episodes[i];
-    EXPECT_EQ(a.seed, b.seed);
-    EXPECT_EQ(a.success, b.success);
-    EXPECT_EQ(a.stage, b.stage);
-    EXPECT_EQ(a.score, b.score);
-    EXPECT_EQ(a.duration_s, b.duration_s);
-    EXPECT_EQ(a.chunks, b.chunks);
-    EXPECT_GE(a.chunks, 2);
-  }
+  expect_same_episodes(local, remote, 2);
   EXPECT_EQ(remote.checkpoint, dir_);
   EXPECT_EQ(remote.checkpoint_fingerprint, local.checkpoint_fingerprint);
   EXPECT_EQ(remote.weights, local.weights);
@@ -86,12 +96,7 @@ TEST_F(EvalServerTest, EvalThroughTheServerEqualsInProcess) {
 // connection) and every episode reseeds the policy, so two workers give one worker's results,
 // episode by episode and frame by frame, in seed order.
 TEST_F(EvalServerTest, TwoWorkersGiveOneWorkersResults) {
-  EvalOptions options;
-  options.episodes = 3;
-  options.image_size = 32;
-  options.max_duration_s = 2.0;
-  options.videos = 3;
-  options.policy_seed = 5;
+  EvalOptions options = short_rollouts(3, 5);
   options.workers = 1;
   const EvalSummary one = evaluate(dir_, options, fs::join(dir_, "eval_one"));
   options.workers = 2;
@@ -100,17 +105,8 @@ TEST_F(EvalServerTest, TwoWorkersGiveOneWorkersResults) {
   options.server = "ws://127.0.0.1:" + std::to_string(server->port());
   const EvalSummary remote = evaluate("", options, fs::join(dir_, "eval_two_server"));
 
-  ASSERT_EQ(one.episodes.size(), 3u);
   for (const EvalSummary* other : {&two, &remote}) {
-    ASSERT_EQ(other->episodes.size(), 3u);
-    for (size_t i = 0; i < 3; ++i) {
-      const auto &a = one.episodes[i], &b = other->episodes[i];
-      EXPECT_EQ(a.seed, b.seed);
-      EXPECT_EQ(a.success, b.success);
-      EXPECT_EQ(a.score, b.score);
-      EXPECT_EQ(a.duration_s, b.duration_s);
-      EXPECT_EQ(a.chunks, b.chunks);
-    }
+    expect_same_episodes(one, *other, 3);
     EXPECT_EQ(other->options, one.options);  // the worker count is not part of the result's record
   }
   EXPECT_LT(one.episodes[0].seed, one.episodes[1].seed);

@@ -16,12 +16,14 @@
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/io/parquet.h"
+#include "error_message.h"
 #include "shell.h"
 
 namespace egowam::io::import {
 namespace {
 namespace stdfs = std::filesystem;
 using json = nlohmann::json;
+using egowam::testing::error_of;
 using egowam::testing::run_command;
 using egowam::testing::source_path;
 
@@ -110,17 +112,6 @@ double max_pose_error(const PoseList& a, const PoseList& b) {
   double err = 0;
   for (size_t i = 0; i < a.size(); ++i) err = std::max(err, (a[i] - b[i]).cwiseAbs().maxCoeff());
   return err;
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected an egowam::Error";
-  return "";
 }
 
 class RoundTrip : public ::testing::TestWithParam<const char*> {};

@@ -13,11 +13,13 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "error_message.h"
 #include "shell.h"
 
 namespace egowam::io::parquet {
 namespace {
 namespace stdfs = std::filesystem;
+using egowam::testing::error_of;
 using egowam::testing::run_command;
 using egowam::testing::source_path;
 using json = nlohmann::json;
@@ -32,18 +34,6 @@ std::string scratch(const std::string& name) {
   const auto dir = stdfs::temp_directory_path() / "parquet_test";
   stdfs::create_directories(dir);
   return (dir / name).string();
-}
-
-// The message of the egowam::Error `f` throws (a test failure when it throws none).
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected an egowam::Error";
-  return "";
 }
 
 class ArrowRsFiles : public ::testing::TestWithParam<const char*> {};

@@ -12,11 +12,13 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "error_message.h"
 #include "shell.h"
 
 namespace egowam::io::video {
 namespace {
 namespace stdfs = std::filesystem;
+using egowam::testing::error_of;
 using egowam::testing::run_command;
 
 constexpr int kW = 64, kH = 64;
@@ -67,17 +69,6 @@ std::string ffmpeg_fixture(const std::string& name, int frames, const std::strin
                                 " -pix_fmt yuv420p " + mp4);
   EXPECT_EQ(rc, 0) << text;
   return mp4;
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected an egowam::Error";
-  return "";
 }
 
 struct Encoded {
