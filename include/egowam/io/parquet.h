@@ -127,6 +127,8 @@ class Table {
 
  private:
   void add(Entry e, size_t count);
+  void add_list(const std::string& name, Physical type, bool utf8, int64_t width, std::vector<int64_t> ints,
+                std::vector<double> reals, std::vector<std::string> bytes);
   int64_t rows_;
   std::vector<Entry> entries_;
   std::map<std::string, std::string> metadata_;

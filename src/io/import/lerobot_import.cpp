@@ -335,15 +335,16 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   Progress progress("import-lerobot", static_cast<int64_t>(episodes.size()), "episodes");
   std::string open_path;
   std::optional<parquet::File> data;
+  std::vector<int64_t> episode_index;  // of the open data file, read once per file
   for (const auto& ref : episodes) {
     if (ref.data_path != open_path) {
       data = parquet::File::open(ref.data_path);
       open_path = ref.data_path;
+      episode_index = data->int64s("episode_index");
     }
     const parquet::File& f = *data;
     const std::string where = ref.data_path + ": episode " + std::to_string(ref.index);
     // This episode's rows of the file.
-    const auto episode_index = f.int64s("episode_index");
     int64_t first = -1;
     for (size_t r = 0; r < episode_index.size(); ++r)
       if (episode_index[r] == ref.index) {

@@ -46,39 +46,30 @@ const uint8_t* decode_plain(const ColumnInfo& info, const uint8_t* p, const uint
   auto need = [&](uint64_t n) {
     check(n <= static_cast<uint64_t>(end - p), what, ": PLAIN ", physical_name(info.type), " values run past the page end");
   };
+  // `count` little-endian values of type T, appended to `into`.
+  auto fixed = [&](auto tag, const uint8_t* q, size_t count_, auto& into) {
+    using T = decltype(tag);
+    need(sizeof(T) * static_cast<uint64_t>(count_));
+    for (size_t i = 0; i < count_; ++i) {
+      T v;
+      std::memcpy(&v, q + sizeof(T) * i, sizeof(T));
+      into.push_back(v);
+    }
+    return q + sizeof(T) * count_;
+  };
   switch (info.type) {
     case Physical::kBoolean:
       need((count + 7) / 8);
       for (size_t i = 0; i < count; ++i) out.ints->push_back((p[i >> 3] >> (i & 7)) & 1);
       return p + (count + 7) / 8;
     case Physical::kInt32:
-      need(4 * static_cast<uint64_t>(count));
-      for (size_t i = 0; i < count; ++i) out.ints->push_back(static_cast<int32_t>(le32(p + 4 * i)));
-      return p + 4 * count;
+      return fixed(int32_t{}, p, count, *out.ints);
     case Physical::kInt64:
-      need(8 * static_cast<uint64_t>(count));
-      for (size_t i = 0; i < count; ++i) {
-        int64_t v;
-        std::memcpy(&v, p + 8 * i, 8);
-        out.ints->push_back(v);
-      }
-      return p + 8 * count;
+      return fixed(int64_t{}, p, count, *out.ints);
     case Physical::kFloat:
-      need(4 * static_cast<uint64_t>(count));
-      for (size_t i = 0; i < count; ++i) {
-        float v;
-        std::memcpy(&v, p + 4 * i, 4);
-        out.reals->push_back(v);
-      }
-      return p + 4 * count;
+      return fixed(float{}, p, count, *out.reals);
     case Physical::kDouble:
-      need(8 * static_cast<uint64_t>(count));
-      for (size_t i = 0; i < count; ++i) {
-        double v;
-        std::memcpy(&v, p + 8 * i, 8);
-        out.reals->push_back(v);
-      }
-      return p + 8 * count;
+      return fixed(double{}, p, count, *out.reals);
     case Physical::kByteArray:
       for (size_t i = 0; i < count; ++i) {
         need(4);

@@ -136,24 +136,22 @@ void Table::add_binary(const std::string& name, std::vector<std::string> values)
   add({name, Physical::kByteArray, false, 0, {}, {}, std::move(values)}, n);
 }
 void Table::add_float_list(const std::string& name, std::vector<float> values, int64_t width) {
-  check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
-  const size_t n = values.size();
-  add({name, Physical::kFloat, false, width, {}, std::vector<double>(values.begin(), values.end()), {}}, n);
+  add_list(name, Physical::kFloat, false, width, {}, std::vector<double>(values.begin(), values.end()), {});
 }
 void Table::add_double_list(const std::string& name, std::vector<double> values, int64_t width) {
-  check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
-  const size_t n = values.size();
-  add({name, Physical::kDouble, false, width, {}, std::move(values), {}}, n);
+  add_list(name, Physical::kDouble, false, width, {}, std::move(values), {});
 }
 void Table::add_int64_list(const std::string& name, std::vector<int64_t> values, int64_t width) {
-  check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
-  const size_t n = values.size();
-  add({name, Physical::kInt64, false, width, std::move(values), {}, {}}, n);
+  add_list(name, Physical::kInt64, false, width, std::move(values), {}, {});
 }
 void Table::add_string_list(const std::string& name, std::vector<std::string> values, int64_t width) {
+  add_list(name, Physical::kByteArray, true, width, {}, {}, std::move(values));
+}
+void Table::add_list(const std::string& name, Physical type, bool utf8, int64_t width, std::vector<int64_t> ints,
+                     std::vector<double> reals, std::vector<std::string> bytes) {
   check(width > 0, "parquet table: list column '", name, "' needs a positive width, got ", width);
-  const size_t n = values.size();
-  add({name, Physical::kByteArray, true, width, {}, {}, std::move(values)}, n);
+  const size_t n = ints.size() + reals.size() + bytes.size();
+  add({name, type, utf8, width, std::move(ints), std::move(reals), std::move(bytes)}, n);
 }
 
 void write(const std::string& path, const Table& table, const WriteOptions& options) {
