@@ -336,11 +336,15 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   std::string open_path;
   std::optional<parquet::File> data;
   std::vector<int64_t> episode_index;  // of the open data file, read once per file
+  std::map<std::string, Feature> columns;  // whole float columns of the open data file, read on first use
+  std::vector<double> timestamps;
   for (const auto& ref : episodes) {
     if (ref.data_path != open_path) {
       data = parquet::File::open(ref.data_path);
       open_path = ref.data_path;
       episode_index = data->int64s("episode_index");
+      timestamps = data->doubles("timestamp");
+      columns.clear();
     }
     const parquet::File& f = *data;
     const std::string where = ref.data_path + ": episode " + std::to_string(ref.index);
@@ -356,21 +360,19 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       check(episode_index[static_cast<size_t>(r)] == ref.index, where, ": row ", r, " belongs to episode ",
             episode_index[static_cast<size_t>(r)]);
     const int64_t T = ref.length;
-    std::map<std::string, Feature> cache;
+    // A float column of the file, [rows x width]; this episode's frame t is row first + t.
     auto feature = [&](const std::string& name) -> const Feature& {
-      auto it = cache.find(name);
-      if (it != cache.end()) return it->second;
+      auto it = columns.find(name);
+      if (it != columns.end()) return it->second;
       Feature out;
-      std::vector<float> all;
       if (f.column(name).list) {
-        out.width = f.float_matrix(name, all);
+        out.width = f.float_matrix(name, out.values);
       } else {
         const auto v = f.doubles(name);
-        all.assign(v.begin(), v.end());
+        out.values.assign(v.begin(), v.end());
         out.width = 1;
       }
-      out.values.assign(all.begin() + first * out.width, all.begin() + (first + T) * out.width);
-      return cache[name] = std::move(out);
+      return columns[name] = std::move(out);
     };
     auto values = [&](const Slice& s, int64_t count, int64_t t, const std::string& key) {
       check(f.contains(s.feature), where, ": the map's ", key, " is feature '", s.feature, "', which the file does not have");
@@ -378,7 +380,8 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       check(s.offset + count <= v.width, where, ": the map's ", key, " reads ", s.feature, "[", s.offset, ":",
             s.offset + count, "] of a feature with ", v.width, " values");
       std::vector<double> out(static_cast<size_t>(count));
-      for (int64_t k = 0; k < count; ++k) out[static_cast<size_t>(k)] = v.values[static_cast<size_t>(t * v.width + s.offset + k)];
+      for (int64_t k = 0; k < count; ++k)
+        out[static_cast<size_t>(k)] = v.values[static_cast<size_t>((first + t) * v.width + s.offset + k)];
       return out;
     };
     auto pose_at = [&](const Slice& s, int64_t t, const std::string& key) {
@@ -399,7 +402,6 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       ep.meta.success = e.value("success", -1);
       ep.meta.seed = e.value("seed", int64_t{-1});
     }
-    const auto timestamps = f.doubles("timestamp");
     for (int64_t t = 0; t < T; ++t) {
       ep.t_ns.push_back(std::llround(timestamps[static_cast<size_t>(first + t)] * 1e9));
       check(t == 0 || ep.t_ns.back() > ep.t_ns[ep.t_ns.size() - 2], where, ": timestamp does not increase at frame ", t);
@@ -443,7 +445,8 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       const Feature& q = feature(map.joints->feature);
       ep.num_joints = static_cast<int>(q.width - map.joints->offset);
       for (int64_t t = 0; t < T; ++t)
-        for (int64_t k = map.joints->offset; k < q.width; ++k) ep.joints_q.push_back(q.values[static_cast<size_t>(t * q.width + k)]);
+        for (int64_t k = map.joints->offset; k < q.width; ++k)
+          ep.joints_q.push_back(q.values[static_cast<size_t>((first + t) * q.width + k)]);
     }
 
     // Cameras: videos located by timestamp, or Parquet image structs.
