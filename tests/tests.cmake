@@ -72,6 +72,15 @@ egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest
 # The kill-and-resume comparisons train several runs each: integration, from the same executable.
 gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
                      WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "TrainerTest.Resume*")
+# Data-parallel training: the environment and the shards in process (unit); whole 2-rank runs
+# of the binary on loopback Gloo (integration).
+egowam_add_test(train_distributed TORCH LIBS egowam_train FILTER "WorldFromEnvironment.*:DataParallel.TheRanks*"
+  SOURCES tests/train/distributed_test.cpp)
+gtest_discover_tests(egowam_test_train_distributed PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
+                     WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "DataParallel.*-DataParallel.TheRanks*")
+target_compile_definitions(egowam_test_train_distributed PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>"
+                           EGOWAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(egowam_test_train_distributed egowam_cli)
 egowam_add_test(policy TORCH LIBS egowam_policy SOURCES tests/policy/policy_test.cpp)
 egowam_add_test(sim LIBS egowam_sim egowam_data
   SOURCES tests/sim/kinematics_test.cpp tests/sim/recorder_test.cpp tests/sim/tracks_test.cpp tests/sim/env_test.cpp

@@ -26,6 +26,9 @@ const std::vector<std::string> kOptionalKeys = {
     "train.data.*",              // train/loader.cpp: embodiment -> dataset folders
     "train.stop_after",          // train/trainer.cpp: stop (resumably) after this many steps
     "train.bf16",                // train/trainer.cpp
+    "train.dist.timeout_s",      // train/trainer.cpp: data-parallel runs (train/distributed.h)
+    "train.dist.bucket_mb",
+    "train.dist.check_every",
     "targets.cache_version",     // targets/kinds: extra tag in the cache version
     "targets.flow3d.seed",       // targets/kinds/flow3d_target.cpp: query sampling seed
     "targets.pixel.weights",     // targets/kinds/pixel_target.cpp: VAE safetensors

@@ -2,10 +2,16 @@
 
 namespace egowam::model {
 
-torch::Tensor sample_beta_tau(int64_t n, double tau_min, const torch::TensorOptions& options) {
-  auto u = torch::rand({n}, options);            // [n] ~ U(0, 1)
+namespace {
+// tau from u ~ U(0, 1): the inverse CDF of Beta(1.5, 1), scaled to [tau_min, 1].
+torch::Tensor beta_tau(const torch::Tensor& u, double tau_min) {
   auto beta = torch::pow(u, 1.0 / 1.5);          // [n] ~ Beta(1.5, 1)
   return tau_min + (1.0 - tau_min) * beta;       // [n] in [tau_min, 1]
+}
+}  // namespace
+
+torch::Tensor sample_beta_tau(int64_t n, double tau_min, const torch::TensorOptions& options) {
+  return beta_tau(torch::rand({n}, options), tau_min);  // u: [n] ~ U(0, 1)
 }
 
 ActionHeadImpl::ActionHeadImpl(const ActionHeadOptions& options_) : options(options_) {
@@ -36,10 +42,15 @@ torch::Tensor ActionHeadImpl::forward(const torch::Tensor& x_tau, const torch::T
 }
 
 torch::Tensor ActionHeadImpl::loss(const torch::Tensor& actions, const torch::Tensor& context,
-                                   const torch::Tensor& mask) {
+                                   const torch::Tensor& mask, const torch::Tensor& u, const torch::Tensor& noise) {
   const int64_t b = actions.size(0);
-  auto tau = sample_beta_tau(b, options.tau_min(), actions.options());  // [B]
-  auto eps = torch::randn_like(actions);                                  // [B, k, d_a]
+  TORCH_CHECK(!u.defined() || (u.dim() == 1 && u.size(0) == b), "flow-matching draws u must be [", b, "], got ",
+              u.sizes());
+  TORCH_CHECK(!noise.defined() || noise.sizes() == actions.sizes(), "flow-matching noise must be ", actions.sizes(),
+              ", got ", noise.sizes());
+  auto tau = u.defined() ? beta_tau(u.to(actions.dtype()), options.tau_min())
+                         : sample_beta_tau(b, options.tau_min(), actions.options());  // [B]
+  auto eps = noise.defined() ? noise.to(actions.dtype()) : torch::randn_like(actions);  // [B, k, d_a]
   auto t = tau.view({b, 1, 1});
   auto x_tau = t * eps + (1 - t) * actions;                               // [B, k, d_a]
   auto v = forward(x_tau, tau, context);

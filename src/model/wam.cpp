@@ -101,7 +101,7 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
     for (const auto& p : parts)
       check(p.embodiment != batch.embodiment, "WAM loss got two batches for embodiment '", batch.embodiment, "'");
     auto out = encode(batch);
-    Parts p{batch.embodiment, action_head_->loss(batch.actions, out.action, batch.action_mask), {}, {}};
+    Parts p{batch.embodiment, action_head_->loss(batch.actions, out.action, batch.action_mask, batch.flow_u, batch.flow_eps), {}, {}};
     action_samples += batch.size();
     if (world_head_ && batch.world.target.defined()) {
       auto [per_sample, weight] =
@@ -113,6 +113,8 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
     }
     parts.push_back(std::move(p));
   }
+  if (rank_mean_ && world_weight_total.defined())  // the normaliser of the whole data-parallel batch
+    world_weight_total = torch::full({}, rank_mean_(world_weight_total.item<double>()), world_weight_total.options());
   LossTerms terms;
   torch::Tensor action_total, world_total;
   for (const auto& p : parts) {

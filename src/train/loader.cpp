@@ -157,6 +157,7 @@ int64_t EmbodimentSource::future_frame(int64_t episode, int64_t t) const {
 
 namespace {
 
+
 // A float tensor of zeros filled without ATen: torch::zeros of more than 32k elements runs a
 // parallel fill, and from a loader thread that starts an OpenMP team of its own, whose
 // spinning threads took half the CPU from the trainer (the DINO arm's [B, 16, 96] targets
@@ -199,14 +200,26 @@ void augmented_image(const std::vector<uint8_t>& rgb, int64_t h, int64_t w, cons
 
 }  // namespace
 
-model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>& refs, uint64_t seed) const {
+uint64_t sample_seed(uint64_t seed, int64_t index) {  // splitmix64 of the pair
+  uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (static_cast<uint64_t>(index) + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>& refs, uint64_t seed,
+                                                    int64_t first_index) const {
   const int64_t B = static_cast<int64_t>(refs.size());
   const int64_t H = episodes_.front()->reader.height("ego"), W = episodes_.front()->reader.width("ego");
   const bool wrist = episodes_.front()->wrist;
   const int64_t k = spec_.k, D = spec_.dims();
-  std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int64_t> shift_draw(0, 2 * options_.shift_px);
   std::uniform_real_distribution<double> jitter_draw(1.0 - options_.jitter, 1.0 + options_.jitter);
+  std::uniform_real_distribution<float> u_draw(0.0f, 1.0f);
+  std::normal_distribution<float> eps_draw(0.0f, 1.0f);
+  auto flow_u = torch::empty({B});          // [B] ~ U(0, 1)
+  auto flow_eps = torch::empty({B, k, D});  // [B, k, D] ~ N(0, 1)
+  auto world_seeds = torch::empty({B}, torch::kInt64);  // [B] the world head's draws
 
   auto ego = torch::empty({B, 3, H, W});  // [B, 3, H, W]
   torch::Tensor wrist_images;              // [B, 2, 3, h, w]
@@ -250,6 +263,14 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   for (int64_t b = 0; b < B; ++b) {
     const auto& ep = *episodes_[refs[b].episode];
     const int64_t t = refs[b].t;
+    // Every draw of a sample comes from its own stream: a batch split in shards (ranks) draws
+    // what the whole batch would.
+    // (`rng`: augmentation and flow3d queries; `draws`: the heads' flow-matching draws.)
+    std::mt19937_64 rng(sample_seed(seed, first_index + b)), draws(sample_seed(~seed, first_index + b));
+    flow_u.data_ptr<float>()[b] = u_draw(draws);
+    float* eps_row = flow_eps.data_ptr<float>() + b * k * D;
+    for (int64_t i = 0; i < k * D; ++i) eps_row[i] = eps_draw(draws);
+    world_seeds.data_ptr<int64_t>()[b] = static_cast<int64_t>(draws() >> 1);
     Augment a;
     if (options_.augment) {
       a.shift = options_.shift_px;
@@ -321,9 +342,12 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   batch.proprio = proprio;
   batch.actions = actions;
   batch.action_mask = action_mask;
+  batch.flow_u = flow_u;
+  batch.flow_eps = flow_eps;
   if (cached) {
     batch.world.target = cached_target;
     batch.world.valid = cached_valid;
+    batch.world.seeds = world_seeds;
   }
   if (flow) {
     batch.world.target = flow_target;
@@ -331,6 +355,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     batch.world.query_uv = flow_uv;
     batch.world.query_xyz = flow_xyz;
     batch.world.point_mask = flow_mask;
+    batch.world.seeds = world_seeds;
   }
   return batch;
 }
@@ -361,9 +386,15 @@ std::vector<model::EmbodimentBatch> CoTrainLoader::make(int64_t step) const {
     uint64_t seed = derive_seed(options_.seed, "loader/" + embodiment + "/" + std::to_string(step));
     std::mt19937_64 rng(seed);
     std::uniform_int_distribution<int64_t> pick(0, source->num_samples() - 1);
+    // The global batch of every rank together, drawn the same way for any number of ranks;
+    // this rank makes its slice.
+    const int64_t per_rank = options_.batch_size.at(embodiment);
     std::vector<SampleRef> refs;
-    for (int64_t b = 0; b < options_.batch_size.at(embodiment); ++b) refs.push_back(source->locate(pick(rng)));
-    batches.push_back(source->make_batch(refs, rng()));
+    for (int64_t b = 0; b < per_rank * options_.world_size; ++b) {
+      SampleRef ref = source->locate(pick(rng));
+      if (b / per_rank == options_.rank) refs.push_back(ref);
+    }
+    batches.push_back(source->make_batch(refs, rng(), options_.rank * per_rank));
   }
   return batches;
 }

@@ -1,5 +1,6 @@
 #include "egowam/train/metrics_log.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -8,6 +9,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/core/log.h"
 
 namespace egowam::train {
 namespace {
@@ -116,13 +118,38 @@ MetricsLog::MetricsLog(const std::string& dir, std::vector<std::string> columns,
     std::stringstream old(fs::read_text(csv_path_));
     std::string line, kept;
     std::getline(old, line);
-    if (line + "\n" != join_row(header)) fail(csv_path_, ": columns '", line, "' differ from this run's");
-    kept = line + "\n";
+    // A run resumed by a version that logs other columns: the kept rows move to the new header
+    // by column name (cells of new columns empty; dropped columns named in a warning).
+    const std::vector<std::string> old_header = split_row(line);
+    const bool same = line + "\n" == join_row(header);
+    std::vector<int> source;  // new column -> old column index, -1: none
+    if (!same) {
+      check(!old_header.empty() && old_header[0] == "step", csv_path_, ": first column is '",
+            old_header.empty() ? "" : old_header[0], "', not 'step' (not a metrics file?)");
+      std::string dropped;
+      for (const auto& name : old_header)
+        if (std::find(header.begin(), header.end(), name) == header.end()) dropped += (dropped.empty() ? "" : ", ") + name;
+      for (const auto& name : header) {
+        auto it = std::find(old_header.begin(), old_header.end(), name);
+        source.push_back(it == old_header.end() ? -1 : static_cast<int>(it - old_header.begin()));
+      }
+      log_warn(csv_path_, ": this run logs other columns than the file has; rows kept under the new header",
+               dropped.empty() ? "" : " (dropped: " + dropped + ")");
+    }
+    kept = join_row(header);
     int number = 1;
     while (std::getline(old, line)) {
       ++number;
       if (line.empty()) continue;
-      if (parse_cell(split_row(line)[0], csv_path_, number, "step") < static_cast<double>(first_step)) kept += line + "\n";
+      const auto cells = split_row(line);
+      if (parse_cell(cells[0], csv_path_, number, "step") >= static_cast<double>(first_step)) continue;
+      if (same) {
+        kept += line + "\n";
+        continue;
+      }
+      std::vector<std::string> row;
+      for (int i : source) row.push_back(i >= 0 && i < static_cast<int>(cells.size()) ? cells[static_cast<size_t>(i)] : "");
+      kept += join_row(row);
     }
     fs::write_text_atomic(csv_path_, kept);
     csv_.open(csv_path_, std::ios::app);

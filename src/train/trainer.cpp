@@ -5,6 +5,7 @@
 #include <array>
 #include <filesystem>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 #include "egowam/core/error.h"
@@ -26,6 +27,7 @@
 #include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/core/schedule.h"
+#include "process_group.h"
 
 namespace egowam::train {
 
@@ -49,6 +51,13 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.device = c.get<std::string>("train.device", o.device);
   o.bf16 = c.get<bool>("train.bf16", o.bf16);
   o.stop_after = c.get<int64_t>("train.stop_after", o.stop_after);
+  o.dist_timeout_s = c.get<double>("train.dist.timeout_s", o.dist_timeout_s);
+  o.dist_bucket_mb = c.get<int64_t>("train.dist.bucket_mb", o.dist_bucket_mb);
+  o.dist_check_every = c.get<int64_t>("train.dist.check_every", o.dist_check_every);
+  check(o.dist_timeout_s > 0, c.source(), ": train.dist.timeout_s = ", o.dist_timeout_s, " must be positive");
+  check(o.dist_bucket_mb > 0, c.source(), ": train.dist.bucket_mb = ", o.dist_bucket_mb, " must be positive");
+  check(o.dist_check_every >= 0, c.source(), ": train.dist.check_every = ", o.dist_check_every,
+        " must be >= 0 (0: never)");
   check(o.steps > 0, c.source(), ": train.steps = ", o.steps, " must be positive");
   check(o.warmup_steps >= 0, c.source(), ": train.warmup_steps = ", o.warmup_steps, " must be >= 0");
   check(o.min_lr_ratio >= 0 && o.min_lr_ratio <= 1, c.source(), ": train.min_lr_ratio = ", o.min_lr_ratio,
@@ -100,7 +109,7 @@ void save_archive(torch::serialize::OutputArchive& archive, const std::string& p
   io::write_binary_file_atomic(path, data.data(), data.size());
 }
 
-void save_generator_state(const std::string& path, int64_t step) {
+void save_generator_state(const std::string& path, int64_t step, int world_size) {
   auto gen = at::detail::getDefaultCPUGenerator();
   torch::Tensor state;
   {
@@ -110,10 +119,13 @@ void save_generator_state(const std::string& path, int64_t step) {
   torch::serialize::OutputArchive archive;
   archive.write("cpu_rng", state, true);
   archive.write("step", torch::tensor({step}, torch::kInt64), true);
+  archive.write("world_size", torch::tensor({int64_t{world_size}}, torch::kInt64), true);
   save_archive(archive, path);
 }
 
-int64_t load_generator_state(const std::string& path) {
+// Restores the generator; returns the step and sets `world_size` to the run's (1 for a state
+// written before data-parallel runs).
+int64_t load_generator_state(const std::string& path, int* world_size) {
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path);
@@ -123,6 +135,8 @@ int64_t load_generator_state(const std::string& path) {
   torch::Tensor state, step;
   check(archive.try_read("cpu_rng", state, true), path, ": no 'cpu_rng' in trainer state");
   check(archive.try_read("step", step, true), path, ": no 'step' in trainer state");
+  torch::Tensor world;
+  *world_size = archive.try_read("world_size", world, true) ? static_cast<int>(world.item<int64_t>()) : 1;
   auto gen = at::detail::getDefaultCPUGenerator();
   {
     std::lock_guard<std::mutex> lock(gen.mutex());
@@ -156,7 +170,9 @@ struct Ema {
 
 class Run {
  public:
-  Run(Config config, std::string run_dir, bool resuming) : config_(std::move(config)), dir_(std::move(run_dir)) {
+  // `group`: the data-parallel process group, null for one process.
+  Run(Config config, std::string run_dir, bool resuming, ProcessGroup* group)
+      : config_(std::move(config)), dir_(std::move(run_dir)), group_(group) {
     options_ = TrainerOptions::from_config(config_);
     auto episodes = training_episodes(config_);
     std::vector<std::string> embodiments;
@@ -171,7 +187,10 @@ class Run {
       stats_ = compute_training_stats(config_, episodes, specs_);
     }
     auto model_config = model::ModelConfig::from_config(config_);
-    device_ = torch::Device(options_.device == "cuda" ? torch::kCUDA : torch::kCPU);
+    // Each local rank of a data-parallel run on its own GPU (cuda:LOCAL_RANK).
+    device_ = options_.device == "cuda"
+                  ? torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(group_ ? group_->local_rank() : 0))
+                  : torch::Device(torch::kCPU);
     check(options_.device != "cuda" || torch::cuda::is_available(),
           config_.source(), ": train.device = cuda, but this LibTorch has no CUDA device");
     seed_torch(config_.get<uint64_t>("seed", 0));
@@ -179,10 +198,30 @@ class Run {
     wam_->to(device_);
     torch::optim::AdamWOptions adam(options_.lr);
     adam.betas({options_.beta1, options_.beta2}).weight_decay(options_.weight_decay);
+    if (group_) {
+      // Every rank starts from rank 0's weights, on the same config.
+      group_->check_same(static_cast<double>(std::hash<std::string>{}(config_.dump()) % (uint64_t{1} << 52)),
+                         "the resolved config");
+      std::vector<torch::Tensor> state;
+      for (const auto& p : wam_->parameters()) state.push_back(p.detach());
+      for (const auto& b : wam_->buffers()) state.push_back(b);
+      group_->broadcast(state, "the parameter broadcast from rank 0");
+      wam_->set_rank_mean([group = group_](double value) {
+        auto t = torch::tensor({value}, torch::kFloat64);
+        group->all_reduce_sum(t, "the world-weight all-reduce");
+        return t.item<double>() / group->size();
+      });
+      // Each rank its own stream for whatever the model draws itself (dropout).
+      if (group_->rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(group_->rank())));
+    }
     optimizer_ = std::make_unique<torch::optim::AdamW>(wam_->parameters(), adam);
     ema_.decay = options_.ema_decay;
     if (ema_.decay > 0) ema_.init(*wam_);
     LoaderOptions loader_options = LoaderOptions::from_config(config_, embodiments);
+    if (group_) {
+      loader_options.rank = group_->rank();
+      loader_options.world_size = group_->size();
+    }
     expect_current_caches(loader_options, config_);
     loader_ = std::make_unique<CoTrainLoader>(episodes, specs_, stats_, loader_options);
   }
@@ -229,7 +268,14 @@ class Run {
     }
     if (ema_.decay > 0) ema_.load(fs::join(ckpt, model::kEmaFile));
     const std::string state_path = fs::join(ckpt, "trainer_state.pt");
-    int64_t step = load_generator_state(state_path);
+    int saved_world = 1;
+    int64_t step = load_generator_state(state_path, &saved_world);
+    const int world = group_ ? group_->size() : 1;
+    if (saved_world != world)
+      log_warn("train: ", ckpt, " was written by a run of ", saved_world, " rank(s), this one has ", world,
+               ": the global batch and the sample stream change from here on (the resume is not exact)");
+    if (group_ && group_->rank() > 0)
+      seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(group_->rank()) + "/" + std::to_string(step)));
     check(step == named, state_path, ": trainer state is for step ", step, ", but its checkpoint folder is ",
           step_name(named), " (a file copied from another checkpoint?)");
     log_info("train: resumed ", dir_, " at step ", step, " from ", ckpt);
@@ -245,7 +291,7 @@ class Run {
       optimizer_->save(archive);
       save_archive(archive, fs::join(out.tmp(), "optimizer.pt"));
     }
-    save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step);
+    save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step, group_ ? group_->size() : 1);
     if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), model::kEmaFile));
     out.commit();
     mark_latest(dir_, step);
@@ -265,7 +311,10 @@ class Run {
     if (wam_->has_world_head()) {
       for (const auto& e : loader_->embodiments()) columns.push_back("world/" + e);
     }
-    for (const char* c : {"action", "world", "total", "grad_norm", "lr", "samples_per_s", "loader_wait_s"}) columns.push_back(c);
+    // allreduce_s: seconds per step in the gradient all-reduce (0 for one process; there for every
+    // run so that a run resumed with another world size keeps its columns).
+    for (const char* c : {"action", "world", "total", "grad_norm", "lr", "samples_per_s", "loader_wait_s", "allreduce_s"})
+      columns.push_back(c);
     const bool diagnostics = options_.diagnostics_every > 0;
     if (diagnostics) {
       for (const auto& e : loader_->embodiments())
@@ -282,15 +331,19 @@ class Run {
         }
       }
     }
-    MetricsLog metrics(dir_, columns, /*append=*/first_step > 0, first_step);
-    int64_t per_step = 0;
-    for (const auto& [e, b] : loader_->options().batch_size) per_step += b;
+    // Rank 0 alone writes the run folder.
+    const bool writer = !group_ || group_->rank() == 0;
+    std::optional<MetricsLog> metrics;
+    if (writer) metrics.emplace(dir_, columns, /*append=*/first_step > 0, first_step);
+    int64_t per_step = 0;  // samples per step over every rank
+    for (const auto& [e, b] : loader_->options().batch_size) per_step += b * (group_ ? group_->size() : 1);
+    const int64_t bucket_bytes = options_.dist_bucket_mb << 20;
 
     wam_->train();
     loader_->start(first_step);
     Progress progress("train", end - first_step, "step");
     auto interval_start = std::chrono::steady_clock::now();
-    double wait_sum = 0;
+    double wait_sum = 0, reduce_sum = 0;
     int64_t steps_since_log = 0;
     for (int64_t step = first_step; step < end; ++step) {
       double waited = 0;
@@ -307,18 +360,23 @@ class Run {
       const bool diagnose = diagnostics && step % options_.diagnostics_every == 0;
       if (diagnose) diagnosed = transfer_diagnostics(terms);
       terms.at("total").backward();
+      if (group_) {
+        const auto reduce_start = std::chrono::steady_clock::now();
+        group_->average_gradients(wam_->parameters(), bucket_bytes);
+        reduce_sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - reduce_start).count();
+      }
       double grad_norm = options_.grad_clip > 0
                              ? torch::nn::utils::clip_grad_norm_(wam_->parameters(), options_.grad_clip)
                              : total_grad_norm();
       optimizer_->step();
       if (ema_.decay > 0) ema_.update(*wam_);
 
-      double total = terms.at("total").item<double>();
+      std::map<std::string, double> values = term_values(terms);
+      double total = values.at("total");
       check(std::isfinite(total), dir_, ": loss became ", total, " at step ", step, " (lr ", lr, ")");
       result.total_loss.push_back(total);
-      std::map<std::string, double> values;
-      for (const auto& [name, value] : terms)
-        if (name.rfind("total/", 0) != 0) values[name] = value.item<double>();
+      if (group_ && options_.dist_check_every > 0 && (step + 1) % options_.dist_check_every == 0)
+        group_->check_same(weights_checksum(), "the weights after step " + std::to_string(step));
       values.insert(diagnosed.begin(), diagnosed.end());
       if ((step + 1) % options_.log_every == 0 || step == first_step || step + 1 == end || diagnose) {
         double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
@@ -326,29 +384,35 @@ class Run {
         values["lr"] = lr;
         values["samples_per_s"] = seconds > 0 ? per_step * steps_since_log / seconds : 0;
         values["loader_wait_s"] = wait_sum / steps_since_log;
-        metrics.log(step, values);
+        values["allreduce_s"] = reduce_sum / steps_since_log;
+        if (metrics) metrics->log(step, values);
         interval_start = std::chrono::steady_clock::now();
         wait_sum = 0;
+        reduce_sum = 0;
         steps_since_log = 0;
       }
       result.last_terms = values;
       std::ostringstream status;
       status << std::setprecision(4) << "loss " << total;
-      for (const auto& [name, value] : terms) {
-        if (name.find('/') != std::string::npos && name.rfind("total/", 0) != 0)
-          status << " " << name << " " << value.item<double>();
+      for (const auto& [name, value] : values) {
+        if (name.find('/') != std::string::npos && name.rfind("total/", 0) != 0 && name.rfind("grad", 0) != 0)
+          status << " " << name << " " << value;
       }
       progress.tick(1, status.str());
       bool last = step + 1 == end;
       if (last || (options_.checkpoint_every > 0 && (step + 1) % options_.checkpoint_every == 0)) {
-        result.checkpoint = save(step + 1);
+        const std::string dir = fs::join(checkpoints_dir(dir_), step_name(step + 1));
+        if (writer) save(step + 1);
+        result.checkpoint = dir;
       }
     }
     progress.finish();
+    // The others wait until rank 0 has written the last checkpoint.
+    if (group_) group_->barrier("the wait for rank 0's last checkpoint");
     result.last_step = end;
     // A resume of a finished run trains nothing: its checkpoint is the one it has.
     if (result.checkpoint.empty() && latest_step(dir_) >= 0) result.checkpoint = latest_checkpoint(dir_);
-    plot_losses();
+    if (writer) plot_losses();
     return result;
   }
 
@@ -466,6 +530,38 @@ class Run {
     return {kGradGroups[0], kGradGroups[1], kGradGroups[2], kGradGroups[3], "encoder"};
   }
 
+  // The loss terms' values (not the per-embodiment totals), averaged over the ranks.
+  std::map<std::string, double> term_values(const model::LossTerms& terms) {
+    std::vector<std::string> names;
+    std::vector<double> values;
+    for (const auto& [name, value] : terms) {
+      if (name.rfind("total/", 0) == 0 && name != "total") continue;
+      names.push_back(name);
+      values.push_back(value.item<double>());
+    }
+    if (group_) {
+      auto t = torch::tensor(values, torch::kFloat64);
+      group_->all_reduce_sum(t, "the loss all-reduce");
+      t.div_(group_->size());
+      values.assign(t.data_ptr<double>(), t.data_ptr<double>() + t.numel());
+    }
+    std::map<std::string, double> out;
+    for (size_t i = 0; i < names.size(); ++i) out[names[i]] = values[i];
+    return out;
+  }
+
+  // Sum and sum of squares of every weight, in double: equal on every rank unless the ranks
+  // stepped differently.
+  double weights_checksum() {
+    torch::NoGradGuard no_grad;
+    double sum = 0;
+    for (const auto& p : wam_->parameters()) {
+      auto d = p.detach().to(torch::kFloat64);
+      sum += d.sum().item<double>() + d.pow(2).sum().item<double>();
+    }
+    return sum;
+  }
+
   double total_grad_norm() {
     double sum = 0;
     for (const auto& p : wam_->parameters()) {
@@ -479,7 +575,7 @@ class Run {
     std::vector<LineSeries> series;
     for (const auto& [name, values] : table) {
       if (name == "step" || name == "lr" || name.rfind("grad", 0) == 0 || name == "samples_per_s" ||
-          name == "loader_wait_s")
+          name == "loader_wait_s" || name == "allreduce_s")
         continue;
       series.push_back({name, table.at("step"), values});
     }
@@ -493,6 +589,7 @@ class Run {
 
   Config config_;
   std::string dir_;
+  ProcessGroup* group_ = nullptr;
   TrainerOptions options_;
   std::map<std::string, data::ChunkSpec> specs_;
   data::NormalizerStats stats_;
@@ -506,20 +603,62 @@ class Run {
 }  // namespace
 
 
+namespace {
+
+// The process group of a data-parallel launch (train/distributed.h), null for one process.
+// Ranks other than 0 log warnings and errors only.
+std::unique_ptr<ProcessGroup> join_world(const TrainerOptions& options) {
+  const WorldInfo world = world_from_environment();
+  if (!world.distributed()) return nullptr;
+  if (world.rank > 0 && log_level() < LogLevel::kWarn) set_log_level(LogLevel::kWarn);
+  return std::make_unique<ProcessGroup>(
+      world, std::chrono::milliseconds(static_cast<int64_t>(options.dist_timeout_s * 1000.0)));
+}
+
+// Runs `part` on this rank, then makes every rank agree that it succeeded everywhere: a rank
+// whose part threw rethrows its error, the others fail naming the failure.
+template <typename F>
+void on_every_rank(ProcessGroup* group, const std::string& what, F&& part) {
+  try {
+    part();
+  } catch (...) {
+    if (group) {
+      try {
+        group->agree(false, what);
+      } catch (...) {  // the others are gone already: this rank's own error says more
+      }
+    }
+    throw;
+  }
+  if (group) group->agree(true, what);
+}
+
+}  // namespace
+
 // A run folder holds a run once config.yaml is there; it is written last, after the
 // options, data, stats and model have been validated and built, so a start that fails
-// leaves a folder the same command can use again.
+// leaves a folder the same command can use again. In a data-parallel run rank 0 alone locks
+// and writes the folder; the others read it.
 TrainResult train(const Config& config, const std::string& run_dir) {
-  check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
-        ": already holds a run (use --resume to continue it, or another --out)");
-  TrainerOptions::from_config(config);  // bad values fail before anything is written
-  RunLock lock(run_dir);
-  check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
-        ": already holds a run (use --resume to continue it, or another --out)");
-  if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
-  Run run(config, run_dir, /*resuming=*/false);
-  run.write_start();
-  return run.run(0);
+  const TrainerOptions options = TrainerOptions::from_config(config);  // bad values fail before anything is written
+  auto group = join_world(options);
+  const bool writer = !group || group->rank() == 0;
+  std::optional<RunLock> lock;
+  on_every_rank(group.get(), "the check of the run folder", [&] {
+    if (!writer) return;
+    check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
+          ": already holds a run (use --resume to continue it, or another --out)");
+    lock.emplace(run_dir);
+    check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
+          ": already holds a run (use --resume to continue it, or another --out)");
+    if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
+  });
+  std::unique_ptr<Run> run;
+  on_every_rank(group.get(), "building the run", [&] { run = std::make_unique<Run>(config, run_dir, false, group.get()); });
+  on_every_rank(group.get(), "writing the run's start", [&] {
+    if (writer) run->write_start();
+  });
+  return run->run(0);
 }
 
 TrainResult resume(const std::string& run_dir, const std::vector<std::string>& overrides) {
@@ -528,15 +667,28 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::string>& o
   for (const auto& o : overrides) {
     check(o.rfind("train.", 0) == 0, run_dir, ": a resumed run may only override train.* keys, got '", o, "'");
   }
-  RunLock lock(run_dir);
-  if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
   Config config = Config::load(config_path);
   config.apply_overrides(overrides);
-  Run run(config, run_dir, /*resuming=*/true);  // validates the overridden values
-  run.check_provenance();
-  if (!overrides.empty()) config.save(config_path);
-  int64_t step = run.restore();
-  return run.run(step);
+  const TrainerOptions options = TrainerOptions::from_config(config);
+  auto group = join_world(options);
+  const bool writer = !group || group->rank() == 0;
+  std::optional<RunLock> lock;
+  on_every_rank(group.get(), "locking the run folder", [&] {
+    if (!writer) return;
+    lock.emplace(run_dir);
+    if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
+  });
+  std::unique_ptr<Run> run;
+  int64_t step = 0;
+  on_every_rank(group.get(), "restoring the run", [&] {
+    run = std::make_unique<Run>(config, run_dir, /*resuming=*/true, group.get());  // validates the overridden values
+    run->check_provenance();
+    step = run->restore();
+  });
+  on_every_rank(group.get(), "saving the run's overrides", [&] {
+    if (writer && !overrides.empty()) config.save(config_path);
+  });
+  return run->run(step);
 }
 
 }  // namespace egowam::train

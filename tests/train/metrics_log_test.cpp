@@ -63,6 +63,19 @@ TEST(MetricsLog, CsvAndTensorBoardRecordsRoundTrip) {
   table = read_metrics_csv(dir + "/metrics.csv");
   EXPECT_EQ(table["step"], (std::vector<double>{0, 10}));
   EXPECT_DOUBLE_EQ(table["action/robot"][1], 0.5);
+
+  // A resume that logs other columns (a newer egowam) keeps the old rows by column name.
+  {
+    MetricsLog log(dir, {"allreduce_s", "action/robot"}, /*append=*/true, /*first_step=*/10);
+    log.log(10, {{"action/robot", 0.25}, {"allreduce_s", 0.01}});
+  }
+  table = read_metrics_csv(dir + "/metrics.csv");
+  EXPECT_EQ(table["step"], (std::vector<double>{0, 10}));
+  EXPECT_DOUBLE_EQ(table["action/robot"][0], 1.5);
+  EXPECT_DOUBLE_EQ(table["action/robot"][1], 0.25);
+  EXPECT_TRUE(std::isnan(table["allreduce_s"][0]));
+  EXPECT_DOUBLE_EQ(table["allreduce_s"][1], 0.01);
+  EXPECT_EQ(table.count("lr"), 0u);
   std::filesystem::remove_all(dir);
 }
 

@@ -314,7 +314,7 @@ TEST_F(TrainerTest, EveryWorldTargetComesFromItsOwnEpisodeAtTPlusTheHorizon) {
     EXPECT_EQ(source.future_frame(ref.episode, ref.t), t_future);
     targets::Flow3dOptions fo;
     fo.num_queries = options.world_queries;
-    fo.seed = std::mt19937_64(seed)();
+    fo.seed = std::mt19937_64(sample_seed(seed, 0))();
     auto expected = targets::compute_flow3d(io::import::tracks_from_episode(episode, "direct"), ref.t, t_future, fo);
     auto flow = batch.world.target.contiguous();  // [1, M, 3]
     for (int64_t m = 0; m < options.world_queries; ++m) {
@@ -388,7 +388,7 @@ TEST_F(TrainerTest, AugmentationShiftsTheImageAndTheFlowQueriesTogether) {
     SampleRef ref = source.locate(i * (source.num_samples() - 1) / 5);
     const uint64_t seed = 77 + i;
     model::EmbodimentBatch batch = source.make_batch({ref}, seed);
-    std::mt19937_64 rng(seed);
+    std::mt19937_64 rng(sample_seed(seed, 0));
     std::uniform_int_distribution<int64_t> shift_draw(0, 2 * options.shift_px);
     std::uniform_real_distribution<double> jitter_draw(1.0, 1.0);
     const int64_t dx = shift_draw(rng), dy = shift_draw(rng);

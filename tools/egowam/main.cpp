@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", EGOWAM_VERSION);
   app.option_defaults()->always_capture_default();
   auto& global = cli::global_options();
+  global.args.assign(argv + 1, argv + argc);
   app.add_option("--threads", global.threads, "intra-op threads (0: all cores)")->capture_default_str();
   app.add_flag("-q,--quiet", global.quiet, "only warnings and errors");
   app.add_flag("-v,--verbose", global.verbose, "debug output");

@@ -39,6 +39,7 @@ struct GlobalOptions {
   bool quiet = false;
   bool verbose = false;
   bool allow_unknown = false;  // unknown config keys warn instead of failing
+  std::vector<std::string> args;  // argv[1..], for verbs that start copies of this program
 };
 GlobalOptions& global_options();
 

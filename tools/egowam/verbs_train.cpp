@@ -1,8 +1,12 @@
 // Verbs of the training area: train (and --resume).
+#include <filesystem>
 #include <iostream>
 
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
+#include "egowam/core/runtime.h"
+#include "egowam/train/bench.h"
+#include "egowam/train/distributed.h"
 #include "egowam/train/trainer.h"
 #include "verbs.h"
 
@@ -14,11 +18,34 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
   auto overrides = std::make_shared<std::vector<std::string>>();
   auto out = std::make_shared<std::string>("runs/train");
   auto resume_dir = std::make_shared<std::string>();
+  auto nproc = std::make_shared<int>(1);
   app.add_option("config", *preset, "preset name under configs/ or a YAML path (not with --resume)");
   app.add_option("overrides", *overrides, "dotted overrides, key=value (with --resume: train.* only)");
   app.add_option("--out", *out, "run folder to create");
   app.add_option("--resume", *resume_dir, "continue the run in this folder from its latest checkpoint");
+  app.add_option("--nproc", *nproc,
+                 "data-parallel ranks on this machine (c10d Gloo), each with --threads / N intra-op threads and "
+                 "train.batch samples per step; 1: one process. Under torchrun or srun leave it at 1: the ranks "
+                 "come from RANK/WORLD_SIZE or SLURM_PROCID/SLURM_NTASKS")
+      ->check(CLI::Range(1, 1024));
   app.callback([=] {
+    if (*nproc > 1) {
+      check(!train::world_from_environment().distributed(), "train: --nproc ", *nproc,
+            " inside a launch that already has ranks (RANK/WORLD_SIZE or SLURM_NTASKS set)");
+      train::LaunchOptions launch;
+      launch.nproc = *nproc;
+      const int threads = std::max(1, resolve_workers(global_options().threads) / *nproc);
+      launch.args = {"--threads", std::to_string(threads)};
+      const auto& args = global_options().args;
+      for (size_t i = 0; i < args.size(); ++i) {
+        if (args[i] == "--threads" || args[i] == "--nproc") { ++i; continue; }
+        if (args[i].rfind("--threads=", 0) == 0 || args[i].rfind("--nproc=", 0) == 0) continue;
+        launch.args.push_back(args[i]);
+      }
+      if (train::launch_local(launch) != 0) fail("train --nproc ", *nproc, ": a rank failed (above)");
+      return;
+    }
+
     train::TrainResult result;
     if (!resume_dir->empty()) {
       // A positional that looks like an override belongs to the overrides.
@@ -33,6 +60,22 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
     }
     std::cout << "trained steps " << result.first_step << ".." << result.last_step << " in " << result.run_dir
               << "\ncheckpoint: " << result.checkpoint << "\n";
+  });
+});
+
+BenchRegistrar train_bench("train", "data-parallel scaling: 1 vs N local ranks (steps/s, samples/s, efficiency, all-reduce)",
+                           [](CLI::App& app) {
+  auto o = std::make_shared<train::TrainBenchOptions>();
+  app.add_option("config", o->config, "training preset or YAML");
+  app.add_option("overrides", o->overrides, "key=value for every run");
+  app.add_option("--nproc", o->nproc, "rank counts to run (the first is the baseline)")->delimiter(',');
+  app.add_option("--threads-per-rank", o->threads_per_rank, "intra-op threads of each rank");
+  app.add_option("--steps", o->steps, "steps per run (the first fifth is not timed)");
+  app.add_option("--episodes", o->episodes, "synthetic episodes per embodiment");
+  app.add_option("--dir", o->dir, "working folder (default: a temporary one)");
+  app.callback([=] {
+    o->binary = std::filesystem::read_symlink("/proc/self/exe").string();
+    std::cout << train::run_train_bench(*o);
   });
 });
 

@@ -20,6 +20,9 @@ struct WorldTarget {
   torch::Tensor query_xyz;
   /// flow3d: [B, M] bool/float, 1 where the point's flow is known. Undefined: all known.
   torch::Tensor point_mask;
+  /// [B] int64: each sample's seed for the head's flow-matching draws (the loader's, per
+  /// sample, like EmbodimentBatch::flow_u); undefined: the global generator.
+  torch::Tensor seeds;
 };
 
 /// One embodiment's mini-batch.
@@ -32,6 +35,11 @@ struct EmbodimentBatch {
   /// [B, d_a] float, 1 where a dimension is supervised, 0 for an arm that is idle or untracked
   /// over the chunk (io/episode.h `tracked`); undefined: all supervised.
   torch::Tensor action_mask;
+  /// The flow-matching draws of each sample (model/action_head.h): u [B] ~ U(0, 1), mapped to
+  /// tau, and eps [B, k, d_a] ~ N(0, 1). The loader draws them per sample from the sample's own
+  /// seed, so a batch split across ranks trains on the draws one process would; undefined: the
+  /// head draws them from the global generator.
+  torch::Tensor flow_u, flow_eps;
   WorldTarget world;
 
   int64_t size() const { return ego.size(0); }

@@ -5,6 +5,7 @@
 //   the weighting of model_config.h LossWeighting (default: every sample counts equally).
 #include <torch/torch.h>
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -35,6 +36,10 @@ class WamImpl : public torch::nn::Module {
   /// weighting; they sum to "total", so its gradient is the embodiment's gradient), "action",
   /// "world", "total".
   LossTerms loss(const std::vector<EmbodimentBatch>& batches);
+  /// Data-parallel training: `mean` maps this rank's value of a batch-wide normaliser (the
+  /// total valid world weight) to its mean over the ranks, so that the ranks' averaged
+  /// gradients are those of one process with the whole batch. Unset: this batch's own.
+  void set_rank_mean(std::function<double(double)> mean) { rank_mean_ = std::move(mean); }
   /// Normalised action chunk [B, k, d_a] by Euler integration from `noise` [B, k, d_a].
   torch::Tensor sample_actions(const EmbodimentBatch& batch, const torch::Tensor& noise, int64_t steps);
   /// A world-head sample for visualisation (shape of the target), from `noise`.
@@ -52,6 +57,7 @@ class WamImpl : public torch::nn::Module {
 
  private:
   ModelConfig config_;
+  std::function<double(double)> rank_mean_;
   VisionStem ego_stem_ = nullptr;
   std::map<std::string, VisionStem> wrist_stems_;
   std::map<std::string, ProprioStem> proprio_stems_;

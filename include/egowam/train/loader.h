@@ -3,8 +3,10 @@
 // the embodiment's horizon and normaliser, the augmentations a policy needs and, when the
 // world head wants one, its world target. A batch is a pure function of (seed, step): the
 // sampled frames and the augmentation draws come from derive_seed(seed, "<emb>/<step>"), so a
-// resumed run sees exactly the batches of an uninterrupted one. Background workers prefetch
-// (core/prefetch.h).
+// resumed run sees exactly the batches of an uninterrupted one. With N ranks
+// (train/distributed.h) every rank draws the global batch of N x train.batch samples and makes
+// its slice of it, so N ranks train on the samples of one process with N x the batch. Background
+// workers prefetch (core/prefetch.h).
 #include <torch/torch.h>
 
 #include <map>
@@ -41,6 +43,11 @@ struct SampleRef {
   int64_t t = 0;        // frame
 };
 
+/// The seed of sample `index` of a batch made with `seed` (EmbodimentSource::make_batch): its
+/// augmentation shift and jitter, then its flow3d query seed, are the first draws of an
+/// std::mt19937_64 seeded with it (exposed for tests).
+uint64_t sample_seed(uint64_t seed, int64_t index);
+
 /// Frames of one embodiment's episodes, with chunk spec and normaliser.
 class EmbodimentSource {
  public:
@@ -57,8 +64,10 @@ class EmbodimentSource {
   SampleRef locate(int64_t i) const;
   /// The frame at or after t + horizon whose world target pairs with frame t.
   int64_t future_frame(int64_t episode, int64_t t) const;
-  /// A batch of `refs` with augmentation draws from `seed`.
-  model::EmbodimentBatch make_batch(const std::vector<SampleRef>& refs, uint64_t seed) const;
+  /// A batch of `refs`: sample b's augmentation and flow-matching draws come from its own
+  /// stream, (seed, first_index + b), so the shards of a batch (first_index = the shard's
+  /// offset) draw what the whole batch would.
+  model::EmbodimentBatch make_batch(const std::vector<SampleRef>& refs, uint64_t seed, int64_t first_index = 0) const;
 
  private:
   struct Episode;

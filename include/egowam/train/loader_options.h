@@ -21,6 +21,9 @@ struct LoaderOptions {
   double jitter = 0.1;
   bool augment = true;
   uint64_t seed = 0;
+  /// Data-parallel training: this process's rank among world_size; batch_size is per rank
+  /// (set by the trainer from train/distributed.h, not from the config).
+  int rank = 0, world_size = 1;
   /// The target kind the model's world head trains on (its registry entry's `target`,
   /// targets/target_kind.h); empty: no world target.
   std::string world_target;

@@ -20,7 +20,7 @@
 //                                            cosine between the two
 //   events.out.tfevents.* TensorBoard scalars (same values)
 //   checkpoints/step_<N>/ model checkpoint (model/checkpoint.h) + optimizer.pt,
-//                        trainer_state.pt (step, RNG), ema.safetensors (when EMA is on)
+//                        trainer_state.pt (step, RNG, world size), ema.safetensors (when EMA is on)
 //   checkpoints/latest   name of the newest complete checkpoint
 //   loss.png             loss curves, written at the end
 // Torch-free header: the CLI includes it.
@@ -58,6 +58,13 @@ struct TrainerOptions {
   bool bf16 = false;           ///< bf16 autocast (CUDA only)
   /// Stop after this many steps of this invocation (0: run to `steps`); for tests of resume.
   int64_t stop_after = 0;
+  /// Data-parallel runs (train/distributed.h; train.dist.*): seconds a collective or the
+  /// rendezvous may wait for the other ranks before every rank fails naming the one missing;
+  /// gradient bucket size; every this many steps the ranks compare a checksum of their weights
+  /// (0: never).
+  double dist_timeout_s = 60;
+  int64_t dist_bucket_mb = 25;
+  int64_t dist_check_every = 100;
 
   /// train.* keys.
   static TrainerOptions from_config(const Config& config);
@@ -72,7 +79,10 @@ struct TrainResult {
   std::map<std::string, double> last_terms;
 };
 
-/// Trains from `config` into `run_dir` (which must not hold a run yet).
+/// Trains from `config` into `run_dir` (which must not hold a run yet). Under a launcher
+/// (train/distributed.h: RANK/WORLD_SIZE or SLURM_*) every rank calls this with the same
+/// config; train.batch is per rank, rank 0 alone writes the run folder, and TrainResult's
+/// losses are the means over the ranks.
 TrainResult train(const Config& config, const std::string& run_dir);
 /// Resumes the run in `run_dir` from its latest checkpoint; `overrides` may change train.*
 /// (e.g. train.steps) but not the model or data.

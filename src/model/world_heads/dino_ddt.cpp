@@ -52,7 +52,7 @@ torch::Tensor DinoDdtImpl::forward(const torch::Tensor& s_tau, const torch::Tens
 
 std::pair<torch::Tensor, torch::Tensor> DinoDdtImpl::loss(const torch::Tensor& future, const WorldTarget& target,
                                                           std::array<int64_t, 2>) {
-  auto [tau, eps, s_tau] = linear_path(target.target);
+  auto [tau, eps, s_tau] = linear_path(target.target, target.seeds);
   auto eps_hat = forward(s_tau, tau, future);
   auto per_sample = (eps_hat - eps).pow(2).mean({1, 2});  // [B]
   return {per_sample, torch::ones_like(per_sample)};

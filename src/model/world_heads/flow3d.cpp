@@ -57,7 +57,7 @@ torch::Tensor Flow3dImpl::forward(const torch::Tensor& s_tau, const torch::Tenso
 std::pair<torch::Tensor, torch::Tensor> Flow3dImpl::loss(const torch::Tensor& future, const WorldTarget& target,
                                                          std::array<int64_t, 2> image_hw) {
   auto s = target.target * options.scale();  // [B, M, 3]
-  auto [tau, eps, s_tau] = linear_path(s);
+  auto [tau, eps, s_tau] = linear_path(s, target.seeds);
   auto u = forward(s_tau, tau, future, unit_uv(target.query_uv, image_hw), target.query_xyz);
   auto err = (u - (s - eps)).pow(2).mean(2);  // [B, M]
   auto mask = target.point_mask.defined() ? target.point_mask.to(err.dtype()) : torch::ones_like(err);  // [B, M]

@@ -2,10 +2,28 @@
 
 namespace egowam::model {
 
-std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> linear_path(const torch::Tensor& target) {
+std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> linear_path(const torch::Tensor& target,
+                                                                   const torch::Tensor& seeds) {
   const int64_t b = target.size(0);
-  auto tau = torch::rand({b}, target.options());  // [B]
-  auto eps = torch::randn_like(target);
+  torch::Tensor tau, eps;
+  if (seeds.defined()) {
+    TORCH_CHECK(seeds.dim() == 1 && seeds.size(0) == b, "world draw seeds must be [", b, "], got ", seeds.sizes());
+    auto cpu_seeds = seeds.to(torch::kCPU, torch::kInt64).contiguous();
+    const int64_t* s = cpu_seeds.data_ptr<int64_t>();
+    auto sample_shape = target.sizes().slice(1).vec();
+    auto cpu = torch::TensorOptions().dtype(torch::kFloat32);
+    std::vector<torch::Tensor> taus, epss;
+    for (int64_t i = 0; i < b; ++i) {
+      auto gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(s[i]));
+      taus.push_back(torch::rand({1}, gen, cpu));
+      epss.push_back(torch::randn(sample_shape, gen, cpu));
+    }
+    tau = torch::cat(taus).to(target.options());  // [B]
+    eps = torch::stack(epss).to(target.options());
+  } else {
+    tau = torch::rand({b}, target.options());  // [B]
+    eps = torch::randn_like(target);
+  }
   std::vector<int64_t> shape(static_cast<size_t>(target.dim()), 1);
   shape[0] = b;
   auto t = tau.view(shape);

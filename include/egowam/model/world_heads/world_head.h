@@ -43,7 +43,11 @@ class WorldHeadImpl : public torch::nn::Module {
 torch::Tensor sample_noise_prediction(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& predict_eps,
                                       const torch::Tensor& noise, int64_t steps);
 
-/// Uniform tau [B] in [0, 1) and the matching noisy target; returns {tau, eps, s_tau}.
-std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> linear_path(const torch::Tensor& target);
+/// Uniform tau [B] in [0, 1) and the matching noisy target; returns {tau, eps, s_tau}. With
+/// `seeds` [B] (int64, WorldTarget::seeds) sample b's tau and eps come from a generator seeded
+/// with seeds[b] (so a batch split across ranks draws what the whole batch would); else from
+/// the global generator.
+std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> linear_path(const torch::Tensor& target,
+                                                                   const torch::Tensor& seeds = {});
 
 }  // namespace egowam::model

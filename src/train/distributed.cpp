@@ -1,0 +1,162 @@
+#include "egowam/train/distributed.h"
+
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+
+#include "egowam/core/error.h"
+#include "egowam/core/log.h"
+
+namespace egowam::train {
+
+namespace {
+
+int parse_count(const char* name, const char* value, int min) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(value, &end, 10);
+  check(errno == 0 && end != value && *end == '\0' && v >= min && v <= 1 << 20, "train: environment ", name, "='",
+        value, "' is not an integer >= ", min);
+  return static_cast<int>(v);
+}
+
+// A free TCP port on the loopback interface (the kernel's choice; released again at once).
+int free_loopback_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  check(fd >= 0, "train --nproc: cannot open a socket to find a free port: ", std::strerror(errno));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  socklen_t len = sizeof(addr);
+  const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0 &&
+                  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0;
+  ::close(fd);
+  check(ok, "train --nproc: cannot find a free loopback port: ", std::strerror(errno));
+  return ntohs(addr.sin_port);
+}
+
+std::string describe_status(int status) {
+  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
+  return "exited with status " + std::to_string(WEXITSTATUS(status));
+}
+
+}  // namespace
+
+WorldInfo world_from_environment(const std::function<const char*(const char*)>& getenv_fn) {
+  auto get = [&](const char* name) -> const char* {
+    const char* v = getenv_fn ? getenv_fn(name) : std::getenv(name);
+    return v && *v ? v : nullptr;
+  };
+  WorldInfo w;
+  const char *rank = get("RANK"), *size = get("WORLD_SIZE"), *local = get("LOCAL_RANK");
+  const char* rank_name = "RANK";
+  const char* size_name = "WORLD_SIZE";
+  const char* local_name = "LOCAL_RANK";
+  if (rank || size) {
+    w.source = "torchrun";
+  } else if (get("SLURM_PROCID") && get("SLURM_NTASKS")) {
+    w.source = "slurm";
+    rank = get("SLURM_PROCID");
+    size = get("SLURM_NTASKS");
+    local = get("SLURM_LOCALID");
+    rank_name = "SLURM_PROCID";
+    size_name = "SLURM_NTASKS";
+    local_name = "SLURM_LOCALID";
+  } else {
+    return w;  // one process
+  }
+  check(rank && size, "train: environment sets ", rank ? rank_name : size_name, " but not ", rank ? size_name : rank_name,
+        " (a launcher sets both)");
+  w.world_size = parse_count(size_name, size, 1);
+  w.rank = parse_count(rank_name, rank, 0);
+  check(w.rank < w.world_size, "train: environment ", rank_name, "=", w.rank, " is not below ", size_name, "=",
+        w.world_size);
+  w.local_rank = local ? parse_count(local_name, local, 0) : w.rank;
+  if (const char* addr = get("MASTER_ADDR")) {
+    w.master_addr = addr;
+  } else if (w.world_size > 1 && w.source == "slurm") {
+    fail("train: SLURM_NTASKS=", w.world_size, " but MASTER_ADDR is not set (set it to the first node's address, "
+         "e.g. $(scontrol show hostnames \"$SLURM_JOB_NODELIST\" | head -n1))");
+  }
+  if (const char* port = get("MASTER_PORT")) {
+    w.master_port = parse_count("MASTER_PORT", port, 1);
+    check(w.master_port <= 65535, "train: environment MASTER_PORT=", port, " is not a TCP port (1-65535)");
+  }
+  return w;
+}
+
+int launch_local(const LaunchOptions& options) {
+  check(options.nproc >= 1, "train: --nproc ", options.nproc, " must be at least 1");
+  const int port = free_loopback_port();
+  log_info("train: starting ", options.nproc, " ranks on 127.0.0.1:", port);
+  std::vector<pid_t> pids;
+  for (int r = 0; r < options.nproc; ++r) {
+    const pid_t pid = ::fork();
+    check(pid >= 0, "train --nproc: cannot start rank ", r, ": ", std::strerror(errno));
+    if (pid == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // a rank does not outlive its launcher
+      ::setenv("RANK", std::to_string(r).c_str(), 1);
+      ::setenv("LOCAL_RANK", std::to_string(r).c_str(), 1);
+      ::setenv("WORLD_SIZE", std::to_string(options.nproc).c_str(), 1);
+      ::setenv("LOCAL_WORLD_SIZE", std::to_string(options.nproc).c_str(), 1);
+      ::setenv("MASTER_ADDR", "127.0.0.1", 1);
+      ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
+      std::vector<std::string> args = options.args;
+      args.insert(args.begin(), "egowam");
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv("/proc/self/exe", argv.data());
+      std::fprintf(stderr, "error: train --nproc: cannot run /proc/self/exe for rank %d: %s\n", r, std::strerror(errno));
+      ::_exit(127);
+    }
+    pids.push_back(pid);
+  }
+  // Wait for every rank; the first failure is reported and the rest get grace_s to stop.
+  int failed_rank = -1;
+  std::vector<bool> done(pids.size(), false);
+  size_t remaining = pids.size();
+  auto failed_at = std::chrono::steady_clock::now();
+  bool killed = false;
+  while (remaining > 0) {
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, failed_rank >= 0 ? WNOHANG : 0);
+    if (pid < 0 && errno == EINTR) continue;
+    if (pid < 0) break;
+    if (pid == 0) {  // a failure is pending: wait out the grace period, then kill the rest
+      if (!killed && std::chrono::duration<double>(std::chrono::steady_clock::now() - failed_at).count() > options.grace_s) {
+        for (size_t i = 0; i < pids.size(); ++i)
+          if (!done[i]) ::kill(pids[i], SIGKILL);
+        log_message(LogLevel::kError, detail::concat("train: killed the ranks still running ", options.grace_s,
+                                                     " s after rank ", failed_rank, " failed"));
+        killed = true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
+    for (size_t i = 0; i < pids.size(); ++i) {
+      if (pids[i] != pid) continue;
+      done[i] = true;
+      --remaining;
+      const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      if (!ok && failed_rank < 0) {
+        failed_rank = static_cast<int>(i);
+        failed_at = std::chrono::steady_clock::now();
+        log_message(LogLevel::kError, detail::concat("train: rank ", i, " (pid ", pid, ") ", describe_status(status),
+                                                     "; stopping the other ranks"));
+      }
+    }
+  }
+  return failed_rank < 0 ? 0 : 1;
+}
+
+}  // namespace egowam::train

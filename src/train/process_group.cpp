@@ -1,0 +1,216 @@
+// ProcessGroupGloo.hpp declares its class only under USE_C10D_GLOO (Debian's LibTorch is built
+// with Gloo; its CMake config does not export the definition).
+#ifndef USE_C10D_GLOO
+#define USE_C10D_GLOO 1
+#endif
+#include "process_group.h"
+
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <fstream>
+#include <sstream>
+
+#include "egowam/core/error.h"
+#include "egowam/core/log.h"
+
+namespace egowam::train {
+
+struct ProcessGroup::Impl {
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
+  bool gradients_checked = false;
+};
+
+namespace {
+
+std::string first_line(const char* text) {
+  std::string s(text);
+  const auto end = s.find('\n');
+  return end == std::string::npos ? s : s.substr(0, end);
+}
+
+bool is_loopback(const std::string& addr) { return addr == "localhost" || addr.rfind("127.", 0) == 0; }
+
+// A process on this machine that has exited (or is a zombie waiting for its parent to reap it).
+bool has_exited(int pid) {
+  if (::kill(pid, 0) != 0) return errno == ESRCH;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return true;
+  const auto paren = line.rfind(')');
+  return paren != std::string::npos && paren + 2 < line.size() && line[paren + 2] == 'Z';
+}
+
+}  // namespace
+
+ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds timeout)
+    : world_(world), timeout_(timeout), impl_(std::make_unique<Impl>()) {
+  char host[256] = {0};
+  ::gethostname(host, sizeof(host) - 1);
+  hostname_ = host;
+  const std::string where = world_.master_addr + ":" + std::to_string(world_.master_port);
+  try {
+    c10d::TCPStoreOptions options;
+    options.port = static_cast<uint16_t>(world_.master_port);
+    options.isServer = world_.rank == 0;
+    options.numWorkers = static_cast<size_t>(world_.world_size);
+    options.waitWorkers = true;
+    options.timeout = timeout_;
+    impl_->store = c10::make_intrusive<c10d::TCPStore>(world_.master_addr, options);
+  } catch (const std::exception& e) {
+    fail("train: rank ", world_.rank, ": cannot ", world_.rank == 0 ? "serve" : "reach", " the rendezvous at ", where,
+         " (MASTER_ADDR:MASTER_PORT) within ", timeout_.count() / 1000.0, " s: ", first_line(e.what()));
+  }
+  try {
+    const std::string me = hostname_ + " " + std::to_string(::getpid());
+    impl_->store->set("egowam/pid/" + std::to_string(world_.rank), std::vector<uint8_t>(me.begin(), me.end()));
+    for (int r = 0; r < world_.world_size; ++r) {
+      const auto bytes = impl_->store->get("egowam/pid/" + std::to_string(r));
+      std::istringstream in(std::string(bytes.begin(), bytes.end()));
+      std::string peer_host;
+      int pid = 0;
+      in >> peer_host >> pid;
+      peers_.emplace_back(peer_host, pid);
+    }
+    auto options = c10d::ProcessGroupGloo::Options::create(timeout_);
+    if (const char* iface = std::getenv("GLOO_SOCKET_IFNAME"); iface && *iface)
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
+    else if (is_loopback(world_.master_addr))
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+    else
+      options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+    impl_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, world_.rank, world_.world_size, options);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    collective_failed("the rendezvous at " + where, e);
+  }
+  log_info("train: rank ", world_.rank, " of ", world_.world_size, " joined at ", where, " (", world_.source, ")");
+}
+
+ProcessGroup::~ProcessGroup() = default;
+
+std::string ProcessGroup::peers_status() const {
+  std::string dead;
+  for (size_t r = 0; r < peers_.size(); ++r) {
+    if (static_cast<int>(r) == world_.rank || peers_[r].first != hostname_) continue;
+    if (has_exited(peers_[r].second))
+      dead += (dead.empty() ? "" : ", ") + std::string("rank ") + std::to_string(r) + " (pid " +
+              std::to_string(peers_[r].second) + ")";
+  }
+  if (!dead.empty()) return dead + " has exited";
+  return "no rank on this machine has exited: one hangs, runs longer than train.dist.timeout_s = " +
+         std::to_string(timeout_.count() / 1000.0) + " s, or died on another machine";
+}
+
+void ProcessGroup::collective_failed(const std::string& what, const std::exception& e) const {
+  fail("train: rank ", world_.rank, ": ", what, " failed: ", peers_status(), " (", first_line(e.what()), ")");
+}
+
+void ProcessGroup::broadcast(const std::vector<torch::Tensor>& tensors, const std::string& what) {
+  try {
+    std::vector<c10::intrusive_ptr<c10d::Work>> works;
+    std::vector<std::vector<at::Tensor>> held;
+    held.reserve(tensors.size());
+    for (const auto& t : tensors) {
+      TORCH_CHECK(t.is_contiguous(), "broadcast needs contiguous tensors");
+      held.push_back({t});
+      works.push_back(impl_->group->broadcast(held.back()));
+    }
+    for (auto& w : works) w->wait();
+  } catch (const std::exception& e) {
+    collective_failed(what, e);
+  }
+}
+
+void ProcessGroup::average_gradients(const std::vector<torch::Tensor>& params, int64_t bucket_bytes) {
+  std::vector<torch::Tensor> grads;
+  for (const auto& p : params)
+    if (p.grad().defined()) grads.push_back(p.grad());
+  if (!impl_->gradients_checked) {
+    check_same(static_cast<double>(grads.size()), "the number of parameters with a gradient");
+    impl_->gradients_checked = true;
+  }
+  // Buckets of consecutive gradients of one dtype and device.
+  std::vector<std::vector<torch::Tensor>> buckets;
+  int64_t bytes = 0;
+  for (const auto& g : grads) {
+    const int64_t b = g.numel() * static_cast<int64_t>(g.element_size());
+    const bool fits = !buckets.empty() && bytes + b <= bucket_bytes && buckets.back().front().dtype() == g.dtype() &&
+                      buckets.back().front().device() == g.device();
+    if (!fits) {
+      buckets.emplace_back();
+      bytes = 0;
+    }
+    buckets.back().push_back(g);
+    bytes += b;
+  }
+  std::vector<std::vector<at::Tensor>> flats(buckets.size());
+  std::vector<c10::intrusive_ptr<c10d::Work>> works;
+  try {
+    for (size_t i = 0; i < buckets.size(); ++i) {
+      std::vector<torch::Tensor> views;
+      for (const auto& g : buckets[i]) views.push_back(g.reshape({-1}));
+      flats[i] = {torch::cat(views)};
+      works.push_back(impl_->group->allreduce(flats[i]));
+    }
+    for (auto& w : works) w->wait();
+  } catch (const std::exception& e) {
+    collective_failed("the gradient all-reduce", e);
+  }
+  const double inv = 1.0 / world_.world_size;
+  for (size_t i = 0; i < buckets.size(); ++i) {
+    auto& flat = flats[i][0];
+    flat.mul_(inv);
+    int64_t offset = 0;
+    for (auto& g : buckets[i]) {
+      g.view({-1}).copy_(flat.narrow(0, offset, g.numel()));
+      offset += g.numel();
+    }
+  }
+}
+
+void ProcessGroup::all_reduce_sum(torch::Tensor& t, const std::string& what) {
+  try {
+    std::vector<at::Tensor> v{t};
+    impl_->group->allreduce(v)->wait();
+  } catch (const std::exception& e) {
+    collective_failed(what, e);
+  }
+}
+
+void ProcessGroup::barrier(const std::string& what) {
+  try {
+    impl_->group->barrier()->wait();
+  } catch (const std::exception& e) {
+    collective_failed(what, e);
+  }
+}
+
+void ProcessGroup::agree(bool ok, const std::string& what) {
+  auto failed = torch::tensor({ok ? 0.0 : 1.0}, torch::kFloat64);
+  all_reduce_sum(failed, what);
+  const int others = static_cast<int>(failed.item<double>()) - (ok ? 0 : 1);
+  if (ok && others > 0) fail("train: rank ", world_.rank, ": ", what, " failed on ", others, " other rank(s)");
+}
+
+void ProcessGroup::check_same(double value, const std::string& what) {
+  auto reference = torch::tensor({value}, torch::kFloat64);
+  broadcast({reference}, what);
+  const double expected = reference.item<double>();
+  const bool same = expected == value;
+  auto mismatches = torch::tensor({same ? 0.0 : 1.0}, torch::kFloat64);
+  all_reduce_sum(mismatches, what);
+  if (!same)
+    fail("train: rank ", world_.rank, ": ", what, " differs from rank 0's (", value, " here, ", expected, " on rank 0)");
+  if (mismatches.item<double>() > 0)
+    fail("train: rank ", world_.rank, ": ", what, " differs between the ranks (", mismatches.item<double>(),
+         " differ from rank 0)");
+}
+
+}  // namespace egowam::train

@@ -1,0 +1,381 @@
+// Data-parallel training (train/distributed.h): the launcher's environment, the loader's
+// shards, and whole runs of the egowam binary as 2 ranks on loopback Gloo.
+#include "egowam/train/distributed.h"
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "egowam/core/config.h"
+#include "egowam/core/fs.h"
+#include "egowam/core/runtime.h"
+#include "egowam/data/action_chunk.h"
+#include "egowam/data/stats.h"
+#include "egowam/data/synthetic.h"
+#include "egowam/io/dataset.h"
+#include "egowam/io/episode_store.h"
+#include "egowam/io/safetensors.h"
+#include "egowam/model/checkpoint.h"
+#include "egowam/train/loader.h"
+#include "egowam/train/metrics_log.h"
+#include "error_message.h"
+#include "shell.h"
+
+extern char** environ;
+
+namespace egowam::train {
+namespace {
+
+namespace stdfs = std::filesystem;
+using testing::error_of;
+
+TEST(WorldFromEnvironment, ReadsTorchrunAndSlurmNamesAndRejectsBadValues) {
+  auto world = [](std::map<std::string, std::string> env) {
+    return world_from_environment([env](const char* name) -> const char* {
+      auto it = env.find(name);
+      return it == env.end() ? nullptr : it->second.c_str();
+    });
+  };
+  EXPECT_FALSE(world({}).distributed());
+  EXPECT_EQ(world({}).source, "none");
+
+  auto t = world({{"RANK", "1"}, {"WORLD_SIZE", "4"}, {"LOCAL_RANK", "1"}, {"MASTER_ADDR", "10.0.0.2"},
+                  {"MASTER_PORT", "29555"}});
+  EXPECT_EQ(t.source, "torchrun");
+  EXPECT_EQ(t.rank, 1);
+  EXPECT_EQ(t.world_size, 4);
+  EXPECT_EQ(t.local_rank, 1);
+  EXPECT_EQ(t.master_addr, "10.0.0.2");
+  EXPECT_EQ(t.master_port, 29555);
+
+  auto s = world({{"SLURM_PROCID", "5"}, {"SLURM_NTASKS", "8"}, {"SLURM_LOCALID", "1"}, {"MASTER_ADDR", "node01"}});
+  EXPECT_EQ(s.source, "slurm");
+  EXPECT_EQ(s.rank, 5);
+  EXPECT_EQ(s.world_size, 8);
+  EXPECT_EQ(s.local_rank, 1);
+  EXPECT_EQ(s.master_port, 29500);
+  // torchrun's names win over SLURM's (torchrun inside an allocation).
+  EXPECT_EQ(world({{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"SLURM_PROCID", "3"}, {"SLURM_NTASKS", "8"}}).world_size, 2);
+
+  auto error = [&](std::map<std::string, std::string> env) { return error_of([&] { world(env); }); };
+  EXPECT_EQ(error({{"RANK", "x"}, {"WORLD_SIZE", "2"}}), "train: environment RANK='x' is not an integer >= 0");
+  EXPECT_EQ(error({{"RANK", "2"}, {"WORLD_SIZE", "2"}}), "train: environment RANK=2 is not below WORLD_SIZE=2");
+  EXPECT_EQ(error({{"RANK", "0"}}), "train: environment sets RANK but not WORLD_SIZE (a launcher sets both)");
+  EXPECT_EQ(error({{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "70000"}}),
+            "train: environment MASTER_PORT=70000 is not a TCP port (1-65535)");
+  EXPECT_NE(error({{"SLURM_PROCID", "0"}, {"SLURM_NTASKS", "2"}}).find("MASTER_ADDR is not set"), std::string::npos);
+}
+
+// A tiny robot + human synthetic dataset with 3D tracks.
+class DataParallel : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    configure_runtime(2);
+    root_ = (stdfs::temp_directory_path() / ("egowam_distributed_test_" + std::to_string(getpid()))).string();
+    stdfs::remove_all(root_);
+    data::SyntheticOptions options;
+    options.length = 40;
+    options.num_tracks = 48;
+    data::write_synthetic_dataset(fs::join(root_, "data"), 3, 3, /*seed=*/7, options, false, /*val_fraction=*/0.0);
+  }
+  static void TearDownTestSuite() { stdfs::remove_all(root_); }
+
+  // `egowam train smoke` overrides: 6 steps of a flow3d WAM, `batch` samples per embodiment per rank.
+  static std::vector<std::string> overrides(int batch, const std::string& extra = "") {
+    std::vector<std::string> o = {"train.data.robot=" + fs::join(root_, "data"),
+                                  "train.data.human=" + fs::join(root_, "data"),
+                                  "train.steps=6",
+                                  "train.warmup_steps=2",
+                                  "train.batch.robot=" + std::to_string(batch),
+                                  "train.batch.human=" + std::to_string(batch),
+                                  "train.log_every=1",
+                                  "train.checkpoint_every=3",
+                                  "train.loader.workers=1",
+                                  "train.dist.check_every=1",
+                                  "train.dist.timeout_s=20",
+                                  "model.world.head=flow3d",
+                                  "model.world.flow3d.points=16"};
+    if (!extra.empty()) o.push_back(extra);
+    return o;
+  }
+  static std::string command(const std::vector<std::string>& args) {
+    std::string c = EGOWAM_BINARY;
+    for (const auto& a : args) c += " '" + a + "'";
+    return c;
+  }
+  static std::string train_command(const std::string& out, int batch, int nproc, const std::string& extra = "") {
+    std::vector<std::string> args = {"--threads", "2", "train", "smoke"};
+    for (const auto& o : overrides(batch, extra)) args.push_back(o);
+    args.insert(args.end(), {"--out", out, "--nproc", std::to_string(nproc)});
+    return command(args);
+  }
+  static std::map<std::string, torch::Tensor> weights(const std::string& run, int step) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "step_%07d", step);
+    return io::load_safetensors(fs::join(fs::join(fs::join(run, "checkpoints"), name), model::kWeightsFile));
+  }
+
+  // One rank started by hand with the launcher's variables; stderr to `log`.
+  static pid_t spawn_rank(int rank, int port, const std::vector<std::string>& args, const std::string& log) {
+    std::vector<std::string> env_strings = {"RANK=" + std::to_string(rank), "WORLD_SIZE=2",
+                                            "LOCAL_RANK=" + std::to_string(rank), "MASTER_ADDR=127.0.0.1",
+                                            "MASTER_PORT=" + std::to_string(port)};
+    for (char** e = environ; *e; ++e) {
+      const std::string s = *e;
+      if (s.rfind("RANK=", 0) && s.rfind("WORLD_SIZE=", 0) && s.rfind("MASTER_", 0)) env_strings.push_back(s);
+    }
+    std::vector<char*> envp;
+    for (auto& s : env_strings) envp.push_back(s.data());
+    envp.push_back(nullptr);
+    std::vector<std::string> argv_strings = {EGOWAM_BINARY};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& s : argv_strings) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, EGOWAM_BINARY, &actions, nullptr, argv.data(), envp.data());
+    posix_spawn_file_actions_destroy(&actions);
+    EXPECT_EQ(rc, 0) << "cannot start " << EGOWAM_BINARY;
+    return pid;
+  }
+  // Waits up to `seconds` for `pid`; returns its wait status, or -1 (and kills it) on timeout.
+  static int wait_for(pid_t pid, double seconds) {
+    const auto start = std::chrono::steady_clock::now();
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < seconds) {
+      int status = 0;
+      if (waitpid(pid, &status, WNOHANG) == pid) return status;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, nullptr, 0);
+    return -1;
+  }
+  static int free_port() {
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof(addr);
+    bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
+    getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+    close(fd);
+    return ntohs(addr.sin_port);
+  }
+  static std::vector<std::string> train_args(const std::string& out, const std::string& extra = "",
+                                             int64_t steps = 6) {
+    std::vector<std::string> args = {"--threads", "1", "train", "smoke"};
+    for (const auto& o : overrides(2, extra)) args.push_back(o);
+    args.push_back("train.steps=" + std::to_string(steps));
+    args.insert(args.end(), {"--out", out});
+    return args;
+  }
+  static std::string read(const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+
+  static std::string root_;
+};
+std::string DataParallel::root_;
+
+// The sample stream: rank r of N makes rows [r B, (r + 1) B) of the global batch of N B samples,
+// draws included, so the shards together are the batch of one process with N B.
+TEST_F(DataParallel, TheRanksShardsAreTheBatchOfOneProcess) {
+  Config config = Config::load("smoke");
+  config.apply_overrides(overrides(2));
+  auto episodes = training_episodes(config);
+  std::vector<std::string> embodiments;
+  for (const auto& [e, _] : episodes) embodiments.push_back(e);
+  auto specs = data::chunk_specs_for(config, embodiments);
+  std::vector<data::EpisodeSource> sources;
+  for (const auto& [e, entries] : episodes)
+    for (const auto& entry : entries)
+      sources.push_back({entry.path, e, [p = entry.path] { return io::read_episode(p, {false, false}); }});
+  auto stats = data::compute_stats(sources, specs, data::StatsOptions{}, "test");
+  auto loader_with = [&](int batch, int rank, int world) {
+    LoaderOptions o = LoaderOptions::from_config(config, embodiments);
+    for (auto& [e, b] : o.batch_size) b = batch;
+    o.rank = rank;
+    o.world_size = world;
+    o.world_target = "flow3d";
+    o.world_queries = 16;
+    return std::make_unique<CoTrainLoader>(episodes, specs, stats, o);
+  };
+  auto whole = loader_with(4, 0, 1), first = loader_with(2, 0, 2), second = loader_with(2, 1, 2);
+  for (int64_t step : {0, 5}) {
+    auto w = whole->make(step), a = first->make(step), b = second->make(step);
+    ASSERT_EQ(w.size(), 2u);
+    for (size_t e = 0; e < w.size(); ++e) {
+      for (auto field : {&model::EmbodimentBatch::ego, &model::EmbodimentBatch::proprio, &model::EmbodimentBatch::actions,
+                         &model::EmbodimentBatch::flow_u, &model::EmbodimentBatch::flow_eps}) {
+        ASSERT_TRUE((w[e].*field).defined());
+        EXPECT_TRUE(torch::equal(w[e].*field, torch::cat({a[e].*field, b[e].*field}))) << w[e].embodiment << " step " << step;
+      }
+      EXPECT_TRUE(torch::equal(w[e].world.query_uv, torch::cat({a[e].world.query_uv, b[e].world.query_uv})));
+      EXPECT_TRUE(torch::equal(w[e].world.seeds, torch::cat({a[e].world.seeds, b[e].world.seeds})));
+      EXPECT_FALSE(torch::equal(a[e].flow_eps, b[e].flow_eps));  // the shards are different samples
+    }
+  }
+}
+
+// Issue 16's acceptance: 2 ranks x batch B give the weights of 1 process x batch 2B, and the
+// ranks hold identical weights after every step (train.dist.check_every = 1 fails otherwise).
+TEST_F(DataParallel, TwoRanksTrainAsOneProcessWithTwiceTheBatch) {
+  const std::string two = fs::join(root_, "two"), one = fs::join(root_, "one");
+  auto [rc2, out2] = testing::run_command(train_command(two, 2, 2));
+  ASSERT_EQ(rc2, 0) << out2;
+  auto [rc1, out1] = testing::run_command(train_command(one, 4, 1));
+  ASSERT_EQ(rc1, 0) << out1;
+  auto a = weights(two, 6), b = weights(one, 6);
+  ASSERT_EQ(a.size(), b.size());
+  // Over the whole weight vector: Adam turns the rounding differences of a parameter whose
+  // gradient is ~0 (sum of 4 samples vs mean of two sums of 2) into updates of +-lr, so single
+  // near-zero tensors may differ by their own size while the model is the same.
+  double diff = 0, norm = 0;
+  bool moved = false;
+  auto start = weights(one, 3);
+  for (const auto& [name, t] : b) {
+    ASSERT_TRUE(a.count(name)) << name;
+    diff += (a.at(name) - t).pow(2).sum().item<double>();
+    norm += t.pow(2).sum().item<double>();
+    moved = moved || !torch::equal(t, start.at(name));
+  }
+  EXPECT_TRUE(moved) << "the weights did not change between steps 3 and 6";
+  EXPECT_LT(std::sqrt(diff / norm), 1e-5) << "relative weight difference";
+  // The same losses at every step (the same samples and draws): to float rounding.
+  auto one_table = read_metrics_csv(fs::join(one, "metrics.csv")), two_table = read_metrics_csv(fs::join(two, "metrics.csv"));
+  for (const std::string column : {"total", "action/robot", "action/human", "world/human"}) {
+    ASSERT_EQ(one_table[column].size(), 6u) << column;
+    for (size_t i = 0; i < 6; ++i)
+      EXPECT_NEAR(two_table[column][i], one_table[column][i], 1e-5 * std::abs(one_table[column][i]) + 1e-7)
+          << column << " at step " << i;
+  }
+  EXPECT_GT(one_table["world/human"][0], 0) << "the world term is part of the comparison";
+  // Rank 0 alone wrote the run: each step once in the metrics, one TensorBoard file.
+  auto table = read_metrics_csv(fs::join(two, "metrics.csv"));
+  EXPECT_EQ(table["step"], (std::vector<double>{0, 1, 2, 3, 4, 5}));
+  int events = 0;
+  for (const auto& entry : stdfs::directory_iterator(two))
+    events += entry.path().filename().string().rfind("events.out.tfevents", 0) == 0;
+  EXPECT_EQ(events, 1);
+  // The logged samples per second count both ranks' samples.
+  EXPECT_GT(table["samples_per_s"].back(), 0);
+}
+
+// A 2-rank run stopped after step 4 and resumed from its step-3 checkpoint (as after a crash)
+// ends with exactly the weights of an uninterrupted 2-rank run.
+TEST_F(DataParallel, AKilledAndResumedRunEndsAsAnUninterruptedOne) {
+  const std::string whole = fs::join(root_, "whole"), cut = fs::join(root_, "cut");
+  auto [rc, out] = testing::run_command(train_command(whole, 2, 2));
+  ASSERT_EQ(rc, 0) << out;
+  auto [rc_cut, out_cut] = testing::run_command(train_command(cut, 2, 2, "train.stop_after=4"));
+  ASSERT_EQ(rc_cut, 0) << out_cut;
+  stdfs::remove_all(fs::join(cut, "checkpoints/step_0000004"));
+  fs::write_text_atomic(fs::join(cut, "checkpoints/latest"), "step_0000003\n");
+  auto [rc_resume, out_resume] = testing::run_command(
+      command({"--threads", "2", "train", "--resume", cut, "train.stop_after=0", "--nproc", "2"}));
+  ASSERT_EQ(rc_resume, 0) << out_resume;
+  auto a = weights(whole, 6), b = weights(cut, 6);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [name, t] : a) EXPECT_TRUE(torch::equal(t, b.at(name))) << name;
+  // A resume with another world size is allowed, with a warning.
+  auto [rc_other, out_other] = testing::run_command(
+      command({"--threads", "2", "train", "--resume", cut, "train.steps=7", "--nproc", "1"}));
+  ASSERT_EQ(rc_other, 0) << out_other;
+  EXPECT_NE(out_other.find("was written by a run of 2 rank(s), this one has 1"), std::string::npos) << out_other;
+}
+
+// kill -9 of one rank: the other exits non-zero within the timeout, naming the dead rank.
+TEST_F(DataParallel, AKilledRankMakesTheOtherFailNamingItWithinTheTimeout) {
+  const std::string out = fs::join(root_, "killed");
+  const int port = free_port();
+  const auto args = train_args(out, "train.dist.timeout_s=15", 100000);
+  const std::string log0 = fs::join(root_, "killed0.log"), log1 = fs::join(root_, "killed1.log");
+  const pid_t r0 = spawn_rank(0, port, args, log0), r1 = spawn_rank(1, port, args, log1);
+  // Wait until the ranks are training (rank 0 logs steps).
+  const auto start = std::chrono::steady_clock::now();
+  while (read(fs::join(out, "metrics.csv")).find("\n3,") == std::string::npos) {
+    ASSERT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 120)
+        << "the ranks did not start training: " << read(log0) << read(log1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(kill(r1, SIGKILL), 0);
+  waitpid(r1, nullptr, 0);
+  const auto killed = std::chrono::steady_clock::now();
+  const int status = wait_for(r0, 30);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  ASSERT_NE(status, -1) << "rank 0 still ran 30 s after rank 1 was killed: " << read(log0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << read(log0);
+  EXPECT_LT(seconds, 15 + 5);
+  const std::string log = read(log0);
+  EXPECT_NE(log.find("train: rank 0: "), std::string::npos) << log;
+  EXPECT_NE(log.find("rank 1 (pid " + std::to_string(r1) + ") has exited"), std::string::npos) << log;
+}
+
+// Bad launches are one-line errors, never hangs: ranks with different configs, a master port
+// already taken, a master that does not answer.
+TEST_F(DataParallel, MismatchedConfigsAndBadRendezvousesAreOneLineErrors) {
+  {
+    const int port = free_port();
+    const std::string out = fs::join(root_, "mismatch");
+    const std::string log0 = fs::join(root_, "mismatch0.log"), log1 = fs::join(root_, "mismatch1.log");
+    const pid_t r0 = spawn_rank(0, port, train_args(out), log0);
+    const pid_t r1 = spawn_rank(1, port, train_args(out, "train.lr=0.001"), log1);
+    const int s0 = wait_for(r0, 60), s1 = wait_for(r1, 60);
+    EXPECT_TRUE(WIFEXITED(s0) && WEXITSTATUS(s0) == 1) << read(log0);
+    EXPECT_TRUE(WIFEXITED(s1) && WEXITSTATUS(s1) == 1) << read(log1);
+    EXPECT_NE(read(log1).find("error: train: rank 1: the resolved config differs from rank 0's"), std::string::npos)
+        << read(log1);
+    EXPECT_FALSE(fs::exists(fs::join(out, "config.yaml"))) << "a run that never started looks complete";
+  }
+  {
+    // Rank 0 cannot serve on a port another program listens on.
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof(addr);
+    ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+    ASSERT_EQ(listen(fd, 4), 0);
+    getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+    const int port = ntohs(addr.sin_port);
+    const std::string log = fs::join(root_, "busy.log");
+    const int status = wait_for(spawn_rank(0, port, train_args(fs::join(root_, "busy"), "train.dist.timeout_s=5"), log), 30);
+    close(fd);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << read(log);
+    EXPECT_NE(read(log).find("error: train: rank 0: cannot serve the rendezvous at 127.0.0.1:" + std::to_string(port)),
+              std::string::npos)
+        << read(log);
+  }
+  {
+    // Rank 1 cannot reach a master that is not there.
+    const std::string log = fs::join(root_, "unreachable.log");
+    const int port = free_port();
+    const auto start = std::chrono::steady_clock::now();
+    const int status =
+        wait_for(spawn_rank(1, port, train_args(fs::join(root_, "unreachable"), "train.dist.timeout_s=3"), log), 30);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << read(log);
+    EXPECT_NE(read(log).find("error: train: rank 1: cannot reach the rendezvous at 127.0.0.1:" + std::to_string(port)),
+              std::string::npos)
+        << read(log);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 20);
+  }
+}
+
+}  // namespace
+}  // namespace egowam::train
