@@ -35,9 +35,22 @@ torch::Tensor ActionHeadImpl::forward(const torch::Tensor& x_tau, const torch::T
               "action head expects [B, ", options.chunk(), ", ", options.action_dim(), "] chunks, got ",
               x_tau.sizes());
   TORCH_CHECK(tau.dim() == 1 && tau.size(0) == x_tau.size(0), "action head expects tau [B], got ", tau.sizes());
+  return forward(x_tau, tau, keys_values(context));
+}
+
+std::vector<KeysValues> ActionHeadImpl::keys_values(const torch::Tensor& context) {
+  std::vector<KeysValues> kv;
+  for (const auto& block : *blocks_) kv.push_back(block->as<Block>()->keys_values(context));
+  return kv;
+}
+
+torch::Tensor ActionHeadImpl::forward(const torch::Tensor& x_tau, const torch::Tensor& tau,
+                                      const std::vector<KeysValues>& context) {
+  TORCH_CHECK(context.size() == blocks_->size(), "action head has ", blocks_->size(), " blocks, given keys and values for ",
+              context.size());
   // Tokens: projected chunk + step position + tau embedding along the hidden dimension.
   auto x = in_->forward(x_tau) + pos_.unsqueeze(0) + time_->forward(tau).unsqueeze(1);  // [B, k, D]
-  for (const auto& block : *blocks_) x = block->as<Block>()->forward(x, context);
+  for (size_t i = 0; i < context.size(); ++i) x = blocks_[i]->as<Block>()->forward(x, context[i]);
   return out_->forward(norm_->forward(x));  // [B, k, d_a]
 }
 
@@ -66,11 +79,12 @@ torch::Tensor ActionHeadImpl::loss(const torch::Tensor& actions, const torch::Te
 torch::Tensor ActionHeadImpl::sample(const torch::Tensor& context, const torch::Tensor& noise, int64_t steps) {
   TORCH_CHECK(steps > 0, "action head needs at least one Euler step, got ", steps);
   auto x = noise;  // [B, k, d_a] at tau = 1
+  const auto kv = keys_values(context);  // the context is the same at every step
   const double dt = 1.0 / static_cast<double>(steps);
   for (int64_t i = 0; i < steps; ++i) {
     const double tau = 1.0 - static_cast<double>(i) * dt;
     auto tau_b = torch::full({x.size(0)}, tau, x.options());
-    x = x - dt * forward(x, tau_b, context);
+    x = x - dt * forward(x, tau_b, kv);
   }
   return x;  // [B, k, d_a] at tau = 0
 }

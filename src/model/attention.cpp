@@ -20,25 +20,35 @@ AttentionImpl::AttentionImpl(const AttentionOptions& options_) : options(options
 torch::Tensor AttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& context) {
   TORCH_CHECK(x.dim() == 3 && x.size(2) == options.width(), "attention expects [B, N, ", options.width(),
               "] queries, got ", x.sizes());
+  if (!qkv_) return forward(x, keys_values(context));
+  TORCH_CHECK(!context.defined(), "self-attention module given a context");
   const int64_t b = x.size(0), n = x.size(1), h = options.heads(), dh = options.width() / h;
-  torch::Tensor q, k, v;  // each [B, h, N|M, dh]
-  if (qkv_) {
-    TORCH_CHECK(!context.defined(), "self-attention module given a context");
-    auto qkv = qkv_->forward(x).view({b, n, 3, h, dh}).permute({2, 0, 3, 1, 4});  // [3, B, h, N, dh]
-    q = qkv[0];
-    k = qkv[1];
-    v = qkv[2];
-  } else {
-    TORCH_CHECK(context.defined() && context.dim() == 3 && context.size(0) == b &&
-                    context.size(2) == options.context_width(),
-                "cross-attention expects a [", b, ", M, ", options.context_width(), "] context, got ",
-                context.defined() ? context.sizes() : torch::IntArrayRef{});
-    const int64_t m = context.size(1);
-    q = q_->forward(x).view({b, n, h, dh}).transpose(1, 2);
-    auto kv = kv_->forward(context).view({b, m, 2, h, dh}).permute({2, 0, 3, 1, 4});  // [2, B, h, M, dh]
-    k = kv[0];
-    v = kv[1];
-  }
+  auto qkv = qkv_->forward(x).view({b, n, 3, h, dh}).permute({2, 0, 3, 1, 4});  // [3, B, h, N, dh]
+  return attend(qkv[0], qkv[1], qkv[2]);
+}
+
+KeysValues AttentionImpl::keys_values(const torch::Tensor& context) {
+  TORCH_CHECK(kv_, "keys_values of a self-attention module");
+  TORCH_CHECK(context.defined() && context.dim() == 3 && context.size(2) == options.context_width(),
+              "cross-attention expects a [B, M, ", options.context_width(), "] context, got ",
+              context.defined() ? context.sizes() : torch::IntArrayRef{});
+  const int64_t b = context.size(0), m = context.size(1), h = options.heads(), dh = options.width() / h;
+  auto kv = kv_->forward(context).view({b, m, 2, h, dh}).permute({2, 0, 3, 1, 4});  // [2, B, h, M, dh]
+  return {kv[0], kv[1]};
+}
+
+torch::Tensor AttentionImpl::forward(const torch::Tensor& x, const KeysValues& kv) {
+  TORCH_CHECK(q_, "cross-attention keys and values given to a self-attention module");
+  TORCH_CHECK(x.dim() == 3 && x.size(2) == options.width() && kv.k.defined() && kv.k.size(0) == x.size(0),
+              "cross-attention expects [B, N, ", options.width(), "] queries for ", kv.k.defined() ? kv.k.size(0) : 0,
+              " contexts, got ", x.sizes());
+  const int64_t b = x.size(0), n = x.size(1), h = options.heads(), dh = options.width() / h;
+  return attend(q_->forward(x).view({b, n, h, dh}).transpose(1, 2), kv.k, kv.v);
+}
+
+// q [B, h, N, dh], k and v [B, h, M, dh] -> [B, N, D].
+torch::Tensor AttentionImpl::attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
+  const int64_t b = q.size(0), n = q.size(2), dh = q.size(3);
   const int64_t m = k.size(2);
   // LibTorch's CPU bmm (without MKL) runs one small GEMM per batch*head, with three tensor selects
   // each: for the few-token attentions here that overhead exceeds the arithmetic. Below a size

@@ -44,7 +44,23 @@ torch::Tensor BlockImpl::drop_path(const torch::Tensor& branch) const {
   return branch * mask / keep;
 }
 
-torch::Tensor BlockImpl::forward(const torch::Tensor& x_in, const torch::Tensor& context, const torch::Tensor& cond) {
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& context, const torch::Tensor& cond) {
+  if (!cross_attn_) return run(x, {}, cond);
+  return run(x, [&](const torch::Tensor& t) { return cross_attn_->forward(t, context); }, cond);
+}
+
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const KeysValues& context, const torch::Tensor& cond) {
+  TORCH_CHECK(cross_attn_, "cross-attention keys and values given to a block without cross-attention");
+  return run(x, [&](const torch::Tensor& t) { return cross_attn_->forward(t, context); }, cond);
+}
+
+KeysValues BlockImpl::keys_values(const torch::Tensor& context) {
+  TORCH_CHECK(cross_attn_, "keys_values of a block without cross-attention");
+  return cross_attn_->keys_values(context);
+}
+
+torch::Tensor BlockImpl::run(const torch::Tensor& x_in, const std::function<torch::Tensor(const torch::Tensor&)>& cross,
+                             const torch::Tensor& cond) {
   auto x = x_in;  // [B, N, D]
   auto dropout = [&](const torch::Tensor& t) {
     return options.dropout() > 0 ? torch::dropout(t, options.dropout(), is_training()) : t;
@@ -54,12 +70,12 @@ torch::Tensor BlockImpl::forward(const torch::Tensor& x_in, const torch::Tensor&
     TORCH_CHECK(cond.defined(), "adaLN block needs a conditioning tensor");
     auto mods = modulation_->forward(torch::silu(cond)).chunk(6, -1);  // 6 x [B, (N,) D]
     x = x + drop_path(per_token(mods[2]) * dropout(self_attn_->forward(modulate(norm1_->forward(x), mods[0], mods[1]))));
-    if (cross_attn_) x = x + drop_path(dropout(cross_attn_->forward(norm_cross_->forward(x), context)));
+    if (cross) x = x + drop_path(dropout(cross(norm_cross_->forward(x))));
     x = x + drop_path(per_token(mods[5]) * mlp(modulate(norm2_->forward(x), mods[3], mods[4])));
     return x;
   }
   x = x + drop_path(dropout(self_attn_->forward(norm1_->forward(x))));
-  if (cross_attn_) x = x + drop_path(dropout(cross_attn_->forward(norm_cross_->forward(x), context)));
+  if (cross) x = x + drop_path(dropout(cross(norm_cross_->forward(x))));
   x = x + drop_path(mlp(norm2_->forward(x)));
   return x;
 }

@@ -63,9 +63,9 @@ std::string run_train_bench(const TrainBenchOptions& o) {
     std::ostringstream cmd;
     cmd << quoted(o.binary) << " -q --threads " << n * o.threads_per_rank << " train " << quoted(o.config);
     for (const auto& ov : o.overrides) cmd << " " << quoted(ov);
-    for (const std::string& e : {"robot", "human"}) cmd << " " << quoted("train.data." + e + "=" + data_dir);
+    for (const char* e : {"robot", "human"}) cmd << " " << quoted(std::string("train.data.") + e + "=" + data_dir);
     cmd << " train.steps=" << o.steps << " train.log_every=" << log_every << " train.checkpoint_every=0"
-        << " train.diagnostics_every=0 --out " << quoted(run) << " --nproc " << n;
+        << " train.diagnostics_every=0 --out " << quoted(run) << " --nproc " << n << " > /dev/null";
     log_info("bench train: ", n, " rank(s), ", o.threads_per_rank, " thread(s) each, ", o.steps, " steps");
     const int status = std::system(cmd.str().c_str());
     check(status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0, "bench train: ", cmd.str(), " failed");
@@ -81,7 +81,7 @@ std::string run_train_bench(const TrainBenchOptions& o) {
     // Samples per step over every rank: each rank takes train.batch of every embodiment.
     const Config config = Config::load(fs::join(run, "config.yaml"));
     int64_t per_step = 0;
-    for (const std::string& e : {"robot", "human"}) per_step += config.get<int64_t>("train.batch." + e, 8);
+    for (const char* e : {"robot", "human"}) per_step += config.get<int64_t>(std::string("train.batch.") + e, 8);
     per_step *= n;
     const double samples = median(rates);
     rows.push_back({n, samples / static_cast<double>(per_step), samples, median(reduces)});

@@ -50,5 +50,40 @@ TEST_F(ModelTest, ActionLossIsVelocityRegression) {
   EXPECT_TRUE(torch::allclose(loss, (v - (eps - actions)).pow(2).mean({1, 2}), 1e-5, 1e-6));
 }
 
+// The loader's per-sample draws (u -> tau, eps) replace the global generator's: the loss is a
+// function of them alone, whatever the generator's state.
+TEST_F(ModelTest, ActionLossUsesTheGivenDraws) {
+  ActionHead head(ActionHeadOptions(6, 5, 16, 16).depth(1).heads(2));
+  auto actions = torch::rand({4, 5, 6});
+  auto context = torch::randn({4, 3, 16});
+  auto u = torch::rand({4}), eps = torch::randn({4, 5, 6});
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(1);
+  auto a = head->loss(actions, context, {}, u, eps);
+  torch::manual_seed(2);
+  auto b = head->loss(actions, context, {}, u, eps);
+  EXPECT_TRUE(torch::equal(a, b));
+  auto tau = 0.001 + (1 - 0.001) * torch::pow(u, 1.0 / 1.5);
+  auto t = tau.view({4, 1, 1});
+  auto v = head->forward(t * eps + (1 - t) * actions, tau, context);
+  EXPECT_TRUE(torch::allclose(a, (v - (eps - actions)).pow(2).mean({1, 2}), 1e-5, 1e-6));
+  EXPECT_THROW(head->loss(actions, context, {}, torch::rand({3}), eps), c10::Error);
+}
+
+// sample() computes each block's cross-attention keys and values once; the cached forward is
+// the plain one.
+TEST_F(ModelTest, CachedKeysAndValuesGiveThePlainForward) {
+  ActionHead head(ActionHeadOptions(6, 5, 16, 24).depth(2).heads(4));
+  auto context = torch::randn({2, 7, 24}), x = torch::randn({2, 5, 6}), tau = torch::rand({2});
+  torch::NoGradGuard no_grad;
+  const auto kv = head->keys_values(context);
+  ASSERT_EQ(kv.size(), 2u);
+  EXPECT_EQ(kv[0].k.sizes(), (std::vector<int64_t>{2, 4, 7, 4}));  // [B, h, M, dh]
+  EXPECT_TRUE(torch::allclose(head->forward(x, tau, kv), head->forward(x, tau, context), 1e-6, 1e-7));
+  // Another context gives other actions: the cache is of this context.
+  EXPECT_FALSE(torch::allclose(head->forward(x, tau, head->keys_values(torch::randn({2, 7, 24}))),
+                               head->forward(x, tau, context), 1e-3, 1e-3));
+}
+
 }  // namespace
 }  // namespace egowam::model

@@ -41,6 +41,10 @@ class ActionHeadImpl : public torch::nn::Module {
   explicit ActionHeadImpl(const ActionHeadOptions& options);
   /// Velocity v(x_tau, tau | context): x_tau [B, k, d_a], tau [B], context [B, n_a, Dc] -> [B, k, d_a].
   torch::Tensor forward(const torch::Tensor& x_tau, const torch::Tensor& tau, const torch::Tensor& context);
+  /// The same with each block's cross-attention keys and values over the context precomputed
+  /// (keys_values): what stays fixed across the Euler steps of sample().
+  torch::Tensor forward(const torch::Tensor& x_tau, const torch::Tensor& tau, const std::vector<KeysValues>& context);
+  std::vector<KeysValues> keys_values(const torch::Tensor& context);
   /// Per-sample flow-matching loss [B] for clean chunks [B, k, d_a]: the mean squared velocity
   /// error over the k * d_a elements, masked ones (`mask` [B, d_a], 0 = not supervised;
   /// undefined: none) counting 0, so every supervised element of every sample has the same
@@ -48,7 +52,8 @@ class ActionHeadImpl : public torch::nn::Module {
   /// ones are drawn from the global generator.
   torch::Tensor loss(const torch::Tensor& actions, const torch::Tensor& context, const torch::Tensor& mask = {},
                      const torch::Tensor& u = {}, const torch::Tensor& eps = {});
-  /// Euler integration from `noise` [B, k, d_a] at tau = 1 to tau = 0 in `steps` steps.
+  /// Euler integration from `noise` [B, k, d_a] at tau = 1 to tau = 0 in `steps` steps (the
+  /// blocks' keys and values over the context computed once).
   torch::Tensor sample(const torch::Tensor& context, const torch::Tensor& noise, int64_t steps);
   ActionHeadOptions options;
 

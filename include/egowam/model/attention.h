@@ -20,14 +20,25 @@ struct AttentionOptions {
   TORCH_ARG(int64_t, broadcast_limit) = 8192;
 };
 
+/// A cross-attention's keys and values over one context, each [B, h, M, dh]: computed once and
+/// reused while the context stays the same (the action head's Euler steps).
+struct KeysValues {
+  torch::Tensor k, v;
+};
+
 class AttentionImpl : public torch::nn::Module {
  public:
   explicit AttentionImpl(const AttentionOptions& options);
   /// x [B, N, D]; context [B, M, Dc] (undefined: self-attention over x) -> [B, N, D].
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context = {});
+  /// Cross-attention over precomputed keys and values (keys_values) -> [B, N, D].
+  torch::Tensor forward(const torch::Tensor& x, const KeysValues& kv);
+  /// A cross-attention's keys and values over `context` [B, M, Dc].
+  KeysValues keys_values(const torch::Tensor& context);
   AttentionOptions options;
 
  private:
+  torch::Tensor attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
   torch::nn::Linear q_ = nullptr, kv_ = nullptr, qkv_ = nullptr, out_ = nullptr;
 };
 TORCH_MODULE(Attention);

@@ -4,6 +4,8 @@
 // vector per sample [B, C] or per token [B, N, C]; stochastic depth.
 #include <torch/torch.h>
 
+#include <functional>
+
 #include "egowam/model/attention.h"
 
 namespace egowam::model {
@@ -30,10 +32,17 @@ class BlockImpl : public torch::nn::Module {
   /// x [B, N, D]; context [B, M, Dc] when cross-attending; cond [B, C] or [B, N, C] with
   /// adaLN -> [B, N, D].
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context = {}, const torch::Tensor& cond = {});
+  /// The same with the cross-attention's keys and values over the context precomputed.
+  torch::Tensor forward(const torch::Tensor& x, const KeysValues& context, const torch::Tensor& cond = {});
+  /// The cross-attention's keys and values over `context` (a block that cross-attends).
+  KeysValues keys_values(const torch::Tensor& context);
   BlockOptions options;
 
  private:
   torch::Tensor drop_path(const torch::Tensor& branch) const;
+  // The block with `cross(x_normed)` as its cross-attention (undefined function: none).
+  torch::Tensor run(const torch::Tensor& x, const std::function<torch::Tensor(const torch::Tensor&)>& cross,
+                    const torch::Tensor& cond);
 
   torch::nn::LayerNorm norm1_ = nullptr, norm_cross_ = nullptr, norm2_ = nullptr;
   Attention self_attn_ = nullptr, cross_attn_ = nullptr;

@@ -45,7 +45,7 @@ torch::Tensor DinoDdtImpl::forward(const torch::Tensor& s_tau, const torch::Tens
   // Wide shallow decoder with per-token adaLN from z + tau.
   auto cond = cond_wide_->forward(z) + time_wide_->forward(tau).unsqueeze(1);  // [B, N, Dw]
   auto x = in_wide_->forward(s_tau) + pos_wide_.unsqueeze(0);                 // [B, N, Dw]
-  for (const auto& block : *wide_) x = block->as<Block>()->forward(x, {}, cond);
+  for (const auto& block : *wide_) x = block->as<Block>()->forward(x, torch::Tensor(), cond);
   auto mods = final_mod_->forward(torch::silu(cond)).chunk(2, -1);            // 2 x [B, N, Dw]
   return out_->forward(modulate(norm_->forward(x), mods[0], mods[1]));        // [B, N, D_feat]
 }
