@@ -87,6 +87,8 @@ WorldInfo world_from_environment(const std::function<const char*(const char*)>& 
     fail("train: SLURM_NTASKS=", w.world_size, " but MASTER_ADDR is not set (set it to the first node's address, "
          "e.g. $(scontrol show hostnames \"$SLURM_JOB_NODELIST\" | head -n1))");
   }
+  if (const char* agent = get("TORCHELASTIC_USE_AGENT_STORE"))
+    w.launcher_store = std::string(agent) == "True" || std::string(agent) == "true" || std::string(agent) == "1";
   if (const char* port = get("MASTER_PORT")) {
     w.master_port = parse_count("MASTER_PORT", port, 1);
     check(w.master_port <= 65535, "train: environment MASTER_PORT=", port, " is not a TCP port (1-65535)");

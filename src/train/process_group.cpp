@@ -57,13 +57,14 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
   try {
     c10d::TCPStoreOptions options;
     options.port = static_cast<uint16_t>(world_.master_port);
-    options.isServer = world_.rank == 0;
+    options.isServer = world_.rank == 0 && !world_.launcher_store;
     options.numWorkers = static_cast<size_t>(world_.world_size);
     options.waitWorkers = true;
     options.timeout = timeout_;
     impl_->store = c10::make_intrusive<c10d::TCPStore>(world_.master_addr, options);
   } catch (const std::exception& e) {
-    fail("train: rank ", world_.rank, ": cannot ", world_.rank == 0 ? "serve" : "reach", " the rendezvous at ", where,
+    const bool serving = world_.rank == 0 && !world_.launcher_store;
+    fail("train: rank ", world_.rank, ": cannot ", serving ? "serve" : "reach", " the rendezvous at ", where,
          " (MASTER_ADDR:MASTER_PORT) within ", timeout_.count() / 1000.0, " s: ", first_line(e.what()));
   }
   try {

@@ -58,6 +58,8 @@ TEST(WorldFromEnvironment, ReadsTorchrunAndSlurmNamesAndRejectsBadValues) {
   EXPECT_EQ(t.local_rank, 1);
   EXPECT_EQ(t.master_addr, "10.0.0.2");
   EXPECT_EQ(t.master_port, 29555);
+  EXPECT_FALSE(t.launcher_store);
+  EXPECT_TRUE(world({{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"TORCHELASTIC_USE_AGENT_STORE", "True"}}).launcher_store);
 
   auto s = world({{"SLURM_PROCID", "5"}, {"SLURM_NTASKS", "8"}, {"SLURM_LOCALID", "1"}, {"MASTER_ADDR", "node01"}});
   EXPECT_EQ(s.source, "slurm");

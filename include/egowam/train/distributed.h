@@ -23,6 +23,9 @@ struct WorldInfo {
   int master_port = 29500;
   /// Where it came from: "none" (one process), "torchrun" or "slurm".
   std::string source = "none";
+  /// The launcher already serves the rendezvous store at MASTER_ADDR:MASTER_PORT (torchrun's
+  /// agent, TORCHELASTIC_USE_AGENT_STORE=True): rank 0 connects to it instead of serving one.
+  bool launcher_store = false;
   bool distributed() const { return world_size > 1; }
 };
 
