@@ -31,6 +31,7 @@
 #include "egowam/train/metrics_log.h"
 #include "error_message.h"
 #include "shell.h"
+#include "train/tiny_dataset.h"
 
 extern char** environ;
 
@@ -84,12 +85,7 @@ class DataParallel : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     configure_runtime(2);
-    root_ = (stdfs::temp_directory_path() / ("egowam_distributed_test_" + std::to_string(getpid()))).string();
-    stdfs::remove_all(root_);
-    data::SyntheticOptions options;
-    options.length = 40;
-    options.num_tracks = 48;
-    data::write_synthetic_dataset(fs::join(root_, "data"), 3, 3, /*seed=*/7, options, false, /*val_fraction=*/0.0);
+    root_ = testing::write_tiny_training_dataset("egowam_distributed_test");
   }
   static void TearDownTestSuite() { stdfs::remove_all(root_); }
 

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 #include "egowam/train/loader.h"
 #include "io/full_disk.h"
+#include "train/tiny_dataset.h"
 #include "egowam/train/metrics_log.h"
 #include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
@@ -37,13 +38,7 @@ class TrainerTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     configure_runtime(2);
-    // Per process: CTest runs the tests of this suite in parallel processes.
-    root_ = (stdfs::temp_directory_path() / ("egowam_trainer_test_" + std::to_string(getpid()))).string();
-    stdfs::remove_all(root_);
-    data::SyntheticOptions options;
-    options.length = 40;
-    options.num_tracks = 48;
-    data::write_synthetic_dataset(fs::join(root_, "data"), 3, 3, /*seed=*/7, options, false, /*val_fraction=*/0.0);
+    root_ = testing::write_tiny_training_dataset("egowam_trainer_test");
   }
   static void TearDownTestSuite() { stdfs::remove_all(root_); }
 
