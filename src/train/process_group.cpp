@@ -14,6 +14,7 @@
 #include <cerrno>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
@@ -97,12 +98,16 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
 ProcessGroup::~ProcessGroup() = default;
 
 std::string ProcessGroup::peers_status() const {
+  // A killed peer closes its sockets before it becomes a zombie: look again for up to a second.
   std::string dead;
-  for (size_t r = 0; r < peers_.size(); ++r) {
-    if (static_cast<int>(r) == world_.rank || peers_[r].first != hostname_) continue;
-    if (has_exited(peers_[r].second))
-      dead += (dead.empty() ? "" : ", ") + std::string("rank ") + std::to_string(r) + " (pid " +
-              std::to_string(peers_[r].second) + ")";
+  for (int attempt = 0; attempt < 20 && dead.empty(); ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (size_t r = 0; r < peers_.size(); ++r) {
+      if (static_cast<int>(r) == world_.rank || peers_[r].first != hostname_) continue;
+      if (has_exited(peers_[r].second))
+        dead += (dead.empty() ? "" : ", ") + std::string("rank ") + std::to_string(r) + " (pid " +
+                std::to_string(peers_[r].second) + ")";
+    }
   }
   if (!dead.empty()) return dead + " has exited";
   return "no rank on this machine has exited: one hangs, runs longer than train.dist.timeout_s = " +
