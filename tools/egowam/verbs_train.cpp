@@ -58,8 +58,9 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
       config.apply_overrides(*overrides);
       result = train::train(config, *out);
     }
-    std::cout << "trained steps " << result.first_step << ".." << result.last_step << " in " << result.run_dir
-              << "\ncheckpoint: " << result.checkpoint << "\n";
+    if (train::world_from_environment().rank == 0)  // one summary for a data-parallel run
+      std::cout << "trained steps " << result.first_step << ".." << result.last_step << " in " << result.run_dir
+                << "\ncheckpoint: " << result.checkpoint << "\n";
   });
 });
 
