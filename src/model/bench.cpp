@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "egowam/core/log.h"
+#include "egowam/core/percentile.h"
 #include "egowam/core/runtime.h"
 #include "egowam/model/flops.h"
 #include "egowam/model/op_profile.h"
@@ -28,14 +29,6 @@ double process_cpu_s() {
 }
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-double percentile(std::vector<double> values, double q) {
-  std::sort(values.begin(), values.end());
-  const double pos = q * static_cast<double>(values.size() - 1);
-  const auto lo = static_cast<size_t>(pos);
-  const size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
 
 // ---- Analytic forward FLOPs (2 per multiply-add) from matmul and conv shapes (model/flops.h). ----

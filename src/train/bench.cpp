@@ -12,6 +12,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
+#include "egowam/core/percentile.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/train/metrics_log.h"
 
@@ -23,12 +24,6 @@ std::string quoted(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 }  // namespace
@@ -83,8 +78,8 @@ std::string run_train_bench(const TrainBenchOptions& o) {
     int64_t per_step = 0;
     for (const char* e : {"robot", "human"}) per_step += config.get<int64_t>(std::string("train.batch.") + e, 8);
     per_step *= n;
-    const double samples = median(rates);
-    rows.push_back({n, samples / static_cast<double>(per_step), samples, median(reduces)});
+    const double samples = percentile(rates, 0.5);
+    rows.push_back({n, samples / static_cast<double>(per_step), samples, percentile(reduces, 0.5)});
   }
   std::ostringstream out;
   out << std::fixed;

@@ -212,7 +212,7 @@ class Run {
         return t.item<double>() / group->size();
       });
       // Each rank its own stream for whatever the model draws itself (dropout).
-      if (group_->rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(group_->rank())));
+      seed_rank_stream("");
     }
     optimizer_ = std::make_unique<torch::optim::AdamW>(wam_->parameters(), adam);
     ema_.decay = options_.ema_decay;
@@ -270,12 +270,10 @@ class Run {
     const std::string state_path = fs::join(ckpt, "trainer_state.pt");
     int saved_world = 1;
     int64_t step = load_generator_state(state_path, &saved_world);
-    const int world = group_ ? group_->size() : 1;
-    if (saved_world != world)
-      log_warn("train: ", ckpt, " was written by a run of ", saved_world, " rank(s), this one has ", world,
+    if (saved_world != world_size())
+      log_warn("train: ", ckpt, " was written by a run of ", saved_world, " rank(s), this one has ", world_size(),
                ": the global batch and the sample stream change from here on (the resume is not exact)");
-    if (group_ && group_->rank() > 0)
-      seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(group_->rank()) + "/" + std::to_string(step)));
+    seed_rank_stream("/" + std::to_string(step));
     check(step == named, state_path, ": trainer state is for step ", step, ", but its checkpoint folder is ",
           step_name(named), " (a file copied from another checkpoint?)");
     log_info("train: resumed ", dir_, " at step ", step, " from ", ckpt);
@@ -291,7 +289,7 @@ class Run {
       optimizer_->save(archive);
       save_archive(archive, fs::join(out.tmp(), "optimizer.pt"));
     }
-    save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step, group_ ? group_->size() : 1);
+    save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step, world_size());
     if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), model::kEmaFile));
     out.commit();
     mark_latest(dir_, step);
@@ -332,11 +330,11 @@ class Run {
       }
     }
     // Rank 0 alone writes the run folder.
-    const bool writer = !group_ || group_->rank() == 0;
+    const bool writer = rank() == 0;
     std::optional<MetricsLog> metrics;
     if (writer) metrics.emplace(dir_, columns, /*append=*/first_step > 0, first_step);
     int64_t per_step = 0;  // samples per step over every rank
-    for (const auto& [e, b] : loader_->options().batch_size) per_step += b * (group_ ? group_->size() : 1);
+    for (const auto& [e, b] : loader_->options().batch_size) per_step += b * world_size();
     const int64_t bucket_bytes = options_.dist_bucket_mb << 20;
 
     wam_->train();
@@ -417,6 +415,15 @@ class Run {
   }
 
  private:
+  int rank() const { return group_ ? group_->rank() : 0; }
+  int world_size() const { return group_ ? group_->size() : 1; }
+
+  // Ranks other than 0 get their own stream for what the model draws itself (dropout), from
+  // (seed, rank, tag); rank 0 keeps the run's.
+  void seed_rank_stream(const std::string& tag) {
+    if (rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(rank()) + tag));
+  }
+
   void to_device(model::EmbodimentBatch& b) {
     if (device_.is_cpu()) return;
     auto move = [&](torch::Tensor& t) {
