@@ -98,7 +98,9 @@ add_dependencies(egowam_test_serve_server egowam_cli)
 egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
           tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline
-  SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp)
+  SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp
+          tests/pipeline/jobs_test.cpp)
+target_include_directories(egowam_test_pipeline PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
 egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline
   SOURCES tests/pipeline/study_test.cpp tests/eval/policy_learning_test.cpp tests/io/import/cotrain_test.cpp
           tests/io/import/synthetic_aria.cpp)

@@ -77,6 +77,8 @@ void plot_lines(const std::string& png_path, const LinePlot& plot, const std::ve
   body << "set title " << quote(plot.title) << "\nset xlabel " << quote(plot.xlabel) << "\nset ylabel "
        << quote(plot.ylabel) << "\nset grid\nset key outside right\n";
   if (plot.log_y) body << "set logscale y\n";
+  if (std::isfinite(plot.ymin) && std::isfinite(plot.ymax))
+    body << "set yrange [" << number(plot.ymin) << ":" << number(plot.ymax) << "]\n";
   body << "plot ";
   for (size_t i = 0; i < series.size(); ++i) {
     const auto& s = series[i];
@@ -84,9 +86,10 @@ void plot_lines(const std::string& png_path, const LinePlot& plot, const std::ve
     std::ostringstream data;
     for (size_t j = 0; j < s.x.size(); ++j) {
       if (std::isfinite(s.y[j]) && (!plot.log_y || s.y[j] > 0)) data << number(s.x[j]) << " " << number(s.y[j]) << "\n";
+      else if (plot.break_at_nan && std::isnan(s.y[j])) data << "\n";  // a blank line ends a segment
     }
     blocks.push_back(data.str().empty() ? "NaN NaN\n" : data.str());
-    body << (i ? ", " : "") << "$d" << i << " using 1:2 with lines lw 2 title " << quote(s.name);
+    body << (i ? ", " : "") << "$d" << i << " using 1:2 with lines lw " << plot.line_width << " title " << quote(s.name);
   }
   run_gnuplot(png_path, body.str(), blocks, plot.width, plot.height);
 }

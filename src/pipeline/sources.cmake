@@ -3,4 +3,5 @@ egowam_library(egowam_pipeline TORCH
   SOURCES src/pipeline/pretrain.cpp
   PLAIN src/pipeline/demo.cpp src/pipeline/study/plan.cpp src/pipeline/study/stages.cpp
         src/pipeline/study/report.cpp src/pipeline/study/findings.cpp src/pipeline/study/study.cpp
+        src/pipeline/study/jobs.cpp
   DEPS egowam_eval)

@@ -2,7 +2,6 @@
 
 #include <netinet/in.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,6 +13,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
+#include "egowam/core/subprocess.h"
 
 namespace egowam::train {
 
@@ -42,11 +42,6 @@ int free_loopback_port() {
   ::close(fd);
   check(ok, "train --nproc: cannot find a free loopback port: ", std::strerror(errno));
   return ntohs(addr.sin_port);
-}
-
-std::string describe_status(int status) {
-  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
-  return "exited with status " + std::to_string(WEXITSTATUS(status));
 }
 
 }  // namespace
@@ -102,25 +97,15 @@ int launch_local(const LaunchOptions& options) {
   log_info("train: starting ", options.nproc, " ranks on 127.0.0.1:", port);
   std::vector<pid_t> pids;
   for (int r = 0; r < options.nproc; ++r) {
-    const pid_t pid = ::fork();
-    check(pid >= 0, "train --nproc: cannot start rank ", r, ": ", std::strerror(errno));
-    if (pid == 0) {
-      ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // a rank does not outlive its launcher
-      ::setenv("RANK", std::to_string(r).c_str(), 1);
-      ::setenv("LOCAL_RANK", std::to_string(r).c_str(), 1);
-      ::setenv("WORLD_SIZE", std::to_string(options.nproc).c_str(), 1);
-      ::setenv("LOCAL_WORLD_SIZE", std::to_string(options.nproc).c_str(), 1);
-      ::setenv("MASTER_ADDR", "127.0.0.1", 1);
-      ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
-      std::vector<std::string> args = options.args;
-      args.insert(args.begin(), "egowam");
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv("/proc/self/exe", argv.data());
-      std::fprintf(stderr, "error: train --nproc: cannot run /proc/self/exe for rank %d: %s\n", r, std::strerror(errno));
-      ::_exit(127);
-    }
+    SpawnOptions spawn_options;
+    spawn_options.args = options.args;
+    spawn_options.env = {{"RANK", std::to_string(r)},
+                         {"LOCAL_RANK", std::to_string(r)},
+                         {"WORLD_SIZE", std::to_string(options.nproc)},
+                         {"LOCAL_WORLD_SIZE", std::to_string(options.nproc)},
+                         {"MASTER_ADDR", "127.0.0.1"},
+                         {"MASTER_PORT", std::to_string(port)}};
+    const pid_t pid = spawn(spawn_options);  // a rank does not outlive its launcher
     pids.push_back(pid);
   }
   // Wait for every rank; the first failure is reported and the rest get grace_s to stop.
@@ -149,11 +134,11 @@ int launch_local(const LaunchOptions& options) {
       if (pids[i] != pid) continue;
       done[i] = true;
       --remaining;
-      const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      const bool ok = exited_cleanly(status);
       if (!ok && failed_rank < 0) {
         failed_rank = static_cast<int>(i);
         failed_at = std::chrono::steady_clock::now();
-        log_message(LogLevel::kError, detail::concat("train: rank ", i, " (pid ", pid, ") ", describe_status(status),
+        log_message(LogLevel::kError, detail::concat("train: rank ", i, " (pid ", pid, ") ", describe_exit(status),
                                                      "; stopping the other ranks"));
       }
     }

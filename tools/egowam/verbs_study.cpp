@@ -11,12 +11,22 @@ namespace {
 VerbRegistrar study_verb("study", "run (or resume) the BC vs WAM study on the simulator and write its report",
                          [](CLI::App& app) {
   auto o = std::make_shared<pipeline::StudyOptions>();
+  o->jobs = 0;  // one stage per core
   app.add_option("--preset", o->preset, "smoke | sim-small | paper, or a YAML path");
   app.add_option("--task", o->task, "simulator task");
   app.add_option("--arms", o->arms, "core | all | comma list of arm names");
   app.add_option("--out", o->out, "study folder (default: study/<preset>-<task>)");
+  app.add_option("--jobs", o->jobs,
+                 "stages at once after data collection, each a process with its share of the cores (0: one per core)");
+  app.add_option("--stage", o->stage, "run one stage only (how --jobs runs them)")->group("");
   app.add_option("overrides", o->overrides, "dotted overrides, key=value");
   app.callback([=] {
+    if (global_options().allow_unknown) o->program_args.push_back("--allow-unknown");
+    if (global_options().verbose) o->program_args.push_back("--verbose");
+    if (!o->stage.empty()) {
+      pipeline::run_study(*o);
+      return;
+    }
     auto result = pipeline::run_study(*o);
     std::cout << fs::read_text(result.report) << "\nreport: " << result.report << "\n";
   });

@@ -2,6 +2,7 @@
 // Figures through gnuplot (gnuplot-nox, pngcairo terminal): line plots for loss curves,
 // grouped bars with error bars for study results, labelled scatter plots for embeddings.
 // Each call writes its PNG atomically and throws egowam::Error if gnuplot fails.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,11 @@ struct LinePlot {
   std::string title, xlabel, ylabel;
   bool log_y = false;
   int width = 900, height = 500;
+  /// NaN y values end a segment (else they are skipped and the line joins across them).
+  bool break_at_nan = false;
+  int line_width = 2;
+  /// Both finite: a fixed y range; else gnuplot's.
+  double ymin = std::numeric_limits<double>::quiet_NaN(), ymax = std::numeric_limits<double>::quiet_NaN();
 };
 
 void plot_lines(const std::string& png_path, const LinePlot& plot, const std::vector<LineSeries>& series);

@@ -37,6 +37,18 @@ struct StudyOptions {
   std::string arms = "core";
   std::string out;               ///< default: study/<preset>-<task>
   std::vector<std::string> overrides;
+  /// Stages at once after data collection (0: one per core), each a copy of this program with
+  /// its share of the cores: two single-threaded trainings here do ~1.7x the work of one on
+  /// both cores. 1 runs every stage in this process. Results do not depend on it beyond
+  /// floating-point rounding of the thread count.
+  int jobs = 1;
+  /// Run only this stage ("prepare", "train <arm>", "eval <arm>/<split>") and return: how a
+  /// study with jobs > 1 runs its stages (an empty result).
+  std::string stage;
+  /// The program the stage processes run (empty: this one, /proc/self/exe) and the global
+  /// options it gets before the verb (e.g. --allow-unknown).
+  std::string program;
+  std::vector<std::string> program_args;
 };
 
 struct StudyResult {

@@ -33,6 +33,8 @@ struct Plan {
   std::string loss_weighting;
   int64_t robot_batch = 0, human_batch = 0;
   int64_t world_sampler_steps = 0;
+  // Execution, not the study's definition.
+  int eval_workers = 0;  // rollout threads per evaluation (0: every core)
 
   std::string dataset(const std::string& name) const { return fs::join(fs::join(dir, "data"), name); }
   /// The dataset of a second-embodiment regime: human_<regime>, or robot_relabel.

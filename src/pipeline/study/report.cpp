@@ -224,7 +224,20 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
       md << (first ? "" : ", ") << kind << " " << format_duration(sec);
       first = false;
     }
-    md << ").\n\n| stage | time |\n|---|---|\n";
+    md << ").\n";
+    const std::string schedule = fs::join(p.dir, "schedule.json");
+    if (fs::exists(schedule)) {
+      const auto j = nlohmann::json::parse(fs::read_text(schedule), nullptr, false);
+      if (j.is_object() && j.contains("stages") && !j["stages"].empty()) {
+        double wall = 0;
+        for (const auto& s : j["stages"]) wall = std::max(wall, s.value("end_s", 0.0));
+        md << "\nThe last invocation ran " << j["stages"].size() << " stages after data collection side by side, "
+           << j.value("slots", 0) << " at a time with " << j.value("threads_per_stage", 0)
+           << " thread(s) each, in " << format_duration(wall) << " of wall time (`schedule.json`); their times "
+           << "overlap, so they sum to more than the wall time.\n\n![schedule](figures/schedule.png)\n";
+      }
+    }
+    md << "\n| stage | time |\n|---|---|\n";
     for (const auto& [name, sec] : stages) md << "| " << name << " | " << format_duration(sec) << " |\n";
   }
 

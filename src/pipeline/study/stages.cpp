@@ -1,5 +1,11 @@
 #include "pipeline/study/stages.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 
@@ -99,6 +105,15 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 
 void record_stage(const Plan& p, const std::string& stage, double seconds) {
   const std::string path = fs::join(p.dir, "timings.json");
+  // Stage processes running side by side append to the same file: one at a time.
+  const std::string lock_path = path + ".lock";
+  const int lock = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  check(lock >= 0, lock_path, ": cannot open: ", std::strerror(errno));
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); }  // closing releases the lock
+  } unlock{lock};
+  while (::flock(lock, LOCK_EX) != 0) check(errno == EINTR, lock_path, ": cannot lock: ", std::strerror(errno));
   nlohmann::json j = fs::exists(path) ? nlohmann::json::parse(fs::read_text(path)) : nlohmann::json::object();
   if (!j.contains("stages")) j["stages"] = nlohmann::json::array();
   j["stages"].push_back({{"stage", stage}, {"seconds", seconds}});
@@ -190,10 +205,18 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
     c.set_node("model.embodiments", robot_only);
   }
   c.set("model.world.head", arm.head);
-  c.set("targets.pixel.weights", p.encoder("vae"));
-  c.set("targets.dino.weights", p.encoder("dino"));
+  // Only the encoder the arm's targets come from: a run records the fingerprints of the
+  // encoders its config names, and a BC arm trained before the encoders exist (beside their
+  // pretraining) must not look stale once they do.
+  if (arm.head == "pixel") c.set("targets.pixel.weights", p.encoder("vae"));
+  if (arm.head == "dino") c.set("targets.dino.weights", p.encoder("dino"));
   if (arm.pretrained_head) c.set("model.world.init_from", train::latest_checkpoint(p.run("pixel_pretrain")));
   return c;
+}
+
+bool run_current(const Plan& p, const std::string& run, int64_t steps, const Config& want) {
+  const std::string dir = p.run(run);
+  return fs::exists(fs::join(dir, "config.yaml")) && run_complete(p, run, steps) && run_changes(dir, want).empty();
 }
 
 void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std::function<Config()>& make_config,
@@ -239,9 +262,9 @@ void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
   }, "the pixel video-prediction pretraining for Pixel-PT");
 }
 
-nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split) {
-  std::string out = p.eval(arm.name, split);
-  std::string summary = fs::join(out, "summary.json");
+namespace {
+
+eval::EvalOptions eval_options(const Plan& p, const StudyArm& arm, const std::string& split) {
   eval::EvalOptions o;
   o.task = p.task;
   o.split = split;
@@ -251,28 +274,52 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
   o.max_duration_s = p.eval_max_duration_s;
   o.placement = p.placement;
   o.bound_seed = derive_seed(p.seed, arm.name + "/" + split);
-  o.workers = 0;  // every core: the rollouts are single-threaded simulation plus batch-1 inference
+  // 0: every core (the rollouts are single-threaded simulation plus batch-1 inference); a
+  // stage process running beside others gets its share. Results do not depend on it.
+  o.workers = p.eval_workers;
+  return o;
+}
+
+// How eval/<arm>_<split>/summary.json differs from an evaluation of the checkpoint there now
+// with the plan's options; {"no summary"} when there is none, empty when it is complete.
+std::vector<std::string> eval_changes(const Plan& p, const StudyArm& arm, const std::string& split,
+                                      nlohmann::json* summary_out = nullptr) {
+  const std::string summary = fs::join(p.eval(arm.name, split), "summary.json");
+  if (!fs::exists(summary)) return {"no summary"};
+  auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
   const std::string checkpoint = train::latest_checkpoint(p.run(arm.name));
+  const nlohmann::json want = {{"checkpoint_fingerprint", eval::checkpoint_fingerprint(checkpoint)},
+                               {"options", eval::options_record(eval_options(p, arm, split))}};
+  nlohmann::json had = nlohmann::json::object();
+  if (j.is_object())
+    for (const char* key : {"checkpoint_fingerprint", "options"}) had[key] = j.value(key, nlohmann::json());
+  if (summary_out) *summary_out = j;
+  return train::json_differences(had, want);
+}
+
+}  // namespace
+
+bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split) {
+  return fs::exists(fs::join(train::checkpoints_dir(p.run(arm.name)), "latest")) && eval_changes(p, arm, split).empty();
+}
+
+nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split) {
+  const std::string out = p.eval(arm.name, split);
+  const eval::EvalOptions o = eval_options(p, arm, split);
   // Complete means evaluated with these options on the checkpoint there now.
-  if (fs::exists(summary)) {
-    auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
-    const nlohmann::json want = {{"checkpoint_fingerprint", eval::checkpoint_fingerprint(checkpoint)},
-                                 {"options", eval::options_record(o)}};
-    nlohmann::json had = nlohmann::json::object();
-    if (j.is_object())
-      for (const char* key : {"checkpoint_fingerprint", "options"}) had[key] = j.value(key, nlohmann::json());
-    const auto changes = train::json_differences(had, want);
-    if (changes.empty()) {
-      log_info("study: eval ", arm.name, "/", split, " complete, skipped");
-      return j;
-    }
+  nlohmann::json had;
+  const auto changes = eval_changes(p, arm, split, &had);
+  if (changes.empty()) {
+    log_info("study: eval ", arm.name, "/", split, " complete, skipped");
+    return had;
+  }
+  if (changes.front() != "no summary")
     log_warn("study: eval ", arm.name, "/", split, " was made under other settings (", train::join_differences(changes),
              "): evaluating anew");
-  }
-  auto s = eval::evaluate(checkpoint, o, out);
+  auto s = eval::evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
   record_stage(p, "eval " + arm.name + "/" + split, s.seconds);
   log_info("study: ", arm.name, " ", eval::format_summary(s));
-  return nlohmann::json::parse(fs::read_text(summary));
+  return nlohmann::json::parse(fs::read_text(fs::join(out, "summary.json")));
 }
 
 nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {

@@ -50,12 +50,16 @@ Config arm_config(const Plan& p, const StudyArm& arm);
 /// one without (from the config `make_config` builds).
 void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std::function<Config()>& make_config,
                 const std::string& what);
+/// Whether runs/<run> holds `steps` steps trained under `want` (ensure_run would skip it).
+bool run_current(const Plan& p, const std::string& run, int64_t steps, const Config& want);
 /// Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
 /// on the world loss alone over the robot data and every human regime of the study.
 void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans);
 /// Evaluates one arm on one split unless eval/<arm>_<split>/summary.json holds as many
 /// episodes as the plan asks for; returns the summary.
 nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split);
+/// Whether the arm has a checkpoint and ensure_eval would skip this split.
+bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split);
 
 /// An arm's summaries (split -> summary.json) and analysis/<arm>.json (embedding, world samples).
 struct ArmResult : ArmSummaries {

@@ -13,6 +13,7 @@
 #include "egowam/model/world_heads/registry.h"
 #include "egowam/targets/cache.h"
 #include "egowam/targets/target_kind.h"
+#include "pipeline/study/jobs.h"
 #include "pipeline/study/report.h"
 #include "pipeline/study/stages.h"
 
@@ -45,43 +46,65 @@ std::vector<StudyArm> study_arms(const std::string& selection) {
   return out;
 }
 
-StudyResult run_study(const StudyOptions& options) {
-  auto start = std::chrono::steady_clock::now();
-  auto arms = study_arms(options.arms);
-  study::Plan p = study::make_plan(options);
-  fs::ensure_dir(p.dir);
-  p.config.save(fs::join(p.dir, "config.yaml"));
-  // The cached target kind an arm trains on ("" for none, and for kinds the loader computes
-  // from point tracks, like flow3d): the head's registry entry names it.
-  auto cached_kind = [](const std::string& head) {
-    const std::string& kind = model::world_head(head).target;
-    return !kind.empty() && !targets::target_kind(kind).cache_array.empty() ? kind : std::string();
-  };
-  const bool pixel_pretrain = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
-  std::set<std::string> humans, kinds_used;
-  for (const auto& a : arms) {
-    if (!a.human.empty()) humans.insert(a.human);
-    if (!cached_kind(a.head).empty()) kinds_used.insert(cached_kind(a.head));
-  }
-  if (pixel_pretrain) kinds_used.insert(cached_kind("pixel"));
+namespace {
 
-  // 1. Data: robot lab demos; human regimes as the arms need them.
+// What every stage of one study needs: the plan, the arms and what they share.
+struct Context {
+  study::Plan p;
+  std::vector<StudyArm> arms;
+  std::set<std::string> humans, kinds_used;
+  bool pixel_pretrain = false, any_head = false;
+};
+
+// The cached target kind an arm trains on ("" for none, and for kinds the loader computes
+// from point tracks, like flow3d): the head's registry entry names it.
+std::string cached_kind(const std::string& head) {
+  const std::string& kind = model::world_head(head).target;
+  return !kind.empty() && !targets::target_kind(kind).cache_array.empty() ? kind : std::string();
+}
+
+Context make_context(const StudyOptions& options) {
+  Context c;
+  c.arms = study_arms(options.arms);
+  c.p = study::make_plan(options);
+  c.pixel_pretrain = std::any_of(c.arms.begin(), c.arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
+  for (const auto& a : c.arms) {
+    if (!a.human.empty()) c.humans.insert(a.human);
+    if (!cached_kind(a.head).empty()) c.kinds_used.insert(cached_kind(a.head));
+  }
+  if (c.pixel_pretrain) c.kinds_used.insert(cached_kind("pixel"));
+  c.any_head = std::any_of(c.arms.begin(), c.arms.end(), [](const StudyArm& a) { return a.head != "none"; });
+  return c;
+}
+
+// 1. Data: robot lab demos; human regimes as the arms need them.
+void collect_data(const Context& c) {
+  const study::Plan& p = c.p;
+  const auto& humans = c.humans;
   ensure_dataset(p, "robot", "robot", "default", "lab", p.robot_episodes, derive_seed(p.seed, "study/robot") % 1000000);
   if (humans.count("indomain")) ensure_dataset(p, "human_indomain", "human", "default", "lab", p.indomain_episodes, derive_seed(p.seed, "study/indomain") % 1000000);
   if (humans.count("wild")) ensure_dataset(p, "human_wild", "human", "default", "wild", p.wild_episodes, derive_seed(p.seed, "study/wild") % 1000000);
   if (humans.count("unaligned")) ensure_dataset(p, "human_unaligned", "human", "unaligned", "wild", p.unaligned_episodes, derive_seed(p.seed, "study/unaligned") % 1000000);
   if (humans.count("relabel")) ensure_relabel(p);
   // Held-out frames for the world heads' explained variance (never trained on).
-  const bool any_head = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.head != "none"; });
   const int heldout = p.heldout_episodes;
-  if (any_head) {
+  if (c.any_head) {
     ensure_dataset(p, "heldout_robot", "robot", "default", "lab", heldout, derive_seed(p.seed, "study/heldout_robot") % 1000000);
     if (humans.count("wild") || humans.count("unaligned") || humans.count("indomain"))
       ensure_dataset(p, "heldout_human_wild", "human", "default", "wild", heldout,
                      derive_seed(p.seed, "study/heldout_human") % 1000000);
   }
+}
 
-  // 2. Encoders (trained on all frames of the study's data) and their target caches.
+// Whether an arm trains on targets the encoders make (it waits for prepare_world).
+bool needs_encoders(const StudyArm& arm) { return arm.pretrained_head || !cached_kind(arm.head).empty(); }
+
+// 2. Encoders (trained on all frames of the study's data) and their target caches.
+void prepare_world(const Context& c) {
+  const study::Plan& p = c.p;
+  const auto& arms = c.arms;
+  const auto& humans = c.humans;
+  const auto& kinds_used = c.kinds_used;
   std::vector<std::string> datasets{p.dataset("robot")};
   for (const auto& h : humans)
     if (h != "relabel") datasets.push_back(p.regime_dataset(h));  // the control trains no encoder targets
@@ -105,14 +128,14 @@ StudyResult run_study(const StudyOptions& options) {
   // Encoder targets only where an arm trains on them: the robot's data with every head, a
   // human regime's with its arms' heads (the Pixel-PT pretraining reads pixel on all of them).
   auto needs = [&](const std::string& kind, const std::string& human) {
-    if (kind == "pixel" && pixel_pretrain) return true;
+    if (kind == "pixel" && c.pixel_pretrain) return true;
     return std::any_of(arms.begin(), arms.end(), [&](const StudyArm& a) {
       return cached_kind(a.head) == kind && (human.empty() || a.human == human);
     });
   };
   std::vector<std::string> regimes{""};  // "" = the robot's data
   regimes.insert(regimes.end(), humans.begin(), humans.end());
-  if (any_head) regimes.push_back("heldout");
+  if (c.any_head) regimes.push_back("heldout");
   for (const auto& human : regimes) {
     std::vector<std::string> kinds;
     for (const auto& kind : kinds_used)
@@ -133,25 +156,128 @@ StudyResult run_study(const StudyOptions& options) {
     auto prepared = targets::prepare_targets(target_config, dir, kinds);  // skips up-to-date files
     if (prepared.computed + prepared.stale > 0) record_stage(p, "prepare " + name, study::seconds_since(t0));
   }
+}
 
-  // 3. Train every arm (resuming an interrupted one), 4. evaluate on every split.
-  const int64_t steps = p.train_steps;
-  if (pixel_pretrain) ensure_pixel_pretrain(p, humans);
+const std::string kPixelPretrainRun = "pixel_pretrain";
+
+void train_arm(const Context& c, const StudyArm& arm) {
+  ensure_run(c.p, arm.name, c.p.train_steps, [&] { return arm_config(c.p, arm); }, "arm " + arm.name + " (" + arm.label + ")");
+}
+
+const StudyArm& find_arm(const Context& c, const std::string& name, const std::string& stage) {
+  for (const auto& a : c.arms)
+    if (a.name == name) return a;
+  fail("study --stage '", stage, "': arm '", name, "' is not among --arms ", "(", c.arms.size(), " arms)");
+}
+
+// One stage in this process: "prepare", "train <arm>", "train pixel_pretrain", "eval <arm>/<split>".
+void run_stage(const Context& c, const std::string& stage) {
+  const size_t space = stage.find(' ');
+  const std::string verb = stage.substr(0, space);
+  const std::string what = space == std::string::npos ? "" : stage.substr(space + 1);
+  if (verb == "prepare" && what.empty()) {
+    prepare_world(c);
+  } else if (verb == "train" && what == kPixelPretrainRun) {
+    ensure_pixel_pretrain(c.p, c.humans);
+  } else if (verb == "train" && !what.empty()) {
+    train_arm(c, find_arm(c, what, stage));
+  } else if (verb == "eval" && what.find('/') != std::string::npos) {
+    const std::string split = what.substr(what.find('/') + 1);
+    check(std::find(c.p.splits.begin(), c.p.splits.end(), split) != c.p.splits.end(), "study --stage '", stage,
+          "': split '", split, "' is not among study.splits");
+    ensure_eval(c.p, find_arm(c, what.substr(0, what.find('/')), stage), split);
+  } else {
+    fail("study --stage '", stage, "': not a stage (prepare | train <arm> | eval <arm>/<split>)");
+  }
+}
+
+// The stages after data collection as jobs for study::run_jobs: each waits for the stages it
+// reads, and only the ones not already complete are listed.
+std::vector<study::Job> pending_jobs(const Context& c) {
+  const study::Plan& p = c.p;
+  std::vector<study::Job> jobs;
+  const bool encoders = !c.kinds_used.empty();
+  if (encoders) jobs.push_back({"prepare", {}, 0});
+  if (c.pixel_pretrain) jobs.push_back({"train " + kPixelPretrainRun, {"prepare"}, 1});  // checks itself
+  auto listed = [&](const std::string& name) {
+    return std::any_of(jobs.begin(), jobs.end(), [&](const study::Job& j) { return j.name == name; });
+  };
+  for (const auto& arm : c.arms) {
+    const std::string train = "train " + arm.name;
+    // Longer runs first: co-training adds a second batch, a world head its loss.
+    const int cost = 1 + (arm.human.empty() ? 0 : 1) + (arm.head == "none" ? 0 : 1);
+    std::vector<std::string> after;
+    if (needs_encoders(arm) && encoders) after.push_back("prepare");
+    if (arm.pretrained_head) after.push_back("train " + kPixelPretrainRun);
+    // A run's record names its encoders: checkable once they exist (were they pretrained anew
+    // by the prepare stage, finish() retrains the arm in this process).
+    const std::string kind = cached_kind(arm.head);
+    const bool checkable = !arm.pretrained_head && (kind.empty() || fs::exists(p.encoder(kind == "pixel" ? "vae" : kind)));
+    const bool current = checkable && run_current(p, arm.name, p.train_steps, arm_config(p, arm));
+    if (!current) jobs.push_back({train, after, 10 - cost});
+    for (const auto& split : p.splits) {
+      if (current && eval_current(p, arm, split)) continue;
+      jobs.push_back({"eval " + arm.name + "/" + split, listed(train) ? std::vector<std::string>{train} : after, 20});
+    }
+  }
+  return jobs;
+}
+
+StudyResult finish(const Context& c, std::chrono::steady_clock::time_point start) {
   std::vector<study::ArmResult> results;
-  for (const auto& arm : arms) {
-    ensure_run(p, arm.name, steps, [&] { return arm_config(p, arm); }, "arm " + arm.name + " (" + arm.label + ")");
+  for (const auto& arm : c.arms) {
+    train_arm(c, arm);  // complete: skipped
     study::ArmResult r;
     r.arm = arm;
-    for (const auto& split : p.splits) r.split[split] = ensure_eval(p, arm, split);
-    r.analysis = analyse_arm(p, arm);
+    for (const auto& split : c.p.splits) r.split[split] = ensure_eval(c.p, arm, split);
+    r.analysis = analyse_arm(c.p, arm);
     results.push_back(r);
   }
   const double seconds = study::seconds_since(start);
   StudyResult result;
-  result.dir = p.dir;
-  result.report = write_report(p, results, seconds);
+  result.dir = c.p.dir;
+  result.report = write_report(c.p, results, seconds);
   result.seconds = seconds;
   return result;
+}
+
+}  // namespace
+
+StudyResult run_study(const StudyOptions& options) {
+  auto start = std::chrono::steady_clock::now();
+  check(options.jobs >= 0, "study: --jobs ", options.jobs, " must be 0 (one per core) or more");
+  Context c = make_context(options);
+  if (!options.stage.empty()) {  // one stage, started by a study running stages side by side
+    c.p.eval_workers = runtime_threads();
+    run_stage(c, options.stage);
+    return {};
+  }
+  fs::ensure_dir(c.p.dir);
+  c.p.config.save(fs::join(c.p.dir, "config.yaml"));
+  collect_data(c);  // the collectors already use every core
+  const int jobs = resolve_workers(options.jobs);
+  if (jobs > 1) {
+    // 2-4. The rest as concurrent stage processes, each on its share of the cores: several
+    // single-threaded trainings do more work per second than one on every core.
+    study::JobRunner runner;
+    runner.program = options.program;
+    runner.slots = jobs;
+    runner.threads = std::max(1, resolve_workers(0) / jobs);
+    runner.log_dir = fs::join(c.p.dir, "logs");
+    runner.schedule = fs::join(c.p.dir, "schedule.json");
+    fs::ensure_dir(fs::join(c.p.dir, "figures"));
+    runner.figure = fs::join(c.p.dir, "figures/schedule.png");
+    runner.args = options.program_args;
+    runner.args.insert(runner.args.end(), {"study", "--preset", options.preset, "--task", options.task, "--arms",
+                                           options.arms, "--out", c.p.dir});
+    runner.overrides = options.overrides;
+    runner.run(pending_jobs(c));
+  } else {
+    std::filesystem::remove(fs::join(c.p.dir, "schedule.json"));  // of an earlier invocation
+    if (!c.kinds_used.empty()) prepare_world(c);
+    if (c.pixel_pretrain) ensure_pixel_pretrain(c.p, c.humans);
+  }
+  return finish(c, start);
 }
 
 }  // namespace egowam::pipeline

@@ -1,0 +1,34 @@
+#pragma once
+// The study's stages side by side: each stage a copy of this program (`study ... --stage S`)
+// with its share of the cores, started when the stages it reads have finished. A failed stage
+// stops the others (their work resumes on the next run) and is a one-line error naming it and
+// its log. Private to src/pipeline/study/.
+#include <string>
+#include <vector>
+
+namespace egowam::pipeline::study {
+
+struct Job {
+  std::string name;                ///< the stage: "prepare", "train <arm>", "eval <arm>/<split>"
+  std::vector<std::string> after;  ///< stages it reads (ones not in the list count as done)
+  int priority = 0;                ///< lower starts first among the ready ones
+};
+
+struct JobRunner {
+  std::string program;              ///< empty: this program
+  std::vector<std::string> args;    ///< argv before "--stage S" (global options, the verb, its options)
+  std::vector<std::string> overrides;
+  int slots = 2;                    ///< stages at once
+  int threads = 1;                  ///< intra-op threads (and rollout workers) per stage
+  std::string log_dir;              ///< <log_dir>/<stage>.log: each stage's output
+  std::string schedule;             ///< when each stage ran, rewritten as they finish (JSON)
+  std::string figure;               ///< the same as a picture (PNG); empty: none
+  double progress_s = 300;          ///< a line naming the running stages this often
+
+  void run(const std::vector<Job>& jobs) const;
+};
+
+/// The log file name of a stage: "train bc_robot" -> "train_bc_robot.log".
+std::string stage_log_name(const std::string& stage);
+
+}  // namespace egowam::pipeline::study

@@ -1,0 +1,123 @@
+#include "pipeline/study/jobs.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+
+namespace egowam::pipeline::study {
+namespace {
+
+namespace stdfs = std::filesystem;
+
+// A stand-in stage program (the runner only needs a program that takes "--stage NAME"): it
+// appends "start NAME" and "end NAME" to events.txt around a short sleep; "slow" sleeps long,
+// "bad" prints an error line and exits 3.
+struct Fixture {
+  std::string dir, events;
+  JobRunner runner;
+  Fixture() {
+    dir = (stdfs::temp_directory_path() / ("egowam_jobs_test_" + std::to_string(getpid()))).string();
+    stdfs::remove_all(dir);
+    fs::ensure_dir(dir);
+    events = fs::join(dir, "events.txt");
+    const std::string script = fs::join(dir, "stage.sh");
+    fs::write_text_atomic(script, "#!/bin/sh\n"
+                                  "while [ $# -gt 0 ]; do [ \"$1\" = --stage ] && stage=$2; shift; done\n"
+                                  "echo \"start $stage\" >> " + events + "\n"
+                                  "echo \"working on $stage\"\n"
+                                  "if [ \"$stage\" = slow ]; then exec sleep 30; fi\n"
+                                  "if [ \"$stage\" = bad ]; then echo 'error: bad input in stage bad'; exit 3; fi\n"
+                                  "sleep 0.3\n"
+                                  "echo \"end $stage\" >> " + events + "\n");
+    ::chmod(script.c_str(), 0755);
+    runner.program = script;
+    runner.args = {"study", "--out", dir};
+    runner.slots = 2;
+    runner.log_dir = fs::join(dir, "logs");
+    runner.schedule = fs::join(dir, "schedule.json");
+  }
+  ~Fixture() { stdfs::remove_all(dir); }
+  std::vector<std::string> lines() const {
+    std::vector<std::string> out;
+    std::istringstream in(fs::read_text(events));
+    for (std::string line; std::getline(in, line);) out.push_back(line);
+    return out;
+  }
+};
+
+size_t index_of(const std::vector<std::string>& lines, const std::string& line) {
+  return static_cast<size_t>(std::find(lines.begin(), lines.end(), line) - lines.begin());
+}
+
+TEST(StudyJobs, StagesRunAtMostSlotsAtATimeAndAfterWhatTheyRead) {
+  Fixture f;
+  f.runner.run({{"a", {}, 0}, {"b", {"a"}, 0}, {"c", {}, 1}, {"d", {}, 1}, {"e", {"b", "c"}, 0}});
+  const auto lines = f.lines();
+  ASSERT_EQ(lines.size(), 10u) << fs::read_text(f.events);
+  int running = 0, most = 0;
+  for (const auto& line : lines) {
+    running += line.rfind("start ", 0) == 0 ? 1 : -1;
+    most = std::max(most, running);
+  }
+  EXPECT_EQ(most, 2);
+  EXPECT_LT(index_of(lines, "end a"), index_of(lines, "start b"));
+  EXPECT_LT(index_of(lines, "end b"), index_of(lines, "start e"));
+  EXPECT_LT(index_of(lines, "end c"), index_of(lines, "start e"));
+  // Priority: a (0) and then c (1) start first; d waits for a free slot.
+  EXPECT_EQ(lines[0].substr(0, 6), "start ");
+  EXPECT_GT(index_of(lines, "start d"), index_of(lines, "start c"));
+  // Every stage's output is in its own log; the schedule lists each with its slot.
+  EXPECT_EQ(fs::read_text(fs::join(f.runner.log_dir, stage_log_name("e"))), "working on e\n");
+  const auto schedule = nlohmann::json::parse(fs::read_text(f.runner.schedule));
+  ASSERT_EQ(schedule["stages"].size(), 5u);
+  for (const auto& s : schedule["stages"]) {
+    EXPECT_EQ(s["status"], "done");
+    EXPECT_LE(s["start_s"].get<double>(), s["end_s"].get<double>());
+    EXPECT_LT(s["slot"].get<int>(), 2);
+  }
+}
+
+TEST(StudyJobs, AFailedStageStopsTheOthersAndIsOneLineNamingItAndItsLog) {
+  Fixture f;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    f.runner.run({{"slow", {}, 0}, {"bad", {}, 1}, {"after_bad", {"bad"}, 0}});
+    FAIL() << "a failed stage must throw";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("stage 'bad' exited with status 3: error: bad input in stage bad"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find(fs::join(f.runner.log_dir, "bad.log")), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+  // The slow stage was stopped, not waited for, and what depended on the failure never started.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
+  const auto lines = f.lines();
+  EXPECT_EQ(index_of(lines, "start after_bad"), lines.size());
+  const auto schedule = nlohmann::json::parse(fs::read_text(f.runner.schedule));
+  bool failed = false;
+  for (const auto& s : schedule["stages"]) failed |= s["stage"] == "bad" && s["status"] == "failed";
+  EXPECT_TRUE(failed) << schedule.dump();
+}
+
+TEST(StudyJobs, ACycleIsAnError) {
+  Fixture f;
+  try {
+    f.runner.run({{"x", {"y"}, 0}, {"y", {"x"}, 0}});
+    FAIL() << "a cycle must throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dependency cycle"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace egowam::pipeline::study
