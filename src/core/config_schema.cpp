@@ -29,6 +29,9 @@ const std::vector<std::string> kOptionalKeys = {
     "train.dist.timeout_s",      // train/trainer.cpp: data-parallel runs (train/distributed.h)
     "train.dist.bucket_mb",
     "train.dist.check_every",
+    "train.val.data.*",          // train/trainer.cpp: held-out validation loss
+    "train.val.every",
+    "train.val.samples",
     "targets.cache_version",     // targets/kinds: extra tag in the cache version
     "targets.flow3d.seed",       // targets/kinds/flow3d_target.cpp: query sampling seed
     "targets.pixel.weights",     // targets/kinds/pixel_target.cpp: VAE safetensors

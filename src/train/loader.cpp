@@ -37,6 +37,25 @@ std::map<std::string, std::vector<io::EpisodeEntry>> training_episodes(const Con
   return out;
 }
 
+std::map<std::string, std::vector<io::EpisodeEntry>> validation_episodes(const Config& config) {
+  std::map<std::string, std::vector<io::EpisodeEntry>> out;
+  if (!config.has("train.val.data")) return out;
+  for (const auto& item : config.root()["train"]["val"]["data"]) {
+    const std::string embodiment = item.first.as<std::string>();
+    const auto dirs = item.second.IsSequence() ? item.second.as<std::vector<std::string>>()
+                                               : std::vector<std::string>{item.second.as<std::string>()};
+    std::vector<io::EpisodeEntry> entries;
+    try {
+      entries = io::Dataset::open(dirs).episodes_of(embodiment);
+    } catch (const Error& e) {
+      fail(e.what(), " (train.val.data.", embodiment, ")");
+    }
+    check(!entries.empty(), "train.val.data.", embodiment, ": no episodes of embodiment '", embodiment, "'");
+    out[embodiment] = entries;
+  }
+  return out;
+}
+
 // One episode held open for random access: its reader, validated poses, and tracks.
 struct EmbodimentSource::Episode {
   io::EpisodeReader reader;

@@ -54,6 +54,10 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.dist_timeout_s = c.get<double>("train.dist.timeout_s", o.dist_timeout_s);
   o.dist_bucket_mb = c.get<int64_t>("train.dist.bucket_mb", o.dist_bucket_mb);
   o.dist_check_every = c.get<int64_t>("train.dist.check_every", o.dist_check_every);
+  o.val_every = c.get<int64_t>("train.val.every", o.val_every);
+  o.val_samples = c.get<int64_t>("train.val.samples", o.val_samples);
+  check(o.val_every > 0, c.source(), ": train.val.every = ", o.val_every, " must be positive");
+  check(o.val_samples > 0, c.source(), ": train.val.samples = ", o.val_samples, " must be positive");
   check(o.dist_timeout_s > 0, c.source(), ": train.dist.timeout_s = ", o.dist_timeout_s, " must be positive");
   check(o.dist_bucket_mb > 0, c.source(), ": train.dist.bucket_mb = ", o.dist_bucket_mb, " must be positive");
   check(o.dist_check_every >= 0, c.source(), ": train.dist.check_every = ", o.dist_check_every,
@@ -224,6 +228,13 @@ class Run {
     }
     expect_current_caches(loader_options, config_);
     loader_ = std::make_unique<CoTrainLoader>(episodes, specs_, stats_, loader_options);
+    // Validation frames: normalised with the training data's stats, never augmented.
+    LoaderOptions val_options = loader_options;
+    val_options.augment = false;
+    for (auto& [e, entries] : validation_episodes(config_)) {
+      check(specs_.count(e), config_.source(), ": train.val.data.", e, " names an embodiment the run does not train on");
+      val_sources_[e] = std::make_unique<EmbodimentSource>(e, std::move(entries), specs_.at(e), stats_, val_options);
+    }
   }
 
   // Writes what a fresh run starts from: stats.json, then config.yaml (which marks the folder
@@ -313,6 +324,10 @@ class Run {
     // run so that a run resumed with another world size keeps its columns).
     for (const char* c : {"action", "world", "total", "grad_norm", "lr", "samples_per_s", "loader_wait_s", "allreduce_s"})
       columns.push_back(c);
+    for (const auto& [e, source] : val_sources_) {
+      columns.push_back("val/action/" + e);
+      if (wam_->has_world_head()) columns.push_back("val/world/" + e);
+    }
     const bool diagnostics = options_.diagnostics_every > 0;
     if (diagnostics) {
       for (const auto& e : loader_->embodiments())
@@ -376,7 +391,12 @@ class Run {
       if (group_ && options_.dist_check_every > 0 && (step + 1) % options_.dist_check_every == 0)
         group_->check_same(weights_checksum(), "the weights after step " + std::to_string(step));
       values.insert(diagnosed.begin(), diagnosed.end());
-      if ((step + 1) % options_.log_every == 0 || step == first_step || step + 1 == end || diagnose) {
+      const bool validating = !val_sources_.empty() && ((step + 1) % options_.val_every == 0 || step + 1 == options_.steps);
+      if (validating) {
+        const auto val = validate();
+        values.insert(val.begin(), val.end());
+      }
+      if ((step + 1) % options_.log_every == 0 || step == first_step || step + 1 == end || diagnose || validating) {
         double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - interval_start).count();
         values["grad_norm"] = grad_norm;
         values["lr"] = lr;
@@ -446,6 +466,44 @@ class Run {
       return terms;
     }
     return wam_->loss(batches);
+  }
+
+  // The held-out losses (TrainerOptions::val_every): fixed frames and draws, eval mode, and the
+  // global generator restored afterwards, so that validating changes nothing in training.
+  std::map<std::string, double> validate() {
+    std::map<std::string, double> out;
+    if (val_sources_.empty()) return out;
+    torch::NoGradGuard no_grad;
+    auto gen = at::detail::getDefaultCPUGenerator();
+    torch::Tensor rng;
+    {
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      rng = gen.get_state();
+    }
+    wam_->eval();
+    const uint64_t seed = config_.get<uint64_t>("seed", 0);
+    constexpr int64_t kChunk = 64;
+    for (const auto& [e, source] : val_sources_) {
+      const int64_t n = std::min(options_.val_samples, source->num_samples());
+      std::vector<SampleRef> refs;
+      for (int64_t k = 0; k < n; ++k) refs.push_back(source->locate(k * source->num_samples() / n));
+      double action = 0, world = 0;
+      for (int64_t first = 0; first < n; first += kChunk) {
+        std::vector<SampleRef> chunk(refs.begin() + first, refs.begin() + std::min(n, first + kChunk));
+        auto batch = source->make_batch(chunk, derive_seed(seed, "val/" + e), first);
+        to_device(batch);
+        const auto terms = wam_->loss({batch});
+        const double m = static_cast<double>(chunk.size());
+        action += terms.at("action/" + e).item<double>() * m;
+        if (terms.count("world/" + e)) world += terms.at("world/" + e).item<double>() * m;
+      }
+      out["val/action/" + e] = action / static_cast<double>(n);
+      if (wam_->has_world_head()) out["val/world/" + e] = world / static_cast<double>(n);
+    }
+    wam_->train();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(rng);
+    return out;
   }
 
   // Per-embodiment gradient norms per module group and, with two or more embodiments, the
@@ -603,6 +661,7 @@ class Run {
   torch::Device device_{torch::kCPU};
   model::Wam wam_ = nullptr;
   std::unique_ptr<torch::optim::AdamW> optimizer_;
+  std::map<std::string, std::unique_ptr<EmbodimentSource>> val_sources_;  // train.val.data
   Ema ema_;
   std::unique_ptr<CoTrainLoader> loader_;
 };

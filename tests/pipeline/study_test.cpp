@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
@@ -15,6 +16,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "pipeline/study/jobs.h"
 
 namespace egowam::pipeline {
 namespace {
@@ -119,6 +121,47 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   for (const auto& arm : study_arms("core")) EXPECT_EQ(train::latest_step(fs::join(dir, "runs/" + arm.name)), steps) << arm.name;
   EXPECT_NE(stamp("eval/bc_robot_id/summary.json"), eval_time);
   EXPECT_NE(fs::read_text(third.report).find("Training: " + std::to_string(steps) + " steps per arm,"), std::string::npos);
+  stdfs::remove_all(dir);
+}
+
+// --jobs 2: the stages after collection as processes of the egowam binary, side by side; a
+// world-target arm's training waits for the prepare stage, and a rerun starts none.
+TEST(Study, JobsRunStagesSideBySideAfterWhatTheyRead) {
+  const std::string dir = (stdfs::temp_directory_path() / ("egowam_study_jobs_" + std::to_string(getpid()))).string();
+  stdfs::remove_all(dir);
+  StudyOptions options;
+  options.preset = "smoke";
+  options.out = dir;
+  options.arms = "bc_robot,wam_pixel_wild";
+  options.jobs = 2;
+  options.program = EGOWAM_BINARY;
+  StudyResult first = run_study(options);
+  const std::string report = fs::read_text(first.report);
+  for (const char* row : {"| BC (robot only) | id | ", "| WAM-Pixel + wild human | ood | "})
+    EXPECT_NE(report.find(row), std::string::npos) << row << "\n" << report;
+  EXPECT_NE(report.find("side by side, 2 at a time with"), std::string::npos) << report;
+  EXPECT_NE(report.find("## Held-out losses"), std::string::npos) << report;
+  EXPECT_FALSE(cv::imread(fs::join(dir, "figures/schedule.png")).empty());
+  const auto schedule = nlohmann::json::parse(fs::read_text(fs::join(dir, "schedule.json")));
+  std::map<std::string, std::pair<double, double>> span;
+  for (const auto& s : schedule["stages"]) {
+    EXPECT_EQ(s["status"], "done") << s.dump();
+    span[s["stage"]] = {s["start_s"].get<double>(), s["end_s"].get<double>()};
+    EXPECT_TRUE(fs::exists(fs::join(dir, "logs/" + study::stage_log_name(s["stage"])))) << s.dump();
+  }
+  for (const char* stage : {"prepare", "train bc_robot", "train wam_pixel_wild", "eval wam_pixel_wild/id"})
+    ASSERT_TRUE(span.count(stage)) << stage << " " << schedule.dump();
+  EXPECT_GE(span["train wam_pixel_wild"].first, span["prepare"].second);
+  EXPECT_GE(span["eval wam_pixel_wild/id"].first, span["train wam_pixel_wild"].second);
+  // Every stage ran once: the stage processes recorded their own times.
+  const std::string timings = fs::read_text(fs::join(dir, "timings.json"));
+  for (const char* stage : {"\"train bc_robot\"", "\"eval bc_robot/id\"", "\"pretrain vae\""}) {
+    const size_t at = timings.find(stage);
+    EXPECT_NE(at, std::string::npos) << stage;
+    EXPECT_EQ(timings.find(stage, at + 1), std::string::npos) << stage << " twice";
+  }
+  run_study(options);
+  EXPECT_EQ(fs::read_text(fs::join(dir, "timings.json")), timings);
   stdfs::remove_all(dir);
 }
 

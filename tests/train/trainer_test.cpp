@@ -270,6 +270,48 @@ TEST_F(TrainerTest, TransferDiagnosticsLogPerEmbodimentGradientsWithoutChangingT
   }
 }
 
+// Held-out validation (train.val.*): logged every N steps and at the last, the same in two
+// runs, and training is bitwise the same with it as without it.
+TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
+  Config with = config("flow3d");
+  with.apply_overrides({"train.val.data.robot=" + fs::join(root_, "data"), "train.val.data.human=" + fs::join(root_, "data"),
+                        "train.val.every=4", "train.val.samples=5"});
+  TrainResult a = train(with, run_dir("validated"));
+  TrainResult again = train(with, run_dir("validated_again"));
+  TrainResult b = train(config("flow3d"), run_dir("unvalidated"));
+  ASSERT_EQ(a.total_loss.size(), b.total_loss.size());
+  for (size_t i = 0; i < a.total_loss.size(); ++i) EXPECT_EQ(a.total_loss[i], b.total_loss[i]) << i;
+  EXPECT_EQ(fs::read_text(fs::join(a.checkpoint, "weights.safetensors")),
+            fs::read_text(fs::join(b.checkpoint, "weights.safetensors")));
+  auto table = read_metrics_csv(run_dir("validated") + "/metrics.csv");
+  auto repeat = read_metrics_csv(run_dir("validated_again") + "/metrics.csv");
+  ASSERT_TRUE(table.count("val/action/robot") && table.count("val/world/human")) << "columns missing";
+  EXPECT_FALSE(read_metrics_csv(run_dir("unvalidated") + "/metrics.csv").count("val/action/robot"));
+  const auto& steps = table.at("step");
+  int validated = 0;
+  for (size_t i = 0; i < steps.size(); ++i) {
+    const int64_t step = static_cast<int64_t>(steps[i]);
+    const bool due = (step + 1) % 4 == 0 || step + 1 == 6;
+    for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human"}) {
+      EXPECT_EQ(std::isfinite(table.at(column)[i]), due) << column << " at step " << step;
+      if (!due) continue;
+      EXPECT_GT(table.at(column)[i], 0) << column;
+      EXPECT_EQ(table.at(column)[i], repeat.at(column)[i]) << column << " at step " << step;
+    }
+    validated += due;
+  }
+  EXPECT_EQ(validated, 2);  // steps 3 and 5
+
+  Config wrong = config("none");
+  wrong.apply_override("train.val.data.relabel=" + fs::join(root_, "data"));
+  try {
+    train(wrong, run_dir("validated_wrong"));
+    FAIL() << "a validation embodiment the run does not train on must be an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("train.val.data.relabel"), std::string::npos) << e.what();
+  }
+}
+
 // The world term's share of the encoder gradient scales with model.world.lambda (lambda 0: none).
 TEST_F(TrainerTest, TermDiagnosticsScaleWithLambda) {
   std::map<double, double> world_trunk, action_trunk;

@@ -32,6 +32,9 @@ namespace egowam::train {
 /// throws naming the dataset when an embodiment has none.
 std::map<std::string, std::vector<io::EpisodeEntry>> training_episodes(const Config& config);
 
+/// Embodiment -> every episode of train.val.data.<embodiment> (held-out datasets; empty
+/// without the key); throws naming the dataset when an embodiment has none.
+std::map<std::string, std::vector<io::EpisodeEntry>> validation_episodes(const Config& config);
 /// Fills options.cache_versions with what `egowam prepare` would write now under `config`
 /// (a cached world-target kind only; it loads the encoder to hash its weights), so the
 /// loader refuses caches made with other weights instead of training on them.

@@ -65,6 +65,13 @@ struct TrainerOptions {
   double dist_timeout_s = 60;
   int64_t dist_bucket_mb = 25;
   int64_t dist_check_every = 100;
+  /// Held-out validation (train.val.*): with train.val.data.<embodiment> set (dataset folders
+  /// whose every episode is held out), the action (and world) loss on `val_samples` frames per
+  /// embodiment spread evenly over them, with fixed flow-matching draws, no augmentation and
+  /// dropout off, every `val_every` steps and at the last step, as val/action/<embodiment>
+  /// (val/world/<embodiment>) in metrics.csv. It draws nothing from the training stream.
+  int64_t val_every = 500;
+  int64_t val_samples = 128;
 
   /// train.* keys.
   static TrainerOptions from_config(const Config& config);

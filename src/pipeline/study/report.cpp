@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "egowam/core/log.h"
@@ -122,6 +123,48 @@ void write_transfer_section(std::ostringstream& md, const Plan& p, const std::ve
   md << "\n![gradient cosine](figures/grad_cos.png)\n\n![gradient ratio](figures/grad_ratio.png)\n";
 }
 
+// Held-out validation losses (train.val, heldout_* datasets) of every arm that logged them:
+// the robot's action loss on lab frames no arm trained on is evidence about transfer that
+// needs no rollout and touches no evaluation seed.
+void write_validation_section(std::ostringstream& md, const Plan& p, const std::vector<ArmResult>& results,
+                              const std::string& figures) {
+  std::ostringstream table;
+  std::vector<LineSeries> curves;
+  auto last_finite = [](const std::vector<double>& v) {
+    for (size_t i = v.size(); i-- > 0;)
+      if (std::isfinite(v[i])) return v[i];
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  for (const auto& r : results) {
+    const auto metrics = train::read_metrics_csv(fs::join(p.run(r.arm.name), "metrics.csv"));
+    auto robot = metrics.find("val/action/robot");
+    if (robot == metrics.end()) continue;
+    auto column = [&](const std::string& name) {
+      auto it = metrics.find(name);
+      return it == metrics.end() ? std::string("-") : fmt(last_finite(it->second), 4);
+    };
+    table << "| " << r.arm.label << " | " << column("val/action/robot") << " | " << column("val/action/human") << " | "
+          << column("val/world/robot") << " | " << column("val/world/human") << " |\n";
+    std::vector<double> x, y;
+    for (size_t i = 0; i < robot->second.size(); ++i)
+      if (std::isfinite(robot->second[i])) {
+        x.push_back(metrics.at("step")[i]);
+        y.push_back(robot->second[i]);
+      }
+    curves.push_back({r.arm.name, x, y});
+  }
+  if (curves.empty()) return;
+  md << "\n## Held-out losses\n\nAt the last step, on frames of study.heldout_episodes episodes per embodiment no arm "
+     << "trained on (heldout_robot; heldout_human_wild, default style, also for the unaligned arms), with fixed "
+     << "flow-matching draws, no augmentation, dropout off (train.val). Lower robot action loss than robot-only BC "
+     << "means the second embodiment's data helped the robot's action head fit unseen robot frames.\n\n"
+     << "| arm | action, robot | action, human | world, robot | world, human |\n|---|---|---|---|---|\n"
+     << table.str();
+  plot_lines(fs::join(figures, "val_action_robot.png"), {"held-out robot action loss", "step", "action loss", true},
+             curves);
+  md << "\n![held-out robot action loss](figures/val_action_robot.png)\n";
+}
+
 // The steps each arm's run actually holds (its latest checkpoint): "3000 steps per arm", or
 // the arms that differ from the plan named with theirs.
 std::string trained_steps(const Plan& p, const std::vector<ArmResult>& results) {
@@ -198,6 +241,7 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   md << "\n![action loss](figures/action_loss.png)\n";
   write_seed_section(md, results, p.splits);
   write_transfer_section(md, p, results, figures);
+  write_validation_section(md, p, results, figures);
 
   // Compute: every stage's time, summed over the invocations that did work.
   const std::string timings = fs::join(p.dir, "timings.json");

@@ -87,8 +87,9 @@ std::vector<std::string> run_changes(const std::string& dir, const Config& want)
   const nlohmann::json recorded = train::read_run_provenance(dir);
   if (recorded.is_null()) return {"no provenance.json (trained before runs recorded it)"};
   // Sections nothing in training reads (the study's own keys, the demo, the importers).
+  // train.val only measures: a run trained without it is the same run.
   auto changes = train::config_differences(Config::load(fs::join(dir, "config.yaml")), want,
-                                           {"train.stop_after", "study", "demo", "import"});
+                                           {"train.stop_after", "train.val", "study", "demo", "import"});
   const nlohmann::json now = train::run_provenance(want);
   for (const char* part : {"datasets", "encoders"}) {
     auto more = train::json_differences(recorded.value(part, nlohmann::json()), now[part], part);
@@ -205,6 +206,9 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
     c.set_node("model.embodiments", robot_only);
   }
   c.set("model.world.head", arm.head);
+  // Held-out validation losses (frames no arm trains on); they change nothing in training.
+  c.set("train.val.data.robot", p.dataset("heldout_robot"));
+  if (!arm.human.empty() && arm.human != "relabel") c.set("train.val.data.human", p.dataset("heldout_human_wild"));
   // Only the encoder the arm's targets come from: a run records the fingerprints of the
   // encoders its config names, and a BC arm trained before the encoders exist (beside their
   // pretraining) must not look stale once they do.

@@ -86,14 +86,13 @@ void collect_data(const Context& c) {
   if (humans.count("wild")) ensure_dataset(p, "human_wild", "human", "default", "wild", p.wild_episodes, derive_seed(p.seed, "study/wild") % 1000000);
   if (humans.count("unaligned")) ensure_dataset(p, "human_unaligned", "human", "unaligned", "wild", p.unaligned_episodes, derive_seed(p.seed, "study/unaligned") % 1000000);
   if (humans.count("relabel")) ensure_relabel(p);
-  // Held-out frames for the world heads' explained variance (never trained on).
+  // Held-out frames (never trained on): every arm's validation loss, the world heads'
+  // explained variance.
   const int heldout = p.heldout_episodes;
-  if (c.any_head) {
-    ensure_dataset(p, "heldout_robot", "robot", "default", "lab", heldout, derive_seed(p.seed, "study/heldout_robot") % 1000000);
-    if (humans.count("wild") || humans.count("unaligned") || humans.count("indomain"))
-      ensure_dataset(p, "heldout_human_wild", "human", "default", "wild", heldout,
-                     derive_seed(p.seed, "study/heldout_human") % 1000000);
-  }
+  ensure_dataset(p, "heldout_robot", "robot", "default", "lab", heldout, derive_seed(p.seed, "study/heldout_robot") % 1000000);
+  if (humans.count("wild") || humans.count("unaligned") || humans.count("indomain"))
+    ensure_dataset(p, "heldout_human_wild", "human", "default", "wild", heldout,
+                   derive_seed(p.seed, "study/heldout_human") % 1000000);
 }
 
 // Whether an arm trains on targets the encoders make (it waits for prepare_world).
