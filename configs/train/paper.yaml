@@ -13,7 +13,7 @@ train:
   checkpoint_every: 5000
   keep_checkpoints: 3
   device: cuda
-  bf16: true
+  precision: auto  # bf16 autocast on CUDA, fp32 on the CPU
   batch: {robot: 64, human: 64}
   loader: {workers: 8, depth: 16}
   augment: {enabled: true, shift_px: 8, jitter: 0.1}

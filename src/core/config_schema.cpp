@@ -25,7 +25,8 @@ const std::vector<std::string> kOptionalKeys = {
     "data.embodiments",          // data/stats.cpp: embodiments `egowam stats` requires
     "train.data.*",              // train/loader.cpp: embodiment -> dataset folders
     "train.stop_after",          // train/trainer.cpp: stop (resumably) after this many steps
-    "train.bf16",                // train/trainer.cpp
+    "train.bf16",                // train/trainer.cpp (older form of train.precision: auto)
+    "train.precision",
     "train.dist.timeout_s",      // train/trainer.cpp: data-parallel runs (train/distributed.h)
     "train.dist.bucket_mb",
     "train.dist.check_every",

@@ -5,5 +5,5 @@ egowam_library(egowam_core
   DEPS yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 # The runtime calls that need LibTorch (threads, seeding): only torch areas link it.
 egowam_library(egowam_core_torch TORCH
-  SOURCES src/core/torch_runtime.cpp
+  SOURCES src/core/torch_runtime.cpp src/core/device.cpp
   DEPS egowam_core)

@@ -251,6 +251,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   policy_options.seed = options.policy_seed;
   policy_options.threads = worker_threads;
   policy_options.weights = options.weights;
+  policy_options.device = options.device;
   if (options.server.empty()) {
     Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
     horizon_s = config.get<double>("data.horizon_s.robot", 1.5);

@@ -1,4 +1,5 @@
 #include "egowam/model/action_head.h"
+#include "egowam/model/norm.h"
 
 namespace egowam::model {
 
@@ -51,7 +52,7 @@ torch::Tensor ActionHeadImpl::forward(const torch::Tensor& x_tau, const torch::T
   // Tokens: projected chunk + step position + tau embedding along the hidden dimension.
   auto x = in_->forward(x_tau) + pos_.unsqueeze(0) + time_->forward(tau).unsqueeze(1);  // [B, k, D]
   for (size_t i = 0; i < context.size(); ++i) x = blocks_[i]->as<Block>()->forward(x, context[i]);
-  return out_->forward(norm_->forward(x));  // [B, k, d_a]
+  return out_->forward(normed(norm_, x));  // [B, k, d_a]
 }
 
 torch::Tensor ActionHeadImpl::loss(const torch::Tensor& actions, const torch::Tensor& context,

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <time.h>
 
+#include "egowam/core/device.h"
 #include "egowam/core/log.h"
 #include "egowam/core/percentile.h"
 #include "egowam/core/runtime.h"
@@ -94,16 +95,21 @@ EmbodimentBatch synthetic_batch(const ModelConfig& m, const EmbodimentSpec& spec
   return batch;
 }
 
-double sgemm_gflops() {
-  const int64_t n = 1024;
-  auto a = torch::randn({n, n}), b = torch::randn({n, n});
-  torch::mm(a, b);  // warm-up
+// The best of `reps` 1024^3 float matmuls in GFLOP/s of wall time. Under contention from other
+// processes a matmul stretches, so one short window can read low and an MFU above 100 %
+// follows; the bench takes the better of two windows of 20, before and after the steps it
+// divides by it, and warns when the MFU still exceeds 1.
+double sgemm_gflops(const torch::Device& device, int reps = 20) {
+  const int64_t n = device.is_cpu() ? 1024 : 8192;
+  auto a = torch::randn({n, n}, torch::TensorOptions().device(device));
+  auto b = torch::randn({n, n}, torch::TensorOptions().device(device));
+  (void)torch::mm(a, b).sum().item<double>();  // warm-up (and, on a GPU, a sync)
   double best = 0;
-  for (int rep = 0; rep < 5; ++rep) {
+  for (int rep = 0; rep < reps; ++rep) {
     auto start = Clock::now();
     auto c = torch::mm(a, b);
-    double s = seconds_since(start);
-    best = std::max(best, 2.0 * n * n * n / s / 1e9);
+    if (!device.is_cpu()) (void)c[0][0].item<double>();  // waits for the device
+    best = std::max(best, 2.0 * n * n * n / seconds_since(start) / 1e9);
   }
   return best;
 }
@@ -122,6 +128,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.image_height = m.image_height;
   r.image_width = m.image_width;
 
+  const torch::Device device = parse_device(opt.device, "bench model --device");
   Wam wam(m);
   r.parameters["total"] = parameter_count(*wam);
   r.parameters["stem_ego"] = parameter_count(*wam, "stem_ego.");
@@ -130,11 +137,15 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.parameters["trunk"] = parameter_count(*wam, "trunk.");
   r.parameters["action_head"] = parameter_count(*wam, "action_head.");
   r.parameters["world_head"] = parameter_count(*wam, "world_head.");
-  r.sgemm_gflops = sgemm_gflops();
+  r.sgemm_gflops_before = sgemm_gflops(device);
+  wam->to(device);
 
   // Co-training steps on one robot and one human batch.
   std::vector<EmbodimentBatch> batches;
-  for (const auto& spec : m.embodiments) batches.push_back(synthetic_batch(m, spec, opt.batch, wam->world_head().get()));
+  for (const auto& spec : m.embodiments) {
+    batches.push_back(synthetic_batch(m, spec, opt.batch, wam->world_head().get()));
+    to_device(batches.back(), device);
+  }
   torch::optim::AdamW optimizer(wam->parameters(), torch::optim::AdamWOptions(1e-4));
   std::vector<double> step_s, step_cpu_s;
   Progress progress("bench model: co-training steps", opt.warmup_steps + opt.train_steps, "step");
@@ -145,6 +156,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     optimizer.zero_grad();
     terms["total"].backward();
     optimizer.step();
+    if (!device.is_cpu()) (void)terms["total"].item<double>();  // waits for the device
     if (i >= opt.warmup_steps) {
       step_s.push_back(seconds_since(start));
       step_cpu_s.push_back(process_cpu_s() - cpu_start);
@@ -170,30 +182,39 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   for (const auto& spec : m.embodiments) flops += static_cast<double>(opt.batch) * forward_flops(m, spec, wam->world_head().get(), 1);
   r.step_gflop = 3 * flops / 1e9;
   r.achieved_gflops = r.step_gflop / r.step_s_median;
+  r.sgemm_gflops_after = sgemm_gflops(device);
+  r.sgemm_gflops = std::max(r.sgemm_gflops_before, r.sgemm_gflops_after);
   r.mfu = r.achieved_gflops / r.sgemm_gflops;
+  if (r.mfu > 1)
+    log_warn("bench model: MFU ", r.mfu, " > 1: the sgemm peak was measured under contention (before ",
+             r.sgemm_gflops_before, ", after ", r.sgemm_gflops_after, " GFLOP/s); rerun on an idle machine");
 
   // Action-only inference at batch 1 (the policy's path: no world head, eval mode).
   Wam policy(m, /*with_world_head=*/false);
   policy->eval();
+  policy->to(device);
   torch::NoGradGuard no_grad;
   const auto& robot = m.embodiments.back();  // the embodiment with the most inputs when sorted (robot)
   const EmbodimentSpec* rich = &robot;
   for (const auto& spec : m.embodiments)
     if (spec.wrist_cameras > rich->wrist_cameras) rich = &spec;
   auto obs = synthetic_batch(m, *rich, 1, nullptr);
+  to_device(obs, device);
   std::vector<double> latency_ms, latency_cpu_ms;
   for (int i = 0; i < opt.latency_iters + 3; ++i) {
-    auto noise = torch::randn({1, m.chunk_k, m.action_dim});
+    auto noise = torch::randn({1, m.chunk_k, m.action_dim}).to(device);
     auto start = Clock::now();
     const double cpu_start = process_cpu_s();
-    auto chunk = policy->sample_actions(obs, noise, opt.euler_steps);
+    auto chunk = policy->sample_actions(obs, noise, opt.euler_steps).to(torch::kCPU);  // as the policy returns it
     if (i >= 3) {
       latency_ms.push_back(seconds_since(start) * 1e3);
       latency_cpu_ms.push_back((process_cpu_s() - cpu_start) * 1e3);
     }
   }
   if (opt.profile_top > 0) {
-    auto infer = [&] { policy->sample_actions(obs, torch::randn({1, m.chunk_k, m.action_dim}), opt.euler_steps); };
+    auto infer = [&] {
+      policy->sample_actions(obs, torch::randn({1, m.chunk_k, m.action_dim}).to(device), opt.euler_steps).to(torch::kCPU);
+    };
     r.profile += format_op_profile(profile_ops(infer, 10 * opt.profile_reps), "inference (batch 1)", opt.profile_top);
   }
   r.latency_ms_p50 = percentile(latency_ms, 0.5);
@@ -219,7 +240,7 @@ std::string format_model_bench(const ModelBenchResult& r) {
       << " ms, p99 " << r.latency_ms_p99 << " ms, process CPU p50 " << r.latency_cpu_ms_p50 << " ms\n";
   out << std::setprecision(2) << "FLOPs (analytic, matmul+conv shapes, backward = 2x forward): " << r.step_gflop
       << " GFLOP/step, " << r.achieved_gflops << " GFLOP/s achieved, sgemm peak " << r.sgemm_gflops
-      << " GFLOP/s, MFU " << std::setprecision(1) << 100 * r.mfu << " %\n";
+      << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %\n";
   out << r.profile;
   return out.str();
 }

@@ -1,4 +1,5 @@
 #include "egowam/model/block.h"
+#include "egowam/model/norm.h"
 
 namespace egowam::model {
 namespace {
@@ -69,14 +70,14 @@ torch::Tensor BlockImpl::run(const torch::Tensor& x_in, const std::function<torc
   if (modulation_) {
     TORCH_CHECK(cond.defined(), "adaLN block needs a conditioning tensor");
     auto mods = modulation_->forward(torch::silu(cond)).chunk(6, -1);  // 6 x [B, (N,) D]
-    x = x + drop_path(per_token(mods[2]) * dropout(self_attn_->forward(modulate(norm1_->forward(x), mods[0], mods[1]))));
-    if (cross) x = x + drop_path(dropout(cross(norm_cross_->forward(x))));
-    x = x + drop_path(per_token(mods[5]) * mlp(modulate(norm2_->forward(x), mods[3], mods[4])));
+    x = x + drop_path(per_token(mods[2]) * dropout(self_attn_->forward(modulate(normed(norm1_, x), mods[0], mods[1]))));
+    if (cross) x = x + drop_path(dropout(cross(normed(norm_cross_, x))));
+    x = x + drop_path(per_token(mods[5]) * mlp(modulate(normed(norm2_, x), mods[3], mods[4])));
     return x;
   }
-  x = x + drop_path(dropout(self_attn_->forward(norm1_->forward(x))));
-  if (cross) x = x + drop_path(dropout(cross(norm_cross_->forward(x))));
-  x = x + drop_path(mlp(norm2_->forward(x)));
+  x = x + drop_path(dropout(self_attn_->forward(normed(norm1_, x))));
+  if (cross) x = x + drop_path(dropout(cross(normed(norm_cross_, x))));
+  x = x + drop_path(mlp(normed(norm2_, x)));
   return x;
 }
 

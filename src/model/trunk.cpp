@@ -1,4 +1,5 @@
 #include "egowam/model/trunk.h"
+#include "egowam/model/norm.h"
 
 namespace egowam::model {
 
@@ -46,7 +47,7 @@ TrunkOutput TrunkImpl::forward(const std::vector<std::pair<TokenGroup, torch::Te
   auto x = torch::cat(parts, 1);  // [B, N, D]
   x = x + embodiment_->weight[embodiment].view({1, 1, d});
   for (const auto& block : *blocks_) x = block->as<Block>()->forward(x);
-  x = norm_->forward(x);
+  x = normed(norm_, x);
   const int64_t n = x.size(1), na = options.action_tokens();
   return {x.narrow(1, n - na - nf, na), nf > 0 ? x.narrow(1, n - nf, nf) : torch::Tensor()};
 }

@@ -1,4 +1,5 @@
 #include "egowam/model/vision_stem.h"
+#include "egowam/model/norm.h"
 
 #include "egowam/model/embedding.h"
 
@@ -8,6 +9,7 @@ namespace {
 torch::nn::GroupNorm group_norm(int64_t groups, int64_t channels) {
   return torch::nn::GroupNorm(torch::nn::GroupNormOptions(std::min(groups, channels), channels));
 }
+
 
 torch::nn::Conv2d conv(int64_t in, int64_t out, int64_t kernel, int64_t stride) {
   return torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel).stride(stride).padding(kernel / 2).bias(false));
@@ -27,9 +29,9 @@ class BasicBlockImpl : public torch::nn::Module {
     }
   }
   torch::Tensor forward(const torch::Tensor& x) {  // [B, in, H, W] -> [B, out, H/s, W/s]
-    auto y = torch::relu(norm1_->forward(conv1_->forward(x)));
-    y = norm2_->forward(conv2_->forward(y));
-    auto skip = down_ ? down_norm_->forward(down_->forward(x)) : x;
+    auto y = torch::relu(normed(norm1_, conv1_->forward(x)));
+    y = normed(norm2_, conv2_->forward(y));
+    auto skip = down_ ? normed(down_norm_, down_->forward(x)) : x;
     return torch::relu(y + skip);
   }
 
@@ -89,7 +91,7 @@ torch::Tensor VisionStemImpl::features(const torch::Tensor& images) {
     torch::NoGradGuard no_grad;
     return run();
   }
-  x = torch::relu(norm1_->forward(conv1_->forward(x)));                   // [B, w, H/2, W/2]
+  x = torch::relu(normed(norm1_, conv1_->forward(x)));                   // [B, w, H/2, W/2]
   if (options.max_pool()) x = torch::max_pool2d(x, 3, 2, 1);             // [B, w, H/4, W/4]
   return stages_->forward(x);                                             // [B, 8w, H/32, W/32]
 }
@@ -100,8 +102,8 @@ torch::Tensor VisionStemImpl::forward(const torch::Tensor& images) {
   auto kv = f.flatten(2).transpose(1, 2);                                 // [B, h w, D]
   kv = kv + sincos_2d(h, w, d).to(kv.device()).unsqueeze(0);
   auto q = queries_.unsqueeze(0).expand({b, options.tokens(), d});        // [B, T, D]
-  auto tokens = q + attn_->forward(norm_q_->forward(q), norm_kv_->forward(kv));
-  return tokens + fc2_->forward(torch::gelu(fc1_->forward(norm_mlp_->forward(tokens))));  // [B, T, D]
+  auto tokens = q + attn_->forward(normed(norm_q_, q), normed(norm_kv_, kv));
+  return tokens + fc2_->forward(torch::gelu(fc1_->forward(normed(norm_mlp_, tokens))));  // [B, T, D]
 }
 
 }  // namespace egowam::model

@@ -2,6 +2,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include "egowam/core/device.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/runtime.h"
 #include "egowam/data/action_chunk.h"
@@ -27,13 +28,14 @@ struct Policy::Impl {
   int64_t steps = 10;
   bool ema = false;
   data::RotationRep rotation = data::RotationRep::kYpr;
+  torch::Device device{torch::kCPU};
 
   // [H, W, 3] uint8 -> [1, 3, h, w] float in [0, 1] at the model's image size.
   torch::Tensor image(const ImageU8& img, const std::string& what) const {
     const auto& m = wam->config();
     check(img.data != nullptr && img.height > 0 && img.width > 0, dir, ": observation ", what, " image is empty");
     auto hwc = torch::from_blob(const_cast<uint8_t*>(img.data), {img.height, img.width, 3}, torch::kUInt8);
-    auto x = hwc.permute({2, 0, 1}).unsqueeze(0).to(torch::kFloat) / 255.0;  // [1, 3, H, W]
+    auto x = hwc.to(device).permute({2, 0, 1}).unsqueeze(0).to(torch::kFloat) / 255.0;  // [1, 3, H, W]
     if (img.height != m.image_height || img.width != m.image_width)
       x = torch::nn::functional::interpolate(
           x, torch::nn::functional::InterpolateFuncOptions()
@@ -59,6 +61,8 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
   impl->ema = model::load_inference_weights(
       dir, *impl->wam, model::parse_inference_weights(options.weights, "policy weights"));
   impl->wam->eval();
+  impl->device = parse_device(options.device, dir + ": policy device");
+  impl->wam->to(impl->device);
   impl->stats = data::NormalizerStats::load(fs::join(dir, "stats.json"));
   impl->stats.check_rotation(data::to_string(data::rotation_rep_from_config(config)), config.source() + ": data.rotation");
   for (const auto& e : m.embodiments) {
@@ -118,9 +122,10 @@ ActionChunk Policy::act(const Observation& obs, NoiseStream& noise_stream) {
         obs.proprio.size(), " values, embodiment '", obs.embodiment, "' expects ", spec.proprio_dim);
   std::vector<float> proprio = obs.proprio;
   p.stats.at(obs.embodiment, "proprio").normalize(proprio.data(), 1);
-  batch.proprio = torch::from_blob(proprio.data(), {1, spec.proprio_dim}, torch::kFloat).clone();  // [1, d_p]
-  auto noise = torch::randn({1, m.chunk_k, m.action_dim}, noise_stream.impl_->generator, torch::kFloat);             // [1, k, d_a]
-  auto chunk = p.wam->sample_actions(batch, noise, p.steps).contiguous();                          // [1, k, d_a]
+  batch.proprio = torch::from_blob(proprio.data(), {1, spec.proprio_dim}, torch::kFloat).to(p.device, false, true);  // [1, d_p]
+  auto noise = torch::randn({1, m.chunk_k, m.action_dim}, noise_stream.impl_->generator, torch::kFloat)
+                   .to(p.device);                                                       // [1, k, d_a], drawn on the CPU
+  auto chunk = p.wam->sample_actions(batch, noise, p.steps).to(torch::kCPU).contiguous();  // [1, k, d_a]
   check(torch::isfinite(chunk).all().item<bool>(), p.dir,
         ": the policy produced non-finite actions (NaN or inf in its weights or inputs?)");
   ActionChunk out;

@@ -27,6 +27,7 @@
 #include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/core/schedule.h"
+#include "egowam/core/device.h"
 #include "process_group.h"
 
 namespace egowam::train {
@@ -49,7 +50,11 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.checkpoint_every = c.get<int64_t>("train.checkpoint_every", o.checkpoint_every);
   o.keep_checkpoints = c.get<int64_t>("train.keep_checkpoints", o.keep_checkpoints);
   o.device = c.get<std::string>("train.device", o.device);
-  o.bf16 = c.get<bool>("train.bf16", o.bf16);
+  // train.bf16 (before train.precision): bf16 on CUDA, fp32 on the CPU, what "auto" means now.
+  o.precision = c.get<bool>("train.bf16", false) ? "auto" : o.precision;
+  o.precision = c.get<std::string>("train.precision", o.precision);
+  check(o.precision == "fp32" || o.precision == "bf16" || o.precision == "auto", c.source(), ": train.precision = '",
+        o.precision, "' (fp32 | bf16 | auto: bf16 on CUDA, fp32 on the CPU)");
   o.stop_after = c.get<int64_t>("train.stop_after", o.stop_after);
   o.dist_timeout_s = c.get<double>("train.dist.timeout_s", o.dist_timeout_s);
   o.dist_bucket_mb = c.get<int64_t>("train.dist.bucket_mb", o.dist_bucket_mb);
@@ -78,7 +83,8 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   check(o.keep_checkpoints >= 1, c.source(), ": train.keep_checkpoints = ", o.keep_checkpoints,
         " must be at least 1 (the newest checkpoint is always kept)");
   check(o.ema_decay >= 0 && o.ema_decay < 1, c.source(), ": train.ema_decay = ", o.ema_decay, " must be in [0, 1)");
-  check(o.device == "cpu" || o.device == "cuda", c.source(), ": train.device = '", o.device, "' (cpu | cuda)");
+  check(o.device == "cpu" || o.device == "cuda" || o.device.rfind("cuda:", 0) == 0, c.source(), ": train.device = '",
+        o.device, "' (cpu | cuda | cuda:N)");
   return o;
 }
 
@@ -192,11 +198,8 @@ class Run {
     }
     auto model_config = model::ModelConfig::from_config(config_);
     // Each local rank of a data-parallel run on its own GPU (cuda:LOCAL_RANK).
-    device_ = options_.device == "cuda"
-                  ? torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(group_ ? group_->local_rank() : 0))
-                  : torch::Device(torch::kCPU);
-    check(options_.device != "cuda" || torch::cuda::is_available(),
-          config_.source(), ": train.device = cuda, but this LibTorch has no CUDA device");
+    // A data-parallel rank's bare "cuda" is its local rank's GPU (cuda:LOCAL_RANK).
+    device_ = parse_device(options_.device, config_.source() + ": train.device", group_ ? group_->local_rank() : 0);
     seed_torch(config_.get<uint64_t>("seed", 0));
     wam_ = model::Wam(model_config, /*with_world_head=*/true);
     wam_->to(device_);
@@ -444,28 +447,37 @@ class Run {
     if (rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(rank()) + tag));
   }
 
-  void to_device(model::EmbodimentBatch& b) {
-    if (device_.is_cpu()) return;
-    auto move = [&](torch::Tensor& t) {
-      if (t.defined()) t = t.to(device_, /*non_blocking=*/true);
-    };
-    for (torch::Tensor* t : {&b.ego, &b.wrist, &b.proprio, &b.actions, &b.world.target, &b.world.valid,
-                             &b.world.query_uv, &b.world.query_xyz, &b.world.point_mask}) {
-      move(*t);
-    }
-  }
+  // Pinned host memory is not used yet: the copies are plain (non_blocking only overlaps
+  // from pinned memory).
+  void to_device(model::EmbodimentBatch& b) { model::to_device(b, device_, /*non_blocking=*/true); }
+
+
+  // bf16 autocast (train.precision) around the forward: matmuls and convolutions in bf16, the
+  // weights, gradients and optimiser state in fp32; the loss terms come back in fp32.
+  bool bf16() const { return options_.precision == "bf16" || (options_.precision == "auto" && device_.is_cuda()); }
 
   model::LossTerms forward(const std::vector<model::EmbodimentBatch>& batches) {
-    if (options_.bf16 && device_.is_cuda()) {
+    if (!bf16()) return wam_->loss(batches);
+    const bool cuda = device_.is_cuda();
+    if (cuda) {
       at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
       at::autocast::set_enabled(true);
-      auto terms = wam_->loss(batches);
-      at::autocast::set_enabled(false);
-      at::autocast::clear_cache();
-      for (auto& [name, value] : terms) value = value.to(torch::kFloat32);
-      return terms;
+    } else {
+      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+      at::autocast::set_cpu_enabled(true);
     }
-    return wam_->loss(batches);
+    model::LossTerms terms;
+    try {
+      terms = wam_->loss(batches);
+    } catch (...) {
+      cuda ? at::autocast::set_enabled(false) : at::autocast::set_cpu_enabled(false);
+      at::autocast::clear_cache();
+      throw;
+    }
+    cuda ? at::autocast::set_enabled(false) : at::autocast::set_cpu_enabled(false);
+    at::autocast::clear_cache();
+    for (auto& [name, value] : terms) value = value.to(torch::kFloat32);
+    return terms;
   }
 
   // The held-out losses (TrainerOptions::val_every): fixed frames and draws, eval mode, and the

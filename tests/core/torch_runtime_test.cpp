@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include "egowam/core/device.h"
+#include "egowam/core/error.h"
 #include "egowam/core/runtime.h"
 
 namespace egowam {
@@ -23,6 +25,30 @@ TEST(SeedTorch, TheSameSeedDrawsTheSameNumbers) {
   const torch::Tensor c = torch::randn({16});
   EXPECT_TRUE(torch::equal(a, b));
   EXPECT_FALSE(torch::equal(a, c));
+}
+
+std::string device_error(const std::string& spec) {
+  try {
+    parse_device(spec, "--device");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ParseDevice, NamesTheSpecAndWhatIsWrong) {
+  EXPECT_TRUE(parse_device("cpu", "--device").is_cpu());
+  for (const char* bad : {"gpu", "cuda:", "cuda:x", "cuda:-1", "CPU", ""})
+    EXPECT_NE(device_error(bad).find(std::string("--device = '") + bad + "': not a device (cpu | cuda | cuda:N)"),
+              std::string::npos)
+        << bad << ": " << device_error(bad);
+  if (!torch::cuda::is_available()) {
+    for (const char* cuda : {"cuda", "cuda:1"})
+      EXPECT_NE(device_error(cuda).find("this LibTorch has no CUDA device"), std::string::npos) << device_error(cuda);
+  } else {
+    EXPECT_TRUE(parse_device("cuda", "--device").is_cuda());
+    EXPECT_NE(device_error("cuda:1000").find("device 1000 of"), std::string::npos);
+  }
 }
 
 }  // namespace

@@ -312,6 +312,33 @@ TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
   }
 }
 
+// train.precision=bf16 on the CPU: autocast around the forward, fp32 weights; the first step's
+// loss (same weights, same batch) agrees with fp32 to bf16's precision, and training stays finite.
+TEST_F(TrainerTest, Bf16AutocastTrainsWithFp32WeightsAndAgreesWithFp32) {
+  Config fp32 = config("flow3d");
+  fp32.apply_override("train.steps=3");
+  Config bf16 = fp32;
+  bf16.apply_override("train.precision=bf16");
+  TrainResult a = train(fp32, run_dir("fp32"));
+  TrainResult b = train(bf16, run_dir("bf16"));
+  ASSERT_EQ(a.total_loss.size(), 3u);
+  ASSERT_EQ(b.total_loss.size(), 3u);
+  EXPECT_NEAR(b.total_loss[0], a.total_loss[0], 0.03 * std::abs(a.total_loss[0]));
+  EXPECT_NE(b.total_loss[0], a.total_loss[0]);  // it did run in bf16
+  for (double loss : b.total_loss) EXPECT_TRUE(std::isfinite(loss));
+  const auto weights = io::load_safetensors(fs::join(b.checkpoint, "weights.safetensors"));
+  for (const auto& [name, tensor] : weights) EXPECT_EQ(tensor.scalar_type(), torch::kFloat32) << name;
+
+  Config wrong = config("none");
+  wrong.apply_override("train.precision=fp16");
+  try {
+    train(wrong, run_dir("fp16"));
+    FAIL() << "an unknown precision must be an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("train.precision = 'fp16'"), std::string::npos) << e.what();
+  }
+}
+
 // The world term's share of the encoder gradient scales with model.world.lambda (lambda 0: none).
 TEST_F(TrainerTest, TermDiagnosticsScaleWithLambda) {
   std::map<double, double> world_trunk, action_trunk;

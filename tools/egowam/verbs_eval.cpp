@@ -37,6 +37,7 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
   app.add_option("--placement", o->placement, "object placement range scale (as the training data was collected)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--seed", o->policy_seed, "policy noise seed");
+  app.add_option("--device", o->device, "the policy's device: cpu | cuda | cuda:N");
   app.add_option("--weights", o->weights, "auto (EMA when the checkpoint has it) | raw | ema")
       ->check(CLI::IsMember({"auto", "raw", "ema"}));
   app.add_option("--out", *out, "folder for episodes.csv, summary.json and videos/ (default: <checkpoint>/eval_<split>)");

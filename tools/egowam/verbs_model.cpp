@@ -23,6 +23,7 @@ BenchRegistrar model_bench("model",
                  "also print the N ops with the most self time in a train step and an inference (0: off)")
       ->capture_default_str();
   app.add_option("--bench-threads", options->threads, "intra-op threads for the measurements")->capture_default_str();
+  app.add_option("--device", options->device, "cpu | cuda | cuda:N")->capture_default_str();
   app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.head=flow3d)");
   app.callback([=] {
     Config config = Config::load(*preset);

@@ -17,12 +17,11 @@ VerbRegistrar serve_verb("serve", "serve a checkpoint's policy over openpi's web
   auto checkpoint = std::make_shared<std::string>();
   auto options = std::make_shared<serve::ServerOptions>();
   auto policy_options = std::make_shared<policy::PolicyOptions>();
-  auto device = std::make_shared<std::string>("cpu");
   auto max_message_mb = std::make_shared<double>(16);
   app.add_option("--checkpoint", *checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
   app.add_option("--host", options->host, "address to bind (127.0.0.1: this machine only; 0.0.0.0: every interface)");
   app.add_option("--port", options->port, "TCP port (0: any free port, printed)");
-  app.add_option("--device", *device, "cpu | cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  app.add_option("--device", policy_options->device, "cpu | cuda | cuda:N");
   app.add_option("--steps", policy_options->steps, "Euler steps per chunk (0: the checkpoint's)");
   app.add_option("--weights", policy_options->weights, "auto (EMA when the checkpoint has it) | raw | ema")
       ->check(CLI::IsMember({"auto", "raw", "ema"}));
@@ -31,7 +30,6 @@ VerbRegistrar serve_verb("serve", "serve a checkpoint's policy over openpi's web
   app.add_option("--max-message-mb", *max_message_mb, "largest accepted message (MiB)")->check(CLI::PositiveNumber);
   app.add_option("--max-clients", options->max_clients, "connections served at once")->check(CLI::PositiveNumber);
   app.callback([=] {
-    check(*device == "cpu", "serve: --device ", *device, ": this build runs LibTorch on the CPU only");
     options->max_message_bytes = static_cast<int64_t>(*max_message_mb * 1024 * 1024);
     // SIGINT / SIGTERM end the server: blocked in every thread, waited for here.
     sigset_t signals;

@@ -19,6 +19,7 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
   auto out = std::make_shared<std::string>("runs/train");
   auto resume_dir = std::make_shared<std::string>();
   auto nproc = std::make_shared<int>(1);
+  auto device = std::make_shared<std::string>();
   app.add_option("config", *preset, "preset name under configs/ or a YAML path (not with --resume)");
   app.add_option("overrides", *overrides, "dotted overrides, key=value (with --resume: train.* only)");
   app.add_option("--out", *out, "run folder to create");
@@ -28,6 +29,7 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
                  "train.batch samples per step; 1: one process. Under torchrun or srun leave it at 1: the ranks "
                  "come from RANK/WORLD_SIZE or SLURM_PROCID/SLURM_NTASKS")
       ->check(CLI::Range(1, 1024));
+  app.add_option("--device", *device, "cpu | cuda | cuda:N: sets train.device (ranks: a bare cuda is cuda:LOCAL_RANK)");
   app.callback([=] {
     if (*nproc > 1) {
       check(!train::world_from_environment().distributed(), "train: --nproc ", *nproc,
@@ -47,15 +49,19 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
     }
 
     train::TrainResult result;
+    std::vector<std::string> device_override;
+    if (!device->empty()) device_override.push_back("train.device=" + *device);
     if (!resume_dir->empty()) {
       // A positional that looks like an override belongs to the overrides.
       std::vector<std::string> all = *overrides;
       if (!preset->empty()) all.insert(all.begin(), *preset);
+      all.insert(all.end(), device_override.begin(), device_override.end());
       result = train::resume(*resume_dir, all);
     } else {
       if (preset->empty()) fail_usage("train: give a config (preset or YAML file) or --resume RUN");
       Config config = Config::load(*preset);
       config.apply_overrides(*overrides);
+      config.apply_overrides(device_override);
       result = train::train(config, *out);
     }
     if (train::world_from_environment().rank == 0)  // one summary for a data-parallel run

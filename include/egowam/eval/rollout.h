@@ -33,6 +33,9 @@ struct EvalOptions {
   uint64_t policy_seed = 0;
   /// auto | raw | ema (policy::PolicyOptions::weights).
   std::string weights = "auto";
+  /// The policy's device (policy::PolicyOptions::device): cpu | cuda | cuda:N. Not part of the
+  /// recorded options: the noise is drawn on the CPU, so results differ only by rounding.
+  std::string device = "cpu";
   /// Seed of the UMA bound's auxiliary uniform draw (reported with the bound).
   uint64_t bound_seed = 0;
   /// Intra-op threads in all (shared among the workers); 0: the process's setting.

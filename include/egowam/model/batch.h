@@ -45,6 +45,17 @@ struct EmbodimentBatch {
   int64_t size() const { return ego.size(0); }
 };
 
+/// Moves every tensor of the batch to `device` (a no-op on the CPU). The world draws' seeds
+/// stay where they are: they are read on the CPU.
+inline void to_device(EmbodimentBatch& b, const torch::Device& device, bool non_blocking = false) {
+  if (device.is_cpu()) return;
+  for (torch::Tensor* t : {&b.ego, &b.wrist, &b.proprio, &b.actions, &b.action_mask, &b.flow_u, &b.flow_eps,
+                           &b.world.target, &b.world.valid, &b.world.query_uv, &b.world.query_xyz,
+                           &b.world.point_mask}) {
+    if (t->defined()) *t = t->to(device, non_blocking);
+  }
+}
+
 /// Loss terms by name: "action/<emb>", "world/<emb>", "total/<emb>", "action", "world", "total".
 using LossTerms = std::map<std::string, torch::Tensor>;
 

@@ -13,6 +13,7 @@ namespace egowam::model {
 
 struct ModelBenchOptions {
   int threads = 2;           // intra-op threads for every measurement
+  std::string device = "cpu";  // cpu | cuda | cuda:N (core/device.h)
   int batch = 32;            // per embodiment (robot + human)
   int train_steps = 10;      // timed co-training steps (after warm-up)
   int warmup_steps = 2;
@@ -34,7 +35,9 @@ struct ModelBenchResult {
   double latency_ms_p50 = 0, latency_ms_p99 = 0, latency_cpu_ms_p50 = 0;
   double step_gflop = 0;                      // analytic: forward matmul/conv FLOPs x 3 (backward = 2x forward)
   double achieved_gflops = 0;                 // step_gflop / step_s_median
-  double sgemm_gflops = 0;                    // peak of a 1024^3 float matmul, same threads
+  double sgemm_gflops = 0;                    // peak of a 1024^3 float matmul, same threads: the
+                                              // better of the windows before and after the steps
+  double sgemm_gflops_before = 0, sgemm_gflops_after = 0;
   double mfu = 0;                             // achieved / sgemm peak
   std::string profile;                        // per-op tables when profile_top > 0
 };

@@ -52,6 +52,9 @@ struct PolicyOptions {
   /// "auto": the checkpoint's EMA weights when it has them (train.ema_decay > 0), else the
   /// trained ones; "raw": always the trained ones; "ema": the EMA weights or an error.
   std::string weights = "auto";
+  /// cpu | cuda | cuda:N (core/device.h). The initial noise is drawn on the CPU whatever the
+  /// device, so a seed gives the same draws on every device.
+  std::string device = "cpu";
 };
 
 /// A generator of the initial action noise: the same seed gives the same draws. A policy owns

@@ -55,7 +55,9 @@ struct TrainerOptions {
   int64_t checkpoint_every = 0;  ///< 0: only at the end
   int64_t keep_checkpoints = 2;
   std::string device = "cpu";  ///< cpu | cuda
-  bool bf16 = false;           ///< bf16 autocast (CUDA only)
+  /// fp32 | bf16 (autocast around the forward: fp32 weights, gradients and optimiser state) |
+  /// auto (bf16 on CUDA, fp32 on the CPU). train.bf16: true, the older key, means auto.
+  std::string precision = "fp32";
   /// Stop after this many steps of this invocation (0: run to `steps`); for tests of resume.
   int64_t stop_after = 0;
   /// Data-parallel runs (train/distributed.h; train.dist.*): seconds a collective or the

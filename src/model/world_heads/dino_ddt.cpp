@@ -1,4 +1,5 @@
 #include "egowam/model/world_heads/dino_ddt.h"
+#include "egowam/model/norm.h"
 
 #include "egowam/core/config.h"
 #include "egowam/model/flops.h"
@@ -41,13 +42,13 @@ torch::Tensor DinoDdtImpl::forward(const torch::Tensor& s_tau, const torch::Tens
   auto t_narrow = time_narrow_->forward(tau);                             // [B, D]
   auto z = in_narrow_->forward(s_tau) + pos_narrow_.unsqueeze(0);         // [B, N, D]
   for (const auto& block : *narrow_) z = block->as<Block>()->forward(z, future, t_narrow);
-  z = norm_narrow_->forward(z);
+  z = normed(norm_narrow_, z);
   // Wide shallow decoder with per-token adaLN from z + tau.
   auto cond = cond_wide_->forward(z) + time_wide_->forward(tau).unsqueeze(1);  // [B, N, Dw]
   auto x = in_wide_->forward(s_tau) + pos_wide_.unsqueeze(0);                 // [B, N, Dw]
   for (const auto& block : *wide_) x = block->as<Block>()->forward(x, torch::Tensor(), cond);
   auto mods = final_mod_->forward(torch::silu(cond)).chunk(2, -1);            // 2 x [B, N, Dw]
-  return out_->forward(modulate(norm_->forward(x), mods[0], mods[1]));        // [B, N, D_feat]
+  return out_->forward(modulate(normed(norm_, x), mods[0], mods[1]));        // [B, N, D_feat]
 }
 
 std::pair<torch::Tensor, torch::Tensor> DinoDdtImpl::loss(const torch::Tensor& future, const WorldTarget& target,

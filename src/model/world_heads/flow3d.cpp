@@ -1,4 +1,5 @@
 #include "egowam/model/world_heads/flow3d.h"
+#include "egowam/model/norm.h"
 
 #include "egowam/core/config.h"
 #include "egowam/model/flops.h"
@@ -51,7 +52,7 @@ torch::Tensor Flow3dImpl::forward(const torch::Tensor& s_tau, const torch::Tenso
   }
   auto cond = time_->forward(tau);  // [B, D]
   for (const auto& block : *blocks_) x = block->as<Block>()->forward(x, future, cond);
-  return out_->forward(norm_->forward(x));  // [B, M, 3]
+  return out_->forward(normed(norm_, x));  // [B, M, 3]
 }
 
 std::pair<torch::Tensor, torch::Tensor> Flow3dImpl::loss(const torch::Tensor& future, const WorldTarget& target,

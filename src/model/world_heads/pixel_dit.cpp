@@ -1,4 +1,5 @@
 #include "egowam/model/world_heads/pixel_dit.h"
+#include "egowam/model/norm.h"
 
 #include "egowam/core/config.h"
 #include "egowam/model/flops.h"
@@ -34,7 +35,7 @@ torch::Tensor PixelDitImpl::forward(const torch::Tensor& s_tau, const torch::Ten
   auto cond = time_->forward(tau);                     // [B, D]
   for (const auto& block : *blocks_) x = block->as<Block>()->forward(x, future, cond);
   auto mods = final_mod_->forward(torch::silu(cond)).chunk(2, -1);
-  auto y = out_->forward(modulate(norm_->forward(x), mods[0], mods[1]));  // [B, P, C p p]
+  auto y = out_->forward(modulate(normed(norm_, x), mods[0], mods[1]));  // [B, P, C p p]
   // Unpatchify back to [B, C, h, w].
   return y.view({b, gh, gw, c, p, p}).permute({0, 3, 1, 4, 2, 5}).reshape({b, c, h, w});
 }
