@@ -108,6 +108,9 @@ target_compile_definitions(egowam_test_integration PRIVATE EGOWAM_BINARY="$<TARG
 target_include_directories(egowam_test_integration PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
 add_dependencies(egowam_test_integration egowam_cli)
 
+# The GPU path (label cuda: scripts/device-check.sh runs it; CI's CPU machines do not).
+egowam_add_test(cuda TORCH LABEL cuda LIBS egowam_policy egowam_train SOURCES tests/cuda/cuda_test.cpp)
+
 # No area includes a header of an area above it.
 add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layers PROPERTIES LABELS unit)

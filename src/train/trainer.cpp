@@ -29,6 +29,7 @@
 #include "egowam/core/schedule.h"
 #include "egowam/core/device.h"
 #include "process_group.h"
+#include "validation.h"
 
 namespace egowam::train {
 
@@ -232,12 +233,8 @@ class Run {
     expect_current_caches(loader_options, config_);
     loader_ = std::make_unique<CoTrainLoader>(episodes, specs_, stats_, loader_options);
     // Validation frames: normalised with the training data's stats, never augmented.
-    LoaderOptions val_options = loader_options;
-    val_options.augment = false;
-    for (auto& [e, entries] : validation_episodes(config_)) {
-      check(specs_.count(e), config_.source(), ": train.val.data.", e, " names an embodiment the run does not train on");
-      val_sources_[e] = std::make_unique<EmbodimentSource>(e, std::move(entries), specs_.at(e), stats_, val_options);
-    }
+    val_sources_ = validation_sources(validation_episodes(config_), specs_, stats_, loader_options,
+                                      config_.source() + ": train.val.data");
   }
 
   // Writes what a fresh run starts from: stats.json, then config.yaml (which marks the folder
@@ -276,7 +273,7 @@ class Run {
     const std::string optimizer_path = fs::join(ckpt, "optimizer.pt");
     check(fs::exists(optimizer_path), optimizer_path, ": missing optimiser state");
     try {
-      torch::load(*optimizer_, optimizer_path);
+      torch::load(*optimizer_, optimizer_path, device_);  // the state onto the weights' device
     } catch (const c10::Error& e) {
       fail(optimizer_path, ": cannot read optimiser state: ", e.msg());
     }
@@ -480,42 +477,9 @@ class Run {
     return terms;
   }
 
-  // The held-out losses (TrainerOptions::val_every): fixed frames and draws, eval mode, and the
-  // global generator restored afterwards, so that validating changes nothing in training.
+  // The held-out losses (TrainerOptions::val_every; train/validate.h).
   std::map<std::string, double> validate() {
-    std::map<std::string, double> out;
-    if (val_sources_.empty()) return out;
-    torch::NoGradGuard no_grad;
-    auto gen = at::detail::getDefaultCPUGenerator();
-    torch::Tensor rng;
-    {
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      rng = gen.get_state();
-    }
-    wam_->eval();
-    const uint64_t seed = config_.get<uint64_t>("seed", 0);
-    constexpr int64_t kChunk = 64;
-    for (const auto& [e, source] : val_sources_) {
-      const int64_t n = std::min(options_.val_samples, source->num_samples());
-      std::vector<SampleRef> refs;
-      for (int64_t k = 0; k < n; ++k) refs.push_back(source->locate(k * source->num_samples() / n));
-      double action = 0, world = 0;
-      for (int64_t first = 0; first < n; first += kChunk) {
-        std::vector<SampleRef> chunk(refs.begin() + first, refs.begin() + std::min(n, first + kChunk));
-        auto batch = source->make_batch(chunk, derive_seed(seed, "val/" + e), first);
-        to_device(batch);
-        const auto terms = wam_->loss({batch});
-        const double m = static_cast<double>(chunk.size());
-        action += terms.at("action/" + e).item<double>() * m;
-        if (terms.count("world/" + e)) world += terms.at("world/" + e).item<double>() * m;
-      }
-      out["val/action/" + e] = action / static_cast<double>(n);
-      if (wam_->has_world_head()) out["val/world/" + e] = world / static_cast<double>(n);
-    }
-    wam_->train();
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    gen.set_state(rng);
-    return out;
+    return validation_losses(*wam_, val_sources_, config_.get<uint64_t>("seed", 0), options_.val_samples, device_);
   }
 
   // Per-embodiment gradient norms per module group and, with two or more embodiments, the
@@ -673,7 +637,7 @@ class Run {
   torch::Device device_{torch::kCPU};
   model::Wam wam_ = nullptr;
   std::unique_ptr<torch::optim::AdamW> optimizer_;
-  std::map<std::string, std::unique_ptr<EmbodimentSource>> val_sources_;  // train.val.data
+  ValidationSources val_sources_;  // train.val.data
   Ema ema_;
   std::unique_ptr<CoTrainLoader> loader_;
 };

@@ -27,6 +27,7 @@
 #include "egowam/train/metrics_log.h"
 #include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
+#include "egowam/train/validate.h"
 
 namespace egowam::train {
 namespace {
@@ -301,6 +302,15 @@ TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
     validated += due;
   }
   EXPECT_EQ(validated, 2);  // steps 3 and 5
+  // validate_checkpoint on the last checkpoint: the run's own numbers at its last step.
+  ValidateOptions v;
+  v.checkpoint = a.checkpoint;
+  v.samples = 5;
+  const auto again_now = validate_checkpoint(v);
+  for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human"})
+    EXPECT_DOUBLE_EQ(again_now.at(column), table.at(column).back()) << column;
+  v.samples = 7;  // other frames, other numbers
+  EXPECT_NE(validate_checkpoint(v).at("val/action/robot"), table.at("val/action/robot").back());
 
   Config wrong = config("none");
   wrong.apply_override("train.val.data.relabel=" + fs::join(root_, "data"));

@@ -8,6 +8,7 @@
 #include "egowam/train/bench.h"
 #include "egowam/train/distributed.h"
 #include "egowam/train/trainer.h"
+#include "egowam/train/validate.h"
 #include "verbs.h"
 
 namespace egowam::cli {
@@ -67,6 +68,28 @@ VerbRegistrar train_verb("train", "co-train a WAM (or BC) policy on robot + huma
     if (train::world_from_environment().rank == 0)  // one summary for a data-parallel run
       std::cout << "trained steps " << result.first_step << ".." << result.last_step << " in " << result.run_dir
                 << "\ncheckpoint: " << result.checkpoint << "\n";
+  });
+});
+
+VerbRegistrar validate_verb("validate", "held-out action (and world) losses of a checkpoint, as train.val logs them",
+                            [](CLI::App& app) {
+  auto o = std::make_shared<train::ValidateOptions>();
+  auto data = std::make_shared<std::vector<std::string>>();
+  app.add_option("--checkpoint", o->checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
+  app.add_option("--data", *data,
+                 "EMBODIMENT=DATASET, repeatable: held-out datasets (default: the run's train.val.data)");
+  app.add_option("--samples", o->samples, "frames per embodiment, spread evenly");
+  app.add_option("--weights", o->weights, "raw (what training validates) | ema | auto")
+      ->check(CLI::IsMember({"auto", "raw", "ema"}));
+  app.add_option("--device", o->device, "cpu | cuda | cuda:N");
+  app.callback([=] {
+    for (const auto& item : *data) {
+      const size_t eq = item.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+        fail_usage("validate: --data '", item, "' is not EMBODIMENT=DATASET");
+      o->data[item.substr(0, eq)].push_back(item.substr(eq + 1));
+    }
+    for (const auto& [name, value] : train::validate_checkpoint(*o)) std::cout << name << " " << value << "\n";
   });
 });
 
