@@ -308,7 +308,8 @@ TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
   v.samples = 5;
   const auto again_now = validate_checkpoint(v);
   for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human"})
-    EXPECT_DOUBLE_EQ(again_now.at(column), table.at(column).back()) << column;
+    EXPECT_NEAR(again_now.at(column), table.at(column).back(), 2e-6 * std::abs(table.at(column).back()))
+        << column;  // metrics.csv holds 7 significant digits
   v.samples = 7;  // other frames, other numbers
   EXPECT_NE(validate_checkpoint(v).at("val/action/robot"), table.at("val/action/robot").back());
 
