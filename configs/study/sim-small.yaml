@@ -1,14 +1,15 @@
 # Study preset `sim-small`: the core arms for one task on a 2-core CPU. 100 robot demos, 3000
 # steps per arm (configs/train/sim-small.yaml); wild human data is 2:1 (the paper's ~10:1 would be
-# 1000 episodes). Objects are placed in half the task's range (study.placement 0.5): at the full
-# range robot-only BC scored 10 % id (5/50), at half 24 % (12/50 with two noise seeds, 12/50 ood;
-# bench/RESULTS.md, session 5). Measured: ~1h25m for the core arms from nothing.
+# 1000 episodes). Objects are placed in 0.35 of the task's range (study.placement), calibrated on
+# robot-only BC alone, on seeds outside every split's list: at 0.5 it scored 20/100 id
+# (seeds 8000000:100), at 0.35 41/100 and 51/100 with two training seeds (bench/RESULTS.md,
+# session 12); the full range gave 10 %. Measured: ~1h25m for the core arms from nothing (--jobs 2).
 study:
   robot_episodes: 100
   human_indomain_episodes: 100
   human_wild_episodes: 200
   human_unaligned_episodes: 200
-  placement: 0.5         # object placement range scale for every dataset and every eval split
+  placement: 0.35        # object placement range scale for every dataset and every eval split
   eval_episodes: 50      # 20 could not tell a 12 % policy from 0 % (bench/RESULTS.md, session 4)
   splits: [id, wild, ood]  # id: the robot's lab; wild: the wild human data's scenes and cups; ood: fully novel
   heldout_episodes: 10   # per embodiment, never trained on: the world heads' held-out variance explained
