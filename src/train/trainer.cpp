@@ -448,31 +448,34 @@ class Run {
   // from pinned memory).
   void to_device(model::EmbodimentBatch& b) { model::to_device(b, device_, /*non_blocking=*/true); }
 
-
   // bf16 autocast (train.precision) around the forward: matmuls and convolutions in bf16, the
   // weights, gradients and optimiser state in fp32; the loss terms come back in fp32.
   bool bf16() const { return options_.precision == "bf16" || (options_.precision == "auto" && device_.is_cuda()); }
 
   model::LossTerms forward(const std::vector<model::EmbodimentBatch>& batches) {
     if (!bf16()) return wam_->loss(batches);
-    const bool cuda = device_.is_cuda();
-    if (cuda) {
-      at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
-      at::autocast::set_enabled(true);
-    } else {
-      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-      at::autocast::set_cpu_enabled(true);
-    }
+    // On for the forward, off again however it ends.
+    struct Autocast {
+      bool cuda;
+      explicit Autocast(bool on_cuda) : cuda(on_cuda) {
+        if (cuda) {
+          at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+          at::autocast::set_enabled(true);
+        } else {
+          at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+          at::autocast::set_cpu_enabled(true);
+        }
+      }
+      ~Autocast() {
+        cuda ? at::autocast::set_enabled(false) : at::autocast::set_cpu_enabled(false);
+        at::autocast::clear_cache();
+      }
+    };
     model::LossTerms terms;
-    try {
+    {
+      Autocast autocast(device_.is_cuda());
       terms = wam_->loss(batches);
-    } catch (...) {
-      cuda ? at::autocast::set_enabled(false) : at::autocast::set_cpu_enabled(false);
-      at::autocast::clear_cache();
-      throw;
     }
-    cuda ? at::autocast::set_enabled(false) : at::autocast::set_cpu_enabled(false);
-    at::autocast::clear_cache();
     for (auto& [name, value] : terms) value = value.to(torch::kFloat32);
     return terms;
   }

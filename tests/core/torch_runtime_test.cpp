@@ -5,6 +5,7 @@
 #include "egowam/core/device.h"
 #include "egowam/core/error.h"
 #include "egowam/core/runtime.h"
+#include "error_message.h"
 
 namespace egowam {
 namespace {
@@ -28,12 +29,7 @@ TEST(SeedTorch, TheSameSeedDrawsTheSameNumbers) {
 }
 
 std::string device_error(const std::string& spec) {
-  try {
-    parse_device(spec, "--device");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return testing::error_of([&] { parse_device(spec, "--device"); });
 }
 
 TEST(ParseDevice, NamesTheSpecAndWhatIsWrong) {

@@ -12,6 +12,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "error_message.h"
 
 namespace egowam::pipeline::study {
 namespace {
@@ -89,16 +90,12 @@ TEST(StudyJobs, StagesRunAtMostSlotsAtATimeAndAfterWhatTheyRead) {
 TEST(StudyJobs, AFailedStageStopsTheOthersAndIsOneLineNamingItAndItsLog) {
   Fixture f;
   const auto t0 = std::chrono::steady_clock::now();
-  try {
-    f.runner.run({{"slow", {}, 0}, {"bad", {}, 1}, {"after_bad", {"bad"}, 0}});
-    FAIL() << "a failed stage must throw";
-  } catch (const Error& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("stage 'bad' exited with status 3: error: bad input in stage bad"), std::string::npos)
-        << message;
-    EXPECT_NE(message.find(fs::join(f.runner.log_dir, "bad.log")), std::string::npos) << message;
-    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
-  }
+  const std::string message =
+      testing::error_of([&] { f.runner.run({{"slow", {}, 0}, {"bad", {}, 1}, {"after_bad", {"bad"}, 0}}); });
+  EXPECT_NE(message.find("stage 'bad' exited with status 3: error: bad input in stage bad"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find(fs::join(f.runner.log_dir, "bad.log")), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
   // The slow stage was stopped, not waited for, and what depended on the failure never started.
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
   const auto lines = f.lines();
@@ -111,12 +108,8 @@ TEST(StudyJobs, AFailedStageStopsTheOthersAndIsOneLineNamingItAndItsLog) {
 
 TEST(StudyJobs, ACycleIsAnError) {
   Fixture f;
-  try {
-    f.runner.run({{"x", {"y"}, 0}, {"y", {"x"}, 0}});
-    FAIL() << "a cycle must throw";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("dependency cycle"), std::string::npos) << e.what();
-  }
+  const std::string message = testing::error_of([&] { f.runner.run({{"x", {"y"}, 0}, {"y", {"x"}, 0}}); });
+  EXPECT_NE(message.find("dependency cycle"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 #include "egowam/train/loader.h"
+#include "error_message.h"
 #include "io/full_disk.h"
 #include "train/tiny_dataset.h"
 #include "egowam/train/metrics_log.h"
@@ -315,12 +316,8 @@ TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
 
   Config wrong = config("none");
   wrong.apply_override("train.val.data.relabel=" + fs::join(root_, "data"));
-  try {
-    train(wrong, run_dir("validated_wrong"));
-    FAIL() << "a validation embodiment the run does not train on must be an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("train.val.data.relabel"), std::string::npos) << e.what();
-  }
+  const std::string message = testing::error_of([&] { train(wrong, run_dir("validated_wrong")); });
+  EXPECT_NE(message.find("train.val.data.relabel"), std::string::npos) << message;
 }
 
 // train.precision=bf16 on the CPU: autocast around the forward, fp32 weights; the first step's
@@ -342,12 +339,8 @@ TEST_F(TrainerTest, Bf16AutocastTrainsWithFp32WeightsAndAgreesWithFp32) {
 
   Config wrong = config("none");
   wrong.apply_override("train.precision=fp16");
-  try {
-    train(wrong, run_dir("fp16"));
-    FAIL() << "an unknown precision must be an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("train.precision = 'fp16'"), std::string::npos) << e.what();
-  }
+  const std::string message = testing::error_of([&] { train(wrong, run_dir("fp16")); });
+  EXPECT_NE(message.find("train.precision = 'fp16'"), std::string::npos) << message;
 }
 
 // The world term's share of the encoder gradient scales with model.world.lambda (lambda 0: none).

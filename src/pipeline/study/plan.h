@@ -42,6 +42,8 @@ struct Plan {
     return dataset(regime == "relabel" ? "robot_relabel" : "human_" + regime);
   }
   std::string encoder(const std::string& name) const { return fs::join(fs::join(dir, "encoders"), name + ".safetensors"); }
+  /// The encoder whose outputs a cached world-target kind is: pixel -> the VAE, dino -> DINO.
+  std::string target_encoder(const std::string& kind) const { return encoder(kind == "pixel" ? "vae" : kind); }
   std::string run(const std::string& arm) const { return fs::join(fs::join(dir, "runs"), arm); }
   std::string eval(const std::string& arm, const std::string& split) const {
     return fs::join(fs::join(dir, "eval"), arm + "_" + split);

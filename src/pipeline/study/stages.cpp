@@ -212,8 +212,7 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
   // Only the encoder the arm's targets come from: a run records the fingerprints of the
   // encoders its config names, and a BC arm trained before the encoders exist (beside their
   // pretraining) must not look stale once they do.
-  if (arm.head == "pixel") c.set("targets.pixel.weights", p.encoder("vae"));
-  if (arm.head == "dino") c.set("targets.dino.weights", p.encoder("dino"));
+  if (arm.head == "pixel" || arm.head == "dino") c.set("targets." + arm.head + ".weights", p.target_encoder(arm.head));
   if (arm.pretrained_head) c.set("model.world.init_from", train::latest_checkpoint(p.run("pixel_pretrain")));
   return c;
 }

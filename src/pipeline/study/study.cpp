@@ -211,7 +211,7 @@ std::vector<study::Job> pending_jobs(const Context& c) {
     // A run's record names its encoders: checkable once they exist (were they pretrained anew
     // by the prepare stage, finish() retrains the arm in this process).
     const std::string kind = cached_kind(arm.head);
-    const bool checkable = !arm.pretrained_head && (kind.empty() || fs::exists(p.encoder(kind == "pixel" ? "vae" : kind)));
+    const bool checkable = !arm.pretrained_head && (kind.empty() || fs::exists(p.target_encoder(kind)));
     const bool current = checkable && run_current(p, arm.name, p.train_steps, arm_config(p, arm));
     if (!current) jobs.push_back({train, after, 10 - cost});
     for (const auto& split : p.splits) {
