@@ -77,8 +77,8 @@ TEST(Study, UnknownArmIsAnErrorListingTheArms) {
     EXPECT_NE(std::string(e.what()).find("wam_sparkles"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("wam_flow3d_wild"), std::string::npos);
   }
-  EXPECT_EQ(study_arms("core").size(), 10u);
-  EXPECT_EQ(study_arms("all").size(), 15u);
+  EXPECT_EQ(study_arms("core").size(), 11u);
+  EXPECT_EQ(study_arms("all").size(), 16u);
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ const std::vector<StudyArm>& all_arms() {
       {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false, 0, ""},
       {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false, 0, ""},
       {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, ""},
+      {"bc_unaligned_s1", "BC + unaligned human, seed 2", "none", "unaligned", false, 1, "bc_unaligned"},
       {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false, 0, ""},
       {"bc_indomain", "BC + in-domain human", "none", "indomain", false, 0, ""},
       {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false, 0, ""},

@@ -23,7 +23,7 @@ std::vector<StudyArm> study_arms(const std::string& selection) {
   static const std::vector<std::string> core = {"bc_robot",        "bc_robot_s1",     "bc_relabel",
                                                 "bc_wild",         "bc_wild_s1",      "wam_pixel_wild",
                                                 "wam_dino_wild",   "wam_flow3d_wild", "bc_unaligned",
-                                                "wam_flow3d_unaligned"};
+                                                "bc_unaligned_s1", "wam_flow3d_unaligned"};
   std::vector<StudyArm> out;
   if (selection == "all") return study::all_arms();
   std::vector<std::string> names;
