@@ -69,6 +69,7 @@ egowam_add_test(model TORCH LIBS egowam_policy
           tests/model/overfit_test.cpp tests/model/dino_encoder_test.cpp)
 egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.Resume*"
   SOURCES tests/train/metrics_log_test.cpp tests/train/run_dir_test.cpp tests/train/trainer_test.cpp)
+target_include_directories(egowam_test_train PRIVATE ${CMAKE_SOURCE_DIR}/src)  # train/validation.h
 # The kill-and-resume comparisons train several runs each: integration, from the same executable.
 gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
                      WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "TrainerTest.Resume*")

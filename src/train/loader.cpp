@@ -226,6 +226,10 @@ uint64_t sample_seed(uint64_t seed, int64_t index) {  // splitmix64 of the pair
   return z ^ (z >> 31);
 }
 
+std::vector<float> EmbodimentSource::raw_actions(const SampleRef& ref) const {
+  return episodes_[ref.episode]->poses.action_chunk(ref.t, spec_);
+}
+
 model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>& refs, uint64_t seed,
                                                     int64_t first_index) const {
   const int64_t B = static_cast<int64_t>(refs.size());

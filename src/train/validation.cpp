@@ -2,6 +2,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include <cmath>
 #include <mutex>
 
 #include "egowam/core/config.h"
@@ -9,6 +10,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/runtime.h"
+#include "egowam/data/action_chunk.h"
 #include "egowam/data/normalizer.h"
 #include "egowam/data/stats.h"
 #include "egowam/model/checkpoint.h"
@@ -30,6 +32,37 @@ ValidationSources validation_sources(const std::map<std::string, std::vector<io:
   return out;
 }
 
+ChunkErrors chunk_errors(const EmbodimentSource& source, const std::vector<SampleRef>& refs, torch::Tensor sampled,
+                         torch::Tensor mask) {
+  ChunkErrors acc;
+  sampled = sampled.to(torch::kCPU, torch::kFloat).contiguous();
+  if (mask.defined()) mask = mask.to(torch::kCPU, torch::kFloat).contiguous();
+  const auto& spec = source.spec();
+  const int64_t k = spec.k, D = spec.dims(), per_arm = D / 2;
+  check(sampled.dim() == 3 && sampled.size(0) == static_cast<int64_t>(refs.size()) && sampled.size(1) == k &&
+            sampled.size(2) == D,
+        "validation: sampled chunks of shape ", sampled.sizes(), " for ", refs.size(), " samples of [", k, ", ", D, "]");
+  for (size_t b = 0; b < refs.size(); ++b) {
+    std::vector<float> pred(sampled.data_ptr<float>() + b * k * D, sampled.data_ptr<float>() + (b + 1) * k * D);
+    source.action_range().denormalize(pred.data(), k);
+    const std::vector<float> demo = source.raw_actions(refs[b]);
+    for (int64_t s = 0; s < k; ++s) {
+      const auto p = data::decode_step(pred.data() + s * D, spec.rotation, "validation: sampled chunk");
+      const auto d = data::decode_step(demo.data() + s * D, spec.rotation, "validation: demonstrated chunk");
+      for (int arm = 0; arm < 2; ++arm) {
+        if (mask.defined() && mask.data_ptr<float>()[b * D + arm * per_arm] == 0.0f) continue;
+        const geo::SE3& Tp = arm == 0 ? p.T_cam_ee_left : p.T_cam_ee_right;
+        const geo::SE3& Td = arm == 0 ? d.T_cam_ee_left : d.T_cam_ee_right;
+        acc.pos_m += (Tp.t - Td.t).norm();
+        acc.rot_rad += Eigen::AngleAxisd(Tp.R.transpose() * Td.R).angle();
+        acc.grip += std::abs(arm == 0 ? p.gripper_left - d.gripper_left : p.gripper_right - d.gripper_right);
+        ++acc.count;
+      }
+    }
+  }
+  return acc;
+}
+
 std::map<std::string, double> validation_losses(model::WamImpl& wam, const ValidationSources& sources, uint64_t seed,
                                                 int64_t samples, const torch::Device& device) {
   std::map<std::string, double> out;
@@ -49,6 +82,9 @@ std::map<std::string, double> validation_losses(model::WamImpl& wam, const Valid
     std::vector<SampleRef> refs;
     for (int64_t k = 0; k < n; ++k) refs.push_back(source->locate(k * source->num_samples() / n));
     double action = 0, world = 0;
+    ChunkErrors errors;
+    auto noise_gen = at::make_generator<at::CPUGeneratorImpl>(derive_seed(seed, "val-sample/" + e));
+    const int64_t k = source->spec().k, D = source->spec().dims();
     for (int64_t first = 0; first < n; first += kChunk) {
       std::vector<SampleRef> chunk(refs.begin() + first, refs.begin() + std::min(n, first + kChunk));
       auto batch = source->make_batch(chunk, derive_seed(seed, "val/" + e), first);
@@ -57,9 +93,15 @@ std::map<std::string, double> validation_losses(model::WamImpl& wam, const Valid
       const double m = static_cast<double>(chunk.size());
       action += terms.at("action/" + e).item<double>() * m;
       if (terms.count("world/" + e)) world += terms.at("world/" + e).item<double>() * m;
+      const auto noise = torch::randn({static_cast<int64_t>(chunk.size()), k, D}, noise_gen, torch::kFloat).to(device);
+      errors += chunk_errors(*source, chunk, wam.sample_actions(batch, noise, wam.config().action_head.steps),
+                             batch.action_mask);
     }
     out["val/action/" + e] = action / static_cast<double>(n);
     if (wam.has_world_head()) out["val/world/" + e] = world / static_cast<double>(n);
+    out["val/pos_mm/" + e] = errors.pos_mm();
+    out["val/rot_deg/" + e] = errors.rot_deg();
+    out["val/grip/" + e] = errors.grip_mean();
   }
   wam.train(training);
   std::lock_guard<std::mutex> lock(gen.mutex());

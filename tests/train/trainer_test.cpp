@@ -29,6 +29,7 @@
 #include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/train/validate.h"
+#include "train/validation.h"
 
 namespace egowam::train {
 namespace {
@@ -294,7 +295,8 @@ TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
   for (size_t i = 0; i < steps.size(); ++i) {
     const int64_t step = static_cast<int64_t>(steps[i]);
     const bool due = (step + 1) % 4 == 0 || step + 1 == 6;
-    for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human"}) {
+    for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human",
+                               "val/pos_mm/robot", "val/rot_deg/human", "val/grip/robot"}) {
       EXPECT_EQ(std::isfinite(table.at(column)[i]), due) << column << " at step " << step;
       if (!due) continue;
       EXPECT_GT(table.at(column)[i], 0) << column;
@@ -308,7 +310,8 @@ TEST_F(TrainerTest, ValidationLossesAreLoggedAndChangeNothingInTraining) {
   v.checkpoint = a.checkpoint;
   v.samples = 5;
   const auto again_now = validate_checkpoint(v);
-  for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human"})
+  for (const char* column : {"val/action/robot", "val/action/human", "val/world/robot", "val/world/human",
+                             "val/pos_mm/robot", "val/rot_deg/human"})
     EXPECT_NEAR(again_now.at(column), table.at(column).back(), 2e-6 * std::abs(table.at(column).back()))
         << column;  // metrics.csv holds 7 significant digits
   v.samples = 7;  // other frames, other numbers
@@ -539,6 +542,45 @@ TEST_F(TrainerTest, CheckpointRoundTripGivesIdenticalActionsAndBadCheckpointsFai
 
 namespace egowam::train {
 namespace {
+
+// The sampled-chunk errors of validation (val/pos_mm, val/rot_deg, val/grip): the demonstrated
+// chunk itself, normalised, scores ~0; moving the right arm's x, yaw and gripper by 0.1 in
+// normalised units scores 0.1 of half their quantile ranges, in mm, degrees and closure.
+TEST_F(TrainerTest, ChunkErrorsMeasureSampledChunksInPhysicalUnits) {
+  Config c = config("none");
+  auto dataset = io::Dataset::open(fs::join(root_, "data"));
+  auto entries = dataset.episodes_of("robot", "train");
+  auto specs = data::chunk_specs_for(c, {"robot"});
+  std::vector<data::EpisodeSource> sources;
+  for (const auto& e : entries) sources.push_back({e.path, "robot", [p = e.path] { return io::read_episode(p, {false, false}); }});
+  const auto stats = data::compute_stats(sources, specs, data::StatsOptions{}, "test");
+  EmbodimentSource source("robot", entries, specs.at("robot"), stats, LoaderOptions::from_config(c, {"robot"}));
+  std::vector<SampleRef> refs;
+  for (int64_t i = 0; i < source.num_samples(); i += 5) refs.push_back(source.locate(i));
+  const auto batch = source.make_batch(refs, 3);
+  const int64_t B = static_cast<int64_t>(refs.size()), k = source.spec().k, D = source.spec().dims();
+  const ChunkErrors exact = chunk_errors(source, refs, batch.actions, batch.action_mask);
+  ASSERT_EQ(exact.count, B * k * 2);
+  EXPECT_LT(exact.pos_mm(), 0.05);
+  EXPECT_LT(exact.rot_deg(), 0.05);
+  EXPECT_LT(exact.grip_mean(), 1e-4);
+
+  const auto& range = stats.at("robot", "action");
+  const int64_t x = D / 2, yaw = D / 2 + 3, grip = D - 1;  // the right arm's (ypr layout)
+  for (int64_t d : {x, yaw, grip}) ASSERT_FALSE(range.is_degenerate(d)) << d;
+  auto moved = batch.actions.clone();
+  for (int64_t d : {x, yaw, grip}) moved.select(2, d) += 0.1;
+  auto right_only = torch::ones({B, D});
+  right_only.slice(1, 0, D / 2).zero_();
+  const ChunkErrors e = chunk_errors(source, refs, moved, right_only);
+  ASSERT_EQ(e.count, B * k);
+  auto half_range = [&](int64_t d) { return 0.1 * (range.q99[d] - range.q01[d]) / 2; };
+  EXPECT_NEAR(e.pos_mm(), 1000 * half_range(x), 0.02 * 1000 * half_range(x));
+  EXPECT_NEAR(e.rot_deg(), half_range(yaw) * 180 / M_PI, 0.02 * half_range(yaw) * 180 / M_PI);
+  EXPECT_NEAR(e.grip_mean(), half_range(grip), 0.02 * half_range(grip));
+  EXPECT_TRUE(std::isnan(chunk_errors(source, refs, moved, torch::zeros({B, D})).pos_mm()));
+  EXPECT_THROW(chunk_errors(source, refs, moved.slice(1, 0, k - 1), right_only), Error);
+}
 
 // Cached (pixel/dino) targets: each sample gets the row of its own episode and frame.
 TEST_F(TrainerTest, CachedTargetsAreTheRowsOfEachSamplesEpisodeAndFrame) {

@@ -71,6 +71,10 @@ class EmbodimentSource {
   /// stream, (seed, first_index + b), so the shards of a batch (first_index = the shard's
   /// offset) draw what the whole batch would.
   model::EmbodimentBatch make_batch(const std::vector<SampleRef>& refs, uint64_t seed, int64_t first_index = 0) const;
+  /// The demonstrated action chunk at `ref` in physical units, not normalised ([k, D]).
+  std::vector<float> raw_actions(const SampleRef& ref) const;
+  /// The action normaliser (stats of this embodiment), to map the model's output back.
+  const data::QuantileRange& action_range() const { return action_range_; }
 
  private:
   struct Episode;

@@ -144,7 +144,8 @@ void write_validation_section(std::ostringstream& md, const Plan& p, const std::
       return it == metrics.end() ? std::string("-") : fmt(last_finite(it->second), 4);
     };
     table << "| " << r.arm.label << " | " << column("val/action/robot") << " | " << column("val/action/human") << " | "
-          << column("val/world/robot") << " | " << column("val/world/human") << " |\n";
+          << column("val/world/robot") << " | " << column("val/world/human") << " | " << column("val/pos_mm/robot")
+          << " | " << column("val/rot_deg/robot") << " | " << column("val/grip/robot") << " |\n";
     std::vector<double> x, y;
     for (size_t i = 0; i < robot->second.size(); ++i)
       if (std::isfinite(robot->second[i])) {
@@ -157,8 +158,12 @@ void write_validation_section(std::ostringstream& md, const Plan& p, const std::
   md << "\n## Held-out losses\n\nAt the last step, on frames of study.heldout_episodes episodes per embodiment no arm "
      << "trained on (heldout_robot; heldout_human_wild, default style, also for the unaligned arms), with fixed "
      << "flow-matching draws, no augmentation, dropout off (train.val). Lower robot action loss than robot-only BC "
-     << "means the second embodiment's data helped the robot's action head fit unseen robot frames.\n\n"
-     << "| arm | action, robot | action, human | world, robot | world, human |\n|---|---|---|---|---|\n"
+     << "means the second embodiment's data helped the robot's action head fit unseen robot frames. The last three "
+     << "columns are the robot's sampled chunks (model.action_head.steps Euler steps) against the demonstrated ones: "
+     << "mean end-effector position error (mm), rotation error (degrees) and gripper closure error, over every "
+     << "step of the chunk (- where the run predates them).\n\n"
+     << "| arm | action, robot | action, human | world, robot | world, human | pos mm, robot | rot deg, robot | "
+     << "grip, robot |\n|---|---|---|---|---|---|---|---|\n"
      << table.str();
   plot_lines(fs::join(figures, "val_action_robot.png"), {"held-out robot action loss", "step", "action loss", true},
              curves);
