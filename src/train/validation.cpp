@@ -45,12 +45,25 @@ ChunkErrors chunk_errors(const EmbodimentSource& source, const std::vector<Sampl
   for (size_t b = 0; b < refs.size(); ++b) {
     std::vector<float> pred(sampled.data_ptr<float>() + b * k * D, sampled.data_ptr<float>() + (b + 1) * k * D);
     source.action_range().denormalize(pred.data(), k);
-    const std::vector<float> demo = source.raw_actions(refs[b]);
+    std::vector<float> demo = source.raw_actions(refs[b]);
+    bool counted[2];
+    for (int arm = 0; arm < 2; ++arm) {
+      counted[arm] = !mask.defined() || mask.data_ptr<float>()[b * D + arm * per_arm] != 0.0f;
+      if (counted[arm]) continue;
+      // An idle or untracked arm's values may not decode (a rot6d of zeros): the identity
+      // for both (rot6d: the first two columns of I).
+      for (int64_t s = 0; s < k; ++s) {
+        for (float* v : {pred.data() + s * D + arm * per_arm, demo.data() + s * D + arm * per_arm}) {
+          std::fill_n(v, per_arm, 0.0f);
+          if (spec.rotation == data::RotationRep::kRot6d) v[3] = v[7] = 1.0f;
+        }
+      }
+    }
     for (int64_t s = 0; s < k; ++s) {
       const auto p = data::decode_step(pred.data() + s * D, spec.rotation, "validation: sampled chunk");
       const auto d = data::decode_step(demo.data() + s * D, spec.rotation, "validation: demonstrated chunk");
       for (int arm = 0; arm < 2; ++arm) {
-        if (mask.defined() && mask.data_ptr<float>()[b * D + arm * per_arm] == 0.0f) continue;
+        if (!counted[arm]) continue;
         const geo::SE3& Tp = arm == 0 ? p.T_cam_ee_left : p.T_cam_ee_right;
         const geo::SE3& Td = arm == 0 ? d.T_cam_ee_left : d.T_cam_ee_right;
         acc.pos_m += (Tp.t - Td.t).norm();

@@ -580,6 +580,22 @@ TEST_F(TrainerTest, ChunkErrorsMeasureSampledChunksInPhysicalUnits) {
   EXPECT_NEAR(e.grip_mean(), half_range(grip), 0.02 * half_range(grip));
   EXPECT_TRUE(std::isnan(chunk_errors(source, refs, moved, torch::zeros({B, D})).pos_mm()));
   EXPECT_THROW(chunk_errors(source, refs, moved.slice(1, 0, k - 1), right_only), Error);
+
+  // rot6d: an arm the mask leaves out is not decoded, whatever the model put there.
+  c.apply_override("data.rotation=rot6d");
+  const auto specs6 = data::chunk_specs_for(c, {"robot"});
+  const auto stats6 = data::compute_stats(sources, specs6, data::StatsOptions{}, "test");
+  EmbodimentSource source6("robot", entries, specs6.at("robot"), stats6, LoaderOptions::from_config(c, {"robot"}));
+  const auto batch6 = source6.make_batch(refs, 3);
+  const int64_t D6 = source6.spec().dims();
+  auto garbage_left = batch6.actions.clone();
+  garbage_left.slice(2, 0, D6 / 2).fill_(std::nan(""));
+  auto right6 = torch::ones({B, D6});
+  right6.slice(1, 0, D6 / 2).zero_();
+  const ChunkErrors e6 = chunk_errors(source6, refs, garbage_left, right6);
+  EXPECT_EQ(e6.count, B * k);
+  EXPECT_LT(e6.pos_mm(), 0.05);
+  EXPECT_THROW(chunk_errors(source6, refs, garbage_left, torch::ones({B, D6})), Error);
 }
 
 // Cached (pixel/dino) targets: each sample gets the row of its own episode and frame.
