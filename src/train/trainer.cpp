@@ -327,7 +327,7 @@ class Run {
     for (const auto& [e, source] : val_sources_) {
       columns.push_back("val/action/" + e);
       if (wam_->has_world_head()) columns.push_back("val/world/" + e);
-      for (const char* c : {"val/pos_mm/", "val/rot_deg/", "val/grip/"}) columns.push_back(c + e);
+      for (const char* c : {"val/pos_mm/", "val/rot_deg/", "val/grip/", "val/pos_mm_holding/"}) columns.push_back(c + e);
     }
     const bool diagnostics = options_.diagnostics_every > 0;
     if (diagnostics) {

@@ -59,6 +59,8 @@ ChunkErrors chunk_errors(const EmbodimentSource& source, const std::vector<Sampl
         }
       }
     }
+    const int64_t grip_dim = per_arm - 1;
+    const bool holding[2] = {demo[grip_dim] >= 0.5f, demo[per_arm + grip_dim] >= 0.5f};
     for (int64_t s = 0; s < k; ++s) {
       const auto p = data::decode_step(pred.data() + s * D, spec.rotation, "validation: sampled chunk");
       const auto d = data::decode_step(demo.data() + s * D, spec.rotation, "validation: demonstrated chunk");
@@ -66,7 +68,12 @@ ChunkErrors chunk_errors(const EmbodimentSource& source, const std::vector<Sampl
         if (!counted[arm]) continue;
         const geo::SE3& Tp = arm == 0 ? p.T_cam_ee_left : p.T_cam_ee_right;
         const geo::SE3& Td = arm == 0 ? d.T_cam_ee_left : d.T_cam_ee_right;
-        acc.pos_m += (Tp.t - Td.t).norm();
+        const double pos = (Tp.t - Td.t).norm();
+        acc.pos_m += pos;
+        if (holding[arm]) {
+          acc.holding_pos_m += pos;
+          ++acc.holding_count;
+        }
         acc.rot_rad += Eigen::AngleAxisd(Tp.R.transpose() * Td.R).angle();
         acc.grip += std::abs(arm == 0 ? p.gripper_left - d.gripper_left : p.gripper_right - d.gripper_right);
         ++acc.count;
@@ -115,6 +122,7 @@ std::map<std::string, double> validation_losses(model::WamImpl& wam, const Valid
     out["val/pos_mm/" + e] = errors.pos_mm();
     out["val/rot_deg/" + e] = errors.rot_deg();
     out["val/grip/" + e] = errors.grip_mean();
+    out["val/pos_mm_holding/" + e] = errors.holding_pos_mm();
   }
   wam.train(training);
   std::lock_guard<std::mutex> lock(gen.mutex());

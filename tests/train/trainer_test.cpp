@@ -576,6 +576,10 @@ TEST_F(TrainerTest, ChunkErrorsMeasureSampledChunksInPhysicalUnits) {
   ASSERT_EQ(e.count, B * k);
   auto half_range = [&](int64_t d) { return 0.1 * (range.q99[d] - range.q01[d]) / 2; };
   EXPECT_NEAR(e.pos_mm(), 1000 * half_range(x), 0.02 * 1000 * half_range(x));
+  EXPECT_GT(e.holding_count, 0);  // the tiny demos close the gripper part of the time
+  EXPECT_LT(e.holding_count, e.count);
+  EXPECT_EQ(e.holding_count % k, 0);  // whole chunks
+  EXPECT_NEAR(e.holding_pos_mm(), 1000 * half_range(x), 0.02 * 1000 * half_range(x));
   EXPECT_NEAR(e.rot_deg(), half_range(yaw) * 180 / M_PI, 0.02 * half_range(yaw) * 180 / M_PI);
   EXPECT_NEAR(e.grip_mean(), half_range(grip), 0.02 * half_range(grip));
   EXPECT_TRUE(std::isnan(chunk_errors(source, refs, moved, torch::zeros({B, D})).pos_mm()));

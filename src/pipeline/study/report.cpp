@@ -145,7 +145,7 @@ void write_validation_section(std::ostringstream& md, const Plan& p, const std::
     };
     table << "| " << r.arm.label << " | " << column("val/action/robot") << " | " << column("val/action/human") << " | "
           << column("val/world/robot") << " | " << column("val/world/human") << " | " << column("val/pos_mm/robot")
-          << " | " << column("val/rot_deg/robot") << " | " << column("val/grip/robot") << " |\n";
+          << " | " << column("val/pos_mm_holding/robot") << " | " << column("val/rot_deg/robot") << " | " << column("val/grip/robot") << " |\n";
     std::vector<double> x, y;
     for (size_t i = 0; i < robot->second.size(); ++i)
       if (std::isfinite(robot->second[i])) {
@@ -160,10 +160,11 @@ void write_validation_section(std::ostringstream& md, const Plan& p, const std::
      << "flow-matching draws, no augmentation, dropout off (train.val). Lower robot action loss than robot-only BC "
      << "means the second embodiment's data helped the robot's action head fit unseen robot frames. The last three "
      << "columns are the robot's sampled chunks (model.action_head.steps Euler steps) against the demonstrated ones: "
-     << "mean end-effector position error (mm), rotation error (degrees) and gripper closure error, over every "
-     << "step of the chunk (- where the run predates them).\n\n"
-     << "| arm | action, robot | action, human | world, robot | world, human | pos mm, robot | rot deg, robot | "
-     << "grip, robot |\n|---|---|---|---|---|---|---|---|\n"
+     << "mean end-effector position error (mm; also over the chunks that start holding the cup: transport and "
+     << "placing), rotation error (degrees) and gripper closure error, over every step of the chunk (- where the "
+     << "run predates them).\n\n"
+     << "| arm | action, robot | action, human | world, robot | world, human | pos mm, robot | holding pos mm | "
+     << "rot deg, robot | grip, robot |\n|---|---|---|---|---|---|---|---|---|\n"
      << table.str();
   plot_lines(fs::join(figures, "val_action_robot.png"), {"held-out robot action loss", "step", "action loss", true},
              curves);
