@@ -74,6 +74,21 @@ std::string latest_checkpoint(const std::string& run_dir) {
   return dir;
 }
 
+std::string resolve_checkpoint(const std::string& path) {
+  namespace stdfs = std::filesystem;
+  if (path.empty()) return path;
+  // A run folder has a config.yaml too: look for its checkpoints first.
+  if (fs::exists(fs::join(checkpoints_dir(path), "latest"))) return latest_checkpoint(path);
+  if (fs::exists(fs::join(path, "config.yaml"))) return path;
+  const stdfs::path p = stdfs::path(path).lexically_normal();
+  const stdfs::path parent = p.filename().empty() ? p.parent_path().parent_path() : p.parent_path();
+  const std::string name = p.filename().empty() ? p.parent_path().filename().string() : p.filename().string();
+  if (name == "checkpoints" && fs::exists(fs::join(path, "latest"))) return latest_checkpoint(parent.string());
+  if (name == "latest" && stdfs::is_regular_file(p) && parent.filename() == "checkpoints")
+    return latest_checkpoint(parent.parent_path().string());
+  return path;
+}
+
 int64_t latest_step(const std::string& run_dir) {
   const std::string name = latest_name(run_dir);
   if (name.rfind(kStepPrefix, 0) != 0 || !fs::is_directory(fs::join(checkpoints_dir(run_dir), name))) return -1;

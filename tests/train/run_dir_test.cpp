@@ -51,6 +51,31 @@ TEST_F(RunDirTest, LatestNamesTheNewestCompleteCheckpoint) {
   }
 }
 
+// --checkpoint accepts a run folder, its checkpoints/ and checkpoints/latest as its latest
+// checkpoint; a checkpoint folder and anything unknown pass unchanged.
+TEST_F(RunDirTest, ACheckpointMayBeNamedByItsRunOrItsLatestMarker) {
+  make_step(5);
+  make_step(10);
+  mark_latest(dir_, 10);
+  const std::string newest = fs::join(checkpoints_dir(dir_), "step_0000010");
+  const std::string older = fs::join(checkpoints_dir(dir_), "step_0000005");
+  fs::write_text_atomic(fs::join(older, "config.yaml"), "seed: 1\n");
+  fs::write_text_atomic(fs::join(dir_, "config.yaml"), "seed: 1\n");  // a run folder has one too
+  for (const std::string& as : {dir_, dir_ + "/", checkpoints_dir(dir_), checkpoints_dir(dir_) + "/",
+                                fs::join(checkpoints_dir(dir_), "latest")})
+    EXPECT_EQ(resolve_checkpoint(as), newest) << as;
+  EXPECT_EQ(resolve_checkpoint(older), older);  // a checkpoint folder itself
+  const std::string elsewhere = fs::join(dir_, "not_a_run");
+  EXPECT_EQ(resolve_checkpoint(elsewhere), elsewhere);
+  mark_latest(dir_, 20);  // a marker naming a missing folder: the error names it
+  try {
+    resolve_checkpoint(dir_);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("step_0000020"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(RunDirTest, PruningKeepsTheNewestAndNeverTheMarkedOne) {
   for (int64_t s : {3, 6, 9, 12}) make_step(s);
   fs::ensure_dir(fs::join(checkpoints_dir(dir_), "step_0000015.tmp-1"));  // an unfinished write

@@ -10,6 +10,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/train/run_dir.h"
 #include "verbs.h"
 
 namespace egowam::cli {
@@ -17,6 +18,11 @@ std::vector<Verb>& verb_registry() {
   static std::vector<Verb> verbs;
   return verbs;
 }
+CLI::Option* add_checkpoint_option(CLI::App& app, std::string& target, const std::string& help) {
+  return app.add_option("--checkpoint", target, help + "; a run folder means its latest checkpoint")
+      ->transform([](const std::string& path) { return train::resolve_checkpoint(path); }, "", "checkpoint");
+}
+
 std::vector<Verb>& bench_registry() {
   static std::vector<Verb> verbs;
   return verbs;

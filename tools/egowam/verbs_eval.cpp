@@ -12,7 +12,7 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
   auto checkpoint = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto o = std::make_shared<eval::EvalOptions>();
-  app.add_option("--checkpoint", *checkpoint,
+  add_checkpoint_option(app, *checkpoint,
                  "checkpoint folder (a run's checkpoints/step_N); with --server optional (then checked against "
                  "the served one)");
   app.add_option("--server", o->server,

@@ -18,7 +18,7 @@ VerbRegistrar serve_verb("serve", "serve a checkpoint's policy over openpi's web
   auto options = std::make_shared<serve::ServerOptions>();
   auto policy_options = std::make_shared<policy::PolicyOptions>();
   auto max_message_mb = std::make_shared<double>(16);
-  app.add_option("--checkpoint", *checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
+  add_checkpoint_option(app, *checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
   app.add_option("--host", options->host, "address to bind (127.0.0.1: this machine only; 0.0.0.0: every interface)");
   app.add_option("--port", options->port, "TCP port (0: any free port, printed)");
   app.add_option("--device", policy_options->device, "cpu | cuda | cuda:N");

@@ -75,7 +75,7 @@ VerbRegistrar validate_verb("validate", "held-out action (and world) losses of a
                             [](CLI::App& app) {
   auto o = std::make_shared<train::ValidateOptions>();
   auto data = std::make_shared<std::vector<std::string>>();
-  app.add_option("--checkpoint", o->checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
+  add_checkpoint_option(app, o->checkpoint, "checkpoint folder (a run's checkpoints/step_N)")->required();
   app.add_option("--data", *data,
                  "EMBODIMENT=DATASET, repeatable: held-out datasets (default: the run's train.val.data)");
   app.add_option("--samples", o->samples, "frames per embodiment, spread evenly");

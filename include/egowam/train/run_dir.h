@@ -34,6 +34,10 @@ std::string checkpoints_dir(const std::string& run_dir);
 /// The newest complete checkpoint folder; throws naming the run when there is none or
 /// `latest` names a folder that is not there.
 std::string latest_checkpoint(const std::string& run_dir);
+/// What a user may pass as a checkpoint: a checkpoint folder (returned as it is), a run folder,
+/// its checkpoints/ folder or its checkpoints/latest file (each: the run's latest checkpoint).
+/// Anything else is returned unchanged, for the loader's error to name.
+std::string resolve_checkpoint(const std::string& path);
 /// The step of the newest complete checkpoint; -1 when the run has none.
 int64_t latest_step(const std::string& run_dir);
 /// Points `latest` at step_<step> (atomically).
