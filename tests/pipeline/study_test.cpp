@@ -58,6 +58,15 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_NE(report.find("## Transfer diagnostics"), std::string::npos) << report;
   EXPECT_TRUE(std::regex_search(report, std::regex("\\| BC \\+ relabelled robot \\(control\\) \\| trunk \\| [0-9.]+ \\| -?[0-9.]+ \\| [0-9]+ \\|")))
       << report;
+  // How far the episodes got: every arm's episodes of every split, counted once by stage.
+  EXPECT_NE(report.find("## How far the episodes got"), std::string::npos) << report;
+  for (const auto& arm : study_arms("core")) {
+    std::smatch m;
+    const std::regex row("\\| " + std::regex_replace(arm.label, std::regex("[+()]"), "\\$&") +
+                         " \\| all splits \\| ([0-9]+) \\| ([0-9]+) \\| ([0-9]+) \\| ([0-9]+) \\| ");
+    ASSERT_TRUE(std::regex_search(report, m, row)) << arm.label << "\n" << report;
+    EXPECT_EQ(std::stoi(m[1]) + std::stoi(m[2]) + std::stoi(m[3]) + std::stoi(m[4]), 3) << arm.label;  // 1 per split
+  }
   for (const char* figure : {"grad_cos.png", "grad_ratio.png"})
     EXPECT_FALSE(cv::imread(fs::join(fs::join(dir, "figures"), figure)).empty()) << figure;
   // Compute: a timed row for every stage that ran, in the order it ran.

@@ -11,6 +11,7 @@
 #include "egowam/core/plot.h"
 #include "egowam/core/runtime.h"
 #include "egowam/eval/bounds.h"
+#include "egowam/sim/tasks/task.h"
 #include "egowam/train/metrics_log.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/train/trainer.h"
@@ -173,6 +174,47 @@ void write_validation_section(std::ostringstream& md, const Plan& p, const std::
 
 // The steps each arm's run actually holds (its latest checkpoint): "3000 steps per arm", or
 // the arms that differ from the plan named with theirs.
+// How far the episodes got: the sub-task stage each evaluation episode reached
+// (eval/<arm>_<split>/episodes.csv), so that a gap between arms can be placed in the grasp or
+// in what comes after it.
+void write_stage_section(std::ostringstream& md, const Plan& p, const std::vector<ArmResult>& results) {
+  const std::vector<std::string> names = sim::make_task(p.task)->stage_names();
+  const int S = static_cast<int>(names.size());
+  std::ostringstream table;
+  auto row = [&](const std::string& label, const std::string& split, const std::vector<int64_t>& counts) {
+    int64_t n = 0, started = 0;
+    for (int s = 0; s <= S; ++s) n += counts[s], started += s > 0 ? counts[s] : 0;
+    table << "| " << label << " | " << split;
+    for (int s = 0; s <= S; ++s) table << " | " << counts[s];
+    table << " | " << (n ? fmt(double(started) / n) : "-") << " | "
+          << (started ? fmt(double(counts[S]) / started) + " (" + std::to_string(counts[S]) + "/" + std::to_string(started) + ")" : "-")
+          << " |\n";
+  };
+  for (const auto& r : results) {
+    std::vector<int64_t> all(S + 1, 0);
+    bool any = false;
+    for (const auto& split : p.splits) {
+      const std::string csv = fs::join(p.eval(r.arm.name, split), "episodes.csv");
+      if (!fs::exists(csv)) continue;
+      std::vector<int64_t> counts(S + 1, 0);
+      for (double stage : train::read_metrics_csv(csv).at("stage"))
+        ++counts[std::clamp(static_cast<int>(stage), 0, S)];
+      for (int s = 0; s <= S; ++s) all[s] += counts[s];
+      if (split == "id") row(r.arm.label, split, counts);
+      any = true;
+    }
+    if (any) row(r.arm.label, "all splits", all);
+  }
+  md << "\n## How far the episodes got\n\nEpisodes by the last sub-task stage they completed (0: none), on the id "
+     << "split and over every split; then the fraction that completed the first stage (" << names.front()
+     << ") and, of those, the fraction that completed the task. A co-trained arm below robot-only BC in the first "
+     << "column loses in the grasp; in the last, after it.\n\n| arm | split | none";
+  for (const auto& n : names) md << " | " << n;
+  md << " | " << names.front() << " rate | " << names.back() << " given " << names.front() << " |\n|---|---|";
+  for (int s = 0; s <= S + 2; ++s) md << "---|";
+  md << "\n" << table.str();
+}
+
 std::string trained_steps(const Plan& p, const std::vector<ArmResult>& results) {
   std::string odd;
   for (const auto& r : results) {
@@ -247,6 +289,7 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
   md << "\n![action loss](figures/action_loss.png)\n";
   write_seed_section(md, results, p.splits);
   write_transfer_section(md, p, results, figures);
+  write_stage_section(md, p, results);
   write_validation_section(md, p, results, figures);
 
   // Compute: every stage's time, summed over the invocations that did work.
