@@ -159,7 +159,7 @@ void write_validation_section(std::ostringstream& md, const Plan& p, const std::
   md << "\n## Held-out losses\n\nAt the last step, on frames of study.heldout_episodes episodes per embodiment no arm "
      << "trained on (heldout_robot; heldout_human_wild, default style, also for the unaligned arms), with fixed "
      << "flow-matching draws, no augmentation, dropout off (train.val). Lower robot action loss than robot-only BC "
-     << "means the second embodiment's data helped the robot's action head fit unseen robot frames. The last three "
+     << "means the second embodiment's data helped the robot's action head fit unseen robot frames. The last four "
      << "columns are the robot's sampled chunks (model.action_head.steps Euler steps) against the demonstrated ones: "
      << "mean end-effector position error (mm; also over the chunks that start holding the cup: transport and "
      << "placing), rotation error (degrees) and gripper closure error, over every step of the chunk (- where the "
