@@ -169,8 +169,11 @@ TEST(Study, JobsRunStagesSideBySideAfterWhatTheyRead) {
     EXPECT_NE(at, std::string::npos) << stage;
     EXPECT_EQ(timings.find(stage, at + 1), std::string::npos) << stage << " twice";
   }
+  const std::string schedule_text = fs::read_text(fs::join(dir, "schedule.json"));
   run_study(options);
   EXPECT_EQ(fs::read_text(fs::join(dir, "timings.json")), timings);
+  // Nothing to do: no stage process, and the schedule stays the one of the run that did the work.
+  EXPECT_EQ(fs::read_text(fs::join(dir, "schedule.json")), schedule_text);
   stdfs::remove_all(dir);
 }
 

@@ -255,7 +255,14 @@ StudyResult run_study(const StudyOptions& options) {
   c.p.config.save(fs::join(c.p.dir, "config.yaml"));
   collect_data(c);  // the collectors already use every core
   const int jobs = resolve_workers(options.jobs);
-  if (jobs > 1) {
+  std::vector<study::Job> pending = jobs > 1 ? pending_jobs(c) : std::vector<study::Job>{};
+  // "prepare" and the pixel pretraining are listed whether or not they have work (they check
+  // themselves): with nothing else pending, run them here, and keep the schedule of the last
+  // invocation that ran stages rather than one of a few no-ops.
+  const bool only_self_checking = std::all_of(pending.begin(), pending.end(), [](const study::Job& j) {
+    return j.name == "prepare" || j.name == "train " + kPixelPretrainRun;
+  });
+  if (jobs > 1 && !only_self_checking) {
     // 2-4. The rest as concurrent stage processes, each on its share of the cores: several
     // single-threaded trainings do more work per second than one on every core.
     study::JobRunner runner;
@@ -270,9 +277,9 @@ StudyResult run_study(const StudyOptions& options) {
     runner.args.insert(runner.args.end(), {"study", "--preset", options.preset, "--task", options.task, "--arms",
                                            options.arms, "--out", c.p.dir});
     runner.overrides = options.overrides;
-    runner.run(pending_jobs(c));
+    runner.run(pending);
   } else {
-    std::filesystem::remove(fs::join(c.p.dir, "schedule.json"));  // of an earlier invocation
+    if (jobs <= 1) std::filesystem::remove(fs::join(c.p.dir, "schedule.json"));  // of an earlier invocation
     if (!c.kinds_used.empty()) prepare_world(c);
     if (c.pixel_pretrain) ensure_pixel_pretrain(c.p, c.humans);
   }
