@@ -23,8 +23,8 @@ void check_collect_options(const CollectOptions& o) {
   if (o.embodiment == "robot")
     check(o.style == "default", "sim: collect --style must be default for the robot, got '", o.style, "'");
   else
-    check(o.style == "default" || o.style == "unaligned", "sim: collect --style must be default or unaligned, got '",
-          o.style, "'");
+    check(o.style == "default" || o.style == "unaligned" || o.style == "steady",
+          "sim: collect --style must be default, unaligned or steady for a human, got '", o.style, "'");
   check(o.scenes == "lab" || o.scenes == "wild", "sim: collect --scenes must be lab or wild, got '", o.scenes, "'");
   check(o.max_attempts_per_episode > 0, "sim: collect max_attempts_per_episode must be positive, got ",
         o.max_attempts_per_episode);

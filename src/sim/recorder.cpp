@@ -59,7 +59,9 @@ void record_frame(Simulation& sim, const RecordOptions& options, Episode& episod
 
 DemoResult record_demonstration(const EpisodeSpec& spec, const RecordOptions& options) {
   Simulation sim(spec, options.fps);
-  std::mt19937_64 demo_rng(derive_seed(spec.seed, "sim/demo/" + spec.embodiment + "/" + spec.style));
+  // "steady" draws what "default" draws: a seed gives the default episode with only the head changed.
+  const std::string draws = spec.style == "steady" ? "default" : spec.style;
+  std::mt19937_64 demo_rng(derive_seed(spec.seed, "sim/demo/" + spec.embodiment + "/" + draws));
   auto demo = make_demonstrator(sim.task(), spec.embodiment, spec.style, demo_rng);
   DemoResult result;
   Episode& ep = result.episode;

@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -88,6 +89,37 @@ TEST(Human, IdleHandIsNotTrackedAndRoundTrips) {
   io::write_episode(path, copy);
   EXPECT_EQ(io::read_episode(path).tracked, ep.tracked);
   stdfs::remove(path);
+}
+
+// The steady style is the default episode of the same seed with the head kept on the task: the
+// same scene, hand and gripper path, another camera path while carrying.
+TEST(Human, SteadyStyleChangesOnlyTheHead) {
+  RecordOptions o;
+  o.tracks.num_points = 0;
+  o.depth = false;
+  o.image_size = 16;
+  EpisodeSpec spec;
+  spec.embodiment = "human";
+  spec.scenes = "wild";
+  spec.seed = 4;
+  spec.image_max = 16;
+  const DemoResult a = record_demonstration(spec, o);
+  spec.style = "steady";
+  const DemoResult b = record_demonstration(spec, o);
+  EXPECT_TRUE(a.success);
+  EXPECT_TRUE(b.success);
+  const Episode &A = a.episode, &B = b.episode;
+  ASSERT_EQ(A.length(), B.length());
+  double hand = 0, head = 0;
+  for (int64_t t = 0; t < A.length(); ++t) {
+    hand = std::max(hand, (A.T_world_ee_right[t].block<3, 1>(0, 3) - B.T_world_ee_right[t].block<3, 1>(0, 3)).norm());
+    const auto &ca = A.cameras.at("ego").T_world_cam[t], &cb = B.cameras.at("ego").T_world_cam[t];
+    head = std::max(head, Eigen::AngleAxisd(Eigen::Matrix3d(ca.block<3, 3>(0, 0).transpose() * cb.block<3, 3>(0, 0))).angle());
+  }
+  EXPECT_LT(hand, 0.005);  // the hand follows the same commands (contacts may differ by a hair)
+  EXPECT_GT(head, 0.1);    // the default wearer glances away (> ~6 degrees) where the steady one does not
+  EXPECT_EQ(A.gripper, B.gripper);
+  EXPECT_TRUE(A.cameras.at("ego").T_world_cam.front().isApprox(B.cameras.at("ego").T_world_cam.front(), 1e-9));
 }
 
 TEST(Human, BagGroceryUsesBothHands) {

@@ -25,7 +25,7 @@ VerbRegistrar collect_verb("collect", "record scripted demonstrations in the sim
   auto o = std::make_shared<sim::CollectOptions>();
   app.add_option("--task", o->task, "task name (cup-on-saucer, bag-grocery)")->capture_default_str();
   app.add_option("--embodiment", o->embodiment, "robot | human")->capture_default_str();
-  app.add_option("--style", o->style, "demonstrator style: default | unaligned (human)")->capture_default_str();
+  app.add_option("--style", o->style, "demonstrator style: default | unaligned | steady (human)")->capture_default_str();
   app.add_option("--scenes", o->scenes, "scene distribution: lab | wild")->capture_default_str();
   app.add_option("--episodes", o->episodes, "successful episodes to write")
       ->check(CLI::Range(1, kIntMax))

@@ -15,8 +15,8 @@ struct StudyArm {
   std::string name;    ///< e.g. "wam_flow3d_wild"
   std::string label;   ///< e.g. "WAM-3D-Flow + wild human"
   std::string head;    ///< none | pixel | dino | flow3d
-  /// The second embodiment's data: "" (robot only) | indomain | wild | unaligned (human
-  /// regimes) | relabel (the control: other robot lab episodes relabelled as embodiment
+  /// The second embodiment's data: "" (robot only) | indomain | wild | unaligned | steady
+  /// (human regimes; steady: the wild episodes with the head kept on the task) | relabel (the control: other robot lab episodes relabelled as embodiment
   /// 'relabel', with its own stems and stats: co-training with zero embodiment gap).
   std::string human;
   /// Pixel-PT: the world head starts from runs/pixel_pretrain, a world-loss-only

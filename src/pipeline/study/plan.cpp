@@ -23,6 +23,7 @@ const std::vector<StudyArm>& all_arms() {
       {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, ""},
       {"bc_unaligned_s1", "BC + unaligned human, seed 2", "none", "unaligned", false, 1, "bc_unaligned"},
       {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false, 0, ""},
+      {"bc_steady", "BC + steady-head wild human", "none", "steady", false, 0, ""},
       {"bc_indomain", "BC + in-domain human", "none", "indomain", false, 0, ""},
       {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false, 0, ""},
       {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false, 0, ""},

@@ -85,12 +85,15 @@ void collect_data(const Context& c) {
   if (humans.count("indomain")) ensure_dataset(p, "human_indomain", "human", "default", "lab", p.indomain_episodes, derive_seed(p.seed, "study/indomain") % 1000000);
   if (humans.count("wild")) ensure_dataset(p, "human_wild", "human", "default", "wild", p.wild_episodes, derive_seed(p.seed, "study/wild") % 1000000);
   if (humans.count("unaligned")) ensure_dataset(p, "human_unaligned", "human", "unaligned", "wild", p.unaligned_episodes, derive_seed(p.seed, "study/unaligned") % 1000000);
+  // The wild episodes again (same seed: same scenes, hands and grippers) with the head kept on the
+  // task: what the wearer's glances cost.
+  if (humans.count("steady")) ensure_dataset(p, "human_steady", "human", "steady", "wild", p.wild_episodes, derive_seed(p.seed, "study/wild") % 1000000);
   if (humans.count("relabel")) ensure_relabel(p);
   // Held-out frames (never trained on): every arm's validation loss, the world heads'
   // explained variance.
   const int heldout = p.heldout_episodes;
   ensure_dataset(p, "heldout_robot", "robot", "default", "lab", heldout, derive_seed(p.seed, "study/heldout_robot") % 1000000);
-  if (humans.count("wild") || humans.count("unaligned") || humans.count("indomain"))
+  if (humans.count("wild") || humans.count("unaligned") || humans.count("indomain") || humans.count("steady"))
     ensure_dataset(p, "heldout_human_wild", "human", "default", "wild", heldout,
                    derive_seed(p.seed, "study/heldout_human") % 1000000);
 }

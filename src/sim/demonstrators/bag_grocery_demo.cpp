@@ -89,7 +89,8 @@ class BagGroceryDemo : public demo::ScriptedDemo {
       T.add(dt(0.4), make_pose(R_place, place - 0.04 * (twist * g.approach) + 0.08 * up), 0);
     }
     T.add(dt(0.8), rest[1], 0);
-    head_.look(T.end_s(), Eigen::Vector3d(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table));
+    const Eigen::Vector3d away(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table);
+    head_.look(T.end_s(), style == "steady" ? L.bin : away);  // steady: no glance away
     duration_s_ = std::max(arm_[0].end_s(), T.end_s());
   }
 };

@@ -1,5 +1,6 @@
 // Scripted cup-on-saucer demonstrations: one front grasp (demo::grasp_style) for the robot and
-// the human, who moves faster with a moving head (and, unaligned, twists the cup in transport).
+// the human, who moves faster with a moving head (unaligned: twists the cup in transport;
+// steady: keeps the head on the task).
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -70,12 +71,16 @@ class CupOnSaucerDemo : public demo::ScriptedDemo {
     arm_[0].add(0.0, rest_[0], 0);
     duration_s_ = T.end_s();
 
-    // The wearer looks at the cup, glances around after lifting, at the saucer, then away.
+    // The wearer looks at the cup, glances around after lifting, at the saucer, then away
+    // (steady: at the cup, then at the saucer; the glances are drawn all the same, so that a
+    // seed gives the default episode with only the head changed).
     auto glance = [&] {
-      return Eigen::Vector3d(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table);
+      const Eigen::Vector3d at(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table);
+      return g.steady_head ? saucer_xy : at;
     };
     head_.look(0.0, cup_xy);
-    head_.look(t_grasped + 0.1, glance());
+    const Eigen::Vector3d after_lift = glance();
+    head_.look(t_grasped + 0.1, g.steady_head ? cup_xy : after_lift);
     head_.look(0.5 * (t_grasped + t_over) + 0.2, saucer_xy);
     head_.look(t_released + 0.3, glance());
   }

@@ -63,8 +63,8 @@ GraspStyle grasp_style(const std::string& embodiment, const std::string& style, 
   if (embodiment == "robot")
     check(style == "default", "sim: unknown demonstrator style '", style, "' for robot (known: default)");
   else
-    check(style == "default" || style == "unaligned", "sim: unknown demonstrator style '", style,
-          "' for human (known: default, unaligned)");
+    check(style == "default" || style == "unaligned" || style == "steady", "sim: unknown demonstrator style '",
+          style, "' for human (known: default, unaligned, steady)");
   // One grasp for every embodiment and style (the grasp frame is the commanded frame): from
   // the front, jaws or thumb and fingers closing along world y, origin on the object's axis.
   GraspStyle g;
@@ -73,12 +73,13 @@ GraspStyle grasp_style(const std::string& embodiment, const std::string& style, 
   g.offset.setZero();
   g.z = std::max(0.03, 0.8 * half_height);
   g.twists = style == "unaligned";
+  g.steady_head = style == "steady";
   return g;
 }
 
 GraspStyle human_side_grasp(const std::string& style, double radius, double half_height) {
-  check(style == "default" || style == "unaligned", "sim: unknown demonstrator style '", style,
-        "' for human (known: default, unaligned)");
+  check(style == "default" || style == "unaligned" || style == "steady", "sim: unknown demonstrator style '", style,
+        "' for human (known: default, unaligned, steady)");
   // The palm (right hand) faces +y against the object, fingers along +x (unaligned: -x).
   const double sign = style == "default" ? 1.0 : -1.0;
   Eigen::Matrix3d R_world_hand;
@@ -93,6 +94,7 @@ GraspStyle human_side_grasp(const std::string& style, double radius, double half
   g.offset = T_world_grasp.block<3, 1>(0, 3);
   g.z = std::max(0.047, half_height);
   g.twists = style == "unaligned";
+  g.steady_head = style == "steady";
   return g;
 }
 

@@ -78,6 +78,7 @@ struct GraspStyle {
   Eigen::Vector3d offset;    // grasp origin relative to the object's centre at grasp
   double z = 0;              // grasp origin height above the table at grasp
   bool twists = false;       // whether transport twists the wrist (unaligned)
+  bool steady_head = false;  // whether the head keeps to the task instead of glancing around (steady)
 };
 GraspStyle grasp_style(const std::string& embodiment, const std::string& style, double radius, double half_height);
 

@@ -33,7 +33,8 @@ class Demonstrator {
 
 /// Demonstrator styles: robot "default"; human "default" (the robot's grasp, ~1.5x faster,
 /// moving head), "unaligned" (the same grasp with a wrist twist about the object's axis in
-/// transport: poses the robot cannot execute).
+/// transport: poses the robot cannot execute), "steady" (the default one with the head on the
+/// task: no glances away while carrying; the same random draws as default).
 std::unique_ptr<Demonstrator> make_demonstrator(const Task& task, const std::string& embodiment,
                                                 const std::string& style, std::mt19937_64& rng);
 
