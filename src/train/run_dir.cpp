@@ -80,12 +80,11 @@ std::string resolve_checkpoint(const std::string& path) {
   // A run folder has a config.yaml too: look for its checkpoints first.
   if (fs::exists(fs::join(checkpoints_dir(path), "latest"))) return latest_checkpoint(path);
   if (fs::exists(fs::join(path, "config.yaml"))) return path;
-  const stdfs::path p = stdfs::path(path).lexically_normal();
-  const stdfs::path parent = p.filename().empty() ? p.parent_path().parent_path() : p.parent_path();
-  const std::string name = p.filename().empty() ? p.parent_path().filename().string() : p.filename().string();
-  if (name == "checkpoints" && fs::exists(fs::join(path, "latest"))) return latest_checkpoint(parent.string());
-  if (name == "latest" && stdfs::is_regular_file(p) && parent.filename() == "checkpoints")
-    return latest_checkpoint(parent.parent_path().string());
+  stdfs::path p = stdfs::path(path).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();  // a trailing separator
+  if (p.filename() == "checkpoints" && fs::exists((p / "latest").string())) return latest_checkpoint(p.parent_path().string());
+  if (p.filename() == "latest" && stdfs::is_regular_file(p) && p.parent_path().filename() == "checkpoints")
+    return latest_checkpoint(p.parent_path().parent_path().string());
   return path;
 }
 

@@ -325,9 +325,8 @@ class Run {
     for (const char* c : {"action", "world", "total", "grad_norm", "lr", "samples_per_s", "loader_wait_s", "allreduce_s"})
       columns.push_back(c);
     for (const auto& [e, source] : val_sources_) {
-      columns.push_back("val/action/" + e);
-      if (wam_->has_world_head()) columns.push_back("val/world/" + e);
-      for (const char* c : {"val/pos_mm/", "val/rot_deg/", "val/grip/", "val/pos_mm_holding/"}) columns.push_back(c + e);
+      const auto val = validation_columns(e, wam_->has_world_head());
+      columns.insert(columns.end(), val.begin(), val.end());
     }
     const bool diagnostics = options_.diagnostics_every > 0;
     if (diagnostics) {

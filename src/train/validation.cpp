@@ -83,6 +83,13 @@ ChunkErrors chunk_errors(const EmbodimentSource& source, const std::vector<Sampl
   return acc;
 }
 
+std::vector<std::string> validation_columns(const std::string& e, bool world_head) {
+  std::vector<std::string> out{"val/action/" + e};
+  if (world_head) out.push_back("val/world/" + e);
+  for (const char* c : {"val/pos_mm/", "val/rot_deg/", "val/grip/", "val/pos_mm_holding/"}) out.push_back(c + e);
+  return out;
+}
+
 std::map<std::string, double> validation_losses(model::WamImpl& wam, const ValidationSources& sources, uint64_t seed,
                                                 int64_t samples, const torch::Device& device) {
   std::map<std::string, double> out;

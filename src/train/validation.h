@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
@@ -49,6 +50,9 @@ struct ChunkErrors {
 /// EmbodimentBatch::action_mask (undefined: every arm counts).
 ChunkErrors chunk_errors(const EmbodimentSource& source, const std::vector<SampleRef>& refs, torch::Tensor sampled,
                          torch::Tensor mask);
+
+/// The names validation_losses() gives embodiment `e`'s values, in metrics.csv column order.
+std::vector<std::string> validation_columns(const std::string& e, bool world_head);
 
 /// The losses of `wam` on `samples` frames per source spread evenly, with the draws of
 /// (seed, "val/<embodiment>"), in eval mode and without gradients; the global generator and

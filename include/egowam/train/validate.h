@@ -21,7 +21,9 @@ struct ValidateOptions {
   std::string device = "cpu";
 };
 
-/// "val/action/<embodiment>" (and "val/world/<embodiment>" with a world head) -> mean loss.
+/// "val/action/<embodiment>" (and "val/world/<embodiment>" with a world head) -> mean loss;
+/// "val/pos_mm/", "val/pos_mm_holding/", "val/rot_deg/", "val/grip/<embodiment>" -> the mean
+/// errors of sampled chunks against the demonstrated ones (src/train/validation.h).
 std::map<std::string, double> validate_checkpoint(const ValidateOptions& options);
 
 }  // namespace egowam::train

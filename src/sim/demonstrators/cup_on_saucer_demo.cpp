@@ -74,15 +74,12 @@ class CupOnSaucerDemo : public demo::ScriptedDemo {
     // The wearer looks at the cup, glances around after lifting, at the saucer, then away
     // (steady: at the cup, then at the saucer; the glances are drawn all the same, so that a
     // seed gives the default episode with only the head changed).
-    auto glance = [&] {
-      const Eigen::Vector3d at(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table);
-      return g.steady_head ? saucer_xy : at;
-    };
+    auto glance = [&] { return Eigen::Vector3d(uniform(rng, 0.25, 0.6), uniform(rng, -0.3, 0.3), table); };
+    const Eigen::Vector3d after_lift = glance(), after_release = glance();
     head_.look(0.0, cup_xy);
-    const Eigen::Vector3d after_lift = glance();
     head_.look(t_grasped + 0.1, g.steady_head ? cup_xy : after_lift);
     head_.look(0.5 * (t_grasped + t_over) + 0.2, saucer_xy);
-    head_.look(t_released + 0.3, glance());
+    head_.look(t_released + 0.3, g.steady_head ? saucer_xy : after_release);
   }
 
  private:
