@@ -1,5 +1,6 @@
 #include "egowam/model/bench.h"
 
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include "egowam/core/log.h"
 #include "egowam/core/percentile.h"
 #include "egowam/core/runtime.h"
+#include "egowam/model/flat_adamw.h"
 #include "egowam/model/flops.h"
 #include "egowam/model/op_profile.h"
 #include "egowam/model/wam.h"
@@ -146,16 +148,36 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     batches.push_back(synthetic_batch(m, spec, opt.batch, wam->world_head().get()));
     to_device(batches.back(), device);
   }
+  check(opt.optimizer == "flat" || opt.optimizer == "torch", "bench model: --optimizer '", opt.optimizer,
+        "' (flat | torch)");
+  r.optimizer = opt.optimizer;
   torch::optim::AdamW optimizer(wam->parameters(), torch::optim::AdamWOptions(1e-4));
+  FlatAdamW flat(optimizer);
+  // One step as the trainer takes it: gradients zeroed, forward, backward, clipped at norm 1, AdamW.
+  auto train_step = [&] {
+    const bool stock = opt.optimizer == "torch";
+    if (stock)
+      optimizer.zero_grad();
+    else
+      flat.zero_grad();
+    auto terms = wam->loss(batches);
+    terms["total"].backward();
+    if (stock) {
+      torch::nn::utils::clip_grad_norm_(wam->parameters(), 1.0);
+      optimizer.step();
+    } else {
+      flat.bind();
+      flat.clip_grad_norm(1.0);
+      flat.step();
+    }
+    return terms;
+  };
   std::vector<double> step_s, step_cpu_s;
   Progress progress("bench model: co-training steps", opt.warmup_steps + opt.train_steps, "step");
   for (int i = 0; i < opt.warmup_steps + opt.train_steps; ++i) {
     auto start = Clock::now();
     const double cpu_start = process_cpu_s();
-    auto terms = wam->loss(batches);
-    optimizer.zero_grad();
-    terms["total"].backward();
-    optimizer.step();
+    auto terms = train_step();
     if (!device.is_cpu()) (void)terms["total"].item<double>();  // waits for the device
     if (i >= opt.warmup_steps) {
       step_s.push_back(seconds_since(start));
@@ -165,13 +187,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   }
   progress.finish();
   if (opt.profile_top > 0) {
-    auto step = [&] {
-      auto terms = wam->loss(batches);
-      optimizer.zero_grad();
-      terms["total"].backward();
-      optimizer.step();
-    };
-    r.profile += format_op_profile(profile_ops(step, opt.profile_reps),
+    auto step = [&] { (void)train_step(); };
+    r.profile += format_op_profile(profile_ops(step, opt.profile_reps, opt.profile_shapes),
                                    "train step (" + std::to_string(opt.batch) + " per embodiment)", opt.profile_top);
   }
   r.step_s_median = percentile(step_s, 0.5);
@@ -215,7 +232,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     auto infer = [&] {
       policy->sample_actions(obs, torch::randn({1, m.chunk_k, m.action_dim}).to(device), opt.euler_steps).to(torch::kCPU);
     };
-    r.profile += format_op_profile(profile_ops(infer, 10 * opt.profile_reps), "inference (batch 1)", opt.profile_top);
+    r.profile += format_op_profile(profile_ops(infer, 10 * opt.profile_reps, opt.profile_shapes), "inference (batch 1)", opt.profile_top);
   }
   r.latency_ms_p50 = percentile(latency_ms, 0.5);
   r.latency_ms_p99 = percentile(latency_ms, 0.99);
@@ -233,7 +250,8 @@ std::string format_model_bench(const ModelBenchResult& r) {
   out << "parameters:";
   for (const auto& [part, n] : r.parameters) out << " " << part << "=" << n;
   out << "\n";
-  out << std::setprecision(3) << "co-training step (" << r.batch << " per embodiment): median " << r.step_s_median
+  out << std::setprecision(3) << "co-training step (" << r.batch << " per embodiment, " << r.optimizer
+      << " AdamW): median " << r.step_s_median
       << " s, min " << r.step_s_min << " s, process CPU " << r.step_cpu_s_median << " s, " << std::setprecision(1)
       << r.samples_per_s << " samples/s\n";
   out << std::setprecision(2) << "inference, batch 1, " << r.euler_steps << " Euler steps: p50 " << r.latency_ms_p50
@@ -242,6 +260,33 @@ std::string format_model_bench(const ModelBenchResult& r) {
       << " GFLOP/step, " << r.achieved_gflops << " GFLOP/s achieved, sgemm peak " << r.sgemm_gflops
       << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %\n";
   out << r.profile;
+  return out.str();
+}
+
+std::vector<CompareConfig> compare_configs() {
+  return {
+      {"small", "paper",
+       {"model.image_size=[64, 64]", "model.trunk.width=128", "model.trunk.depth=4", "model.action_tokens=16",
+        "model.future_tokens=16", "model.action_head.width=128", "data.chunk_k=16"},
+       32},
+      {"paper-size", "paper", {}, 2},
+      {"sim-small", "sim-small", {}, 32},
+  };
+}
+
+std::string format_model_compare(const std::vector<std::pair<CompareConfig, ModelBenchResult>>& rows) {
+  std::ostringstream out;
+  out << std::fixed;
+  out << "| config | params | batch per embodiment | threads | train step median (min) | samples/s | "
+         "inference p50 / p99 | GFLOP/step | achieved / sgemm peak GFLOP/s | MFU |\n"
+         "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [c, r] : rows) {
+    out << "| " << c.name << " | " << std::setprecision(2) << r.parameters.at("total") / 1e6 << " M | " << r.batch
+        << " | " << r.threads << " | " << std::setprecision(3) << r.step_s_median << " s (" << r.step_s_min << ") | "
+        << std::setprecision(1) << r.samples_per_s << " | " << r.latency_ms_p50 << " / " << r.latency_ms_p99
+        << " ms | " << std::setprecision(2) << r.step_gflop << " | " << std::setprecision(1) << r.achieved_gflops
+        << " / " << r.sgemm_gflops << " | " << 100 * r.mfu << " % |\n";
+  }
   return out.str();
 }
 

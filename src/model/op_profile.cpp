@@ -11,12 +11,12 @@
 
 namespace egowam::model {
 
-OpProfile profile_ops(const std::function<void()>& work, int reps) {
+OpProfile profile_ops(const std::function<void()>& work, int reps, bool by_shape) {
   namespace prof = torch::autograd::profiler;
   work();  // warm-up: first calls allocate and pick kernels
   OpProfile out;
   out.reps = reps;
-  prof::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
+  prof::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU, by_shape));
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < reps; ++i) work();
   out.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -37,8 +37,16 @@ OpProfile profile_ops(const std::function<void()>& work, int reps) {
         const Frame frame = stack.back();
         stack.pop_back();
         const double span = frame.push->cpuElapsedUs(e);
-        auto& op = by_name[frame.push->name()];
-        op.name = frame.push->name();
+        std::string name = frame.push->name();
+        if (by_shape) {
+          for (const auto& shape : frame.push->shapes()) {
+            name += " [";
+            for (size_t i = 0; i < shape.size(); ++i) name += (i ? "," : "") + std::to_string(shape[i]);
+            name += "]";
+          }
+        }
+        auto& op = by_name[name];
+        op.name = name;
         op.total_ms += span / 1e3;
         op.self_ms += (span - frame.child_us) / 1e3;
         ++op.calls;

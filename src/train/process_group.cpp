@@ -11,6 +11,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <fstream>
 #include <sstream>
@@ -134,51 +135,25 @@ void ProcessGroup::broadcast(const std::vector<torch::Tensor>& tensors, const st
   }
 }
 
-void ProcessGroup::average_gradients(const std::vector<torch::Tensor>& params, int64_t bucket_bytes) {
-  std::vector<torch::Tensor> grads;
-  for (const auto& p : params)
-    if (p.grad().defined()) grads.push_back(p.grad());
+void ProcessGroup::average_gradients(torch::Tensor& flat, int64_t bucket_bytes) {
+  TORCH_CHECK(flat.dim() == 1 && flat.is_contiguous(), "average_gradients needs one contiguous 1-D tensor");
   if (!impl_->gradients_checked) {
-    check_same(static_cast<double>(grads.size()), "the number of parameters with a gradient");
+    check_same(static_cast<double>(flat.numel()), "the number of trained parameter values");
     impl_->gradients_checked = true;
   }
-  // Buckets of consecutive gradients of one dtype and device.
-  std::vector<std::vector<torch::Tensor>> buckets;
-  int64_t bytes = 0;
-  for (const auto& g : grads) {
-    const int64_t b = g.numel() * static_cast<int64_t>(g.element_size());
-    const bool fits = !buckets.empty() && bytes + b <= bucket_bytes && buckets.back().front().dtype() == g.dtype() &&
-                      buckets.back().front().device() == g.device();
-    if (!fits) {
-      buckets.emplace_back();
-      bytes = 0;
-    }
-    buckets.back().push_back(g);
-    bytes += b;
-  }
-  std::vector<std::vector<at::Tensor>> flats(buckets.size());
+  // Consecutive slices of at most bucket_bytes, reduced in place and concurrently.
+  const int64_t per_bucket = std::max<int64_t>(1, bucket_bytes / static_cast<int64_t>(flat.element_size()));
+  std::vector<std::vector<at::Tensor>> slices;
+  for (int64_t offset = 0; offset < flat.numel(); offset += per_bucket)
+    slices.push_back({flat.narrow(0, offset, std::min(per_bucket, flat.numel() - offset))});
   std::vector<c10::intrusive_ptr<c10d::Work>> works;
   try {
-    for (size_t i = 0; i < buckets.size(); ++i) {
-      std::vector<torch::Tensor> views;
-      for (const auto& g : buckets[i]) views.push_back(g.reshape({-1}));
-      flats[i] = {torch::cat(views)};
-      works.push_back(impl_->group->allreduce(flats[i]));
-    }
+    for (auto& s : slices) works.push_back(impl_->group->allreduce(s));
     for (auto& w : works) w->wait();
   } catch (const std::exception& e) {
     collective_failed("the gradient all-reduce", e);
   }
-  const double inv = 1.0 / world_.world_size;
-  for (size_t i = 0; i < buckets.size(); ++i) {
-    auto& flat = flats[i][0];
-    flat.mul_(inv);
-    int64_t offset = 0;
-    for (auto& g : buckets[i]) {
-      g.view({-1}).copy_(flat.narrow(0, offset, g.numel()));
-      offset += g.numel();
-    }
-  }
+  flat.mul_(1.0 / world_.world_size);
 }
 
 void ProcessGroup::all_reduce_sum(torch::Tensor& t, const std::string& what) {

@@ -26,10 +26,10 @@ class ProcessGroup {
 
   /// Rank 0's values into every rank's tensors, in place.
   void broadcast(const std::vector<torch::Tensor>& tensors, const std::string& what);
-  /// The mean over the ranks of every parameter's gradient, in place, in flat buckets of at
-  /// most `bucket_bytes` whose all-reduces run concurrently. Parameters without a gradient are
-  /// skipped; every rank must have the same ones (checked).
-  void average_gradients(const std::vector<torch::Tensor>& params, int64_t bucket_bytes);
+  /// The mean over the ranks of `flat` (every trained gradient, FlatAdamW::flat_grad()), in
+  /// place, in slices of at most `bucket_bytes` whose all-reduces run concurrently. Every rank
+  /// must have the same size (checked once).
+  void average_gradients(torch::Tensor& flat, int64_t bucket_bytes);
   /// Sum over the ranks, in place.
   void all_reduce_sum(torch::Tensor& t, const std::string& what);
   void barrier(const std::string& what);

@@ -20,6 +20,7 @@
 #include "egowam/io/safetensors.h"
 #include "egowam/io/state_dict.h"
 #include "egowam/model/checkpoint.h"
+#include "egowam/model/flat_adamw.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
@@ -223,6 +224,7 @@ class Run {
       seed_rank_stream("");
     }
     optimizer_ = std::make_unique<torch::optim::AdamW>(wam_->parameters(), adam);
+    flat_ = std::make_unique<model::FlatAdamW>(*optimizer_);
     ema_.decay = options_.ema_decay;
     if (ema_.decay > 0) ema_.init(*wam_);
     LoaderOptions loader_options = LoaderOptions::from_config(config_, embodiments);
@@ -367,21 +369,20 @@ class Run {
       double lr = learning_rate(schedule, step);
       for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
 
-      optimizer_->zero_grad();
+      flat_->zero_grad();
       model::LossTerms terms = forward(batches);
       std::map<std::string, double> diagnosed;
       const bool diagnose = diagnostics && step % options_.diagnostics_every == 0;
       if (diagnose) diagnosed = transfer_diagnostics(terms);
       terms.at("total").backward();
+      flat_->bind();
       if (group_) {
         const auto reduce_start = std::chrono::steady_clock::now();
-        group_->average_gradients(wam_->parameters(), bucket_bytes);
+        group_->average_gradients(flat_->flat_grad(), bucket_bytes);
         reduce_sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - reduce_start).count();
       }
-      double grad_norm = options_.grad_clip > 0
-                             ? torch::nn::utils::clip_grad_norm_(wam_->parameters(), options_.grad_clip)
-                             : total_grad_norm();
-      optimizer_->step();
+      const double grad_norm = flat_->clip_grad_norm(options_.grad_clip);
+      flat_->step();
       if (ema_.decay > 0) ema_.update(*wam_);
 
       std::map<std::string, double> values = term_values(terms);
@@ -606,14 +607,6 @@ class Run {
     return sum;
   }
 
-  double total_grad_norm() {
-    double sum = 0;
-    for (const auto& p : wam_->parameters()) {
-      if (p.grad().defined()) sum += p.grad().pow(2).sum().item<double>();
-    }
-    return std::sqrt(sum);
-  }
-
   void plot_losses() {
     auto table = read_metrics_csv(fs::join(dir_, "metrics.csv"));
     std::vector<LineSeries> series;
@@ -639,7 +632,8 @@ class Run {
   data::NormalizerStats stats_;
   torch::Device device_{torch::kCPU};
   model::Wam wam_ = nullptr;
-  std::unique_ptr<torch::optim::AdamW> optimizer_;
+  std::unique_ptr<torch::optim::AdamW> optimizer_;  // the state checkpoints hold
+  std::unique_ptr<model::FlatAdamW> flat_;                  // what steps it
   ValidationSources val_sources_;  // train.val.data
   Ema ema_;
   std::unique_ptr<CoTrainLoader> loader_;

@@ -22,10 +22,31 @@ BenchRegistrar model_bench("model",
   app.add_option("--profile", options->profile_top,
                  "also print the N ops with the most self time in a train step and an inference (0: off)")
       ->capture_default_str();
+  app.add_flag("--profile-shapes", options->profile_shapes, "profile rows per op and input shapes");
   app.add_option("--bench-threads", options->threads, "intra-op threads for the measurements")->capture_default_str();
   app.add_option("--device", options->device, "cpu | cuda | cuda:N")->capture_default_str();
+  app.add_option("--optimizer", options->optimizer,
+                 "flat: the trainer's FlatAdamW | torch: torch::optim::AdamW and clip_grad_norm_ (for A/B)")
+      ->capture_default_str();
+  auto compare = std::make_shared<bool>(false);
+  app.add_flag("--compare", *compare,
+               "the small, paper-size and sim-small configurations in one run, as one table (--preset, --batch and "
+               "overrides do not apply)");
   app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.head=flow3d)");
   app.callback([=] {
+    if (*compare) {
+      std::vector<std::pair<model::CompareConfig, model::ModelBenchResult>> rows;
+      for (const auto& c : model::compare_configs()) {
+        Config config = Config::load(c.preset);
+        config.apply_overrides(c.overrides);
+        model::ModelBenchOptions o = *options;
+        o.batch = c.batch;
+        rows.emplace_back(c, model::run_model_bench(config, c.preset, o));
+        std::cout << c.name << ":\n" << model::format_model_bench(rows.back().second) << std::flush;
+      }
+      std::cout << model::format_model_compare(rows);
+      return;
+    }
     Config config = Config::load(*preset);
     config.apply_overrides(*overrides);
     std::cout << model::format_model_bench(model::run_model_bench(config, *preset, *options));

@@ -21,6 +21,9 @@ struct ModelBenchOptions {
   int euler_steps = 10;
   int profile_top = 0;       // > 0: also profile a train step and an inference, this many ops each
   int profile_reps = 5;
+  bool profile_shapes = false;  // profile rows per op and input shapes
+  // flat: model::FlatAdamW (the trainer's); torch: torch::optim::AdamW with clip_grad_norm_, for A/B.
+  std::string optimizer = "flat";
   uint64_t seed = 0;
 };
 
@@ -29,7 +32,8 @@ struct ModelBenchResult {
   int threads = 0, batch = 0, euler_steps = 0;
   int64_t image_height = 0, image_width = 0;
   std::map<std::string, int64_t> parameters;  // total, stem_ego, stems_wrist, stems_proprio, trunk, action_head, world_head
-  double step_s_median = 0, step_s_min = 0;   // one co-training step (forward, backward, AdamW)
+  std::string optimizer;
+  double step_s_median = 0, step_s_min = 0;   // one co-training step (forward, backward, clip at 1, AdamW)
   double step_cpu_s_median = 0;               // process CPU seconds per step (all threads)
   double samples_per_s = 0;                   // 2 batch / step_s_median
   double latency_ms_p50 = 0, latency_ms_p99 = 0, latency_cpu_ms_p50 = 0;
@@ -47,5 +51,20 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
 
 /// A human-readable report (one line per figure).
 std::string format_model_bench(const ModelBenchResult& result);
+
+/// One configuration of `bench model --compare`: a preset, overrides on it, and its batch.
+struct CompareConfig {
+  std::string name, preset;
+  std::vector<std::string> overrides;
+  int batch = 32;
+};
+
+/// The configurations issue 22 compares against the Python peer: `small` (64x64, ResNet-18
+/// stems, trunk 128 x 4, 16 action tokens, k = 16), `paper-size` (the paper preset, batch 2)
+/// and `sim-small` as shipped.
+std::vector<CompareConfig> compare_configs();
+
+/// A markdown table, one row per configuration, with each run's own sgemm peak.
+std::string format_model_compare(const std::vector<std::pair<CompareConfig, ModelBenchResult>>& rows);
 
 }  // namespace egowam::model

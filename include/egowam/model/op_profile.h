@@ -21,7 +21,8 @@ struct OpProfile {
 };
 
 /// Runs `work` `reps` times under the profiler (after one unprofiled warm-up call).
-OpProfile profile_ops(const std::function<void()>& work, int reps);
+/// With `by_shape`, ops are told apart by their input shapes too ("aten::mm [100,256] [256,1024]").
+OpProfile profile_ops(const std::function<void()>& work, int reps, bool by_shape = false);
 
 /// The `top` largest ops as a Markdown table, times per call of `work`.
 std::string format_op_profile(const OpProfile& profile, const std::string& title, int top);
