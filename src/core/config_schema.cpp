@@ -43,6 +43,7 @@ const std::vector<std::string> kOptionalKeys = {
     "model.action_weight",
     "model.embodiments.*.action_loss_weight",
     "model.vision.ego_encoder",
+    "model.vision.last_stride",
     "model.vision.dino_weights",
     "model.vision.dino_heads",
     "model.vision.freeze",

@@ -48,11 +48,11 @@ double vision_stem(const ModelConfig& m, double h, double w) {
   auto down = [](double x) { return std::floor((x - 1) / 2) + 1; };  // stride-2 output size
   h = down(h), w = down(w);
   double f = conv(3, c, 7, h, w);
-  h = down(h), w = down(w);  // max-pool
+  if (m.vision.max_pool) h = down(h), w = down(w);
   double in = c;
   const double widths[4] = {c, 2 * c, 4 * c, 8 * c};
   for (int s = 0; s < 4; ++s) {
-    if (s > 0) h = down(h), w = down(w);
+    if (s > 0 && (s < 3 || m.vision.last_stride == 2)) h = down(h), w = down(w);
     f += conv(in, widths[s], 3, h, w) + conv(widths[s], widths[s], 3, h, w);  // first block
     if (s > 0 || in != widths[s]) f += conv(in, widths[s], 1, h, w);
     f += 2 * conv(widths[s], widths[s], 3, h, w);  // second block
@@ -117,6 +117,8 @@ double sgemm_gflops(const torch::Device& device, int reps = 20) {
 }
 
 }  // namespace
+
+double vision_stem_flops(const ModelConfig& m, double h, double w) { return vision_stem(m, h, w); }
 
 ModelBenchResult run_model_bench(const Config& config, const std::string& preset, const ModelBenchOptions& opt) {
   ModelBenchResult r;

@@ -68,6 +68,7 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   read(config, "model.vision.groups", m.vision.groups);
   read(config, "model.vision.heads", m.vision.heads);
   read(config, "model.vision.max_pool", m.vision.max_pool);
+  read(config, "model.vision.last_stride", m.vision.last_stride);
   read(config, "model.vision.ego_encoder", m.vision.ego_encoder);
   read(config, "model.vision.dino_weights", m.vision.dino_weights);
   read(config, "model.vision.dino_heads", m.vision.dino_heads);
@@ -130,6 +131,8 @@ void ModelConfig::validate() const {
   check_positive(s, "model.action_tokens", action_tokens);
   check_positive(s, "model.future_tokens", future_tokens);
   check_positive(s, "model.vision.base_width", vision.base_width);
+  check(vision.last_stride == 1 || vision.last_stride == 2, s, ": config key 'model.vision.last_stride' = ",
+        vision.last_stride, " (1 or 2)");
   check_positive(s, "model.vision.tokens", vision.tokens);
   check(vision.ego_encoder == "resnet" || vision.ego_encoder == "dino", s, ": config key 'model.vision.ego_encoder' = '",
         vision.ego_encoder, "' must be resnet or dino");

@@ -58,7 +58,7 @@ VisionStemImpl::VisionStemImpl(const VisionStemOptions& options_) : options(opti
     norm1_ = register_module("norm1", group_norm(g, w));
     stages_ = torch::nn::Sequential();
     const int64_t widths[4] = {w, 2 * w, 4 * w, 8 * w};
-    const int64_t strides[4] = {1, 2, 2, 2};
+    const int64_t strides[4] = {1, 2, 2, options.last_stride()};
     for (int s = 0; s < 4; ++s) {
       stages_->push_back(BasicBlock(in, widths[s], strides[s], g));
       stages_->push_back(BasicBlock(widths[s], widths[s], 1, g));

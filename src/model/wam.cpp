@@ -10,7 +10,7 @@ WamImpl::WamImpl(ModelConfig config, bool with_world_head) : config_(std::move(c
   const int64_t d = config_.trunk.width;
   auto vision = [&](bool ego) {
     VisionStemOptions o(config_.vision.base_width, config_.vision.tokens, d);
-    o.groups(config_.vision.groups).heads(config_.vision.heads).max_pool(config_.vision.max_pool);
+    o.groups(config_.vision.groups).heads(config_.vision.heads).max_pool(config_.vision.max_pool).last_stride(config_.vision.last_stride);
     if (ego && config_.vision.ego_encoder == "dino")
       o.encoder("dino").dino_weights(config_.vision.dino_weights).dino_heads(config_.vision.dino_heads)
           .freeze(config_.vision.freeze);

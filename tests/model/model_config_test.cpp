@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "egowam/core/error.h"
+#include "egowam/model/bench.h"
+#include "egowam/model/vision_stem.h"
 #include "egowam/model/wam.h"
 #include "fixture.h"
 
@@ -77,6 +79,40 @@ TEST_F(ModelTest, MissingStemForEmbodimentFails) {
   auto config = testing::smoke_config();
   config.apply_override("model.embodiments.dog={wrist_cameras: 0}");
   expect_error([&] { ModelConfig::from_config(config); }, {"model.embodiments.dog.proprio_dim"});
+}
+
+}  // namespace
+}  // namespace egowam::model
+
+namespace egowam::model {
+namespace {
+
+// sim-small's stem (base width 8, 64 px) without the max-pool, and with the max-pool and a last
+// stride of 1: both end on a 4x4 map; the second runs stages 1-3 at a quarter of the positions.
+TEST(VisionStemLayout, MaxPoolWithLastStrideOneKeepsTheMapAtAQuarterOfTheStagesFlops) {
+  auto config = [](bool pool, int64_t last) {
+    Config c = Config::load("sim-small");
+    c.apply_override(std::string("model.vision.max_pool=") + (pool ? "true" : "false"));
+    c.apply_override("model.vision.last_stride=" + std::to_string(last));
+    return ModelConfig::from_config(c);
+  };
+  const ModelConfig fine = config(false, 2), pooled = config(true, 1);
+  for (const auto* m : {&fine, &pooled}) {
+    VisionStemOptions o(m->vision.base_width, m->vision.tokens, m->trunk.width);
+    o.groups(m->vision.groups).max_pool(m->vision.max_pool).last_stride(m->vision.last_stride);
+    VisionStem stem(o);
+    torch::NoGradGuard no_grad;
+    EXPECT_EQ(stem->features(torch::rand({2, 3, 64, 64})).sizes(), (std::vector<int64_t>{2, 64, 4, 4}));
+  }
+  // Hand count (2 FLOPs per multiply-add) of stages 1-3 at the fine map's sizes: stage 1 at
+  // 32x32, four 3x3 8->8 convs; stages 2 and 3 at 16x16 and 8x8, each a 3x3 c->2c, three 3x3
+  // 2c->2c and a 1x1 c->2c projection. The pooled stem does them at a quarter of the positions;
+  // its conv1, stage 4 and the tokeniser cost the same.
+  const double stage1 = 4 * 2.0 * 8 * 8 * 9 * 32 * 32;
+  auto stage = [](double c, double hw) { return 2 * c * 2 * c * 9 * hw + 3 * 2 * 2 * c * 2 * c * 9 * hw + 2 * c * 2 * c * hw; };
+  const double stages = stage1 + stage(8, 16 * 16) + stage(16, 8 * 8);
+  EXPECT_DOUBLE_EQ(vision_stem_flops(fine, 64, 64) - vision_stem_flops(pooled, 64, 64), 0.75 * stages);
+  EXPECT_THROW(config(true, 3), Error);
 }
 
 }  // namespace

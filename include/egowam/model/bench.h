@@ -46,6 +46,12 @@ struct ModelBenchResult {
   std::string profile;                        // per-op tables when profile_top > 0
 };
 
+struct ModelConfig;
+
+/// Analytic forward FLOPs (2 per multiply-add) of one h x w image through the vision stem of `m`,
+/// following its max-pool and last stride.
+double vision_stem_flops(const ModelConfig& m, double h, double w);
+
 /// Runs the benchmark for `config` (a resolved preset); synthetic inputs of the configured shapes.
 ModelBenchResult run_model_bench(const Config& config, const std::string& preset, const ModelBenchOptions& options);
 

@@ -29,6 +29,7 @@ struct VisionSpec {
   int64_t groups = 8;       // GroupNorm groups
   int64_t heads = 4;        // heads of the query cross-attention
   bool max_pool = true;     // ResNet's max-pool after the stem conv (false: 2x finer feature map)
+  int64_t last_stride = 2;  // of the last stage (1: with max_pool, the finer map at a quarter of the stages' cost)
   // Ego-camera backbone: "resnet", or "dino" (a DINOv2 ViT from dino_weights, HF-named
   // safetensors; a relative path is tried against the config file's folder first, so a
   // checkpoint's own copy is found). Wrist stems are always ResNets.

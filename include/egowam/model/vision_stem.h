@@ -29,6 +29,9 @@ struct VisionStemOptions {
   /// The max-pool after the stem conv (ResNet's). Without it the feature map is H/16 x W/16:
   /// a 64 px image keeps a 4x4 map instead of 2x2, for finer localisation. Default: true
   TORCH_ARG(bool, max_pool) = true;
+  /// Stride of the last stage: 1 keeps its input's map, so with the max-pool a 64 px image still
+  /// gives a 4x4 map while the first three stages run at a quarter of the positions. Default: 2
+  TORCH_ARG(int64_t, last_stride) = 2;
   /// "resnet" or "dino" (the ViT in `dino_weights`). Default: resnet
   TORCH_ARG(std::string, encoder) = "resnet";
   /// HF-named DINOv2 safetensors for encoder "dino".
