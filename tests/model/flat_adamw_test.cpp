@@ -20,6 +20,11 @@ struct Net : torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x) { return b(torch::gelu(a(x))); }
 };
 
+void copy_weights(Net& from, Net& to) {
+  torch::NoGradGuard no_grad;
+  for (size_t i = 0; i < from.parameters().size(); ++i) to.parameters()[i].copy_(from.parameters()[i]);
+}
+
 torch::optim::AdamWOptions options() {
   return torch::optim::AdamWOptions(3e-2).betas({0.9, 0.95}).weight_decay(0.05).eps(1e-8);
 }
@@ -67,10 +72,7 @@ std::vector<double> flat_steps(Net& net, FlatAdamW& flat, int from, int to, doub
 TEST(FlatAdamW, StepsAsTorchsAdamWWithClipping) {
   torch::manual_seed(1);
   Net stock_net, flat_net;
-  {
-    torch::NoGradGuard no_grad;
-    for (size_t i = 0; i < stock_net.parameters().size(); ++i) flat_net.parameters()[i].copy_(stock_net.parameters()[i]);
-  }
+  copy_weights(stock_net, flat_net);
   const auto unused_before = stock_net.unused.clone();
   torch::optim::AdamW stock(stock_net.parameters(), options());
   torch::optim::AdamW held(flat_net.parameters(), options());
@@ -97,11 +99,7 @@ TEST(FlatAdamW, StepsAsTorchsAdamWWithClipping) {
 TEST(FlatAdamW, ItsStateResumesEitherWay) {
   torch::manual_seed(2);
   Net reference, first, second, third;
-  {
-    torch::NoGradGuard no_grad;
-    for (auto* n : {&first, &second, &third})
-      for (size_t i = 0; i < reference.parameters().size(); ++i) n->parameters()[i].copy_(reference.parameters()[i]);
-  }
+  copy_weights(reference, first);
   torch::optim::AdamW reference_opt(reference.parameters(), options());
   stock_steps(reference, reference_opt, 0, 6, 0.5);
 
@@ -111,19 +109,13 @@ TEST(FlatAdamW, ItsStateResumesEitherWay) {
   flat_steps(first, first_flat, 0, 3, 0.5);
   std::stringstream saved_flat;
   torch::save(first_opt, saved_flat);
-  {
-    torch::NoGradGuard no_grad;
-    for (size_t i = 0; i < first.parameters().size(); ++i) second.parameters()[i].copy_(first.parameters()[i]);
-  }
+  copy_weights(first, second);
   torch::optim::AdamW second_opt(second.parameters(), options());
   torch::load(second_opt, saved_flat);
   stock_steps(second, second_opt, 3, 5, 0.5);
   std::stringstream saved_stock;
   torch::save(second_opt, saved_stock);
-  {
-    torch::NoGradGuard no_grad;
-    for (size_t i = 0; i < second.parameters().size(); ++i) third.parameters()[i].copy_(second.parameters()[i]);
-  }
+  copy_weights(second, third);
   torch::optim::AdamW third_opt(third.parameters(), options());
   torch::load(third_opt, saved_stock);
   FlatAdamW third_flat(third_opt);
