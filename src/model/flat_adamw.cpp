@@ -93,6 +93,7 @@ void FlatAdamW::bind() {
       state[state_key(state, p)] = std::make_unique<torch::optim::AdamWParamState>();
     }
     auto& s = static_cast<torch::optim::AdamWParamState&>(*state[state_key(state, p)]);
+    states_.push_back(&s);
     s.exp_avg(view(exp_avg_));
     s.exp_avg_sq(view(exp_avg_sq_));
     offset += n;
@@ -119,8 +120,7 @@ void FlatAdamW::step() {
   const auto& o = group_options(optimizer_);
   const double beta1 = std::get<0>(o.betas()), beta2 = std::get<1>(o.betas());
   ++step_;
-  auto& state = optimizer_.state();
-  for (const auto& p : trained_) static_cast<torch::optim::AdamWParamState&>(*state.at(state_key(state, p))).step(step_);
+  for (auto* s : states_) s->step(step_);
   const double bias1 = 1 - std::pow(beta1, static_cast<double>(step_));
   const double bias2 = 1 - std::pow(beta2, static_cast<double>(step_));
   // torch's order: decoupled decay, the moments, then p -= lr / bias1 * m / (sqrt(v / bias2) + eps).

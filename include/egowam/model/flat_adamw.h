@@ -45,6 +45,7 @@ class FlatAdamW {
  private:
   torch::optim::AdamW& optimizer_;
   std::vector<torch::Tensor> trained_, untrained_;
+  std::vector<torch::optim::AdamWParamState*> states_;  // the trained parameters' entries in optimizer_'s map
   torch::Tensor param_, grad_, exp_avg_, exp_avg_sq_, denom_;
   int64_t step_ = 0;
   bool bound_ = false;
