@@ -1,5 +1,5 @@
-# Model preset `sim-small`: sized so one co-training step (32 robot + 32 human, 64x64 images)
-# fits ~0.3 s on a 2-core CPU. Keys: include/egowam/model/model_config.h.
+# Model preset `sim-small`: one co-training step (32 robot + 32 human, 64x64 images) takes ~0.09 s
+# at one thread on a 2-core CPU (bench/RESULTS.md, session 14). Keys: include/egowam/model/model_config.h.
 model:
   image_size: [64, 64]
   action_tokens: 4

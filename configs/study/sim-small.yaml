@@ -3,7 +3,8 @@
 # 1000 episodes). Objects are placed in 0.35 of the task's range (study.placement), calibrated on
 # robot-only BC alone, on seeds outside every split's list: at 0.5 it scored 20/100 id
 # (seeds 8000000:100), at 0.35 41/100 and 51/100 with two training seeds (bench/RESULTS.md,
-# session 12); the full range gave 10 %. Measured: ~1h25m for the core arms from nothing (--jobs 2).
+# session 12); the full range gave 10 %. Measured: 58m04s for the core arms from nothing (--jobs 2,
+# session 14, with the max-pool, last-stride-1 stem of configs/model/sim-small.yaml).
 study:
   robot_episodes: 100
   human_indomain_episodes: 100

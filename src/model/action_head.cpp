@@ -17,7 +17,7 @@ torch::Tensor sample_beta_tau(int64_t n, double tau_min, const torch::TensorOpti
 
 ActionHeadImpl::ActionHeadImpl(const ActionHeadOptions& options_) : options(options_) {
   const int64_t d = options.width();
-  in_ = register_module("in", torch::nn::Linear(options.action_dim(), d));
+  in_ = register_module("in", Dense(options.action_dim(), d));
   time_ = register_module("time", TimeEmbedder(d));
   pos_ = register_parameter("pos", torch::randn({options.chunk(), d}) * 0.02);
   blocks_ = torch::nn::ModuleList();
@@ -27,7 +27,7 @@ ActionHeadImpl::ActionHeadImpl(const ActionHeadOptions& options_) : options(opti
                                  .context_width(options.context_width())));
   register_module("blocks", blocks_);
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(1e-6)));
-  out_ = register_module("out", torch::nn::Linear(d, options.action_dim()));
+  out_ = register_module("out", Dense(d, options.action_dim()));
 }
 
 torch::Tensor ActionHeadImpl::forward(const torch::Tensor& x_tau, const torch::Tensor& tau,

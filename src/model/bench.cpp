@@ -12,6 +12,7 @@
 #include "egowam/core/log.h"
 #include "egowam/core/percentile.h"
 #include "egowam/core/runtime.h"
+#include "egowam/model/dense.h"
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/flops.h"
 #include "egowam/model/op_profile.h"
@@ -116,6 +117,29 @@ double sgemm_gflops(const torch::Device& device, int reps = 20) {
   return best;
 }
 
+// The same product through oneDNN's inner-product primitive (mkldnn_linear), as Dense layers
+// run it on CPU; 0 where it does not apply.
+double onednn_gflops(const torch::Device& device, int reps = 20) {
+  if (!device.is_cpu() || !at::hasMKLDNN()) return 0;
+  const int64_t n = 1024;
+  auto a = torch::randn({n, n}), b = torch::randn({n, n});
+  (void)at::mkldnn_linear(a.to_mkldnn(), b, {}).to_dense();  // warm-up: creates the primitive
+  double best = 0;
+  for (int rep = 0; rep < reps; ++rep) {
+    auto start = Clock::now();
+    auto c = at::mkldnn_linear(a.to_mkldnn(), b, {}).to_dense();
+    best = std::max(best, 2.0 * n * n * n / seconds_since(start) / 1e9);
+  }
+  return best;
+}
+
+// Restores the process-wide Dense backend when the bench returns.
+struct DenseBackendScope {
+  explicit DenseBackendScope(DenseBackend b) : saved(dense_backend()) { set_dense_backend(b); }
+  ~DenseBackendScope() { set_dense_backend(saved); }
+  DenseBackend saved;
+};
+
 }  // namespace
 
 double vision_stem_flops(const ModelConfig& m, double h, double w) { return vision_stem(m, h, w); }
@@ -133,6 +157,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.image_width = m.image_width;
 
   const torch::Device device = parse_device(opt.device, "bench model --device");
+  DenseBackendScope dense_scope(parse_dense_backend(opt.linear));
+  r.linear = opt.linear;
   Wam wam(m);
   r.parameters["total"] = parameter_count(*wam);
   r.parameters["stem_ego"] = parameter_count(*wam, "stem_ego.");
@@ -142,6 +168,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.parameters["action_head"] = parameter_count(*wam, "action_head.");
   r.parameters["world_head"] = parameter_count(*wam, "world_head.");
   r.sgemm_gflops_before = sgemm_gflops(device);
+  const double onednn_before = onednn_gflops(device);
   wam->to(device);
 
   // Co-training steps on one robot and one human batch.
@@ -204,6 +231,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.sgemm_gflops_after = sgemm_gflops(device);
   r.sgemm_gflops = std::max(r.sgemm_gflops_before, r.sgemm_gflops_after);
   r.mfu = r.achieved_gflops / r.sgemm_gflops;
+  r.onednn_gflops = std::max(onednn_before, onednn_gflops(device));
+  r.mfu_best = r.achieved_gflops / std::max(r.sgemm_gflops, r.onednn_gflops);
   if (r.mfu > 1)
     log_warn("bench model: MFU ", r.mfu, " > 1: the sgemm peak was measured under contention (before ",
              r.sgemm_gflops_before, ", after ", r.sgemm_gflops_after, " GFLOP/s); rerun on an idle machine");
@@ -239,6 +268,33 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.latency_ms_p50 = percentile(latency_ms, 0.5);
   r.latency_ms_p99 = percentile(latency_ms, 0.99);
   r.latency_cpu_ms_p50 = percentile(latency_cpu_ms, 0.5);
+  // The same inference by part: the stems and the trunk (encode), then the action head's steps.
+  {
+    std::vector<double> encode_ms, head_ms, stems_ms;
+    auto sync = [&](const torch::Tensor& t) { if (!device.is_cpu()) (void)t.sum().item<double>(); };
+    for (int i = 0; i < std::max(10, opt.latency_iters / 2) + 3; ++i) {
+      auto noise = torch::randn({1, m.chunk_k, m.action_dim}).to(device);
+      auto start = Clock::now();
+      auto ego = policy->ego_stem()->forward(obs.ego);
+      torch::Tensor wrist;
+      if (obs.wrist.defined())
+        wrist = policy->wrist_stem(obs.embodiment)->forward(obs.wrist.reshape({-1, obs.wrist.size(2), obs.wrist.size(3), obs.wrist.size(4)}));
+      sync(ego);
+      const double stems = seconds_since(start) * 1e3;
+      start = Clock::now();
+      auto out = policy->encode(obs);
+      sync(out.action);
+      const double encode = seconds_since(start) * 1e3;
+      start = Clock::now();
+      auto chunk = policy->action_head()->sample(out.action, noise, opt.euler_steps).to(torch::kCPU);
+      const double head = seconds_since(start) * 1e3;
+      if (i >= 3) stems_ms.push_back(stems), encode_ms.push_back(encode), head_ms.push_back(head);
+    }
+    const double stems = percentile(stems_ms, 0.5), encode = percentile(encode_ms, 0.5);
+    r.latency_parts_ms["stems"] = stems;
+    r.latency_parts_ms["trunk"] = std::max(0.0, encode - stems);
+    r.latency_parts_ms["action head"] = percentile(head_ms, 0.5);
+  }
   return r;
 }
 
@@ -258,9 +314,17 @@ std::string format_model_bench(const ModelBenchResult& r) {
       << r.samples_per_s << " samples/s\n";
   out << std::setprecision(2) << "inference, batch 1, " << r.euler_steps << " Euler steps: p50 " << r.latency_ms_p50
       << " ms, p99 " << r.latency_ms_p99 << " ms, process CPU p50 " << r.latency_cpu_ms_p50 << " ms\n";
+  if (!r.latency_parts_ms.empty()) {
+    out << "inference by part, p50 (stems: the cameras alone; trunk: encode minus them):";
+    for (const auto& [part, ms] : r.latency_parts_ms) out << " " << part << " " << ms << " ms";
+    out << "\n";
+  }
   out << std::setprecision(2) << "FLOPs (analytic, matmul+conv shapes, backward = 2x forward): " << r.step_gflop
       << " GFLOP/step, " << r.achieved_gflops << " GFLOP/s achieved, sgemm peak " << r.sgemm_gflops
-      << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %\n";
+      << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %";
+  if (r.onednn_gflops > 0)
+    out << "; oneDNN peak " << r.onednn_gflops << " GFLOP/s, MFU against the better peak " << 100 * r.mfu_best << " %";
+  out << " (linear: " << r.linear << ")\n";
   out << r.profile;
   return out.str();
 }
@@ -280,14 +344,15 @@ std::string format_model_compare(const std::vector<std::pair<CompareConfig, Mode
   std::ostringstream out;
   out << std::fixed;
   out << "| config | params | batch per embodiment | threads | train step median (min) | samples/s | "
-         "inference p50 / p99 | GFLOP/step | achieved / sgemm peak GFLOP/s | MFU |\n"
-         "|---|---|---|---|---|---|---|---|---|---|\n";
+         "inference p50 / p99 | GFLOP/step | achieved / sgemm / oneDNN peak GFLOP/s | MFU (sgemm) | MFU (better peak) |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [c, r] : rows) {
     out << "| " << c.name << " | " << std::setprecision(2) << r.parameters.at("total") / 1e6 << " M | " << r.batch
         << " | " << r.threads << " | " << std::setprecision(3) << r.step_s_median << " s (" << r.step_s_min << ") | "
         << std::setprecision(1) << r.samples_per_s << " | " << r.latency_ms_p50 << " / " << r.latency_ms_p99
         << " ms | " << std::setprecision(2) << r.step_gflop << " | " << std::setprecision(1) << r.achieved_gflops
-        << " / " << r.sgemm_gflops << " | " << 100 * r.mfu << " % |\n";
+        << " / " << r.sgemm_gflops << " / " << r.onednn_gflops << " | " << 100 * r.mfu << " % | " << 100 * r.mfu_best
+        << " % |\n";
   }
   return out.str();
 }

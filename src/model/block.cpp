@@ -27,11 +27,11 @@ BlockImpl::BlockImpl(const BlockOptions& options_) : options(options_) {
   }
   norm2_ = register_module("norm2", norm());
   const auto hidden = static_cast<int64_t>(options.mlp_ratio() * static_cast<double>(d));
-  fc1_ = register_module("fc1", torch::nn::Linear(d, hidden));
-  fc2_ = register_module("fc2", torch::nn::Linear(hidden, d));
+  fc1_ = register_module("fc1", Dense(d, hidden));
+  fc2_ = register_module("fc2", Dense(hidden, d));
   if (adaln) {
     // adaLN-Zero: shift/scale/gate for attention and MLP, zero so each block starts as identity.
-    modulation_ = register_module("modulation", torch::nn::Linear(options.cond_width(), 6 * d));
+    modulation_ = register_module("modulation", Dense(options.cond_width(), 6 * d));
     torch::NoGradGuard no_grad;
     modulation_->weight.zero_();
     modulation_->bias.zero_();

@@ -36,8 +36,8 @@ torch::Tensor sincos_2d(int64_t h, int64_t w, int64_t dim) {
 }
 
 TimeEmbedderImpl::TimeEmbedderImpl(int64_t width, int64_t frequency_dim) : frequency_dim_(frequency_dim) {
-  fc1_ = register_module("fc1", torch::nn::Linear(frequency_dim, width));
-  fc2_ = register_module("fc2", torch::nn::Linear(width, width));
+  fc1_ = register_module("fc1", Dense(frequency_dim, width));
+  fc2_ = register_module("fc2", Dense(width, width));
 }
 
 torch::Tensor TimeEmbedderImpl::forward(const torch::Tensor& t) {

@@ -3,8 +3,8 @@
 namespace egowam::model {
 
 ProprioStemImpl::ProprioStemImpl(const ProprioStemOptions& options_) : options(options_) {
-  fc1_ = register_module("fc1", torch::nn::Linear(options.input_dim(), options.hidden()));
-  fc2_ = register_module("fc2", torch::nn::Linear(options.hidden(), options.tokens() * options.width()));
+  fc1_ = register_module("fc1", Dense(options.input_dim(), options.hidden()));
+  fc2_ = register_module("fc2", Dense(options.hidden(), options.tokens() * options.width()));
 }
 
 torch::Tensor ProprioStemImpl::forward(const torch::Tensor& proprio) {

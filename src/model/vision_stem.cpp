@@ -72,8 +72,8 @@ VisionStemImpl::VisionStemImpl(const VisionStemOptions& options_) : options(opti
   norm_kv_ = register_module("norm_kv", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
   attn_ = register_module("attn", Attention(AttentionOptions(d, options.heads()).context_width(d)));
   norm_mlp_ = register_module("norm_mlp", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
-  fc1_ = register_module("fc1", torch::nn::Linear(d, 4 * d));
-  fc2_ = register_module("fc2", torch::nn::Linear(4 * d, d));
+  fc1_ = register_module("fc1", Dense(d, 4 * d));
+  fc2_ = register_module("fc2", Dense(4 * d, d));
   mean_ = register_buffer("mean", torch::tensor({0.485f, 0.456f, 0.406f}).view({1, 3, 1, 1}));
   std_ = register_buffer("std", torch::tensor({0.229f, 0.224f, 0.225f}).view({1, 3, 1, 1}));
 }

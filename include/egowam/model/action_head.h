@@ -13,6 +13,7 @@
 #include <torch/torch.h>
 
 #include "egowam/model/block.h"
+#include "egowam/model/dense.h"
 #include "egowam/model/embedding.h"
 
 namespace egowam::model {
@@ -58,7 +59,7 @@ class ActionHeadImpl : public torch::nn::Module {
   ActionHeadOptions options;
 
  private:
-  torch::nn::Linear in_ = nullptr, out_ = nullptr;
+  Dense in_ = nullptr, out_ = nullptr;
   TimeEmbedder time_ = nullptr;
   torch::Tensor pos_;  // [k, width]
   torch::nn::ModuleList blocks_ = nullptr;

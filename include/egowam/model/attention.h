@@ -3,6 +3,8 @@
 // 2.x; scaled_dot_product_attention is 2.x only). Self-attention when no context is given.
 #include <torch/torch.h>
 
+#include "egowam/model/dense.h"
+
 namespace egowam::model {
 
 struct AttentionOptions {
@@ -39,7 +41,7 @@ class AttentionImpl : public torch::nn::Module {
 
  private:
   torch::Tensor attend(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
-  torch::nn::Linear q_ = nullptr, kv_ = nullptr, qkv_ = nullptr, out_ = nullptr;
+  Dense q_ = nullptr, kv_ = nullptr, qkv_ = nullptr, out_ = nullptr;
 };
 TORCH_MODULE(Attention);
 

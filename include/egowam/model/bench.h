@@ -24,6 +24,8 @@ struct ModelBenchOptions {
   bool profile_shapes = false;  // profile rows per op and input shapes
   // flat: model::FlatAdamW (the trainer's); torch: torch::optim::AdamW with clip_grad_norm_, for A/B.
   std::string optimizer = "flat";
+  // GEMM of the model's linear layers (model/dense.h): auto | blas | onednn, for A/B.
+  std::string linear = "auto";
   uint64_t seed = 0;
 };
 
@@ -32,7 +34,7 @@ struct ModelBenchResult {
   int threads = 0, batch = 0, euler_steps = 0;
   int64_t image_height = 0, image_width = 0;
   std::map<std::string, int64_t> parameters;  // total, stem_ego, stems_wrist, stems_proprio, trunk, action_head, world_head
-  std::string optimizer;
+  std::string optimizer, linear;
   double step_s_median = 0, step_s_min = 0;   // one co-training step (forward, backward, clip at 1, AdamW)
   double step_cpu_s_median = 0;               // process CPU seconds per step (all threads)
   double samples_per_s = 0;                   // 2 batch / step_s_median
@@ -43,6 +45,13 @@ struct ModelBenchResult {
                                               // better of the windows before and after the steps
   double sgemm_gflops_before = 0, sgemm_gflops_after = 0;
   double mfu = 0;                             // achieved / sgemm peak
+  // The same 1024^3 product through oneDNN (what Dense layers and the convolutions run on CPU),
+  // better of the two windows; 0 where it does not apply (CUDA, LibTorch without oneDNN).
+  double onednn_gflops = 0;
+  double mfu_best = 0;                        // achieved / the better of the two peaks
+  // Inference p50 per part, batch 1 (ms): "stems" (the cameras), "trunk" (with the proprio stem), "action head"
+  // (its Euler steps, with the keys and values over the trunk's tokens computed once).
+  std::map<std::string, double> latency_parts_ms;
   std::string profile;                        // per-op tables when profile_top > 0
 };
 

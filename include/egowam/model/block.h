@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "egowam/model/attention.h"
+#include "egowam/model/dense.h"
 
 namespace egowam::model {
 
@@ -46,7 +47,7 @@ class BlockImpl : public torch::nn::Module {
 
   torch::nn::LayerNorm norm1_ = nullptr, norm_cross_ = nullptr, norm2_ = nullptr;
   Attention self_attn_ = nullptr, cross_attn_ = nullptr;
-  torch::nn::Linear fc1_ = nullptr, fc2_ = nullptr, modulation_ = nullptr;
+  Dense fc1_ = nullptr, fc2_ = nullptr, modulation_ = nullptr;
 };
 TORCH_MODULE(Block);
 

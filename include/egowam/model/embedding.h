@@ -3,6 +3,8 @@
 // features of coordinates, and 2D sin-cos positions of a feature map.
 #include <torch/torch.h>
 
+#include "egowam/model/dense.h"
+
 namespace egowam::model {
 
 /// Sinusoidal embedding of t (in [0, 1], scaled by 1000 as in DDPM/DiT): t [B] -> [B, dim].
@@ -25,7 +27,7 @@ class TimeEmbedderImpl : public torch::nn::Module {
 
  private:
   int64_t frequency_dim_;
-  torch::nn::Linear fc1_ = nullptr, fc2_ = nullptr;
+  Dense fc1_ = nullptr, fc2_ = nullptr;
 };
 TORCH_MODULE(TimeEmbedder);
 

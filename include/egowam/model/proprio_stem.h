@@ -2,6 +2,8 @@
 // Proprioception stem: an MLP per embodiment from the normalised proprio vector to a few tokens.
 #include <torch/torch.h>
 
+#include "egowam/model/dense.h"
+
 namespace egowam::model {
 
 struct ProprioStemOptions {
@@ -25,7 +27,7 @@ class ProprioStemImpl : public torch::nn::Module {
   ProprioStemOptions options;
 
  private:
-  torch::nn::Linear fc1_ = nullptr, fc2_ = nullptr;
+  Dense fc1_ = nullptr, fc2_ = nullptr;
 };
 TORCH_MODULE(ProprioStem);
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "egowam/model/attention.h"
+#include "egowam/model/dense.h"
 #include "egowam/targets/vit.h"
 
 namespace egowam::model {
@@ -59,7 +60,7 @@ class VisionStemImpl : public torch::nn::Module {
   torch::Tensor queries_;  // [tokens, width]
   torch::nn::LayerNorm norm_q_ = nullptr, norm_kv_ = nullptr, norm_mlp_ = nullptr;
   Attention attn_ = nullptr;
-  torch::nn::Linear fc1_ = nullptr, fc2_ = nullptr;
+  Dense fc1_ = nullptr, fc2_ = nullptr;
   torch::Tensor mean_, std_;  // ImageNet normalisation [1, 3, 1, 1]
   targets::Vit vit_ = nullptr;  // encoder "dino"
 };

@@ -9,7 +9,7 @@ namespace egowam::model {
 
 DinoDdtImpl::DinoDdtImpl(const DinoDdtOptions& options_) : options(options_) {
   const int64_t n = options.tokens(), f = options.feature_dim(), d = options.width(), dw = options.wide_width();
-  in_narrow_ = register_module("in_narrow", torch::nn::Linear(f, d));
+  in_narrow_ = register_module("in_narrow", Dense(f, d));
   time_narrow_ = register_module("time_narrow", TimeEmbedder(d));
   pos_narrow_ = register_parameter("pos_narrow", torch::randn({n, d}) * 0.02);
   narrow_ = torch::nn::ModuleList();
@@ -21,17 +21,17 @@ DinoDdtImpl::DinoDdtImpl(const DinoDdtOptions& options_) : options(options_) {
   register_module("narrow", narrow_);
   norm_narrow_ = register_module("norm_narrow", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(1e-6)));
   // Wide decoder: its own view of the noisy tokens, conditioned per token on the narrow output.
-  in_wide_ = register_module("in_wide", torch::nn::Linear(f, dw));
+  in_wide_ = register_module("in_wide", Dense(f, dw));
   time_wide_ = register_module("time_wide", TimeEmbedder(dw));
-  cond_wide_ = register_module("cond_wide", torch::nn::Linear(d, dw));
+  cond_wide_ = register_module("cond_wide", Dense(d, dw));
   pos_wide_ = register_parameter("pos_wide", torch::randn({n, dw}) * 0.02);
   wide_ = torch::nn::ModuleList();
   for (int64_t i = 0; i < options.wide_depth(); ++i)
     wide_->push_back(Block(BlockOptions(dw, options.wide_heads()).mlp_ratio(options.mlp_ratio()).cond_width(dw)));
   register_module("wide", wide_);
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dw}).elementwise_affine(false).eps(1e-6)));
-  final_mod_ = register_module("final_mod", torch::nn::Linear(dw, 2 * dw));
-  out_ = register_module("out", torch::nn::Linear(dw, f));
+  final_mod_ = register_module("final_mod", Dense(dw, 2 * dw));
+  out_ = register_module("out", Dense(dw, f));
 }
 
 torch::Tensor DinoDdtImpl::forward(const torch::Tensor& s_tau, const torch::Tensor& tau, const torch::Tensor& future) {

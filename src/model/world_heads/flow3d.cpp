@@ -21,9 +21,9 @@ torch::Tensor unit_uv(const torch::Tensor& uv, std::array<int64_t, 2> image_hw) 
 
 Flow3dImpl::Flow3dImpl(const Flow3dOptions& options_) : options(options_) {
   const int64_t d = options.width(), f = options.frequencies();
-  in_flow_ = register_module("in_flow", torch::nn::Linear(3, d));
-  in_uv_ = register_module("in_uv", torch::nn::Linear(fourier_width(2, f), d));
-  in_xyz_ = register_module("in_xyz", torch::nn::Linear(fourier_width(3, f), d));
+  in_flow_ = register_module("in_flow", Dense(3, d));
+  in_uv_ = register_module("in_uv", Dense(fourier_width(2, f), d));
+  in_xyz_ = register_module("in_xyz", Dense(fourier_width(3, f), d));
   no_xyz_ = register_parameter("no_xyz", torch::randn({d}) * 0.02);
   time_ = register_module("time", TimeEmbedder(d));
   blocks_ = torch::nn::ModuleList();
@@ -34,7 +34,7 @@ Flow3dImpl::Flow3dImpl(const Flow3dOptions& options_) : options(options_) {
                                  .cond_width(d)));
   register_module("blocks", blocks_);
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(1e-6)));
-  out_ = register_module("out", torch::nn::Linear(d, 3));
+  out_ = register_module("out", Dense(d, 3));
 }
 
 torch::Tensor Flow3dImpl::forward(const torch::Tensor& s_tau, const torch::Tensor& tau, const torch::Tensor& future,

@@ -9,7 +9,7 @@ namespace egowam::model {
 
 PixelDitImpl::PixelDitImpl(const PixelDitOptions& options_) : options(options_) {
   const int64_t p = options.patch(), d = options.width();
-  in_ = register_module("in", torch::nn::Linear(options.channels() * p * p, d));
+  in_ = register_module("in", Dense(options.channels() * p * p, d));
   time_ = register_module("time", TimeEmbedder(d));
   pos_ = register_buffer("pos", sincos_2d(options.height() / p, options.width_px() / p, d));
   blocks_ = torch::nn::ModuleList();
@@ -20,8 +20,8 @@ PixelDitImpl::PixelDitImpl(const PixelDitOptions& options_) : options(options_) 
                                  .cond_width(d)));
   register_module("blocks", blocks_);
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).elementwise_affine(false).eps(1e-6)));
-  final_mod_ = register_module("final_mod", torch::nn::Linear(d, 2 * d));
-  out_ = register_module("out", torch::nn::Linear(d, options.channels() * p * p));
+  final_mod_ = register_module("final_mod", Dense(d, 2 * d));
+  out_ = register_module("out", Dense(d, options.channels() * p * p));
 }
 
 torch::Tensor PixelDitImpl::forward(const torch::Tensor& s_tau, const torch::Tensor& tau, const torch::Tensor& future) {

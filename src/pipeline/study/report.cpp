@@ -25,6 +25,13 @@ std::string fmt(double v, int precision = 2) {
   return out.str();
 }
 
+// Three significant digits in any magnitude: a 3D-flow MSE in m^2 (~1e-5) must not print as 0.0000.
+std::string fmt_sig(double v) {
+  std::ostringstream out;
+  out << std::setprecision(3) << v;
+  return out.str();
+}
+
 // Arms trained with a second seed: each seed's successes, and both pooled with a Clopper-Pearson
 // interval and the spread between seeds.
 void write_seed_section(std::ostringstream& md, const std::vector<ArmResult>& results,
@@ -363,7 +370,7 @@ std::string write_report(const Plan& p, const std::vector<ArmResult>& results, d
      << "MSE in the target's units.\n\n";
   for (const auto& r : results) {
     if (!r.analysis.contains("world")) continue;
-    md << "- " << r.arm.label << ": MSE " << fmt(r.analysis["world"]["mse"], 4);
+    md << "- " << r.arm.label << ": MSE " << fmt_sig(r.analysis["world"]["mse"].get<double>());
     if (r.analysis["world"].contains("heldout")) {
       md << "; held-out variance explained";
       for (const auto& [e, f] : r.analysis["world"]["heldout"].items())

@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include "egowam/model/block.h"
+#include "egowam/model/dense.h"
 #include "egowam/model/embedding.h"
 #include "egowam/model/world_heads/registry.h"
 #include "egowam/model/world_heads/world_head.h"
@@ -47,7 +48,7 @@ class DinoDdtImpl : public WorldHeadImpl {
   DinoDdtOptions options;
 
  private:
-  torch::nn::Linear in_narrow_ = nullptr, in_wide_ = nullptr, cond_wide_ = nullptr, final_mod_ = nullptr,
+  Dense in_narrow_ = nullptr, in_wide_ = nullptr, cond_wide_ = nullptr, final_mod_ = nullptr,
                     out_ = nullptr;
   TimeEmbedder time_narrow_ = nullptr, time_wide_ = nullptr;
   torch::Tensor pos_narrow_, pos_wide_;  // [N, width], [N, wide_width]

@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include "egowam/model/block.h"
+#include "egowam/model/dense.h"
 #include "egowam/model/embedding.h"
 #include "egowam/model/world_heads/registry.h"
 #include "egowam/model/world_heads/world_head.h"
@@ -48,7 +49,7 @@ class Flow3dImpl : public WorldHeadImpl {
   Flow3dOptions options;
 
  private:
-  torch::nn::Linear in_flow_ = nullptr, in_uv_ = nullptr, in_xyz_ = nullptr, out_ = nullptr;
+  Dense in_flow_ = nullptr, in_uv_ = nullptr, in_xyz_ = nullptr, out_ = nullptr;
   torch::Tensor no_xyz_;  // [width]: stands in for an unknown 3D position
   TimeEmbedder time_ = nullptr;
   torch::nn::ModuleList blocks_ = nullptr;

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include "egowam/model/block.h"
+#include "egowam/model/dense.h"
 #include "egowam/model/embedding.h"
 #include "egowam/model/world_heads/registry.h"
 #include "egowam/model/world_heads/world_head.h"
@@ -46,7 +47,7 @@ class PixelDitImpl : public WorldHeadImpl {
   PixelDitOptions options;
 
  private:
-  torch::nn::Linear in_ = nullptr, out_ = nullptr, final_mod_ = nullptr;
+  Dense in_ = nullptr, out_ = nullptr, final_mod_ = nullptr;
   TimeEmbedder time_ = nullptr;
   torch::Tensor pos_;  // [patches, width]
   torch::nn::ModuleList blocks_ = nullptr;
