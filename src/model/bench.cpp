@@ -133,11 +133,18 @@ double onednn_gflops(const torch::Device& device, int reps = 20) {
   return best;
 }
 
-// Restores the process-wide Dense backend when the bench returns.
-struct DenseBackendScope {
-  explicit DenseBackendScope(DenseBackend b) : saved(dense_backend()) { set_dense_backend(b); }
-  ~DenseBackendScope() { set_dense_backend(saved); }
-  DenseBackend saved;
+// Restores the process-wide Dense backend and attention kernel when the bench returns.
+struct KernelScope {
+  KernelScope(DenseBackend d, AttentionKernel a) : dense(dense_backend()), attention(attention_kernel()) {
+    set_dense_backend(d);
+    set_attention_kernel(a);
+  }
+  ~KernelScope() {
+    set_dense_backend(dense);
+    set_attention_kernel(attention);
+  }
+  DenseBackend dense;
+  AttentionKernel attention;
 };
 
 }  // namespace
@@ -157,8 +164,9 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.image_width = m.image_width;
 
   const torch::Device device = parse_device(opt.device, "bench model --device");
-  DenseBackendScope dense_scope(parse_dense_backend(opt.linear));
+  KernelScope kernels(parse_dense_backend(opt.linear), parse_attention_kernel(opt.attention));
   r.linear = opt.linear;
+  r.attention = opt.attention;
   Wam wam(m);
   r.parameters["total"] = parameter_count(*wam);
   r.parameters["stem_ego"] = parameter_count(*wam, "stem_ego.");
@@ -324,7 +332,7 @@ std::string format_model_bench(const ModelBenchResult& r) {
       << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %";
   if (r.onednn_gflops > 0)
     out << "; oneDNN peak " << r.onednn_gflops << " GFLOP/s, MFU against the better peak " << 100 * r.mfu_best << " %";
-  out << " (linear: " << r.linear << ")\n";
+  out << " (linear: " << r.linear << ", attention: " << r.attention << ")\n";
   out << r.profile;
   return out.str();
 }

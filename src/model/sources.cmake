@@ -6,3 +6,8 @@ egowam_library(egowam_model TORCH
           src/model/world_heads/dino_ddt.cpp src/model/world_heads/flow3d.cpp
   PLAIN src/model/model_config.cpp
   DEPS egowam_targets)
+# The BLAS LibTorch links (libblas.so.3): model/attention.cpp calls its sgemm directly.
+find_library(EGOWAM_BLAS_LIB NAMES blas)
+if(EGOWAM_BLAS_LIB)
+  target_link_libraries(egowam_model PUBLIC ${EGOWAM_BLAS_LIB})
+endif()

@@ -43,6 +43,12 @@ TORCH_MODULE(BasicBlock);
 
 }  // namespace
 
+torch::Tensor max_pool_3x3_stride2(const torch::Tensor& x) {
+  if (!x.device().is_cpu() || x.scalar_type() != torch::kFloat || !at::hasMKLDNN())
+    return torch::max_pool2d(x, 3, 2, 1);
+  return at::mkldnn_max_pool2d(x.contiguous().to_mkldnn(), {3, 3}, {2, 2}, {1, 1}).to_dense();
+}
+
 VisionStemImpl::VisionStemImpl(const VisionStemOptions& options_) : options(options_) {
   const int64_t w = options.base_width(), g = options.groups(), d = options.width();
   int64_t in = w;
@@ -92,7 +98,7 @@ torch::Tensor VisionStemImpl::features(const torch::Tensor& images) {
     return run();
   }
   x = torch::relu(normed(norm1_, conv1_->forward(x)));                   // [B, w, H/2, W/2]
-  if (options.max_pool()) x = torch::max_pool2d(x, 3, 2, 1);             // [B, w, H/4, W/4]
+  if (options.max_pool()) x = max_pool_3x3_stride2(x);                    // [B, w, H/4, W/4]
   return stages_->forward(x);                                             // [B, 8w, H/32, W/32]
 }
 

@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "egowam/model/attention.h"
+#include "egowam/model/vision_stem.h"
 
 namespace egowam::model {
 namespace {
@@ -82,27 +83,66 @@ TEST(Dense, NamesAnUnknownBackend) {
   }
 }
 
-// Without autograd the matmul-sized attentions take the per-head path (attention.cpp); it must
-// give what the autograd path gives, for self- and cross-attention, batch > 1.
-TEST(AttentionByHead, MatchesTheAutogradPathWithinTolerance) {
+struct KernelScope {
+  explicit KernelScope(AttentionKernel k) : saved(attention_kernel()) { set_attention_kernel(k); }
+  ~KernelScope() { set_attention_kernel(saved); }
+  AttentionKernel saved;
+};
+
+// The per-head BLAS attention gives LibTorch's (matmul or broadcast) outputs and gradients, for
+// self- and cross-attention, batch > 1, sizes on both sides of the broadcast bound, with and
+// without autograd, and through precomputed keys and values.
+TEST(AttentionHeads, MatchesTorchsOpsForwardAndBackward) {
   torch::manual_seed(2);
-  for (int64_t context : {0, 48}) {
-    Attention attn(AttentionOptions(64, 4).context_width(context));
-    auto x = torch::randn({3, 50, 64});                                     // 50 x 50 x 16 > the broadcast bound
-    auto c = context ? torch::randn({3, 70, context}) : torch::Tensor();   // 50 x 70 x 16
-    auto with_grad = attn->forward(x, c).detach();
-    torch::Tensor without;
-    {
+  struct Case { int64_t n, m, context; };
+  for (auto c : std::vector<Case>{{50, 50, 0}, {50, 70, 48}, {5, 5, 0}, {4, 16, 64}}) {
+    Attention attn(AttentionOptions(64, 4).context_width(c.context));
+    auto x = torch::randn({3, c.n, 64});
+    auto ctx = c.context ? torch::randn({3, c.m, c.context}) : torch::Tensor();
+    auto g = torch::randn({3, c.n, 64});
+    auto run = [&](AttentionKernel kernel) {
+      KernelScope scope(kernel);
+      attn->zero_grad();
+      auto xi = x.clone().requires_grad_();
+      auto ci = ctx.defined() ? ctx.clone().requires_grad_() : ctx;
+      auto y = attn->forward(xi, ci);
+      y.backward(g);
+      std::vector<torch::Tensor> out{y.detach(), xi.grad().clone()};
+      if (ci.defined()) out.push_back(ci.grad().clone());
+      for (const auto& p : attn->parameters()) out.push_back(p.grad().clone());
       torch::NoGradGuard no_grad;
-      without = attn->forward(x, c);
-    }
-    ASSERT_EQ(without.sizes(), with_grad.sizes());
-    EXPECT_LT(max_rel(without, with_grad), 1e-5) << "context " << context;
-    if (context) {
-      torch::NoGradGuard no_grad;
-      EXPECT_LT(max_rel(attn->forward(x, attn->keys_values(c)), with_grad), 1e-5);
+      out.push_back(attn->forward(x, ctx));
+      if (ctx.defined()) out.push_back(attn->forward(x, attn->keys_values(ctx)));
+      return out;
+    };
+    auto ref = run(AttentionKernel::kTorch), got = run(AttentionKernel::kHeads);
+    ASSERT_EQ(got.size(), ref.size());
+    for (size_t i = 0; i < ref.size(); ++i) {
+      ASSERT_EQ(got[i].sizes(), ref[i].sizes()) << i;
+      EXPECT_LT(max_rel(got[i], ref[i]), 1e-5) << "n " << c.n << " m " << c.m << " tensor " << i;
     }
   }
+  EXPECT_THROW(parse_attention_kernel("flash"), std::exception);
+}
+
+// The oneDNN max-pool gives torch's maxima and gradients, with the ties a ReLU leaves (zeros),
+// odd and even sizes, and a non-contiguous input.
+TEST(MaxPool3x3Stride2, MatchesTorchsMaxPoolForwardAndBackward) {
+  torch::manual_seed(3);
+  for (auto shape : std::vector<std::vector<int64_t>>{{4, 8, 32, 32}, {2, 5, 17, 23}}) {
+    auto x0 = torch::relu(torch::randn(shape));
+    auto g = torch::randn({shape[0], shape[1], (shape[2] - 1) / 2 + 1, (shape[3] - 1) / 2 + 1});
+    auto a = x0.clone().requires_grad_(), b = x0.clone().requires_grad_();
+    auto ya = torch::max_pool2d(a, 3, 2, 1);
+    auto yb = max_pool_3x3_stride2(b);
+    ASSERT_EQ(yb.sizes(), ya.sizes());
+    EXPECT_TRUE(torch::equal(ya, yb));
+    ya.backward(g);
+    yb.backward(g);
+    EXPECT_LT((a.grad() - b.grad()).abs().max().item<double>(), 1e-5);
+  }
+  auto t = torch::randn({2, 3, 9, 9}).transpose(2, 3);
+  EXPECT_TRUE(torch::equal(max_pool_3x3_stride2(t), torch::max_pool2d(t, 3, 2, 1)));
 }
 
 }  // namespace

@@ -31,6 +31,9 @@ BenchRegistrar model_bench("model",
   app.add_option("--linear", options->linear,
                  "GEMM of the linear layers: auto (oneDNN above a size bound) | blas | onednn (for A/B)")
       ->capture_default_str();
+  app.add_option("--attention", options->attention,
+                 "attention products: heads (one BLAS call per head, forward and backward) | torch (for A/B)")
+      ->capture_default_str();
   auto compare = std::make_shared<bool>(false);
   app.add_flag("--compare", *compare,
                "the small, paper-size and sim-small configurations in one run, as one table (--preset, --batch and "

@@ -3,9 +3,21 @@
 // 2.x; scaled_dot_product_attention is 2.x only). Self-attention when no context is given.
 #include <torch/torch.h>
 
+#include <string>
+
 #include "egowam/model/dense.h"
 
 namespace egowam::model {
+
+/// How attention computes its products on CPU float tensors (process-wide; bench model's
+/// --attention sets it). kHeads: one BLAS call per head and product, the heads over the intra-op
+/// threads, forward and backward (attention.cpp), where the BLAS's sgemm is linked and no
+/// attention dropout is active; kTorch: LibTorch's matmul / broadcast ops, the reference.
+enum class AttentionKernel { kHeads, kTorch };
+void set_attention_kernel(AttentionKernel kernel);
+AttentionKernel attention_kernel();
+/// "heads" | "torch"; anything else is a one-line error naming the value.
+AttentionKernel parse_attention_kernel(const std::string& name);
 
 struct AttentionOptions {
   AttentionOptions(int64_t width, int64_t heads) : width_(width), heads_(heads) {}

@@ -14,6 +14,13 @@
 
 namespace egowam::model {
 
+/// ResNet's max-pool (3x3, stride 2, padding 1) of x [B, C, H, W]. CPU float tensors go through
+/// oneDNN (to_mkldnn / mkldnn_max_pool2d / to_dense, differentiable): LibTorch 1.13's own CPU
+/// max_pool2d always computes indices and took 4.8 ms for one 64 x 112 x 112 map against 0.27 ms,
+/// and 6.5 against 1.1 ms forward + backward at sim-small's training batch (bench/RESULTS.md,
+/// session 15). The same maxima and, ties included, the same gradients.
+torch::Tensor max_pool_3x3_stride2(const torch::Tensor& x);
+
 struct VisionStemOptions {
   VisionStemOptions(int64_t base_width, int64_t tokens, int64_t width)
       : base_width_(base_width), tokens_(tokens), width_(width) {}
