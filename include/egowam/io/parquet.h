@@ -6,8 +6,8 @@
 // v1 and v2; encodings PLAIN, PLAIN_DICTIONARY / RLE_DICTIONARY, RLE (levels and booleans),
 // DELTA_BINARY_PACKED, DELTA_LENGTH_BYTE_ARRAY, DELTA_BYTE_ARRAY; codecs uncompressed, snappy,
 // gzip, zstd; physical types boolean, int32, int64, float, double, byte arrays and fixed-length
-// byte arrays; flat columns, members of structs (an image's `bytes`) and one level of LIST
-// (3-level lists, as Arrow writes fixed-size vectors such as `observation.state`).
+// byte arrays; flat columns, members of structs (an image's `bytes`), LISTs (3-level lists, as Arrow
+// writes fixed-size vectors such as `observation.state`) and LISTs of LISTs (Hugging Face's Array2D).
 // Writing: required flat columns and required fixed-size lists, PLAIN, data pages v1,
 // uncompressed / snappy / gzip / zstd, key-value metadata, row groups of a chosen size.
 //
@@ -34,9 +34,10 @@ struct ColumnInfo {
   Physical type = Physical::kInt64;
   int type_length = 0;            // fixed-length byte arrays
   int max_def = 0, max_rep = 0;
-  bool list = false;              // the top-level field is a LIST (max_rep 1) of this leaf
+  bool list = false;              // the top-level field is a LIST (max_rep 1, or 2: a LIST of LISTs) of this leaf
   int row_def = 0;                // definition level from which a row's value (or list) is not null
   int element_def = 0;            // list columns: definition level from which a list element exists
+  int inner_element_def = 0;      // lists of lists: from which an inner list's element exists
   bool utf8 = false;              // byte arrays annotated as strings
   std::string dotted() const;     // path joined with '.'
 };
@@ -50,8 +51,11 @@ struct Column {
   std::vector<double> reals;       // float, double
   std::vector<std::string> bytes;  // byte arrays, fixed-length byte arrays
   std::vector<uint8_t> present;    // per row: 0 where the row's value (or list) is null
-  std::vector<int64_t> offsets;    // list columns: rows + 1 offsets into the values
-  int64_t null_elements = 0;       // list columns: null elements inside lists (not in the values)
+  std::vector<int64_t> offsets;    // list columns: rows + 1 offsets into the values (lists of lists:
+                                   // into inner_offsets)
+  std::vector<int64_t> inner_offsets;  // lists of lists: inner lists + 1 offsets into the values
+  int64_t null_elements = 0;       // list columns: null elements inside lists (not in the values;
+                                   // lists of lists: also null or empty inner lists)
 };
 
 class File {
@@ -79,6 +83,10 @@ class File {
   /// A list column whose rows all have the same length (fixed-size vectors): row-major
   /// [rows x width] in `values`; returns the width. Empty rows count as width 0 only if all are.
   int64_t float_matrix(const std::string& name, std::vector<float>& values) const;
+  /// A list-of-lists column of one shape in every row (Hugging Face's Array2D, as EgoVerse's
+  /// `prestacked_float32` chunks are stored): row-major [rows x outer x inner] in `values`;
+  /// returns {outer, inner}. Any null, empty or differently sized list is an error naming the row.
+  std::pair<int64_t, int64_t> float_tensor3(const std::string& name, std::vector<float>& values) const;
 
  private:
   struct Chunk {  // one column chunk of one row group

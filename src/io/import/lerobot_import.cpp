@@ -218,6 +218,34 @@ struct Feature {
   std::vector<float> values;
 };
 
+// A `prestacked_float32` feature (EgoVerse's processed_v2): per frame a [chunk, dim] array of
+// this frame's and the next frames' values, the episode's last one repeated past its end
+// (EgoVerse's prestack_future). The frame's own value is offset 0, so that is what the import
+// reads ([rows x dim]); first it checks that offset 1 of every frame but an episode's last is the
+// next frame's offset 0, which fails where the array is stacked some other way.
+Feature prestacked_current(const parquet::File& f, const std::string& name, const std::vector<int64_t>& episode_index) {
+  std::vector<float> all;
+  const auto [chunk, dim] = f.float_tensor3(name, all);
+  check(chunk >= 1 && dim >= 1, f.path(), ": prestacked feature '", name, "' has shape [", chunk, ", ", dim, "]");
+  const int64_t rows = f.rows();
+  Feature out;
+  out.width = dim;
+  out.values.resize(static_cast<size_t>(rows * dim));
+  for (int64_t r = 0; r < rows; ++r)
+    std::copy_n(all.begin() + r * chunk * dim, dim, out.values.begin() + r * dim);
+  if (chunk < 2) return out;
+  for (int64_t r = 0; r + 1 < rows; ++r) {
+    if (episode_index[static_cast<size_t>(r)] != episode_index[static_cast<size_t>(r) + 1]) continue;
+    for (int64_t k = 0; k < dim; ++k) {
+      const float ahead = all[static_cast<size_t>((r * chunk + 1) * dim + k)];
+      const float next = out.values[static_cast<size_t>((r + 1) * dim + k)];
+      check(ahead == next, f.path(), ": prestacked feature '", name, "' row ", r, " offset 1 [", k, "] = ", ahead,
+            ", but row ", r + 1, " offset 0 = ", next, " (not stacked from the following frames)");
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 LerobotSummary import_lerobot(const LerobotImportOptions& o) {
@@ -365,7 +393,10 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       auto it = columns.find(name);
       if (it != columns.end()) return it->second;
       Feature out;
-      if (f.column(name).list) {
+      const parquet::ColumnInfo& column = f.column(name);
+      if (column.list && column.max_rep == 2) {
+        out = prestacked_current(f, name, episode_index);
+      } else if (column.list) {
         out.width = f.float_matrix(name, out.values);
       } else {
         const auto v = f.doubles(name);

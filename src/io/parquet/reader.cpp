@@ -242,8 +242,10 @@ File File::open(const std::string& path) {
   const auto& schema = meta.list_field(2, what + " schema");
   check(!schema.empty(), what, ": empty schema");
   size_t next = 1;
-  std::function<void(std::vector<std::string>, int, int, int, bool, int, int)> walk;
-  walk = [&](std::vector<std::string> parent, int def, int rep, int depth, bool top_list, int row_def, int element_def) {
+  // element_def: the definition level of the first repeated field; inner_def: of the second.
+  std::function<void(std::vector<std::string>, int, int, int, bool, int, int, int)> walk;
+  walk = [&](std::vector<std::string> parent, int def, int rep, int depth, bool top_list, int row_def, int element_def,
+             int inner_def) {
     check(next < schema.size(), what, ": schema ends inside a group");
     check(depth <= kMaxSchemaDepth, what, ": schema nested deeper than ", kMaxSchemaDepth);
     const thrift::Value& e = schema[next++];
@@ -253,7 +255,7 @@ File File::open(const std::string& path) {
     if (repetition != 0) ++def;
     if (repetition == 2) {
       ++rep;
-      element_def = def;
+      (rep == 1 ? element_def : inner_def) = def;
     }
     parent.push_back(name);
     const int64_t converted = e.int_field_or(6, -1);
@@ -269,7 +271,8 @@ File File::open(const std::string& path) {
     if (children > 0) {
       check(children <= static_cast<int64_t>(schema.size() - next), what, ": schema group '", name, "' claims ",
             children, " children, ", schema.size() - next, " elements follow");
-      for (int64_t c = 0; c < children; ++c) walk(parent, def, rep, depth + 1, top_list, row_def, element_def);
+      for (int64_t c = 0; c < children; ++c)
+        walk(parent, def, rep, depth + 1, top_list, row_def, element_def, inner_def);
       return;
     }
     ColumnInfo info;
@@ -281,16 +284,17 @@ File File::open(const std::string& path) {
     info.type_length = static_cast<int>(e.int_field_or(2, 0));
     info.max_def = def;
     info.max_rep = rep;
-    check(rep <= 1, path, ": column '", info.dotted(), "' is nested ", rep, " lists deep (one level is supported)");
-    info.list = top_list && rep == 1;
+    check(rep <= 2, path, ": column '", info.dotted(), "' is nested ", rep, " lists deep (two levels are supported)");
+    info.list = top_list && rep >= 1;
     check(rep == 0 || info.list, path, ": column '", info.dotted(), "' is repeated outside a LIST field");
     info.row_def = row_def;
     info.element_def = element_def;
+    info.inner_element_def = inner_def;
     info.utf8 = converted == kConvertedUtf8 || logical_string;
     f.columns_.push_back(info);
   };
   const int64_t top = schema[0].int_field_or(5, 0);
-  for (int64_t c = 0; c < top; ++c) walk({}, 0, 0, 0, false, 0, 0);
+  for (int64_t c = 0; c < top; ++c) walk({}, 0, 0, 0, false, 0, 0, 0);
   check(next == schema.size(), what, ": schema has ", schema.size() - next, " elements outside the root");
 
   // Row groups: one chunk per leaf, in schema order.
@@ -467,10 +471,19 @@ Column File::read(const std::string& name) const {
       if (info.list) col.offsets.push_back(0);
     }
     check(!col.present.empty(), what, ": the first value continues a list (repetition level ", reps[i], ")");
-    if (info.list) {
+    if (info.list && info.max_rep == 1) {
       if (defs[i] >= info.element_def) {
         if (defs[i] == info.max_def) ++col.offsets.back();
         else ++col.null_elements;
+      }
+    } else if (info.list) {  // a list of lists: an outer element starts at repetition <= 1
+      if (defs[i] >= info.element_def) {
+        if (reps[i] <= 1) {
+          ++col.offsets.back();
+          col.inner_offsets.push_back(0);
+        }
+        if (defs[i] == info.max_def) ++col.inner_offsets.back();
+        else ++col.null_elements;  // a null or empty inner list, or a null element
       }
     }
   }
@@ -480,6 +493,11 @@ Column File::read(const std::string& name) const {
     std::vector<int64_t> offsets{0};
     for (int64_t count : col.offsets) offsets.push_back(offsets.back() + count);
     col.offsets = std::move(offsets);
+  }
+  if (info.list && info.max_rep == 2) {
+    std::vector<int64_t> offsets{0};
+    for (int64_t count : col.inner_offsets) offsets.push_back(offsets.back() + count);
+    col.inner_offsets = std::move(offsets);
   }
   return col;
 }
@@ -522,6 +540,7 @@ int64_t File::float_matrix(const std::string& name, std::vector<float>& values) 
   Column c = read(name);
   check(c.info.list && (c.info.type == Physical::kFloat || c.info.type == Physical::kDouble), path_, ": column '",
         name, "' is ", c.info.list ? "a list of " : "", physical_name(c.info.type), ", not a list of floats");
+  check(c.info.max_rep == 1, path_, ": column '", name, "' is a list of lists, not a list of floats");
   no_nulls(c, path_);
   const int64_t width = c.rows > 0 ? c.offsets[1] - c.offsets[0] : 0;
   for (int64_t r = 0; r < c.rows; ++r)
@@ -530,6 +549,28 @@ int64_t File::float_matrix(const std::string& name, std::vector<float>& values) 
           " elements, row 0 has ", width, " (fixed-size vectors expected)");
   values.assign(c.reals.begin(), c.reals.end());
   return width;
+}
+
+std::pair<int64_t, int64_t> File::float_tensor3(const std::string& name, std::vector<float>& values) const {
+  Column c = read(name);
+  check(c.info.list && c.info.max_rep == 2 && (c.info.type == Physical::kFloat || c.info.type == Physical::kDouble),
+        path_, ": column '", name, "' is ", c.info.list ? (c.info.max_rep == 2 ? "a list of lists of " : "a list of ") : "",
+        physical_name(c.info.type), ", not a list of lists of floats");
+  no_nulls(c, path_);
+  const auto count = [](const std::vector<int64_t>& offsets, size_t i) { return offsets[i + 1] - offsets[i]; };
+  const int64_t outer = c.rows > 0 ? count(c.offsets, 0) : 0;
+  const int64_t inner = outer > 0 ? count(c.inner_offsets, 0) : 0;
+  for (int64_t r = 0; r < c.rows; ++r) {
+    const size_t ri = static_cast<size_t>(r);
+    check(count(c.offsets, ri) == outer, path_, ": column '", name, "' row ", r, " has ", count(c.offsets, ri),
+          " lists, row 0 has ", outer, " (one shape per row expected)");
+    for (int64_t j = c.offsets[ri]; j < c.offsets[ri + 1]; ++j)
+      check(count(c.inner_offsets, static_cast<size_t>(j)) == inner, path_, ": column '", name, "' row ", r, " list ",
+            j - c.offsets[ri], " has ", count(c.inner_offsets, static_cast<size_t>(j)), " elements, row 0's have ",
+            inner, " (one shape per row expected)");
+  }
+  values.assign(c.reals.begin(), c.reals.end());
+  return {outer, inner};
 }
 
 }  // namespace egowam::io::parquet

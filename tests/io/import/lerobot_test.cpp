@@ -293,5 +293,71 @@ intrinsics: {ego: {fx: 10, fy: 11, cx: 12, cy: 13}}
   EXPECT_NE(error_of([&] { import_lerobot(o); }).find("arms.middle"), std::string::npos);
 }
 
+// EgoVerse's processed_v2: LeRobot v2.0 whose per-frame arrays are `prestacked_float32` chunks
+// (Hugging Face Array2D: lists of lists in Parquet). The importer reads each frame's own value
+// (offset 0) after checking the chunks are stacked from the frames that follow. The chunks are
+// written by arrow-rs (tests/io/parquet/js/add_prestacked.mjs) from the exported state.
+TEST(LerobotImport, ProcessedV2PrestackedArraysReadAsEachFramesValue) {
+  LerobotExportOptions eo;
+  eo.dataset = make_dataset("source_prestacked", true, 2);
+  eo.out = scratch("lerobot_prestacked");
+  eo.version = "v2.1";
+  export_lerobot(eo);
+  const std::string info_path = fs::join(eo.out, "meta/info.json");
+  json info = json::parse(fs::read_text(info_path));
+  info["codebase_version"] = "v2.0";
+  info["features"]["actions_ee_pose_cam"] = {{"dtype", "prestacked_float32"}, {"shape", {4, 16}},
+                                             {"names", {"chunk_size", "state"}}};
+  fs::write_text_atomic(info_path, info.dump());
+  auto prestack = [&](const std::string& mode) {
+    for (int e = 0; e < 2; ++e) {
+      const std::string data = fs::join(eo.out, "data/chunk-000/episode_00000" + std::to_string(e) + ".parquet");
+      const std::string source = data + ".source";
+      if (!fs::exists(source)) stdfs::copy_file(data, source);
+      auto [rc, text] = run_command("node " + source_path("tests/io/parquet/js/add_prestacked.mjs") + " " + source + " " +
+                                    data + " observation.state actions_ee_pose_cam 4 " + mode);
+      ASSERT_EQ(rc, 0) << text;
+    }
+  };
+  prestack("");
+  {
+    std::vector<float> chunks;
+    const auto shape = parquet::File::open(fs::join(eo.out, "data/chunk-000/episode_000000.parquet"))
+                           .float_tensor3("actions_ee_pose_cam", chunks);
+    EXPECT_EQ(shape, (std::pair<int64_t, int64_t>{4, 16}));
+  }
+  const std::string map = scratch("map_prestacked.yaml");
+  fs::write_text_atomic(map, R"(frame: camera
+camera_pose: {feature: observation.camera_pose, format: xyz_quat_xyzw}
+arms:
+  right: {pose: {feature: actions_ee_pose_cam, offset: 8, format: xyz_quat_xyzw}, gripper: {feature: actions_ee_pose_cam, offset: 15}}
+cameras: {ego: observation.images.ego}
+)");
+  LerobotImportOptions o;
+  o.root = eo.out;
+  o.out = scratch("imported_prestacked");
+  o.map = map;
+  import_lerobot(o);
+  const auto source = Dataset::open(eo.dataset).episodes();
+  const auto imported = Dataset::open(o.out).episodes();
+  ASSERT_EQ(imported.size(), 2u);
+  for (size_t e = 0; e < 2; ++e) {
+    const Episode x = read_episode(source[e].path);
+    const Episode y = read_episode(imported[e].path);
+    ASSERT_EQ(y.length(), x.length());
+    EXPECT_LT(max_pose_error(x.T_world_ee_right, y.T_world_ee_right), 1e-5);
+    for (int64_t t = 0; t < x.length(); ++t) EXPECT_NEAR(y.gripper[2 * t + 1], x.gripper[2 * t + 1], 1e-6);
+  }
+  // Chunks stacked from the past frames instead: one line naming the file and feature, no dataset.
+  prestack("--past");
+  o.out = scratch("imported_prestacked_past");
+  const std::string message = error_of([&] { import_lerobot(o); });
+  EXPECT_NE(message.find("episode_000000.parquet: prestacked feature 'actions_ee_pose_cam' row 0 offset 1"),
+            std::string::npos) << message;
+  EXPECT_NE(message.find("not stacked from the following frames"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(fs::join(o.out, "manifest.json")));
+}
+
 }  // namespace
 }  // namespace egowam::io::import

@@ -218,6 +218,38 @@ void put(const std::string& path, const std::string& bytes) {
   out << bytes;
 }
 
+// Lists of lists (Hugging Face's Array2D, EgoVerse's prestacked chunks) from arrow-rs: every
+// value, and one-line errors for a ragged inner list and a null inner list.
+TEST(ArrowRsNested, ListsOfListsAreReadAsWritten) {
+  const json want = json::parse(fs::read_text(source_path("tests/io/parquet/fixtures/nested.json")));
+  const File f = File::open(fixture("v1_snappy_nested"));
+  ASSERT_EQ(f.rows(), want["rows"].get<int64_t>());
+  const ColumnInfo& info = f.column("prestacked");
+  EXPECT_TRUE(info.list);
+  EXPECT_EQ(info.max_rep, 2);
+  std::vector<float> values;
+  const auto [outer, inner] = f.float_tensor3("prestacked", values);
+  ASSERT_EQ(outer, want["chunk"].get<int64_t>());
+  ASSERT_EQ(inner, want["dim"].get<int64_t>());
+  ASSERT_EQ(static_cast<int64_t>(values.size()), f.rows() * outer * inner);
+  size_t i = 0, mismatches = 0;
+  for (const auto& row : want["prestacked"])
+    for (const auto& list : row)
+      for (const auto& v : list) mismatches += values[i++] != v.get<float>();
+  EXPECT_EQ(mismatches, 0u);
+  std::vector<float> unused;
+  EXPECT_THROW(f.float_matrix("prestacked", unused), std::exception);  // a list of lists is not a matrix
+  const std::string ragged = error_of([&] { f.float_tensor3("ragged2", unused); });
+  EXPECT_NE(ragged.find("column 'ragged2' row 17 list 1 has 2 elements"), std::string::npos) << ragged;
+  const std::string holed = error_of([&] { f.float_tensor3("holed", unused); });
+  EXPECT_NE(holed.find("column 'holed.list.item.list.item' has 1 null"), std::string::npos) << holed;
+  EXPECT_NE(holed.find("null"), std::string::npos) << holed;
+  for (const auto& message : {ragged, holed}) {
+    EXPECT_NE(message.find(f.path()), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+}
+
 TEST(ParquetErrors, MalformedFilesAreOneLineErrorsNamingTheFile) {
   const std::string good = scratch("good.parquet");
   WriteOptions o;

@@ -89,4 +89,33 @@ for (const v of variants) {
 const json = { rows, columns: { ...columns } };
 json.columns['observation.image'] = columns['observation.image'].map((x) => ({ bytes: Array.from(x.bytes), path: x.path }));
 fs.writeFileSync(path.join(out, 'expected.json'), JSON.stringify(json));
-console.log(`wrote ${variants.length} Parquet files and expected.json to ${out}`);
+
+// EgoVerse's processed_v2 `prestacked_float32` features: a (chunk, dim) array per frame, stored
+// as Hugging Face's Array2D, i.e. an Arrow list of lists with nullable fields (pyarrow's
+// default), not fixed-size lists. Each frame holds the next `chunk` frames' values, the last
+// one repeated past the end (EgoVerse's prestack_future). A second, ragged column and one with a
+// null inner list are for the reader's errors.
+const nestedRows = 60, chunk = 5, dim = 3;
+const base = Array.from({ length: nestedRows }, (_, t) => Array.from({ length: dim }, (_, k) => f32(t * 0.5 + k - 1.25)));
+const nested = {
+  prestacked: base.map((_, t) => Array.from({ length: chunk }, (_, o) => base[Math.min(t + o, nestedRows - 1)])),
+  ragged2: Array.from({ length: nestedRows }, (_, t) => Array.from({ length: 2 }, (_, o) => Array.from({ length: t === 17 && o === 1 ? 2 : 3 }, (_, k) => f32(t + o + k)))),
+  holed: Array.from({ length: nestedRows }, (_, t) => Array.from({ length: 2 }, (_, o) => (t === 23 && o === 0 ? null : [f32(t), f32(o)]))),
+};
+const inner = () => new List(new Field('item', new Float32(), true));
+const nestedTable = new Table({
+  prestacked: vectorFromArray(nested.prestacked, new List(new Field('item', inner(), true))),
+  ragged2: vectorFromArray(nested.ragged2, new List(new Field('item', inner(), true))),
+  holed: vectorFromArray(nested.holed, new List(new Field('item', inner(), true))),
+});
+const nestedProps = new pw.WriterPropertiesBuilder()
+  .setWriterVersion(pw.WriterVersion.V1)
+  .setCompression(pw.Compression.SNAPPY)
+  .setDictionaryEnabled(true)
+  .setMaxRowGroupSize(25)
+  .setDataPageSizeLimit(256)
+  .build();
+fs.writeFileSync(path.join(out, 'v1_snappy_nested.parquet'),
+                 pw.writeParquet(pw.Table.fromIPCStream(tableToIPC(nestedTable, 'stream')), nestedProps));
+fs.writeFileSync(path.join(out, 'nested.json'), JSON.stringify({ rows: nestedRows, chunk, dim, prestacked: nested.prestacked }));
+console.log(`wrote ${variants.length + 1} Parquet files, expected.json and nested.json to ${out}`);
