@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Installs, builds and runs the main job on its embedded default: the simulator study at the
 # `sim-small` preset (collect robot + human demos in MuJoCo, pretrain the VAE and DINO
-# encoders, prepare world targets, train the seven core BC and WAM arms, evaluate each on the
-# id/ood splits, write study/sim-small-cup-on-saucer/report.md; 1h25m measured on a 2-core
-# CPU). Resumable: a rerun skips finished stages. Extra arguments go to `egowam study`
+# encoders, prepare world targets, train the eleven core BC and WAM arms, evaluate each on the
+# id, wild and ood splits, write study/sim-small-cup-on-saucer/report.md; 58m measured from nothing
+# on an idle 2-core CPU, session 14). Resumable: a rerun skips finished stages. Extra arguments go to `egowam study`
 # (e.g. --preset smoke for a 2-minute pipeline check, --arms all).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"

@@ -13,6 +13,7 @@ egowam_library(egowam_io
           src/io/import/egoverse_import.cpp src/io/import/egoverse_export.cpp
           src/io/import/lerobot_import.cpp src/io/import/lerobot_export.cpp
   DEPS egowam_geometry ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} ${OpenCV_LIBS} ZLIB::ZLIB ${LIBZIP_TARGET} PkgConfig::ZSTD Snappy::snappy PkgConfig::LIBAV
+       mujoco::mujoco  # import-robot and import-lerobot forward kinematics
   INCLUDES ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # safetensors reads and writes torch tensors.
 egowam_library(egowam_io_torch TORCH

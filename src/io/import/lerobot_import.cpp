@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -22,6 +23,7 @@
 #include "egowam/geometry/quaternion.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/import/lerobot.h"
+#include "egowam/io/import/robot_import.h"
 #include "egowam/io/parquet.h"
 #include "egowam/io/video.h"
 #include "lerobot_common.h"
@@ -58,10 +60,21 @@ struct Slice {
   std::string format;  // poses: xyz_quat_xyzw | xyz_quat_wxyz | xyz_rpy
 };
 
+// An arm whose pose comes from forward kinematics of the map's model: its joint angles are
+// `joints` (count = names) of a feature, in the order of the model's joints `names`.
+struct Fk {
+  Slice joints;
+  std::vector<std::string> names;
+  std::string ee;  // a site, else a body, of the model
+  Eigen::Vector3d ee_offset = Eigen::Vector3d::Zero();
+};
+
 struct Map {
   std::string frame = "camera";  // camera | world | base
   std::optional<Slice> camera_pose, tracked, joints;
   std::optional<Slice> pose[2], gripper[2];
+  std::optional<Fk> fk[2];
+  std::string model;             // MJCF or URDF for the arms' fk (resolved against the map's folder)
   double gripper_open = 0, gripper_closed = 1;
   std::map<std::string, std::string> cameras;  // egowam camera -> LeRobot feature
   std::map<std::string, std::array<double, 4>> intrinsics;  // camera -> fx fy cx cy
@@ -114,8 +127,9 @@ Map load_map(const std::string& spec) {
   for (const auto& kv : y) {
     const std::string k = kv.first.as<std::string>();
     check(k == "frame" || k == "camera_pose" || k == "tracked" || k == "joints" || k == "arms" || k == "gripper" ||
-              k == "cameras" || k == "intrinsics",
-          spec, ": unknown key '", k, "' (known: frame, camera_pose, arms, gripper, tracked, joints, cameras, intrinsics)");
+              k == "cameras" || k == "intrinsics" || k == "model",
+          spec, ": unknown key '", k,
+          "' (known: frame, camera_pose, arms, gripper, tracked, joints, cameras, intrinsics, model)");
   }
   if (y["frame"]) m.frame = y["frame"].as<std::string>();
   check(m.frame == "camera" || m.frame == "world" || m.frame == "base", spec, ": frame = '", m.frame,
@@ -132,11 +146,38 @@ Map load_map(const std::string& spec) {
   for (int a = 0; a < 2; ++a) {
     const YAML::Node arm = y["arms"][sides[a]];
     if (!arm) continue;
-    m.pose[a] = slice(arm["pose"], std::string("arms.") + sides[a] + ".pose", true);
-    check(m.pose[a].has_value(), spec, ": arms.", sides[a], " needs a pose");
+    const std::string key = std::string("arms.") + sides[a];
+    m.pose[a] = slice(arm["pose"], key + ".pose", true);
+    if (const YAML::Node fk = arm["fk"]) {
+      check(!m.pose[a], spec, ": ", key, " has both a pose and fk");
+      check(fk.IsMap() && fk["feature"] && fk["joints"] && fk["joints"].IsSequence() && fk["ee"], spec, ": ", key,
+            ".fk must be {feature: NAME, offset: N, joints: [model joint names], ee: SITE_OR_BODY, ee_offset: [x, y, z]}");
+      Fk f;
+      f.joints = *slice(fk, key + ".fk", false);
+      try {
+        f.names = fk["joints"].as<std::vector<std::string>>();
+        f.ee = fk["ee"].as<std::string>();
+        if (fk["ee_offset"]) {
+          const auto v = fk["ee_offset"].as<std::vector<double>>();
+          check(v.size() == 3, spec, ": ", key, ".fk.ee_offset has ", v.size(), " values, expected 3");
+          f.ee_offset = Eigen::Vector3d(v[0], v[1], v[2]);
+        }
+      } catch (const YAML::Exception& e) {
+        fail(spec, ": ", key, ".fk: ", e.msg);
+      }
+      check(!f.names.empty(), spec, ": ", key, ".fk.joints is empty");
+      m.fk[a] = f;
+      m.pose[a] = f.joints;  // the arm is present; its pose comes from fk
+    }
+    check(m.pose[a].has_value(), spec, ": ", key, " needs a pose or fk");
     m.gripper[a] = slice(arm["gripper"], std::string("arms.") + sides[a] + ".gripper", false);
   }
   check(m.pose[0] || m.pose[1], spec, ": arms names no arm");
+  if (y["model"]) {
+    const std::filesystem::path model = y["model"].as<std::string>();
+    m.model = model.is_absolute() ? model.string() : (std::filesystem::path(spec).parent_path() / model).string();
+  }
+  check(!(m.fk[0] || m.fk[1]) || !m.model.empty(), spec, ": arms use fk but the map names no model (model: FILE.xml|.urdf)");
   if (y["gripper"]) {
     m.gripper_open = y["gripper"]["open"] ? y["gripper"]["open"].as<double>() : 0.0;
     m.gripper_closed = y["gripper"]["closed"] ? y["gripper"]["closed"].as<double>() : 1.0;
@@ -253,6 +294,16 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   check(!o.root.empty() && !o.out.empty(), "import-lerobot: a dataset root and --out are required");
   check_embodiment(o.embodiment, "import-lerobot --embodiment");
   Map map = load_map(o.map);
+  // Forward kinematics for arms the map computes from joints: the model is loaded once and its
+  // joints resolved now, so an unknown joint fails before anything is read.
+  std::unique_ptr<ModelKinematics> kinematics;
+  std::vector<int> fk_addresses[2];
+  if (!map.model.empty()) {
+    kinematics = std::make_unique<ModelKinematics>(map.model);
+    for (int a = 0; a < 2; ++a)
+      if (map.fk[a])
+        for (const auto& joint : map.fk[a]->names) fk_addresses[a].push_back(kinematics->joint_address(joint));
+  }
   const std::string info_path = fs::join(o.root, "meta/info.json");
   const json info = load_json(info_path);
   const std::string version = field<std::string>(info, "codebase_version", info_path);
@@ -421,6 +472,12 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       const std::string at = where + " " + key + " frame " + std::to_string(t);
       return rpy ? pose_from_rpy(v.data(), at) : pose_from_quat(v.data(), s.format == "xyz_quat_xyzw" ? "xyzw" : "wxyz", at);
     };
+    auto fk_pose = [&](int a, int64_t t) {
+      const Fk& fk = *map.fk[a];
+      const auto q = values(fk.joints, static_cast<int64_t>(fk.names.size()), t, std::string(a ? "arms.right" : "arms.left") + ".fk");
+      kinematics->set(fk_addresses[a], q);
+      return kinematics->pose(fk.ee, fk.ee_offset);
+    };
 
     Episode ep;
     ep.meta.embodiment = o.embodiment;
@@ -453,7 +510,7 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
           ep.tracked[2 * i + static_cast<size_t>(a)] = 0;
           continue;
         }
-        const geo::SE3 p = pose_at(*map.pose[a], t, key + ".pose");
+        const geo::SE3 p = map.fk[a] ? fk_pose(a, t) : pose_at(*map.pose[a], t, key + ".pose");
         const geo::SE3 world_ee = map.frame == "camera" ? wc * p
                                   : map.frame == "world" ? p
                                                          : wc * T_base_cam[static_cast<size_t>(a)].inverse() * p;

@@ -359,5 +359,59 @@ cameras: {ego: observation.images.ego}
   EXPECT_FALSE(fs::exists(fs::join(o.out, "manifest.json")));
 }
 
+// Datasets that store only joint angles: the map names a MuJoCo model (MJCF here; URDF too) and
+// the arm's joints, and the import computes its pose by forward kinematics. A planar two-link arm
+// (links 0.3 and 0.2 m about z) has a closed form to compare with.
+TEST(LerobotImport, AMapComputesPosesByForwardKinematics) {
+  LerobotExportOptions eo;
+  eo.dataset = make_dataset("source_fk", true, 1);
+  eo.out = scratch("lerobot_fk");
+  export_lerobot(eo);
+  const std::string dir = scratch("fk_map");
+  stdfs::create_directories(dir);
+  fs::write_text_atomic(fs::join(dir, "planar.xml"), R"(<mujoco model="planar">
+  <worldbody>
+    <body name="link1" pos="0 0 0.5">
+      <joint name="shoulder" type="hinge" axis="0 0 1"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02"/>
+      <body name="link2" pos="0.3 0 0">
+        <joint name="elbow" type="hinge" axis="0 0 1"/>
+        <geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.02"/>
+        <site name="tip" pos="0.2 0 0"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+)");
+  const std::string map = fs::join(dir, "map.yaml");
+  auto write_map = [&](const std::string& joints) {
+    fs::write_text_atomic(map, "frame: world\nmodel: planar.xml\narms:\n  right: {fk: {feature: observation.joints, offset: 1, joints: " +
+                                   joints + ", ee: tip, ee_offset: [0.05, 0, 0]}}\ncameras: {ego: observation.images.ego}\n");
+  };
+  write_map("[shoulder, elbow]");
+  LerobotImportOptions o;
+  o.root = eo.out;
+  o.out = scratch("imported_fk");
+  o.map = map;
+  import_lerobot(o);
+  const Episode x = read_episode(Dataset::open(eo.dataset).episodes()[0].path);
+  const Episode y = read_episode(Dataset::open(o.out).episodes()[0].path);
+  ASSERT_EQ(y.length(), x.length());
+  for (int64_t t = 0; t < x.length(); ++t) {
+    const double q1 = x.joints_q[static_cast<size_t>(4 * t + 1)], q2 = x.joints_q[static_cast<size_t>(4 * t + 2)];
+    const Eigen::Vector3d want(0.3 * std::cos(q1) + 0.25 * std::cos(q1 + q2), 0.3 * std::sin(q1) + 0.25 * std::sin(q1 + q2), 0.5);
+    const Pose& p = y.T_world_ee_right[static_cast<size_t>(t)];
+    EXPECT_LT((p.topRightCorner<3, 1>() - want).norm(), 1e-5) << "frame " << t;
+    EXPECT_NEAR(std::atan2(p(1, 0), p(0, 0)), q1 + q2, 1e-5) << "frame " << t;
+    EXPECT_EQ(y.tracked.empty() ? 1 : y.tracked[static_cast<size_t>(2 * t)], 0);  // no left arm in the map
+  }
+  write_map("[shoulder, wrist]");  // a joint the model lacks: one line naming it, no dataset
+  o.out = scratch("imported_fk_bad");
+  const std::string message = error_of([&] { import_lerobot(o); });
+  EXPECT_NE(message.find("wrist"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(fs::join(o.out, "manifest.json")));
+}
+
 }  // namespace
 }  // namespace egowam::io::import
