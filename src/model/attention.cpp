@@ -36,6 +36,12 @@ struct HeadView {
   int64_t sb, sh, ld;
 };
 
+// Head i (= sample * h + head) of a [B, rows, h, dh] buffer: its first row, rows h * dh apart.
+template <typename T>
+T* head_rows(T* base, int64_t i, int64_t h, int64_t rows, int64_t dh) {
+  return base + ((i / h) * rows * h + i % h) * dh;
+}
+
 // softmax(q k^T * scale) v per head, as an autograd function: the heads (and samples) spread over
 // the intra-op threads, each product one single-threaded BLAS call on the strided q, k and v
 // (views of the projections, no copies), one softmax over every head in between, the output
@@ -63,7 +69,7 @@ struct HeadsAttention : torch::autograd::Function<HeadsAttention> {
     at::parallel_for(0, b * h, 1, [&](int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i)
         gemm_rm(false, false, n, dh, m, 1.0f, wp + i * n * m, m, V.at(i / h, i % h), V.ld, 0.0f,
-                yp + ((i / h) * n * h + i % h) * dh, h * dh);
+                head_rows(yp, i, h, n, dh), h * dh);
     });
     ctx->save_for_backward({q, k, v, weights});
     ctx->saved_data["scale"] = scale;
@@ -86,20 +92,19 @@ struct HeadsAttention : torch::autograd::Function<HeadsAttention> {
     float *dpp = dp.data_ptr<float>(), *dqp = dq.data_ptr<float>(), *dkp = dk.data_ptr<float>(),
           *dvp = dv.data_ptr<float>();
     const int64_t ld = h * dh;  // row stride of dy, dq, dk, dv
-    auto row0 = [&](float* base, int64_t i, int64_t rows) { return base + ((i / h) * rows * h + i % h) * dh; };
     at::parallel_for(0, b * h, 1, [&](int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i) {
-        const float* dyi = dyp + ((i / h) * n * h + i % h) * dh;
+        const float* dyi = head_rows(dyp, i, h, n, dh);
         gemm_rm(false, true, n, m, dh, 1.0f, dyi, ld, V.at(i / h, i % h), V.ld, 0.0f, dpp + i * n * m, m);  // dP = dY V^T
-        gemm_rm(true, false, m, dh, n, 1.0f, wp + i * n * m, m, dyi, ld, 0.0f, row0(dvp, i, m), ld);      // dV = P^T dY
+        gemm_rm(true, false, m, dh, n, 1.0f, wp + i * n * m, m, dyi, ld, 0.0f, head_rows(dvp, i, h, m, dh), ld);      // dV = P^T dY
       }
     });
     auto ds = at::_softmax_backward_data(dp, weights, -1, weights.scalar_type());  // dL/dscores
     const float* dsp = ds.data_ptr<float>();
     at::parallel_for(0, b * h, 1, [&](int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i) {
-        gemm_rm(false, false, n, dh, m, scale, dsp + i * n * m, m, K.at(i / h, i % h), K.ld, 0.0f, row0(dqp, i, n), ld);
-        gemm_rm(true, false, m, dh, n, scale, dsp + i * n * m, m, Q.at(i / h, i % h), Q.ld, 0.0f, row0(dkp, i, m), ld);
+        gemm_rm(false, false, n, dh, m, scale, dsp + i * n * m, m, K.at(i / h, i % h), K.ld, 0.0f, head_rows(dqp, i, h, n, dh), ld);
+        gemm_rm(true, false, m, dh, n, scale, dsp + i * n * m, m, Q.at(i / h, i % h), Q.ld, 0.0f, head_rows(dkp, i, h, m, dh), ld);
       }
     });
     return {dq.permute({0, 2, 1, 3}), dk.permute({0, 2, 1, 3}), dv.permute({0, 2, 1, 3}), torch::Tensor()};

@@ -116,6 +116,27 @@ double max_pose_error(const PoseList& a, const PoseList& b) {
 
 class RoundTrip : public ::testing::TestWithParam<const char*> {};
 
+// A robot dataset of `episodes` episodes made under scratch `source`, exported as LeRobot `version` to scratch `out`.
+LerobotExportOptions exported(const std::string& source, int episodes, const std::string& out,
+                              const std::string& version = "v3.0") {
+  LerobotExportOptions eo;
+  eo.dataset = make_dataset(source, true, episodes);
+  eo.out = scratch(out);
+  eo.version = version;
+  export_lerobot(eo);
+  return eo;
+}
+
+// Imports `root` through the map file `map` into a fresh scratch folder `out`; returns the options used.
+LerobotImportOptions import_with_map(const std::string& root, const std::string& out, const std::string& map) {
+  LerobotImportOptions o;
+  o.root = root;
+  o.out = scratch(out);
+  o.map = map;
+  import_lerobot(o);
+  return o;
+}
+
 TEST_P(RoundTrip, ExportThenImportGivesBackTheEpisodes) {
   const std::string version = GetParam();
   for (const bool robot : {true, false}) {
@@ -205,10 +226,7 @@ INSTANTIATE_TEST_SUITE_P(Versions, RoundTrip, ::testing::Values("v3.0", "v2.1"),
                          [](const auto& info) { return std::string(info.param[1] == '3' ? "v3" : "v2_1"); });
 
 TEST(LerobotExport, TheDataTablesReadTheSameInHyparquet) {
-  LerobotExportOptions eo;
-  eo.dataset = make_dataset("source_hyparquet", true, 1);
-  eo.out = scratch("lerobot_hyparquet");
-  export_lerobot(eo);
+  const LerobotExportOptions eo = exported("source_hyparquet", 1, "lerobot_hyparquet");
   const std::string path = fs::join(eo.out, "data/chunk-000/file-000.parquet");
   auto [rc, text] = run_command("node " + source_path("tests/io/parquet/js/read_parquet.mjs") + " " + path, false);
   ASSERT_EQ(rc, 0) << text;
@@ -225,11 +243,7 @@ TEST(LerobotExport, TheDataTablesReadTheSameInHyparquet) {
 }
 
 TEST(LerobotImport, MalformedDatasetsAreOneLineErrorsAndLeaveNoDataset) {
-  LerobotExportOptions eo;
-  eo.dataset = make_dataset("source_broken", true, 2);
-  eo.out = scratch("lerobot_broken");
-  eo.version = "v2.1";
-  export_lerobot(eo);
+  const LerobotExportOptions eo = exported("source_broken", 2, "lerobot_broken", "v2.1");
   auto import_error = [&](const std::string& expect) {
     LerobotImportOptions o;
     o.root = eo.out;
@@ -261,10 +275,7 @@ TEST(LerobotImport, MalformedDatasetsAreOneLineErrorsAndLeaveNoDataset) {
 
 TEST(LerobotImport, AMapReadsOtherLayouts) {
   // A dataset whose poses are in the world frame under other feature names, with rpy angles.
-  LerobotExportOptions eo;
-  eo.dataset = make_dataset("source_map", true, 1);
-  eo.out = scratch("lerobot_map");
-  export_lerobot(eo);
+  const LerobotExportOptions eo = exported("source_map", 1, "lerobot_map");
   const std::string map = scratch("map.yaml");
   fs::write_text_atomic(map, R"(frame: camera
 camera_pose: {feature: observation.camera_pose, format: xyz_quat_xyzw}
@@ -274,11 +285,7 @@ gripper: {open: 0, closed: 0.5}
 cameras: {ego: observation.images.ego}
 intrinsics: {ego: {fx: 10, fy: 11, cx: 12, cy: 13}}
 )");
-  LerobotImportOptions o;
-  o.root = eo.out;
-  o.out = scratch("imported_map");
-  o.map = map;
-  import_lerobot(o);
+  LerobotImportOptions o = import_with_map(eo.out, "imported_map", map);
   const Episode x = read_episode(Dataset::open(eo.dataset).episodes()[0].path);
   const Episode y = read_episode(Dataset::open(o.out).episodes()[0].path);
   EXPECT_LT(max_pose_error(x.T_world_ee_right, y.T_world_ee_right), 1e-5);
@@ -298,11 +305,7 @@ intrinsics: {ego: {fx: 10, fy: 11, cx: 12, cy: 13}}
 // (offset 0) after checking the chunks are stacked from the frames that follow. The chunks are
 // written by arrow-rs (tests/io/parquet/js/add_prestacked.mjs) from the exported state.
 TEST(LerobotImport, ProcessedV2PrestackedArraysReadAsEachFramesValue) {
-  LerobotExportOptions eo;
-  eo.dataset = make_dataset("source_prestacked", true, 2);
-  eo.out = scratch("lerobot_prestacked");
-  eo.version = "v2.1";
-  export_lerobot(eo);
+  const LerobotExportOptions eo = exported("source_prestacked", 2, "lerobot_prestacked", "v2.1");
   const std::string info_path = fs::join(eo.out, "meta/info.json");
   json info = json::parse(fs::read_text(info_path));
   info["codebase_version"] = "v2.0";
@@ -333,11 +336,7 @@ arms:
   right: {pose: {feature: actions_ee_pose_cam, offset: 8, format: xyz_quat_xyzw}, gripper: {feature: actions_ee_pose_cam, offset: 15}}
 cameras: {ego: observation.images.ego}
 )");
-  LerobotImportOptions o;
-  o.root = eo.out;
-  o.out = scratch("imported_prestacked");
-  o.map = map;
-  import_lerobot(o);
+  LerobotImportOptions o = import_with_map(eo.out, "imported_prestacked", map);
   const auto source = Dataset::open(eo.dataset).episodes();
   const auto imported = Dataset::open(o.out).episodes();
   ASSERT_EQ(imported.size(), 2u);
@@ -363,10 +362,7 @@ cameras: {ego: observation.images.ego}
 // the arm's joints, and the import computes its pose by forward kinematics. A planar two-link arm
 // (links 0.3 and 0.2 m about z) has a closed form to compare with.
 TEST(LerobotImport, AMapComputesPosesByForwardKinematics) {
-  LerobotExportOptions eo;
-  eo.dataset = make_dataset("source_fk", true, 1);
-  eo.out = scratch("lerobot_fk");
-  export_lerobot(eo);
+  const LerobotExportOptions eo = exported("source_fk", 1, "lerobot_fk");
   const std::string dir = scratch("fk_map");
   stdfs::create_directories(dir);
   fs::write_text_atomic(fs::join(dir, "planar.xml"), R"(<mujoco model="planar">
@@ -389,11 +385,7 @@ TEST(LerobotImport, AMapComputesPosesByForwardKinematics) {
                                    joints + ", ee: tip, ee_offset: [0.05, 0, 0]}}\ncameras: {ego: observation.images.ego}\n");
   };
   write_map("[shoulder, elbow]");
-  LerobotImportOptions o;
-  o.root = eo.out;
-  o.out = scratch("imported_fk");
-  o.map = map;
-  import_lerobot(o);
+  LerobotImportOptions o = import_with_map(eo.out, "imported_fk", map);
   const Episode x = read_episode(Dataset::open(eo.dataset).episodes()[0].path);
   const Episode y = read_episode(Dataset::open(o.out).episodes()[0].path);
   ASSERT_EQ(y.length(), x.length());
