@@ -205,6 +205,9 @@ VerbRegistrar export_lerobot_verb(
       app.add_option("--crf", o->crf, "video quality (lower is better)")->capture_default_str();
       app.add_option("--episodes-per-file", o->episodes_per_file, "v3.0: episodes per Parquet data file and per video")
           ->capture_default_str();
+      app.add_option("--images", o->images, "cameras as video (MP4 files) or parquet (PNG bytes in the data tables)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"video", "parquet"}));
       app.add_flag("--overwrite", o->overwrite, "replace an existing --out folder");
       app.callback([=] { std::cout << io::import::export_lerobot(*o).to_string("export-lerobot"); });
     });

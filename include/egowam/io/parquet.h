@@ -8,8 +8,10 @@
 // gzip, zstd; physical types boolean, int32, int64, float, double, byte arrays and fixed-length
 // byte arrays; flat columns, members of structs (an image's `bytes`), LISTs (3-level lists, as Arrow
 // writes fixed-size vectors such as `observation.state`) and LISTs of LISTs (Hugging Face's Array2D).
-// Writing: required flat columns and required fixed-size lists, PLAIN, data pages v1,
-// uncompressed / snappy / gzip / zstd, key-value metadata, row groups of a chosen size.
+// Writing: flat columns, fixed-size lists and structs of flat members (Hugging Face's Image:
+// {bytes, path}), each required or nullable; PLAIN values, or a dictionary page and RLE_DICTIONARY
+// indices where a chunk's values repeat; data pages v1; uncompressed / snappy / gzip / zstd;
+// key-value metadata; row groups of a chosen size.
 //
 // Every malformed file gives one egowam::Error naming the file (and the column): a bad magic or
 // footer, an offset past the file, a page that does not decompress to its stated size, levels
@@ -119,16 +121,25 @@ class Table {
   void add_double_list(const std::string& name, std::vector<double> values, int64_t width);
   void add_int64_list(const std::string& name, std::vector<int64_t> values, int64_t width);
   void add_string_list(const std::string& name, std::vector<std::string> values, int64_t width);
+  /// An image per row as Hugging Face's `Image` feature stores it: a struct of `bytes` (the
+  /// encoded PNG/JPEG file) and `path` (null). Read back as "<name>.bytes".
+  void add_image(const std::string& name, std::vector<std::string> encoded);
+  /// Makes column `column` (a struct member by its dotted name) nullable: row i is null where
+  /// present[i] == 0 (a list column's whole list); the values given for null rows are not written.
+  void set_nulls(const std::string& column, std::vector<uint8_t> present);
   void set_metadata(const std::string& key, const std::string& value) { metadata_[key] = value; }
 
   struct Entry {
-    std::string name;
+    std::string name;  // a struct member's own name ("bytes"); `parent` holds the struct's
     Physical type = Physical::kInt64;
     bool utf8 = false;
     int64_t width = 0;  // > 0: list of this many elements per row
     std::vector<int64_t> ints;
     std::vector<double> reals;
     std::vector<std::string> bytes;
+    std::string parent;            // struct members: the top-level struct's name
+    std::vector<uint8_t> present;  // empty: required; else per row, 0 = null
+    std::string dotted() const { return parent.empty() ? name : parent + "." + name; }
   };
   const std::vector<Entry>& entries() const { return entries_; }
   const std::map<std::string, std::string>& metadata() const { return metadata_; }
@@ -144,6 +155,9 @@ class Table {
 
 struct WriteOptions {
   Codec codec = Codec::kSnappy;
+  /// Dictionary-encode int32, int64 and short byte-array chunks whose values repeat (at most half
+  /// as many distinct values as values), as Arrow does; otherwise PLAIN.
+  bool dictionary = true;
   int64_t row_group_rows = 1 << 20;
   std::string created_by = "egowam";
 };

@@ -9,6 +9,8 @@
 #include <iomanip>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "egowam/core/error.h"
@@ -125,6 +127,15 @@ Frames frames_of(const Episode& ep, const std::string& path) {
   return f;
 }
 
+// One RGB frame as PNG file bytes (lossless; Hugging Face's Image feature decodes it).
+std::string png_of(const uint8_t* rgb, int width, int height) {
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(height, width, CV_8UC3, const_cast<uint8_t*>(rgb)), bgr, cv::COLOR_RGB2BGR);
+  std::vector<uint8_t> bytes;
+  check(cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3}), "export-lerobot: PNG encoding failed");
+  return std::string(bytes.begin(), bytes.end());
+}
+
 std::vector<std::string> arm_names() {
   std::vector<std::string> names;
   for (const char* arm : {"left", "right"})
@@ -147,7 +158,9 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
   check(!o.dataset.empty() && !o.out.empty(), "export-lerobot: a dataset and --out are required");
   check(o.version == "v3.0" || o.version == "v2.1", "export-lerobot: --version = '", o.version, "', expected v3.0 or v2.1");
   check(o.episodes_per_file > 0, "export-lerobot: episodes per file must be positive, got ", o.episodes_per_file);
-  const bool v3 = o.version == "v3.0";
+  check(o.images == "video" || o.images == "parquet", "export-lerobot: --images = '", o.images,
+        "', expected video or parquet");
+  const bool v3 = o.version == "v3.0", videos = o.images == "video";
   const Dataset dataset = Dataset::open(o.dataset);
   const auto& entries = dataset.episodes();
   check(!entries.empty(), o.dataset, ": the dataset has no episodes");
@@ -180,6 +193,7 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
   struct Pending {
     std::vector<int64_t> frame_index, episode_index, index, task;
     std::vector<float> timestamp, state, action, camera_pose, tracked, joints_q;
+    std::map<std::string, std::vector<std::string>> images;  // --images parquet: PNG bytes per camera
     void clear() { *this = Pending(); }
   } rows;
   std::map<std::string, std::unique_ptr<video::Writer>> writers;
@@ -197,6 +211,7 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
     t.add_float_list("observation.camera_pose", rows.camera_pose, 7);
     t.add_float_list("observation.tracked", rows.tracked, 2);
     if (joints > 0) t.add_float_list("observation.joints", rows.joints_q, joints);
+    for (auto& [camera, pngs] : rows.images) t.add_image(kCameraFeature + camera, std::move(pngs));
     fs::ensure_dir(std::filesystem::path(path).parent_path().string());
     parquet::write(path, t);
     rows.clear();
@@ -250,6 +265,13 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
     vo.crf = o.crf;
     for (const auto& c : cameras) {
       const auto& cam = ep.cameras.at(c);
+      const size_t frame = static_cast<size_t>(cam.width) * static_cast<size_t>(cam.height) * 3;
+      if (!videos) {
+        auto& pngs = rows.images[c];
+        for (int64_t t = 0; t < f.T; ++t)
+          pngs.push_back(png_of(cam.rgb.data() + static_cast<size_t>(t) * frame, cam.width, cam.height));
+        continue;
+      }
       const std::string key = kCameraFeature + c;
       std::string video_path;
       if (v3) {
@@ -266,7 +288,6 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
       meta_row["videos/" + key + "/chunk_index"] = 0;
       meta_row["videos/" + key + "/file_index"] = file;
       meta_row["videos/" + key + "/from_timestamp"] = static_cast<double>(video_frames[c]) / fps;
-      const size_t frame = static_cast<size_t>(cam.width) * static_cast<size_t>(cam.height) * 3;
       for (int64_t t = 0; t < f.T; ++t) writers[c]->add(cam.rgb.data() + static_cast<size_t>(t) * frame);
       video_frames[c] += f.T;
       meta_row["videos/" + key + "/to_timestamp"] = static_cast<double>(video_frames[c]) / fps;
@@ -307,10 +328,15 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
   json egowam_cameras = json::object();
   for (const auto& c : cameras) {
     const auto& cam = first.episode().cameras.at(c);
-    features[kCameraFeature + c] = {
-        {"dtype", "video"}, {"shape", {cam.height, cam.width, 3}}, {"names", {"height", "width", "channels"}},
-        {"info", {{"video.fps", fps}, {"video.height", cam.height}, {"video.width", cam.width}, {"video.channels", 3},
-                  {"video.codec", "h264"}, {"video.pix_fmt", "yuv420p"}, {"video.is_depth_map", false}, {"has_audio", false}}}};
+    if (videos) {
+      features[kCameraFeature + c] = {
+          {"dtype", "video"}, {"shape", {cam.height, cam.width, 3}}, {"names", {"height", "width", "channels"}},
+          {"info", {{"video.fps", fps}, {"video.height", cam.height}, {"video.width", cam.width}, {"video.channels", 3},
+                    {"video.codec", "h264"}, {"video.pix_fmt", "yuv420p"}, {"video.is_depth_map", false}, {"has_audio", false}}}};
+    } else {
+      features[kCameraFeature + c] = {
+          {"dtype", "image"}, {"shape", {cam.height, cam.width, 3}}, {"names", {"height", "width", "channels"}}};
+    }
     std::vector<double> K;
     for (int r = 0; r < 3; ++r)
       for (int k = 0; k < 3; ++k) K.push_back(cam.K(r, k));
@@ -331,7 +357,7 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
   for (const auto& [name, s] : stats) stats_json[name] = s.to_json(true);
   if (v3) {
     info["data_path"] = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet";
-    info["video_path"] = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4";
+    info["video_path"] = videos ? json("videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4") : json();
     info["data_files_size_in_mb"] = 100;
     info["video_files_size_in_mb"] = 500;
     // meta/tasks.parquet and meta/episodes/chunk-000/file-000.parquet.
@@ -370,7 +396,7 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
     info["total_chunks"] = (summary.episodes + kChunksSize - 1) / kChunksSize;
     info["total_videos"] = summary.videos;
     info["data_path"] = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet";
-    info["video_path"] = "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4";
+    info["video_path"] = videos ? json("videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4") : json();
     std::string tasks_jsonl, episodes_jsonl;
     for (size_t i = 0; i < tasks.size(); ++i) tasks_jsonl += json({{"task_index", i}, {"task", tasks[i]}}).dump() + "\n";
     for (const auto& e : episodes_meta) episodes_jsonl += e.dump() + "\n";

@@ -137,18 +137,22 @@ LerobotImportOptions import_with_map(const std::string& root, const std::string&
   return o;
 }
 
+// Parameters: "v3.0" / "v2.1" (cameras as videos), with "+images" cameras as PNG bytes in the tables.
 TEST_P(RoundTrip, ExportThenImportGivesBackTheEpisodes) {
-  const std::string version = GetParam();
+  const std::string param = GetParam(), version = param.substr(0, 4);
+  const bool images = param.size() > 4;
   for (const bool robot : {true, false}) {
-    const std::string tag = version + (robot ? "_robot" : "_human");
+    const std::string tag = param + (robot ? "_robot" : "_human");
     const std::string source = make_dataset("source_" + tag, robot, 3);
     LerobotExportOptions eo;
     eo.dataset = source;
     eo.out = scratch("lerobot_" + tag);
     eo.version = version;
     eo.episodes_per_file = 2;  // v3.0: episodes 0-1 share files; episode 1 starts mid-video
+    if (images) eo.images = "parquet";
     const LerobotSummary exported = export_lerobot(eo);
     EXPECT_EQ(exported.episodes, 3);
+    EXPECT_EQ(exported.videos, images ? 0 : (robot ? 3 : 1) * (version == "v3.0" ? 2 : 3));
     EXPECT_EQ(exported.frames, 20 + 27 + 34);
 
     const json info = json::parse(fs::read_text(fs::join(eo.out, "meta/info.json")));
@@ -158,7 +162,11 @@ TEST_P(RoundTrip, ExportThenImportGivesBackTheEpisodes) {
     for (const char* q : {"min", "max", "mean", "std", "q01", "q10", "q50", "q90", "q99"})
       EXPECT_EQ(stats["observation.state"][q].size(), 16u) << q;
     EXPECT_EQ(stats["action"]["count"][0], 81);
-    if (version == "v3.0") {
+    EXPECT_EQ(info["features"]["observation.images.ego"]["dtype"], images ? "image" : "video");
+    EXPECT_EQ(fs::exists(fs::join(eo.out, "videos")), !images);
+    if (images) {
+      EXPECT_TRUE(info["video_path"].is_null());
+    } else if (version == "v3.0") {
       EXPECT_TRUE(fs::exists(fs::join(eo.out, "data/chunk-000/file-001.parquet")));
       EXPECT_TRUE(fs::exists(fs::join(eo.out, "videos/observation.images.ego/chunk-000/file-000.mp4")));
       EXPECT_TRUE(fs::exists(fs::join(eo.out, "meta/episodes/chunk-000/file-000.parquet")));
@@ -202,6 +210,10 @@ TEST_P(RoundTrip, ExportThenImportGivesBackTheEpisodes) {
         const CameraStream& got = y.cameras.at(name);
         EXPECT_EQ(got.K, cam.K) << at << " " << name;
         ASSERT_EQ(got.rgb.size(), cam.rgb.size()) << at << " " << name;
+        if (images) {  // PNG is lossless
+          EXPECT_TRUE(got.rgb == cam.rgb) << at << " " << name;
+          continue;
+        }
         // Video tolerance (H.264 at crf 18, yuv420p, 32x32 frames with hard-edged colour, so
         // chroma subsampling shows; measured 3.2-3.4): mean absolute error under 5 levels, and
         // each frame closer to its own original than to the next frame's.
@@ -222,8 +234,11 @@ TEST_P(RoundTrip, ExportThenImportGivesBackTheEpisodes) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Versions, RoundTrip, ::testing::Values("v3.0", "v2.1"),
-                         [](const auto& info) { return std::string(info.param[1] == '3' ? "v3" : "v2_1"); });
+INSTANTIATE_TEST_SUITE_P(Versions, RoundTrip, ::testing::Values("v3.0", "v2.1", "v3.0+images", "v2.1+images"),
+                         [](const auto& info) {
+                           const std::string p = info.param;
+                           return std::string(p[1] == '3' ? "v3" : "v2_1") + (p.size() > 4 ? "_images" : "");
+                         });
 
 TEST(LerobotExport, TheDataTablesReadTheSameInHyparquet) {
   const LerobotExportOptions eo = exported("source_hyparquet", 1, "lerobot_hyparquet");

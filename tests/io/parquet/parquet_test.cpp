@@ -128,8 +128,13 @@ Table sample_table(int64_t rows) {
   std::vector<uint8_t> flags;
   std::vector<float> ts, state;
   std::vector<double> reward;
-  std::vector<std::string> task, blob;
+  std::vector<std::string> task, blob, image;
+  std::vector<int64_t> episode;
+  std::vector<uint8_t> every_third_missing;
   for (int64_t i = 0; i < rows; ++i) {
+    episode.push_back(i / 10);
+    every_third_missing.push_back(i % 3 != 1);
+    image.push_back(std::string("\x89PNG") + std::string(static_cast<size_t>(300 + i), static_cast<char>(i * 7)));
     index.push_back(i * 1000003 - 77);
     small.push_back(static_cast<int32_t>(i % 13) - 6);
     flags.push_back(i % 3 == 0);
@@ -147,6 +152,15 @@ Table sample_table(int64_t rows) {
   t.add_string("task", task);
   t.add_binary("blob", blob);
   t.add_float_list("observation.state", state, 14);
+  // Repeating values (dictionary pages where enabled), nullable columns, an image struct.
+  t.add_int64("episode", episode);
+  t.add_double("maybe_reward", reward);
+  t.set_nulls("maybe_reward", every_third_missing);
+  t.add_string("maybe_task", task);
+  t.set_nulls("maybe_task", every_third_missing);
+  t.add_float_list("maybe_state", state, 14);
+  t.set_nulls("maybe_state", every_third_missing);
+  t.add_image("observation.image", image);
   t.set_metadata("egowam", "{\"note\": \"test\"}");
   return t;
 }
@@ -154,6 +168,7 @@ Table sample_table(int64_t rows) {
 struct CodecCase {
   Codec codec;
   const char* name;
+  bool dictionary = true;
 };
 class OwnFiles : public ::testing::TestWithParam<CodecCase> {};
 
@@ -162,6 +177,7 @@ TEST_P(OwnFiles, ReadBackByHyparquetAndByUs) {
   const Table t = sample_table(rows);
   WriteOptions o;
   o.codec = GetParam().codec;
+  o.dictionary = GetParam().dictionary;
   o.row_group_rows = 16;  // 3 row groups
   const std::string path = scratch(std::string("own_") + GetParam().name + ".parquet");
   write(path, t, o);
@@ -181,6 +197,31 @@ TEST_P(OwnFiles, ReadBackByHyparquetAndByUs) {
   std::vector<float> state;
   ASSERT_EQ(f.float_matrix("observation.state", state), 14);
   EXPECT_EQ(std::vector<double>(state.begin(), state.end()), e[7].reals);
+  EXPECT_EQ(f.int64s("episode"), e[8].ints);
+  EXPECT_EQ(f.strings("observation.image.bytes"), e[12].bytes);
+  const Column path_column = f.read("observation.image.path");
+  EXPECT_EQ(path_column.present, std::vector<uint8_t>(static_cast<size_t>(rows), 0));
+  EXPECT_TRUE(path_column.bytes.empty());
+  const std::vector<uint8_t>& present = e[9].present;
+  const Column maybe_reward = f.read("maybe_reward"), maybe_task = f.read("maybe_task"), maybe_state = f.read("maybe_state");
+  EXPECT_EQ(maybe_reward.present, present);
+  EXPECT_EQ(maybe_task.present, present);
+  EXPECT_EQ(maybe_state.present, present);
+  EXPECT_NE(error_of([&] { f.doubles("maybe_reward"); }), "");  // typed views refuse nulls
+  std::vector<double> kept_reward, kept_state;
+  std::vector<std::string> kept_task;
+  for (size_t r = 0; r < static_cast<size_t>(rows); ++r) {
+    if (!present[r]) continue;
+    kept_reward.push_back(e[4].reals[r]);
+    kept_task.push_back(e[5].bytes[r]);
+    for (size_t k = 0; k < 14; ++k) kept_state.push_back(static_cast<float>(e[7].reals[r * 14 + k]));
+  }
+  EXPECT_EQ(maybe_reward.reals, kept_reward);
+  EXPECT_EQ(maybe_task.bytes, kept_task);
+  EXPECT_EQ(maybe_state.reals, kept_state);
+  ASSERT_EQ(maybe_state.offsets.size(), static_cast<size_t>(rows) + 1);
+  for (size_t r = 0; r < static_cast<size_t>(rows); ++r)
+    EXPECT_EQ(maybe_state.offsets[r + 1] - maybe_state.offsets[r], present[r] ? 14 : 0) << r;
 
   // hyparquet's.
   auto [rc, text] = run_command("node " + source_path("tests/io/parquet/js/read_parquet.mjs") + " " + path, false);
@@ -204,12 +245,42 @@ TEST_P(OwnFiles, ReadBackByHyparquetAndByUs) {
     ASSERT_EQ(c["observation.state"][r].size(), 14u) << i;
     for (size_t k = 0; k < 14; ++k)
       EXPECT_EQ(c["observation.state"][r][k].get<float>(), static_cast<float>(e[7].reals[r * 14 + k])) << i;
+    EXPECT_EQ(c["episode"][r].get<int64_t>(), e[8].ints[r]) << i;
+    if (present[r]) {
+      EXPECT_EQ(c["maybe_reward"][r].get<double>(), e[4].reals[r]) << i;
+      EXPECT_EQ(c["maybe_task"][r].get<std::string>(), e[5].bytes[r]) << i;
+      ASSERT_EQ(c["maybe_state"][r].size(), 14u) << i;
+      EXPECT_EQ(c["maybe_state"][r][3].get<float>(), static_cast<float>(e[7].reals[r * 14 + 3])) << i;
+    } else {
+      EXPECT_TRUE(c["maybe_reward"][r].is_null()) << i;
+      EXPECT_TRUE(c["maybe_task"][r].is_null()) << i;
+      EXPECT_TRUE(c["maybe_state"][r].is_null()) << i;
+    }
+    const json& img = c["observation.image"][r];
+    EXPECT_TRUE(img["path"].is_null()) << i;
+    ASSERT_EQ(img["bytes"].size(), e[12].bytes[r].size()) << i;
+    EXPECT_EQ(img["bytes"][0].get<int>(), 0x89) << i;
+    EXPECT_EQ(img["bytes"][200].get<int>(), static_cast<uint8_t>(e[12].bytes[r][200])) << i;
   }
+  // Dictionary pages where the values repeat (2 tasks, 1-2 episodes per row group), PLAIN where
+  // they do not (the index) or where disabled.
+  const auto dictionary_encoded = [&](const std::string& column) {
+    for (const auto& enc : j["encodings"][column])
+      if (enc.get<std::string>() == "RLE_DICTIONARY") return true;
+    return false;
+  };
+  EXPECT_EQ(dictionary_encoded("task"), GetParam().dictionary);
+  EXPECT_EQ(dictionary_encoded("episode"), GetParam().dictionary);
+  EXPECT_EQ(dictionary_encoded("maybe_task"), GetParam().dictionary);
+  EXPECT_FALSE(dictionary_encoded("index"));
+  EXPECT_FALSE(dictionary_encoded("timestamp"));
+  EXPECT_FALSE(dictionary_encoded("observation.image.bytes"));
 }
 
 INSTANTIATE_TEST_SUITE_P(Codecs, OwnFiles,
                          ::testing::Values(CodecCase{Codec::kSnappy, "snappy"}, CodecCase{Codec::kZstd, "zstd"},
-                                           CodecCase{Codec::kGzip, "gzip"}, CodecCase{Codec::kUncompressed, "none"}),
+                                           CodecCase{Codec::kGzip, "gzip"}, CodecCase{Codec::kUncompressed, "none"},
+                                           CodecCase{Codec::kSnappy, "snappy_plain", false}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 std::string bytes_of(const std::string& path) { return fs::read_text(path); }
@@ -299,6 +370,13 @@ TEST(ParquetErrors, TablesOfUnequalColumnsAreRefused) {
   EXPECT_NE(error_of([&] { t.add_int64("b", {1, 2}); }).find("'b' has 2 values, expected 3"), std::string::npos);
   EXPECT_NE(error_of([&] { t.add_float_list("c", {1, 2, 3, 4, 5}, 2); }).find("expected 6"), std::string::npos);
   EXPECT_NE(error_of([&] { t.add_int64("a", {1, 2, 3}); }).find("added twice"), std::string::npos);
+  EXPECT_NE(error_of([&] { t.add_image("a", {"x", "y", "z"}); }).find("'a' added twice"), std::string::npos);
+  EXPECT_NE(error_of([&] { t.set_nulls("a", {1, 0}); }).find("2 null flags, expected 3"), std::string::npos);
+  EXPECT_NE(error_of([&] { t.set_nulls("nothing", {1, 0, 1}); }).find("no column 'nothing'"), std::string::npos);
+  t.add_image("img", {"x", "y", "z"});
+  EXPECT_NE(error_of([&] { t.add_int64("img", {1, 2, 3}); }).find("'img' added twice"), std::string::npos);
+  t.set_nulls("img.bytes", {1, 0, 1});  // struct members by their dotted names
+  EXPECT_EQ(t.entries()[1].present, (std::vector<uint8_t>{1, 0, 1}));
 }
 
 }  // namespace

@@ -31,6 +31,7 @@ struct LerobotExportOptions {
   std::string codec = "auto";      // video encoder (io/video.h WriterOptions::codec)
   int crf = 18;
   int64_t episodes_per_file = 1000;  // v3.0: episodes per Parquet data file and per video file
+  std::string images = "video";    // video: MP4 per camera | parquet: PNG bytes in the data tables
 };
 
 struct LerobotImportOptions {
