@@ -416,6 +416,7 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   std::optional<parquet::File> data;
   std::vector<int64_t> episode_index;  // of the open data file, read once per file
   std::map<std::string, Feature> columns;  // whole float columns of the open data file, read on first use
+  std::map<std::string, std::vector<std::string>> image_columns;  // its image structs' bytes, likewise
   std::vector<double> timestamps;
   for (const auto& ref : episodes) {
     if (ref.data_path != open_path) {
@@ -424,6 +425,7 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       episode_index = data->int64s("episode_index");
       timestamps = data->doubles("timestamp");
       columns.clear();
+      image_columns.clear();
     }
     const parquet::File& f = *data;
     const std::string where = ref.data_path + ": episode " + std::to_string(ref.index);
@@ -551,8 +553,11 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
         cam.height = reader.height();
         cam.width = reader.width();
         for (const auto& fr : frames) cam.rgb.insert(cam.rgb.end(), fr.rgb.begin(), fr.rgb.end());
+        ++summary.videos;
       } else if (dtype == "image") {
-        const auto images = f.strings(name + ".bytes");
+        auto it = image_columns.find(name);
+        if (it == image_columns.end()) it = image_columns.emplace(name, f.strings(name + ".bytes")).first;
+        const std::vector<std::string>& images = it->second;
         for (int64_t t = 0; t < T; ++t) {
           const std::string& bytes = images[static_cast<size_t>(first + t)];
           const cv::Mat bgr = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())),
@@ -584,7 +589,6 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
       }
       if (camera == "ego") cam.T_world_cam = world_cam;
       ep.cameras[camera] = std::move(cam);
-      ++summary.videos;
     }
     writer.add(ep);
     summary.frames += T;
