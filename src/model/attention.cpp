@@ -7,6 +7,10 @@
 
 #include "egowam/core/error.h"
 
+#ifndef _OPENMP
+#error "src/model/attention.cpp must be compiled with OpenMP (src/model/sources.cmake): at::parallel_for spreads the heads"
+#endif
+
 namespace egowam::model {
 namespace {
 

@@ -16,6 +16,7 @@
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/flops.h"
 #include "egowam/model/op_profile.h"
+#include "egowam/model/parallel.h"
 #include "egowam/model/wam.h"
 #include "egowam/model/world_heads/world_head.h"
 
@@ -133,18 +134,22 @@ double onednn_gflops(const torch::Device& device, int reps = 20) {
   return best;
 }
 
-// Restores the process-wide Dense backend and attention kernel when the bench returns.
+// Restores the process-wide Dense backend, attention kernel and inference threading when the bench returns.
 struct KernelScope {
-  KernelScope(DenseBackend d, AttentionKernel a) : dense(dense_backend()), attention(attention_kernel()) {
+  KernelScope(DenseBackend d, AttentionKernel a, InferenceThreads s)
+      : dense(dense_backend()), attention(attention_kernel()), inference(inference_threads()) {
     set_dense_backend(d);
     set_attention_kernel(a);
+    set_inference_threads(s);
   }
   ~KernelScope() {
     set_dense_backend(dense);
     set_attention_kernel(attention);
+    set_inference_threads(inference);
   }
   DenseBackend dense;
   AttentionKernel attention;
+  InferenceThreads inference;
 };
 
 }  // namespace
@@ -164,9 +169,11 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.image_width = m.image_width;
 
   const torch::Device device = parse_device(opt.device, "bench model --device");
-  KernelScope kernels(parse_dense_backend(opt.linear), parse_attention_kernel(opt.attention));
+  KernelScope kernels(parse_dense_backend(opt.linear), parse_attention_kernel(opt.attention),
+                      parse_inference_threads(opt.inference_threads));
   r.linear = opt.linear;
   r.attention = opt.attention;
+  r.inference_threads = opt.inference_threads;
   Wam wam(m);
   r.parameters["total"] = parameter_count(*wam);
   r.parameters["stem_ego"] = parameter_count(*wam, "stem_ego.");
@@ -249,7 +256,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   Wam policy(m, /*with_world_head=*/false);
   policy->eval();
   policy->to(device);
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;  // as Policy::act
   const auto& robot = m.embodiments.back();  // the embodiment with the most inputs when sorted (robot)
   const EmbodimentSpec* rich = &robot;
   for (const auto& spec : m.embodiments)
@@ -283,10 +290,18 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     for (int i = 0; i < std::max(10, opt.latency_iters / 2) + 3; ++i) {
       auto noise = torch::randn({1, m.chunk_k, m.action_dim}).to(device);
       auto start = Clock::now();
-      auto ego = policy->ego_stem()->forward(obs.ego);
-      torch::Tensor wrist;
-      if (obs.wrist.defined())
-        wrist = policy->wrist_stem(obs.embodiment)->forward(obs.wrist.reshape({-1, obs.wrist.size(2), obs.wrist.size(3), obs.wrist.size(4)}));
+      torch::Tensor ego, wrist;
+      auto ego_stem = [&] { ego = policy->ego_stem()->forward(obs.ego); };
+      auto wrist_stem = [&] {
+        if (obs.wrist.defined())
+          wrist = policy->wrist_stem(obs.embodiment)->forward(obs.wrist.reshape({-1, obs.wrist.size(2), obs.wrist.size(3), obs.wrist.size(4)}));
+      };
+      if (policy->per_task(obs.ego) && obs.wrist.defined()) {
+        run_concurrently({ego_stem, wrist_stem});
+      } else {
+        ego_stem();
+        wrist_stem();
+      }
       sync(ego);
       const double stems = seconds_since(start) * 1e3;
       start = Clock::now();
@@ -294,6 +309,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
       sync(out.action);
       const double encode = seconds_since(start) * 1e3;
       start = Clock::now();
+      IntraOpThreads threads(policy->per_task(obs.ego) ? 1 : 0);
       auto chunk = policy->action_head()->sample(out.action, noise, opt.euler_steps).to(torch::kCPU);
       const double head = seconds_since(start) * 1e3;
       if (i >= 3) stems_ms.push_back(stems), encode_ms.push_back(encode), head_ms.push_back(head);
@@ -332,7 +348,7 @@ std::string format_model_bench(const ModelBenchResult& r) {
       << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %";
   if (r.onednn_gflops > 0)
     out << "; oneDNN peak " << r.onednn_gflops << " GFLOP/s, MFU against the better peak " << 100 * r.mfu_best << " %";
-  out << " (linear: " << r.linear << ", attention: " << r.attention << ")\n";
+  out << " (linear: " << r.linear << ", attention: " << r.attention << ", inference threads: " << r.inference_threads << ")\n";
   out << r.profile;
   return out.str();
 }

@@ -1,7 +1,7 @@
 egowam_library(egowam_model TORCH
   SOURCES src/model/attention.cpp src/model/block.cpp src/model/embedding.cpp src/model/vision_stem.cpp
           src/model/proprio_stem.cpp src/model/trunk.cpp src/model/action_head.cpp src/model/wam.cpp
-          src/model/checkpoint.cpp src/model/flat_adamw.cpp src/model/dense.cpp src/model/bench.cpp src/model/op_profile.cpp src/model/world_heads/world_head.cpp
+          src/model/checkpoint.cpp src/model/flat_adamw.cpp src/model/dense.cpp src/model/parallel.cpp src/model/bench.cpp src/model/op_profile.cpp src/model/world_heads/world_head.cpp
           src/model/world_heads/registry.cpp src/model/world_heads/none.cpp src/model/world_heads/pixel_dit.cpp
           src/model/world_heads/dino_ddt.cpp src/model/world_heads/flow3d.cpp
   PLAIN src/model/model_config.cpp
@@ -11,3 +11,12 @@ find_library(EGOWAM_BLAS_LIB NAMES blas)
 if(EGOWAM_BLAS_LIB)
   target_link_libraries(egowam_model PUBLIC ${EGOWAM_BLAS_LIB})
 endif()
+# at::parallel_for is a header template: its `#pragma omp parallel` only makes threads in files
+# compiled with OpenMP (without it every "parallel" loop ran on the calling thread). The files
+# that split work over the intra-op threads themselves are compiled with it, against the libgomp
+# LibTorch links, and skip the torch PCH, which is built without it.
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+set(EGOWAM_OPENMP_SOURCES src/model/attention.cpp src/model/parallel.cpp)
+set_source_files_properties(${EGOWAM_OPENMP_SOURCES} PROPERTIES SKIP_PRECOMPILE_HEADERS ON
+                            COMPILE_OPTIONS "${OpenMP_CXX_FLAGS}")
+target_link_libraries(egowam_model PUBLIC ${OpenMP_CXX_LIBRARIES})

@@ -1,6 +1,8 @@
 #include "egowam/model/wam.h"
 
+#include "egowam/model/bench.h"
 #include "egowam/model/checkpoint.h"
+#include "egowam/model/parallel.h"
 #include "egowam/model/world_heads/registry.h"
 
 namespace egowam::model {
@@ -61,18 +63,48 @@ ProprioStem& WamImpl::proprio_stem(const std::string& embodiment) {
   return proprio_stems_.at(embodiment);
 }
 
+bool WamImpl::per_task(const torch::Tensor& images) const {
+  if (torch::GradMode::is_enabled() || !images.device().is_cpu() || at::get_num_threads() < 2) return false;
+  switch (inference_threads()) {
+    case InferenceThreads::kPerOp:
+      return false;
+    case InferenceThreads::kPerTask:
+      return true;
+    case InferenceThreads::kAuto:
+      break;
+  }
+  // Below 2^28 FLOPs an image (sim-small's stem at 64 px: ~0.02 GFLOP) every op is too small to
+  // split: at 2 threads sim-small's stems took 2.47 ms one after the other and 0.95 ms side by
+  // side (1.34 ms on one thread), and its action head 1.8 ms against 1.3 ms on one thread. The
+  // paper's ResNet-18 stems at 224 px (~3.6 GFLOP) split well: 42.6 ms one after the other at 2
+  // threads, 46.5 ms side by side (bench/RESULTS.md, session 16).
+  return vision_stem_flops(config_, static_cast<double>(images.size(-2)), static_cast<double>(images.size(-1))) <
+         static_cast<double>(int64_t{1} << 28);
+}
+
 TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
   const int64_t id = config_.embodiment_index(batch.embodiment);
   const auto& spec = config_.embodiments[static_cast<size_t>(id)];
   const int64_t b = batch.size();
   std::vector<std::pair<TokenGroup, torch::Tensor>> tokens;
-  tokens.emplace_back(TokenGroup::kEgo, ego_stem_->forward(batch.ego));  // [B, T, D]
+  torch::Tensor ego, both;  // [B, T, D], [2B, T, D]
   if (batch.wrist.defined()) {
     auto& stem = wrist_stem(batch.embodiment);
     TORCH_CHECK(batch.wrist.dim() == 5 && batch.wrist.size(0) == b && batch.wrist.size(1) == 2,
                 "wrist images must be [B, 2, 3, H, W], got ", batch.wrist.sizes());
-    auto w = batch.wrist;
-    auto both = stem->forward(w.reshape({2 * b, w.size(2), w.size(3), w.size(4)}));  // [2B, T, D]
+    const auto& w = batch.wrist;
+    const auto wrists = w.reshape({2 * b, w.size(2), w.size(3), w.size(4)});
+    if (per_task(batch.ego)) {
+      run_concurrently({[&] { ego = ego_stem_->forward(batch.ego); }, [&] { both = stem->forward(wrists); }});
+    } else {
+      ego = ego_stem_->forward(batch.ego);
+      both = stem->forward(wrists);
+    }
+  } else {
+    ego = ego_stem_->forward(batch.ego);
+  }
+  tokens.emplace_back(TokenGroup::kEgo, ego);
+  if (batch.wrist.defined()) {
     auto per_camera = both.view({b, 2, both.size(1), both.size(2)});
     tokens.emplace_back(TokenGroup::kWristLeft, per_camera.select(1, 0));
     tokens.emplace_back(TokenGroup::kWristRight, per_camera.select(1, 1));
@@ -81,6 +113,7 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
           "' has no wrist images but config key 'model.embodiments.", batch.embodiment, ".wrist_cameras' = ",
           spec.wrist_cameras);
   }
+  IntraOpThreads threads(per_task(batch.ego) ? 1 : 0);
   tokens.emplace_back(TokenGroup::kProprio, proprio_stems_.at(batch.embodiment)->forward(batch.proprio));
   return trunk_->forward(tokens, id);
 }
@@ -147,6 +180,7 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
 
 torch::Tensor WamImpl::sample_actions(const EmbodimentBatch& batch, const torch::Tensor& noise, int64_t steps) {
   auto out = encode(batch);
+  IntraOpThreads threads(per_task(batch.ego) ? 1 : 0);
   return action_head_->sample(out.action, noise, steps);
 }
 

@@ -106,7 +106,7 @@ ActionChunk Policy::act(const Observation& obs, NoiseStream& noise_stream) {
   auto& p = *impl_;
   const auto& m = p.wam->config();
   const auto& spec = m.embodiment(obs.embodiment);  // throws for an embodiment without stems
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;  // no autograd or version-counter bookkeeping; the chunk is copied out below
   model::EmbodimentBatch batch;
   batch.embodiment = obs.embodiment;
   batch.ego = p.image(obs.ego, "ego");

@@ -56,7 +56,9 @@ TEST(Dense, EveryBackendComputesTorchsLinearForwardAndBackward) {
       EXPECT_LT(max_rel(got.y, ref.y), 1e-5) << static_cast<int>(backend) << " bias " << bias;
       EXPECT_LT(max_rel(got.dx, ref.dx), 1e-5) << static_cast<int>(backend);
       EXPECT_LT(max_rel(got.dw, ref.dw), 1e-5) << static_cast<int>(backend);
-      if (bias) EXPECT_LT(max_rel(got.db, ref.db), 1e-5) << static_cast<int>(backend);
+      if (bias) {
+        EXPECT_LT(max_rel(got.db, ref.db), 1e-5) << static_cast<int>(backend);
+      }
     }
   }
 }
@@ -92,10 +94,14 @@ struct KernelScope {
 // The per-head BLAS attention gives LibTorch's (matmul or broadcast) outputs and gradients, for
 // self- and cross-attention, batch > 1, sizes on both sides of the broadcast bound, with and
 // without autograd, and through precomputed keys and values.
+// On one thread and with the heads spread over two.
 TEST(AttentionHeads, MatchesTorchsOpsForwardAndBackward) {
   torch::manual_seed(2);
-  struct Case { int64_t n, m, context; };
-  for (auto c : std::vector<Case>{{50, 50, 0}, {50, 70, 48}, {5, 5, 0}, {4, 16, 64}}) {
+  struct Case { int64_t n, m, context; int threads; };
+  const int saved_threads = at::get_num_threads();
+  for (auto c : std::vector<Case>{{50, 50, 0, 1}, {50, 70, 48, 1}, {5, 5, 0, 1}, {4, 16, 64, 1}, {50, 70, 48, 2},
+                                  {4, 16, 64, 2}}) {
+    at::set_num_threads(c.threads);
     Attention attn(AttentionOptions(64, 4).context_width(c.context));
     auto x = torch::randn({3, c.n, 64});
     auto ctx = c.context ? torch::randn({3, c.m, c.context}) : torch::Tensor();
@@ -119,9 +125,10 @@ TEST(AttentionHeads, MatchesTorchsOpsForwardAndBackward) {
     ASSERT_EQ(got.size(), ref.size());
     for (size_t i = 0; i < ref.size(); ++i) {
       ASSERT_EQ(got[i].sizes(), ref[i].sizes()) << i;
-      EXPECT_LT(max_rel(got[i], ref[i]), 1e-5) << "n " << c.n << " m " << c.m << " tensor " << i;
+      EXPECT_LT(max_rel(got[i], ref[i]), 1e-5) << "n " << c.n << " m " << c.m << " threads " << c.threads << " tensor " << i;
     }
   }
+  at::set_num_threads(saved_threads);
   EXPECT_THROW(parse_attention_kernel("flash"), std::exception);
 }
 

@@ -34,6 +34,10 @@ BenchRegistrar model_bench("model",
   app.add_option("--attention", options->attention,
                  "attention products: heads (one BLAS call per head, forward and backward) | torch (for A/B)")
       ->capture_default_str();
+  app.add_option("--inference-threads", options->inference_threads,
+                 "inference: auto (per-task for small models) | per-op (every op on all threads) | per-task (each op on "
+                 "one thread, the stems side by side) (for A/B)")
+      ->capture_default_str();
   auto compare = std::make_shared<bool>(false);
   app.add_flag("--compare", *compare,
                "the small, paper-size and sim-small configurations in one run, as one table (--preset, --batch and "

@@ -28,6 +28,8 @@ struct ModelBenchOptions {
   std::string linear = "auto";
   // Attention products (model/attention.h): heads | torch, for A/B.
   std::string attention = "heads";
+  // Intra-op threads at inference (model/parallel.h): auto | per-op | per-task, for A/B.
+  std::string inference_threads = "auto";
   uint64_t seed = 0;
 };
 
@@ -36,7 +38,7 @@ struct ModelBenchResult {
   int threads = 0, batch = 0, euler_steps = 0;
   int64_t image_height = 0, image_width = 0;
   std::map<std::string, int64_t> parameters;  // total, stem_ego, stems_wrist, stems_proprio, trunk, action_head, world_head
-  std::string optimizer, linear, attention;
+  std::string optimizer, linear, attention, inference_threads;
   double step_s_median = 0, step_s_min = 0;   // one co-training step (forward, backward, clip at 1, AdamW)
   double step_cpu_s_median = 0;               // process CPU seconds per step (all threads)
   double samples_per_s = 0;                   // 2 batch / step_s_median

@@ -30,6 +30,10 @@ class WamImpl : public torch::nn::Module {
 
   /// Stems + trunk for one batch (ego, wrist when the embodiment has them, proprio).
   TrunkOutput encode(const EmbodimentBatch& batch);
+  /// Whether inference on images like `images` runs per task (model/parallel.h
+  /// InferenceThreads): the stems side by side, the trunk and the action head on one thread.
+  /// Only without autograd, on CPU, with two or more intra-op threads.
+  bool per_task(const torch::Tensor& images) const;
   /// Loss terms for one co-training step: "action/<emb>", "world/<emb>" (each the mean over
   /// that embodiment's samples, for logs; world: over valid ones, 0 with no gradient weight
   /// when none is valid), "total/<emb>" (that embodiment's share of the total under the

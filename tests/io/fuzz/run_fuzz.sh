@@ -68,8 +68,9 @@ fi
 # the readers fuzzed here does), so that a file an area gains is linked without editing this.
 area_sources() {
   local src
-  for src in $(grep -Eo "src/$1/[A-Za-z0-9_]+\.cpp" "$root/src/$1/sources.cmake" | sort -u); do
-    case $src in */torch_runtime.cpp | */safetensors.cpp | */state_dict.cpp) continue ;; esac
+  # Only the libraries declared without TORCH (egowam_core, not egowam_core_torch).
+  for src in $(awk '/^egowam_library\(/ { torch = ($0 ~ / TORCH/) } !torch' "$root/src/$1/sources.cmake" |
+               grep -Eo "src/$1/[A-Za-z0-9_]+\.cpp" | sort -u); do
     grep -q '<opencv2/' "$root/$src" && continue
     echo "$src"
   done
