@@ -256,6 +256,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   Wam policy(m, /*with_world_head=*/false);
   policy->eval();
   policy->to(device);
+  pack_convolutions(*policy);  // as Policy::load
   c10::InferenceMode inference;  // as Policy::act
   const auto& robot = m.embodiments.back();  // the embodiment with the most inputs when sorted (robot)
   const EmbodimentSpec* rich = &robot;

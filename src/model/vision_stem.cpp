@@ -11,8 +11,8 @@ torch::nn::GroupNorm group_norm(int64_t groups, int64_t channels) {
 }
 
 
-torch::nn::Conv2d conv(int64_t in, int64_t out, int64_t kernel, int64_t stride) {
-  return torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel).stride(stride).padding(kernel / 2).bias(false));
+Conv conv(int64_t in, int64_t out, int64_t kernel, int64_t stride) {
+  return Conv(torch::nn::Conv2dOptions(in, out, kernel).stride(stride).padding(kernel / 2).bias(false));
 }
 
 // ResNet basic block (two 3x3 convs) with GroupNorm and a 1x1 projection when the shape changes.
@@ -36,7 +36,7 @@ class BasicBlockImpl : public torch::nn::Module {
   }
 
  private:
-  torch::nn::Conv2d conv1_ = nullptr, conv2_ = nullptr, down_ = nullptr;
+  Conv conv1_ = nullptr, conv2_ = nullptr, down_ = nullptr;
   torch::nn::GroupNorm norm1_ = nullptr, norm2_ = nullptr, down_norm_ = nullptr;
 };
 TORCH_MODULE(BasicBlock);
@@ -72,7 +72,7 @@ VisionStemImpl::VisionStemImpl(const VisionStemOptions& options_) : options(opti
     }
     register_module("stages", stages_);
   }
-  proj_ = register_module("proj", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, d, 1)));
+  proj_ = register_module("proj", Conv(torch::nn::Conv2dOptions(in, d, 1)));
   queries_ = register_parameter("queries", torch::randn({options.tokens(), d}) * 0.02);
   norm_q_ = register_module("norm_q", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
   norm_kv_ = register_module("norm_kv", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));

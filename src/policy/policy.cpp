@@ -63,6 +63,7 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
   impl->wam->eval();
   impl->device = parse_device(options.device, dir + ": policy device");
   impl->wam->to(impl->device);
+  model::pack_convolutions(*impl->wam);  // the weights stay fixed from here on
   impl->stats = data::NormalizerStats::load(fs::join(dir, "stats.json"));
   impl->stats.check_rotation(data::to_string(data::rotation_rep_from_config(config)), config.source() + ": data.rotation");
   for (const auto& e : m.embodiments) {

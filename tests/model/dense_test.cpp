@@ -132,6 +132,61 @@ TEST(AttentionHeads, MatchesTorchsOpsForwardAndBackward) {
   EXPECT_THROW(parse_attention_kernel("flash"), std::exception);
 }
 
+// A packed convolution gives torch's convolution at inference (ResNet shapes, with and without
+// bias, strides 1 and 2, 1x1 to 7x7), and steps aside for autograd, training mode and a changed weight.
+TEST(Conv, PackedInferenceMatchesTorchsConvolution) {
+  torch::manual_seed(3);
+  struct Case { int64_t in, out, kernel, stride, hw, batch; bool bias; };
+  for (auto c : std::vector<Case>{{3, 16, 7, 2, 33, 1, false}, {16, 16, 3, 1, 14, 2, false}, {16, 32, 3, 2, 14, 1, false},
+                                  {16, 32, 1, 2, 14, 1, false}, {32, 64, 1, 1, 7, 3, true}}) {
+    Conv conv(torch::nn::Conv2dOptions(c.in, c.out, c.kernel).stride(c.stride).padding(c.kernel / 2).bias(c.bias));
+    conv->eval();
+    auto x = torch::randn({c.batch, c.in, c.hw, c.hw});
+    const auto reference = [&] {
+      torch::NoGradGuard no_grad;
+      return torch::nn::functional::conv2d(x, conv->weight, torch::nn::functional::Conv2dFuncOptions()
+                                                                 .bias(conv->bias)
+                                                                 .stride(c.stride)
+                                                                 .padding(c.kernel / 2));
+    };
+    conv->pack();
+    ASSERT_TRUE(conv->packed());
+    {
+      c10::InferenceMode inference;
+      EXPECT_LT(max_rel(conv->forward(x), reference()), 1e-5) << c.in << "->" << c.out << " k" << c.kernel;
+    }
+    // Autograd and training mode take the plain path, so gradients flow.
+    auto y = conv->forward(x);
+    ASSERT_TRUE(y.requires_grad());
+    y.sum().backward();
+    EXPECT_TRUE(conv->weight.grad().defined());
+    conv->train();
+    {
+      torch::NoGradGuard no_grad;
+      EXPECT_LT(max_rel(conv->forward(x), reference()), 1e-5);
+    }
+    conv->eval();
+    // A weight changed in place (its version moves) is used, not the stale packed copy.
+    {
+      torch::NoGradGuard no_grad;
+      conv->weight.mul_(-2);
+      EXPECT_LT(max_rel(conv->forward(x), reference()), 1e-5);
+    }
+    // Inference really takes the packed copy: a raw write behind the version counter is not seen
+    // until unpack() (the documented limit).
+    conv->pack();
+    c10::InferenceMode inference;
+    const auto packed = conv->forward(x);
+    conv->weight.data_ptr<float>()[0] += 1000.0f;
+    EXPECT_TRUE(torch::equal(conv->forward(x), packed));
+    conv->unpack();
+    EXPECT_FALSE(torch::equal(conv->forward(x), packed));
+  }
+  VisionStem stem(VisionStemOptions(8, 4, 32).groups(4));
+  EXPECT_EQ(pack_convolutions(*stem), 1 + 4 * 4 + 3 + 1);  // stem conv, 4 stages x 2 blocks x 2, 3 downsamples, proj
+  EXPECT_EQ(pack_convolutions(*stem, false), 21);
+}
+
 // The oneDNN max-pool gives torch's maxima and gradients, with the ties a ReLU leaves (zeros),
 // odd and even sizes, and a non-contiguous input.
 TEST(MaxPool3x3Stride2, MatchesTorchsMaxPoolForwardAndBackward) {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "egowam/model/attention.h"
+#include "egowam/model/conv.h"
 #include "egowam/model/dense.h"
 #include "egowam/targets/vit.h"
 
@@ -61,7 +62,7 @@ class VisionStemImpl : public torch::nn::Module {
   VisionStemOptions options;
 
  private:
-  torch::nn::Conv2d conv1_ = nullptr, proj_ = nullptr;
+  Conv conv1_ = nullptr, proj_ = nullptr;
   torch::nn::GroupNorm norm1_ = nullptr;
   torch::nn::Sequential stages_ = nullptr;
   torch::Tensor queries_;  // [tokens, width]
