@@ -9,7 +9,9 @@
 
 namespace egowam {
 
-std::string tune_allocator() {
+namespace {
+
+std::string apply() {
 #if defined(__GLIBC__)
   const char* mode = std::getenv("EGOWAM_MALLOC");
   if (mode && std::strcmp(mode, "default") == 0) return "allocator: glibc defaults (EGOWAM_MALLOC=default)";
@@ -28,6 +30,13 @@ std::string tune_allocator() {
 #else
   return "allocator: platform defaults (not glibc)";
 #endif
+}
+
+}  // namespace
+
+std::string tune_allocator() {
+  static const std::string applied = apply();
+  return applied;
 }
 
 }  // namespace egowam

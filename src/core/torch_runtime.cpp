@@ -2,11 +2,13 @@
 // core/runtime.h so plain translation units can call them).
 #include <torch/torch.h>
 
+#include "egowam/core/allocator.h"
 #include "egowam/core/runtime.h"
 
 namespace egowam {
 
 int configure_runtime(int threads) {
+  tune_allocator();
   at::set_num_threads(resolve_workers(threads));
   return at::get_num_threads();
 }

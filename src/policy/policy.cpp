@@ -2,6 +2,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include "egowam/core/allocator.h"
 #include "egowam/core/device.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/runtime.h"
@@ -52,6 +53,7 @@ Policy& Policy::operator=(Policy&&) noexcept = default;
 Policy::~Policy() = default;
 
 Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
+  tune_allocator();  // once per process; the CLI has done it already
   if (options.threads > 0) configure_runtime(options.threads);
   auto impl = std::make_unique<Impl>();
   impl->dir = dir;

@@ -2,6 +2,11 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <malloc.h>
+
+#include <cstdlib>
+
+#include "egowam/core/allocator.h"
 #include "egowam/core/device.h"
 #include "egowam/core/error.h"
 #include "egowam/core/runtime.h"
@@ -15,6 +20,22 @@ TEST(ConfigureRuntime, SetsTheRequestedThreadCount) {
   EXPECT_EQ(runtime_threads(), 1);
   EXPECT_GE(configure_runtime(0), 1);
   EXPECT_EQ(runtime_threads(), resolve_workers(0));
+}
+
+// After configure_runtime the heap keeps blocks below 32 MiB in the process instead of mapping
+// each with mmap (glibc's default threshold starts at 128 KiB), unless the environment says otherwise.
+TEST(ConfigureRuntime, TunesTheAllocatorOnce) {
+  if (std::getenv("EGOWAM_MALLOC") || std::getenv("MALLOC_MMAP_THRESHOLD_")) GTEST_SKIP() << "heap set by the environment";
+  configure_runtime(1);
+  const size_t mapped = mallinfo2().hblkhd;
+  void* block = std::malloc(8 << 20);
+  ASSERT_NE(block, nullptr);
+  static_cast<volatile char*>(block)[0] = 1;
+  EXPECT_LT(mallinfo2().hblkhd, mapped + (8u << 20)) << "an 8 MiB block was mmapped";
+  std::free(block);
+  const std::string first = tune_allocator();
+  EXPECT_NE(first.find("mmap threshold 33554432"), std::string::npos) << first;
+  EXPECT_EQ(tune_allocator(), first);
 }
 
 TEST(SeedTorch, TheSameSeedDrawsTheSameNumbers) {

@@ -8,8 +8,9 @@
 
 namespace egowam {
 
-/// Sets LibTorch's intra-op thread count (0: all cores; LibTorch 1.13 starts with one here),
-/// which sets the OpenMP pool that Debian's OpenBLAS (openmp build) also uses. Returns the count.
+/// Tunes the heap (core/allocator.h, once) and sets LibTorch's intra-op thread count (0: all
+/// cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool that Debian's OpenBLAS
+/// (openmp build) also uses. Returns the count.
 int configure_runtime(int threads);
 /// `requested` when positive, else the machine's core count (at least 1): thread and worker counts.
 int resolve_workers(int requested);
