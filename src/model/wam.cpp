@@ -73,13 +73,12 @@ bool WamImpl::per_task(const torch::Tensor& images) const {
     case InferenceThreads::kAuto:
       break;
   }
-  // Below 2^28 FLOPs an image (sim-small's stem at 64 px: ~0.02 GFLOP) every op is too small to
-  // split: at 2 threads sim-small's stems took 2.47 ms one after the other and 0.95 ms side by
-  // side (1.34 ms on one thread), and its action head 1.8 ms against 1.3 ms on one thread. The
-  // paper's ResNet-18 stems at 224 px (~3.6 GFLOP) split well: 42.6 ms one after the other at 2
-  // threads, 46.5 ms side by side (bench/RESULTS.md, session 16).
+  // Below 2^30 FLOPs a stem image, the ops are too small to split over threads. Measured at 2
+  // threads (bench/RESULTS.md, session 16), per op -> per task: sim-small (0.011 GFLOP a stem
+  // image) 5.4 -> 2.5 ms; the compare table's small config (64 px ResNet-18 stems, 0.32 GFLOP)
+  // 20-22 -> 16 ms; the paper preset (224 px, 3.7 GFLOP) 138-140 -> 162-172 ms, so it stays per op.
   return vision_stem_flops(config_, static_cast<double>(images.size(-2)), static_cast<double>(images.size(-1))) <
-         static_cast<double>(int64_t{1} << 28);
+         static_cast<double>(int64_t{1} << 30);
 }
 
 TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
