@@ -87,19 +87,21 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
   const int64_t b = batch.size();
   std::vector<std::pair<TokenGroup, torch::Tensor>> tokens;
   torch::Tensor ego, both;  // [B, T, D], [2B, T, D]
+  const bool tasks = per_task(batch.ego);
   if (batch.wrist.defined()) {
     auto& stem = wrist_stem(batch.embodiment);
     TORCH_CHECK(batch.wrist.dim() == 5 && batch.wrist.size(0) == b && batch.wrist.size(1) == 2,
                 "wrist images must be [B, 2, 3, H, W], got ", batch.wrist.sizes());
     const auto& w = batch.wrist;
     const auto wrists = w.reshape({2 * b, w.size(2), w.size(3), w.size(4)});
-    if (per_task(batch.ego)) {
+    if (tasks) {
       run_concurrently({[&] { ego = ego_stem_->forward(batch.ego); }, [&] { both = stem->forward(wrists); }});
     } else {
       ego = ego_stem_->forward(batch.ego);
       both = stem->forward(wrists);
     }
   } else {
+    IntraOpThreads threads(tasks ? 1 : 0);  // a lone stem too runs on one thread per task
     ego = ego_stem_->forward(batch.ego);
   }
   tokens.emplace_back(TokenGroup::kEgo, ego);
@@ -112,7 +114,7 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
           "' has no wrist images but config key 'model.embodiments.", batch.embodiment, ".wrist_cameras' = ",
           spec.wrist_cameras);
   }
-  IntraOpThreads threads(per_task(batch.ego) ? 1 : 0);
+  IntraOpThreads threads(tasks ? 1 : 0);
   tokens.emplace_back(TokenGroup::kProprio, proprio_stems_.at(batch.embodiment)->forward(batch.proprio));
   return trunk_->forward(tokens, id);
 }
