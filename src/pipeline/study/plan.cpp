@@ -20,6 +20,7 @@ const std::vector<StudyArm>& all_arms() {
       {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true, 0, ""},
       {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false, 0, ""},
       {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false, 0, ""},
+      {"wam_flow3d_wild_s1", "WAM-3D-Flow + wild human, seed 2", "flow3d", "wild", false, 1, "wam_flow3d_wild"},
       {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, ""},
       {"bc_unaligned_s1", "BC + unaligned human, seed 2", "none", "unaligned", false, 1, "bc_unaligned"},
       {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false, 0, ""},
