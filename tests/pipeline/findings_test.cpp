@@ -78,7 +78,7 @@ TEST(Study, UnknownArmIsAnErrorListingTheArms) {
     EXPECT_NE(std::string(e.what()).find("wam_flow3d_wild"), std::string::npos);
   }
   EXPECT_EQ(study_arms("core").size(), 11u);
-  EXPECT_EQ(study_arms("all").size(), 17u);
+  EXPECT_EQ(study_arms("all").size(), 18u);
 }
 
 }  // namespace
