@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include "egowam/core/device.h"
+#include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/percentile.h"
 #include "egowam/core/runtime.h"
@@ -157,6 +158,12 @@ struct KernelScope {
 double vision_stem_flops(const ModelConfig& m, double h, double w) { return vision_stem(m, h, w); }
 
 ModelBenchResult run_model_bench(const Config& config, const std::string& preset, const ModelBenchOptions& opt) {
+  // Every figure is a median over these counts: none of them may be empty (--steps 0 crashed).
+  check(opt.batch >= 1, "bench model: --batch = ", opt.batch, ", expected at least 1");
+  check(opt.train_steps >= 1, "bench model: --steps = ", opt.train_steps, ", expected at least 1");
+  check(opt.warmup_steps >= 0, "bench model: warm-up steps = ", opt.warmup_steps, ", expected at least 0");
+  check(opt.latency_iters >= 1, "bench model: --latency-iters = ", opt.latency_iters, ", expected at least 1");
+  check(opt.euler_steps >= 1, "bench model: --euler-steps = ", opt.euler_steps, ", expected at least 1");
   ModelBenchResult r;
   r.threads = configure_runtime(opt.threads);
   seed_torch(opt.seed);

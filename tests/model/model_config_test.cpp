@@ -117,3 +117,30 @@ TEST(VisionStemLayout, MaxPoolWithLastStrideOneKeepsTheMapAtAQuarterOfTheStagesF
 
 }  // namespace
 }  // namespace egowam::model
+
+namespace egowam::model {
+namespace {
+
+// Every bench figure is a median over a count: zero counts are one-line errors, not a crash
+// (--steps 0 segfaulted).
+TEST(ModelBench, EmptyCountsAreOneLineErrors) {
+  const Config config = Config::load("smoke");
+  auto message = [&](void (*edit)(ModelBenchOptions&)) {
+    ModelBenchOptions o;
+    edit(o);
+    try {
+      run_model_bench(config, "smoke", o);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([](ModelBenchOptions& o) { o.train_steps = 0; }), "bench model: --steps = 0, expected at least 1");
+  EXPECT_EQ(message([](ModelBenchOptions& o) { o.latency_iters = 0; }),
+            "bench model: --latency-iters = 0, expected at least 1");
+  EXPECT_EQ(message([](ModelBenchOptions& o) { o.batch = -1; }), "bench model: --batch = -1, expected at least 1");
+  EXPECT_EQ(message([](ModelBenchOptions& o) { o.euler_steps = 0; }), "bench model: --euler-steps = 0, expected at least 1");
+}
+
+}  // namespace
+}  // namespace egowam::model
