@@ -197,10 +197,13 @@ for target in $targets; do
   took=$(($(date +%s) - start))
   execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -Eo '[0-9]+$' || true)
   [ -z "$execs" ] && execs=$(grep -Eo '#[0-9]+' "$log" | tail -1 | tr -d '#')
-  crashes=$(find "$out" -maxdepth 1 -name "crash_${target}_*" | wc -l)  # (ls would fail under pipefail)
+  # libFuzzer's slow-unit reports are inputs that took over 10 s (a starved fuzzer writes them
+  # too): listed apart, replay them to tell; every other artifact is a crash, leak, timeout or OOM.
+  crashes=$(find "$out" -maxdepth 1 -name "crash_${target}_*" ! -name "crash_${target}_slow-unit-*" | wc -l)
+  slow=$(find "$out" -maxdepth 1 -name "crash_${target}_slow-unit-*" | wc -l)  # (ls would fail under pipefail)
   ubsan=$(grep -c 'runtime error:' "$log" || true)
   total_crashes=$((total_crashes + crashes))
   [ "$rc" -ne 0 ] && failed=1
-  echo "fuzz $target: ${took}s, executions ${execs:-?}, crashes $crashes, UBSan reports $ubsan, exit $rc (log $log)"
+  echo "fuzz $target: ${took}s, executions ${execs:-?}, crashes $crashes, slow units $slow, UBSan reports $ubsan, exit $rc (log $log)"
 done
 [ "$total_crashes" -eq 0 ] && [ "$failed" -eq 0 ]
