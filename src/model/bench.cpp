@@ -298,18 +298,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     for (int i = 0; i < std::max(10, opt.latency_iters / 2) + 3; ++i) {
       auto noise = torch::randn({1, m.chunk_k, m.action_dim}).to(device);
       auto start = Clock::now();
-      torch::Tensor ego, wrist;
-      auto ego_stem = [&] { ego = policy->ego_stem()->forward(obs.ego); };
-      auto wrist_stem = [&] {
-        if (obs.wrist.defined())
-          wrist = policy->wrist_stem(obs.embodiment)->forward(obs.wrist.reshape({-1, obs.wrist.size(2), obs.wrist.size(3), obs.wrist.size(4)}));
-      };
-      if (policy->per_task(obs.ego) && obs.wrist.defined()) {
-        run_concurrently({ego_stem, wrist_stem});
-      } else {
-        ego_stem();
-        wrist_stem();
-      }
+      const auto stems_out = policy->vision_tokens(obs);
+      const auto& ego = stems_out.front().second;
       sync(ego);
       const double stems = seconds_since(start) * 1e3;
       start = Clock::now();

@@ -25,6 +25,9 @@ void ConvImpl::pack() {
                                              vec(options.dilation()), options.groups());
   packed_data_ = weight.data_ptr();
   packed_version_ = weight._version();
+  padding_ = *padding;
+  stride_ = vec(options.stride());
+  dilation_ = vec(options.dilation());
 }
 
 void ConvImpl::unpack() {
@@ -36,8 +39,7 @@ torch::Tensor ConvImpl::forward(const torch::Tensor& input) {
   if (packed_.defined() && !torch::GradMode::is_enabled() && !is_training() && input.device().is_cpu() &&
       input.scalar_type() == torch::kFloat && input.dim() == 4 && weight.data_ptr() == packed_data_ &&
       weight._version() == packed_version_) {
-    return at::mkldnn_convolution(input.contiguous(), packed_, bias, *explicit_padding(options), vec(options.stride()),
-                                  vec(options.dilation()), options.groups());
+    return at::mkldnn_convolution(input.contiguous(), packed_, bias, padding_, stride_, dilation_, options.groups());
   }
   return torch::nn::Conv2dImpl::forward(input);
 }

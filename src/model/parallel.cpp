@@ -28,14 +28,6 @@ void run_concurrently(const std::vector<std::function<void()>>& tasks) {
   });
 }
 
-std::vector<int> concurrent_thread_ids(int64_t tasks) {
-  std::vector<int> ids(static_cast<size_t>(tasks), -1);
-  std::vector<std::function<void()>> work;
-  for (int64_t i = 0; i < tasks; ++i) work.push_back([&ids, i] { ids[static_cast<size_t>(i)] = at::get_thread_num(); });
-  run_concurrently(work);
-  return ids;
-}
-
 void set_inference_threads(InferenceThreads mode) { g_inference.store(mode); }
 InferenceThreads inference_threads() { return g_inference.load(); }
 

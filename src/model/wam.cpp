@@ -81,11 +81,9 @@ bool WamImpl::per_task(const torch::Tensor& images) const {
          static_cast<double>(int64_t{1} << 30);
 }
 
-TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
-  const int64_t id = config_.embodiment_index(batch.embodiment);
-  const auto& spec = config_.embodiments[static_cast<size_t>(id)];
+std::vector<std::pair<TokenGroup, torch::Tensor>> WamImpl::vision_tokens(const EmbodimentBatch& batch) {
+  const auto& spec = config_.embodiment(batch.embodiment);
   const int64_t b = batch.size();
-  std::vector<std::pair<TokenGroup, torch::Tensor>> tokens;
   torch::Tensor ego, both;  // [B, T, D], [2B, T, D]
   const bool tasks = per_task(batch.ego);
   if (batch.wrist.defined()) {
@@ -101,20 +99,25 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
       both = stem->forward(wrists);
     }
   } else {
-    IntraOpThreads threads(tasks ? 1 : 0);  // a lone stem too runs on one thread per task
-    ego = ego_stem_->forward(batch.ego);
-  }
-  tokens.emplace_back(TokenGroup::kEgo, ego);
-  if (batch.wrist.defined()) {
-    auto per_camera = both.view({b, 2, both.size(1), both.size(2)});
-    tokens.emplace_back(TokenGroup::kWristLeft, per_camera.select(1, 0));
-    tokens.emplace_back(TokenGroup::kWristRight, per_camera.select(1, 1));
-  } else {
     check(spec.wrist_cameras == 0, config_.source, ": batch for embodiment '", batch.embodiment,
           "' has no wrist images but config key 'model.embodiments.", batch.embodiment, ".wrist_cameras' = ",
           spec.wrist_cameras);
+    IntraOpThreads threads(tasks ? 1 : 0);  // a lone stem too runs on one thread per task
+    ego = ego_stem_->forward(batch.ego);
   }
-  IntraOpThreads threads(tasks ? 1 : 0);
+  std::vector<std::pair<TokenGroup, torch::Tensor>> tokens{{TokenGroup::kEgo, ego}};
+  if (both.defined()) {
+    auto per_camera = both.view({b, 2, both.size(1), both.size(2)});
+    tokens.emplace_back(TokenGroup::kWristLeft, per_camera.select(1, 0));
+    tokens.emplace_back(TokenGroup::kWristRight, per_camera.select(1, 1));
+  }
+  return tokens;
+}
+
+TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
+  const int64_t id = config_.embodiment_index(batch.embodiment);
+  auto tokens = vision_tokens(batch);
+  IntraOpThreads threads(per_task(batch.ego) ? 1 : 0);
   tokens.emplace_back(TokenGroup::kProprio, proprio_stems_.at(batch.embodiment)->forward(batch.proprio));
   return trunk_->forward(tokens, id);
 }

@@ -23,6 +23,15 @@ struct ThreadsScope {
   int saved;
 };
 
+// The intra-op thread that runs each of `tasks` tasks through run_concurrently.
+std::vector<int> concurrent_thread_ids(int64_t tasks) {
+  std::vector<int> ids(static_cast<size_t>(tasks), -1);
+  std::vector<std::function<void()>> work;
+  for (int64_t i = 0; i < tasks; ++i) work.push_back([&ids, i] { ids[static_cast<size_t>(i)] = at::get_thread_num(); });
+  run_concurrently(work);
+  return ids;
+}
+
 TEST_F(ModelTest, ConcurrentTasksRunOnDifferentThreads) {
   ThreadsScope threads(2);
   const auto two = concurrent_thread_ids(2);

@@ -30,6 +30,7 @@ class ConvImpl : public torch::nn::Conv2dImpl {
   torch::Tensor packed_;
   const void* packed_data_ = nullptr;
   uint32_t packed_version_ = 0;
+  std::vector<int64_t> padding_, stride_, dilation_;  // the options' sizes, as the packed call takes them
 };
 TORCH_MODULE(Conv);
 

@@ -17,10 +17,6 @@ namespace egowam::model {
 /// parallel region does not nest). The first exception a task throws is rethrown here.
 void run_concurrently(const std::vector<std::function<void()>>& tasks);
 
-/// The intra-op thread that runs each of `tasks` tasks through run_concurrently (a test of the
-/// OpenMP build: with two or more threads, tasks land on different threads).
-std::vector<int> concurrent_thread_ids(int64_t tasks);
-
 /// How inference uses the intra-op threads (process-wide; bench model's --inference-threads sets
 /// it). kPerOp: every op on all the threads (LibTorch's way), the stems one after the other;
 /// kPerTask: every op on one thread, and the ego and wrist stems side by side, one thread each;

@@ -29,6 +29,9 @@ class WamImpl : public torch::nn::Module {
   explicit WamImpl(ModelConfig config, bool with_world_head = true);
 
   /// Stems + trunk for one batch (ego, wrist when the embodiment has them, proprio).
+  /// The ego and wrist stems' tokens of a batch ([B, T, D] each, ego first), run as
+  /// per_task says; encode adds the proprio tokens and runs the trunk.
+  std::vector<std::pair<TokenGroup, torch::Tensor>> vision_tokens(const EmbodimentBatch& batch);
   TrunkOutput encode(const EmbodimentBatch& batch);
   /// Whether inference on images like `images` runs per task (model/parallel.h
   /// InferenceThreads): the stems side by side, the trunk and the action head on one thread.
