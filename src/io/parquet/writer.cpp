@@ -285,13 +285,14 @@ void write(const std::string& path, const Table& table, const WriteOptions& opti
       }
       const int64_t levels = list ? static_cast<int64_t>(reps.size()) : rows;
       std::string raw;
-      for (const auto* l : {list ? &reps : nullptr, max_def > 0 ? &defs : nullptr}) {
-        if (!l) continue;
+      auto append_levels = [&raw](const std::vector<int32_t>& l, int max_level) {  // length-prefixed RLE
         std::string encoded;
-        encoding::encode_hybrid(*l, encoding::bit_width(static_cast<uint64_t>(l == &reps ? 1 : max_def)), encoded);
+        encoding::encode_hybrid(l, encoding::bit_width(static_cast<uint64_t>(max_level)), encoded);
         put_le32(static_cast<uint32_t>(encoded.size()), raw);
         raw += encoded;
-      }
+      };
+      if (list) append_levels(reps, 1);
+      if (max_def > 0) append_levels(defs, max_def);
       const Dictionary dict = options.dictionary ? dictionary_of(e, index) : Dictionary{};
       ChunkMeta m;
       m.type = e.type;
