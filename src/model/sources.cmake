@@ -11,12 +11,18 @@ find_library(EGOWAM_BLAS_LIB NAMES blas)
 if(EGOWAM_BLAS_LIB)
   target_link_libraries(egowam_model PUBLIC ${EGOWAM_BLAS_LIB})
 endif()
+# oneDNN (libdnnl.so.2, which Debian's LibTorch links): model/dense.cpp calls its sgemm directly,
+# declared weak, so a LibTorch without a separate libdnnl (a wheel's) builds and falls back.
+find_library(EGOWAM_DNNL_LIB NAMES dnnl libdnnl.so.2)
+if(EGOWAM_DNNL_LIB)
+  target_link_libraries(egowam_model PUBLIC ${EGOWAM_DNNL_LIB})
+endif()
 # at::parallel_for is a header template: its `#pragma omp parallel` only makes threads in files
 # compiled with OpenMP (without it every "parallel" loop ran on the calling thread). The files
 # that split work over the intra-op threads themselves are compiled with it, against the libgomp
 # LibTorch links, and skip the torch PCH, which is built without it.
 find_package(OpenMP REQUIRED COMPONENTS CXX)
-set(EGOWAM_OPENMP_SOURCES src/model/attention.cpp src/model/parallel.cpp)
+set(EGOWAM_OPENMP_SOURCES src/model/attention.cpp src/model/parallel.cpp src/model/dense.cpp)
 set_source_files_properties(${EGOWAM_OPENMP_SOURCES} PROPERTIES SKIP_PRECOMPILE_HEADERS ON
                             COMPILE_OPTIONS "${OpenMP_CXX_FLAGS}")
 target_link_libraries(egowam_model PUBLIC ${OpenMP_CXX_LIBRARIES})

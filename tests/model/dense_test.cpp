@@ -49,7 +49,7 @@ TEST(Dense, EveryBackendComputesTorchsLinearForwardAndBackward) {
       y.backward(g);
       return Grads{y.detach(), xr.grad(), w.grad(), bias ? b.grad() : torch::Tensor()};
     }();
-    for (auto backend : {DenseBackend::kBlas, DenseBackend::kOneDnn, DenseBackend::kAuto}) {
+    for (auto backend : {DenseBackend::kBlas, DenseBackend::kOneDnn, DenseBackend::kGemm, DenseBackend::kAuto}) {
       BackendScope scope(backend);
       auto got = run(layer, x, g);
       ASSERT_EQ(got.y.sizes(), ref.y.sizes());
@@ -63,20 +63,63 @@ TEST(Dense, EveryBackendComputesTorchsLinearForwardAndBackward) {
   }
 }
 
+// oneDNN's sgemm on every branch of its threading: one thread below 2^17 multiply-adds, the
+// columns shared out in 16-column blocks below 1024 rows (an odd count, 100 = 64 + 36), oneDNN's
+// own threads from 1024 rows, and a lone call when there are too few columns to share; forward,
+// and the gradients of input, weight and bias, on one and two threads, with and without bias.
+TEST(Dense, GemmMatchesTorchsLinearOnEveryThreadingBranch) {
+  ASSERT_TRUE(dense_gemm_available()) << "Debian's LibTorch links libdnnl.so.2";
+  torch::manual_seed(4);
+  const int saved_threads = at::get_num_threads();
+  struct Case { int64_t rows, in, out; };
+  for (int threads : {1, 2}) {
+    at::set_num_threads(threads);
+    for (auto c : std::vector<Case>{{4, 64, 20}, {100, 256, 100}, {100, 1024, 256}, {1100, 64, 48}, {300, 128, 20}}) {
+      for (bool bias : {true, false}) {
+        Dense layer(torch::nn::LinearOptions(c.in, c.out).bias(bias));
+        auto x = torch::randn({c.rows, c.in}), g = torch::randn({c.rows, c.out});
+        Grads ref, got;
+        {
+          BackendScope scope(DenseBackend::kBlas);
+          ref = run(layer, x, g);
+        }
+        {
+          BackendScope scope(DenseBackend::kGemm);
+          got = run(layer, x, g);
+          torch::NoGradGuard no_grad;  // the path without a graph
+          EXPECT_LT(max_rel(layer->forward(x), ref.y), 1e-5);
+        }
+        const auto what = std::to_string(c.rows) + "x" + std::to_string(c.in) + "x" + std::to_string(c.out) +
+                          " threads " + std::to_string(threads) + " bias " + std::to_string(bias);
+        EXPECT_LT(max_rel(got.y, ref.y), 1e-5) << what;
+        EXPECT_LT(max_rel(got.dx, ref.dx), 1e-5) << what;
+        EXPECT_LT(max_rel(got.dw, ref.dw), 1e-5) << what;
+        if (bias) {
+          EXPECT_LT(max_rel(got.db, ref.db), 1e-5) << what;
+        }
+      }
+    }
+  }
+  at::set_num_threads(saved_threads);
+}
+
 TEST(Dense, TakesNonContiguousAndEmptyInputsOnOneDnn) {
   torch::manual_seed(1);
-  BackendScope scope(DenseBackend::kOneDnn);
-  Dense layer(64, 32);
-  auto x = torch::randn({64, 40}).t();  // [40, 64], transposed strides
-  ASSERT_FALSE(x.is_contiguous());
-  auto expected = torch::nn::functional::linear(x, layer->weight, layer->bias);
-  EXPECT_LT(max_rel(layer->forward(x), expected), 1e-5);
-  auto empty = layer->forward(torch::randn({0, 7, 64}));
-  EXPECT_EQ(empty.sizes(), (std::vector<int64_t>{0, 7, 32}));
+  for (auto backend : {DenseBackend::kOneDnn, DenseBackend::kGemm}) {
+    BackendScope scope(backend);
+    Dense layer(64, 32);
+    auto x = torch::randn({64, 40}).t();  // [40, 64], transposed strides
+    ASSERT_FALSE(x.is_contiguous());
+    auto expected = torch::nn::functional::linear(x, layer->weight, layer->bias);
+    EXPECT_LT(max_rel(layer->forward(x), expected), 1e-5) << static_cast<int>(backend);
+    auto empty = layer->forward(torch::randn({0, 7, 64}));
+    EXPECT_EQ(empty.sizes(), (std::vector<int64_t>{0, 7, 32}));
+  }
 }
 
 TEST(Dense, NamesAnUnknownBackend) {
   EXPECT_EQ(parse_dense_backend("onednn"), DenseBackend::kOneDnn);
+  EXPECT_EQ(parse_dense_backend("gemm"), DenseBackend::kGemm);
   try {
     parse_dense_backend("mkl");
     FAIL() << "no error";

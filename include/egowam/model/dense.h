@@ -1,26 +1,31 @@
 #pragma once
-// A linear layer whose CPU float products go through oneDNN (MKL-DNN, inside LibTorch) instead
-// of the BLAS that LibTorch's own linear calls. On this project's CPUs oneDNN's JIT GEMM is
-// ~1.9x Debian's OpenBLAS sgemm at large sizes (217 vs 114 GFLOP/s per thread, 1024^3) and
-// 1.4-1.8x at the trunk's and heads' shapes, forward and backward; below a size bound its fixed
-// cost (~20-40 us a call) loses, so small products stay on BLAS. Same parameters ("weight",
-// "bias"), initialisation and checkpoints as torch::nn::Linear; autograd flows through
-// to_mkldnn / mkldnn_linear / to_dense, whose backward LibTorch defines.
+// A linear layer whose CPU float products go through oneDNN's JIT GEMM instead of the BLAS that
+// LibTorch's own linear calls. On this project's CPUs oneDNN's GEMM is ~1.9x Debian's OpenBLAS
+// sgemm at large sizes (217 vs 114 GFLOP/s per thread, 1024^3). Called directly (dnnl_sgemm,
+// row-major, forward and backward as one autograd function) it also has no fixed cost: at the
+// action head's 100-row products it is 2-2.8x OpenBLAS and 1.7-2.3x oneDNN's inner-product
+// primitive (mkldnn_linear), which reorders its input and output every call (~20-40 us) and
+// used to lose below ~2^24 multiply-adds. Same parameters ("weight", "bias"), initialisation
+// and checkpoints as torch::nn::Linear.
 #include <torch/torch.h>
 
 namespace egowam::model {
 
 /// Which GEMM a Dense layer uses on CPU float tensors.
 enum class DenseBackend {
-  kAuto,    // oneDNN when the product is large enough (dense_onednn_min_work), else BLAS
+  kAuto,    // oneDNN's sgemm where libdnnl is loaded; else mkldnn_linear from
+            // dense_onednn_min_work multiply-adds and BLAS below
   kBlas,    // always LibTorch's linear (BLAS): the reference, for A/B
-  kOneDnn,  // always oneDNN where it applies (CPU, float32, LibTorch built with it)
+  kOneDnn,  // always oneDNN's inner-product primitive (mkldnn_linear) where it applies
+  kGemm,    // always oneDNN's sgemm (an error where no libdnnl is loaded)
 };
 
 /// Process-wide; bench model's --linear sets it. Default kAuto.
 void set_dense_backend(DenseBackend backend);
 DenseBackend dense_backend();
-/// "auto" | "blas" | "onednn"; anything else is a one-line error naming the value.
+/// Whether oneDNN's sgemm (libdnnl.so.2) is loaded in this process (Debian's LibTorch links it).
+bool dense_gemm_available();
+/// "auto" | "blas" | "onednn" | "gemm"; anything else is a one-line error naming the value.
 DenseBackend parse_dense_backend(const std::string& name);
 
 /// Multiply-adds (rows x in x out) from which kAuto takes oneDNN (2^24, from the sweep in
