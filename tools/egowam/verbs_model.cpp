@@ -29,7 +29,7 @@ BenchRegistrar model_bench("model",
                  "flat: the trainer's FlatAdamW | torch: torch::optim::AdamW and clip_grad_norm_ (for A/B)")
       ->capture_default_str();
   app.add_option("--linear", options->linear,
-                 "GEMM of the linear layers: auto (oneDNN above a size bound) | blas | onednn (for A/B)")
+                 "GEMM of the linear layers: auto (oneDNN's sgemm where libdnnl is loaded) | gemm | onednn (its inner-product primitive) | blas (for A/B)")
       ->capture_default_str();
   app.add_option("--attention", options->attention,
                  "attention products: heads (one BLAS call per head, forward and backward) | torch (for A/B)")

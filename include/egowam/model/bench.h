@@ -24,7 +24,7 @@ struct ModelBenchOptions {
   bool profile_shapes = false;  // profile rows per op and input shapes
   // flat: model::FlatAdamW (the trainer's); torch: torch::optim::AdamW with clip_grad_norm_, for A/B.
   std::string optimizer = "flat";
-  // GEMM of the model's linear layers (model/dense.h): auto | blas | onednn, for A/B.
+  // GEMM of the model's linear layers (model/dense.h): auto | gemm | onednn | blas, for A/B.
   std::string linear = "auto";
   // Attention products (model/attention.h): heads | torch, for A/B.
   std::string attention = "heads";
