@@ -67,7 +67,7 @@ egowam_add_test(targets TORCH LIBS egowam_targets
 egowam_add_test(model TORCH LIBS egowam_policy
   SOURCES tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
           tests/model/overfit_test.cpp tests/model/dino_encoder_test.cpp tests/model/flat_adamw_test.cpp
-          tests/model/dense_test.cpp tests/model/parallel_test.cpp)
+          tests/model/dense_test.cpp tests/model/parallel_test.cpp tests/model/sharded_test.cpp)
 egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.Resume*"
   SOURCES tests/train/metrics_log_test.cpp tests/train/run_dir_test.cpp tests/train/trainer_test.cpp)
 target_include_directories(egowam_test_train PRIVATE ${CMAKE_SOURCE_DIR}/src)  # train/validation.h

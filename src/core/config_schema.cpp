@@ -27,6 +27,7 @@ const std::vector<std::string> kOptionalKeys = {
     "train.stop_after",          // train/trainer.cpp: stop (resumably) after this many steps
     "train.bf16",                // train/trainer.cpp (older form of train.precision: auto)
     "train.precision",
+    "train.shards",              // train/trainer.cpp: slices of a step side by side (0: auto)
     "train.dist.timeout_s",      // train/trainer.cpp: data-parallel runs (train/distributed.h)
     "train.dist.bucket_mb",
     "train.dist.check_every",

@@ -96,7 +96,13 @@ EmbodimentBatch synthetic_batch(const ModelConfig& m, const EmbodimentSpec& spec
   if (spec.wrist_cameras > 0) batch.wrist = torch::rand({b, 2, 3, m.image_height, m.image_width});
   batch.proprio = torch::randn({b, spec.proprio_dim});
   batch.actions = torch::rand({b, m.chunk_k, m.action_dim}) * 2 - 1;
-  if (world) batch.world = world->random_target(b, {m.image_height, m.image_width});
+  // The flow-matching draws the loader gives every sample (train/loader.h).
+  batch.flow_u = torch::rand({b});
+  batch.flow_eps = torch::randn({b, m.chunk_k, m.action_dim});
+  if (world) {
+    batch.world = world->random_target(b, {m.image_height, m.image_width});
+    batch.world.seeds = torch::randint(int64_t{1} << 40, {b}, torch::kInt64);
+  }
   return batch;
 }
 
@@ -202,6 +208,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   check(opt.optimizer == "flat" || opt.optimizer == "torch", "bench model: --optimizer '", opt.optimizer,
         "' (flat | torch)");
   r.optimizer = opt.optimizer;
+  r.shards = opt.shards > 0 ? opt.shards : wam->auto_shards(batches, r.threads);
   torch::optim::AdamW optimizer(wam->parameters(), torch::optim::AdamWOptions(1e-4));
   FlatAdamW flat(optimizer);
   // One step as the trainer takes it: gradients zeroed, forward, backward, clipped at norm 1, AdamW.
@@ -211,8 +218,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
       optimizer.zero_grad();
     else
       flat.zero_grad();
-    auto terms = wam->loss(batches);
-    terms["total"].backward();
+    auto terms = wam->backward_sharded(batches, r.shards);
     if (stock) {
       torch::nn::utils::clip_grad_norm_(wam->parameters(), 1.0);
       optimizer.step();
@@ -331,7 +337,7 @@ std::string format_model_bench(const ModelBenchResult& r) {
   for (const auto& [part, n] : r.parameters) out << " " << part << "=" << n;
   out << "\n";
   out << std::setprecision(3) << "co-training step (" << r.batch << " per embodiment, " << r.optimizer
-      << " AdamW): median " << r.step_s_median
+      << " AdamW, " << r.shards << (r.shards == 1 ? " shard" : " shards side by side") << "): median " << r.step_s_median
       << " s, min " << r.step_s_min << " s, process CPU " << r.step_cpu_s_median << " s, " << std::setprecision(1)
       << r.samples_per_s << " samples/s\n";
   out << std::setprecision(2) << "inference, batch 1, " << r.euler_steps << " Euler steps: p50 " << r.latency_ms_p50
@@ -365,12 +371,12 @@ std::vector<CompareConfig> compare_configs() {
 std::string format_model_compare(const std::vector<std::pair<CompareConfig, ModelBenchResult>>& rows) {
   std::ostringstream out;
   out << std::fixed;
-  out << "| config | params | batch per embodiment | threads | train step median (min) | samples/s | "
+  out << "| config | params | batch per embodiment | threads | shards | train step median (min) | samples/s | "
          "inference p50 / p99 | GFLOP/step | achieved / sgemm / oneDNN peak GFLOP/s | MFU (sgemm) | MFU (better peak) |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [c, r] : rows) {
     out << "| " << c.name << " | " << std::setprecision(2) << r.parameters.at("total") / 1e6 << " M | " << r.batch
-        << " | " << r.threads << " | " << std::setprecision(3) << r.step_s_median << " s (" << r.step_s_min << ") | "
+        << " | " << r.threads << " | " << r.shards << " | " << std::setprecision(3) << r.step_s_median << " s (" << r.step_s_min << ") | "
         << std::setprecision(1) << r.samples_per_s << " | " << r.latency_ms_p50 << " / " << r.latency_ms_p99
         << " ms | " << std::setprecision(2) << r.step_gflop << " | " << std::setprecision(1) << r.achieved_gflops
         << " / " << r.sgemm_gflops << " / " << r.onednn_gflops << " | " << 100 * r.mfu << " % | " << 100 * r.mfu_best

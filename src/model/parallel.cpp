@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <atomic>
+#include <exception>
 
 #include "egowam/core/error.h"
 
@@ -17,15 +18,56 @@
 namespace egowam::model {
 namespace {
 std::atomic<InferenceThreads> g_inference{InferenceThreads::kAuto};
+// OpenMP's count for the rest of this thread's task: 1. Inside a team it is still the caller's,
+// and LibTorch sets a thread's count to its global one at the thread's first parallel_for
+// (lazy_init_num_threads, done here first so that the 1 stays): oneDNN would build primitives
+// for that many threads and run them on one, and those that wait at their own barrier (the
+// convolutions' weight gradients) would wait for ever.
+void one_thread_here() {
+  at::internal::lazy_init_num_threads();
+  omp_set_num_threads(1);
+}
+
 }  // namespace
 
 void run_concurrently(const std::vector<std::function<void()>>& tasks) {
   const bool grad = c10::GradMode::is_enabled(), inference = c10::InferenceMode::is_enabled();
   at::parallel_for(0, static_cast<int64_t>(tasks.size()), 1, [&](int64_t begin, int64_t end) {
+    one_thread_here();
     c10::InferenceMode inference_guard(inference);
     c10::AutoGradMode grad_guard(grad && !inference);
     for (int64_t i = begin; i < end; ++i) tasks[static_cast<size_t>(i)]();
   });
+}
+
+void run_side_by_side(const std::vector<std::function<void()>>& tasks) {
+  if (tasks.empty()) return;
+  const int n = static_cast<int>(tasks.size());
+  const bool grad = c10::GradMode::is_enabled(), inference = c10::InferenceMode::is_enabled();
+  std::vector<std::exception_ptr> errors(tasks.size());
+  std::atomic<int> team{0};
+  IntraOpThreads one(1);  // what the team inherits (see below)
+  // One OpenMP team of exactly n threads: every LibTorch, oneDNN and BLAS call inside runs on
+  // its own thread (a parallel region does not nest).
+#pragma omp parallel num_threads(n)
+  {
+    const int i = omp_get_thread_num();
+    if (i == 0) team = omp_get_num_threads();
+#pragma omp barrier
+    if (team == n) {
+      try {
+        one_thread_here();
+        c10::InferenceMode inference_guard(inference);
+        c10::AutoGradMode grad_guard(grad && !inference);
+        tasks[static_cast<size_t>(i)]();
+      } catch (...) {
+        errors[static_cast<size_t>(i)] = std::current_exception();
+      }
+    }
+  }
+  check(team == n, "run_side_by_side: OpenMP gave a team of ", team.load(), " threads for ", n, " tasks");
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 void set_inference_threads(InferenceThreads mode) { g_inference.store(mode); }

@@ -1,5 +1,11 @@
 #include "egowam/model/wam.h"
 
+#include <ATen/autocast_mode.h>
+
+#include <condition_variable>
+#include <mutex>
+#include <sstream>
+
 #include "egowam/model/bench.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/parallel.h"
@@ -73,11 +79,15 @@ bool WamImpl::per_task(const torch::Tensor& images) const {
     case InferenceThreads::kAuto:
       break;
   }
+  return small_stems(images.size(-2), images.size(-1));
+}
+
+bool WamImpl::small_stems(int64_t height, int64_t width) const {
   // Below 2^30 FLOPs a stem image, the ops are too small to split over threads. Measured at 2
   // threads (bench/RESULTS.md, session 16), per op -> per task: sim-small (0.011 GFLOP a stem
   // image) 5.4 -> 2.5 ms; the compare table's small config (64 px ResNet-18 stems, 0.32 GFLOP)
   // 20-22 -> 16 ms; the paper preset (224 px, 3.7 GFLOP) 138-140 -> 162-172 ms, so it stays per op.
-  return vision_stem_flops(config_, static_cast<double>(images.size(-2)), static_cast<double>(images.size(-1))) <
+  return vision_stem_flops(config_, static_cast<double>(height), static_cast<double>(width)) <
          static_cast<double>(int64_t{1} << 30);
 }
 
@@ -122,7 +132,9 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
   return trunk_->forward(tokens, id);
 }
 
-LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
+LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) { return loss(batches, rank_mean_); }
+
+LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches, const std::function<double(double)>& mean) {
   TORCH_CHECK(!batches.empty(), "WAM loss needs at least one batch");
   const bool by_sample = config_.loss_weighting == LossWeighting::kSample;
   // Per embodiment: per-sample action losses [B] and world losses with their weights [B].
@@ -150,8 +162,8 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
     }
     parts.push_back(std::move(p));
   }
-  if (rank_mean_ && world_weight_total.defined())  // the normaliser of the whole data-parallel batch
-    world_weight_total = torch::full({}, rank_mean_(world_weight_total.item<double>()), world_weight_total.options());
+  if (mean && world_weight_total.defined())  // the normaliser of the whole data-parallel batch
+    world_weight_total = torch::full({}, mean(world_weight_total.item<double>()), world_weight_total.options());
   LossTerms terms;
   torch::Tensor action_total, world_total;
   for (const auto& p : parts) {
@@ -180,6 +192,151 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) {
   }
   terms["total"] = total;
   return terms;
+}
+
+namespace {
+
+// The shards' mean of a batch-wide normaliser: each shard brings its value and waits; the last
+// one in takes the mean (and passes it once through `then`, the ranks' mean) and wakes the
+// others. abort() wakes every waiter with an error, so a shard that fails leaves none waiting.
+class ShardMean {
+ public:
+  ShardMean(int shards, std::function<double(double)> then) : shards_(shards), then_(std::move(then)) {}
+
+  double operator()(double value) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    check(!aborted_, "sharded step: another shard failed");
+    sum_ += value;
+    if (++arrived_ < shards_) {
+      const int64_t generation = generation_;
+      cv_.wait(lock, [&] { return aborted_ || generation_ != generation; });
+      check(!aborted_, "sharded step: another shard failed");
+      return result_;
+    }
+    try {
+      result_ = sum_ / shards_;
+      if (then_) result_ = then_(result_);
+    } catch (...) {
+      aborted_ = true;
+      cv_.notify_all();
+      throw;
+    }
+    arrived_ = 0;
+    sum_ = 0;
+    ++generation_;
+    cv_.notify_all();
+    return result_;
+  }
+
+  void abort() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    aborted_ = true;
+    cv_.notify_all();
+  }
+
+ private:
+  const int shards_;
+  const std::function<double(double)> then_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  int arrived_ = 0;
+  int64_t generation_ = 0;
+  double sum_ = 0, result_ = 0;
+  bool aborted_ = false;
+};
+
+}  // namespace
+
+std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, int shards) const {
+  std::ostringstream why;
+  if (shards < 1) {
+    why << "shards = " << shards << ", expected at least 1";
+    return why.str();
+  }
+  if (shards == 1) return "";
+  if (!torch::GradMode::is_enabled()) return "autograd is off";
+  if (at::autocast::is_cpu_enabled() || at::autocast::is_enabled()) return "autocast is on (it is per thread)";
+  if (is_training() && (config_.trunk.dropout > 0 || config_.trunk.drop_path > 0))
+    return "model.trunk.dropout / drop_path draw from the global generator";
+  for (const auto& b : batches) {
+    if (!b.ego.device().is_cpu()) return "the batches are not on the CPU";
+    if (b.size() % shards != 0) {
+      why << "the batch of " << b.size() << " '" << b.embodiment << "' samples does not split into " << shards << " shards";
+      return why.str();
+    }
+    if (!b.flow_u.defined() || !b.flow_eps.defined() || (b.world.target.defined() && !b.world.seeds.defined())) {
+      why << "the '" << b.embodiment << "' batch carries no flow-matching draws of its own (the loader's)";
+      return why.str();
+    }
+  }
+  return "";
+}
+
+int WamImpl::auto_shards(const std::vector<EmbodimentBatch>& batches, int threads) const {
+  if (threads < 2 || batches.empty() || !small_stems(batches.front().ego.size(-2), batches.front().ego.size(-1)))
+    return 1;
+  return shard_refusal(batches, threads).empty() ? threads : 1;
+}
+
+LossTerms WamImpl::backward_sharded(const std::vector<EmbodimentBatch>& batches, int shards) {
+  const auto refusal = shard_refusal(batches, shards);
+  check(refusal.empty(), "sharded co-training step over ", shards, " shards: ", refusal);
+  LossTerms out;
+  if (shards == 1) {
+    auto terms = loss(batches);
+    terms.at("total").backward();
+    for (const auto& [name, value] : terms) out[name] = value.detach();
+    return out;
+  }
+  std::vector<std::vector<EmbodimentBatch>> slices(static_cast<size_t>(shards));
+  for (const auto& b : batches) {
+    const int64_t n = b.size() / shards;
+    for (int s = 0; s < shards; ++s) slices[static_cast<size_t>(s)].push_back(slice_batch(b, s * n, n));
+  }
+  std::vector<torch::Tensor> params;  // what takes gradients
+  for (const auto& p : parameters())
+    if (p.requires_grad()) params.push_back(p);
+  ShardMean mean(shards, rank_mean_);
+  const std::function<double(double)> shard_mean = [&](double v) { return mean(v); };
+  std::vector<LossTerms> terms(static_cast<size_t>(shards));
+  std::vector<std::vector<torch::Tensor>> grads(static_cast<size_t>(shards));
+  std::vector<std::function<void()>> tasks;
+  for (int s = 0; s < shards; ++s) {
+    tasks.push_back([&, s] {
+      try {
+        auto t = loss(slices[static_cast<size_t>(s)], shard_mean);
+        auto total = t.at("total") / static_cast<double>(shards);
+        // Shard 0 accumulates into .grad; the others keep theirs, added below in shard order.
+        if (s == 0)
+          total.backward();
+        else
+          grads[static_cast<size_t>(s)] = torch::autograd::grad({total}, params, {}, false, false, /*allow_unused=*/true);
+        for (const auto& [name, value] : t) terms[static_cast<size_t>(s)][name] = value.detach();
+      } catch (...) {
+        mean.abort();
+        throw;
+      }
+    });
+  }
+  run_side_by_side(tasks);
+  torch::NoGradGuard no_grad;
+  for (int s = 1; s < shards; ++s) {
+    for (size_t i = 0; i < params.size(); ++i) {
+      const auto& g = grads[static_cast<size_t>(s)][i];
+      if (!g.defined()) continue;
+      auto& grad = params[i].mutable_grad();
+      if (grad.defined())
+        grad.add_(g);
+      else
+        grad = g;
+    }
+  }
+  for (const auto& [name, value] : terms.front()) {
+    auto sum = value.clone();
+    for (int s = 1; s < shards; ++s) sum += terms[static_cast<size_t>(s)].at(name);
+    out[name] = sum / static_cast<double>(shards);
+  }
+  return out;
 }
 
 torch::Tensor WamImpl::sample_actions(const EmbodimentBatch& batch, const torch::Tensor& noise, int64_t steps) {

@@ -49,6 +49,8 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.diagnostics_every = c.get<int64_t>("train.diagnostics_every", o.diagnostics_every);
   check(o.diagnostics_every >= 0, c.source(), ": train.diagnostics_every = ", o.diagnostics_every,
         " must be >= 0 (0: off)");
+  o.shards = c.get<int64_t>("train.shards", o.shards);
+  check(o.shards >= 0, c.source(), ": train.shards = ", o.shards, " must be >= 0 (0: auto)");
   o.checkpoint_every = c.get<int64_t>("train.checkpoint_every", o.checkpoint_every);
   o.keep_checkpoints = c.get<int64_t>("train.keep_checkpoints", o.keep_checkpoints);
   o.device = c.get<std::string>("train.device", o.device);
@@ -360,6 +362,7 @@ class Run {
     auto interval_start = std::chrono::steady_clock::now();
     double wait_sum = 0, reduce_sum = 0;
     int64_t steps_since_log = 0;
+    int logged_shards = 0;  // the shard count last logged (diagnostic steps run whole, unlogged)
     for (int64_t step = first_step; step < end; ++step) {
       double waited = 0;
       auto batches = loader_->next(&waited);
@@ -370,11 +373,22 @@ class Run {
       for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
 
       flat_->zero_grad();
-      model::LossTerms terms = forward(batches);
       std::map<std::string, double> diagnosed;
       const bool diagnose = diagnostics && step % options_.diagnostics_every == 0;
-      if (diagnose) diagnosed = transfer_diagnostics(terms);
-      terms.at("total").backward();
+      const int shards = diagnose || bf16() ? 1 : shards_for(batches);
+      if (!diagnose && shards != logged_shards) {
+        log_info("train: step ", step, " on ", shards, shards == 1 ? " shard" : " shards side by side",
+                 options_.shards == 0 ? " (train.shards: auto)" : "");
+        logged_shards = shards;
+      }
+      model::LossTerms terms;
+      if (shards > 1) {
+        terms = wam_->backward_sharded(batches, shards);
+      } else {
+        terms = forward(batches);
+        if (diagnose) diagnosed = transfer_diagnostics(terms);
+        terms.at("total").backward();
+      }
       flat_->bind();
       if (group_) {
         const auto reduce_start = std::chrono::steady_clock::now();
@@ -443,6 +457,11 @@ class Run {
   // (seed, rank, tag); rank 0 keeps the run's.
   void seed_rank_stream(const std::string& tag) {
     if (rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(rank()) + tag));
+  }
+
+  // train.shards, or the model's choice for this many intra-op threads.
+  int shards_for(const std::vector<model::EmbodimentBatch>& batches) const {
+    return options_.shards > 0 ? static_cast<int>(options_.shards) : wam_->auto_shards(batches, at::get_num_threads());
   }
 
   // Pinned host memory is not used yet: the copies are plain (non_blocking only overlaps

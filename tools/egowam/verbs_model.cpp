@@ -38,6 +38,9 @@ BenchRegistrar model_bench("model",
                  "inference: auto (per-task for small models) | per-op (every op on all threads) | per-task (each op on "
                  "one thread, the stems side by side) (for A/B)")
       ->capture_default_str();
+  app.add_option("--shards", options->shards,
+                 "slices of the batch trained side by side, one thread each (0: auto, one per thread for small stems)")
+      ->capture_default_str();
   auto compare = std::make_shared<bool>(false);
   app.add_flag("--compare", *compare,
                "the small, paper-size and sim-small configurations in one run, as one table (--preset, --batch and "

@@ -45,15 +45,30 @@ struct EmbodimentBatch {
   int64_t size() const { return ego.size(0); }
 };
 
+/// Calls f on every defined tensor of the batch, the world target's included (each is [B, ...]).
+template <typename F>
+void for_each_tensor(EmbodimentBatch& b, F&& f) {
+  for (torch::Tensor* t : {&b.ego, &b.wrist, &b.proprio, &b.actions, &b.action_mask, &b.flow_u, &b.flow_eps,
+                           &b.world.target, &b.world.valid, &b.world.query_uv, &b.world.query_xyz,
+                           &b.world.point_mask, &b.world.seeds}) {
+    if (t->defined()) f(*t);
+  }
+}
+
 /// Moves every tensor of the batch to `device` (a no-op on the CPU). The world draws' seeds
 /// stay where they are: they are read on the CPU.
 inline void to_device(EmbodimentBatch& b, const torch::Device& device, bool non_blocking = false) {
   if (device.is_cpu()) return;
-  for (torch::Tensor* t : {&b.ego, &b.wrist, &b.proprio, &b.actions, &b.action_mask, &b.flow_u, &b.flow_eps,
-                           &b.world.target, &b.world.valid, &b.world.query_uv, &b.world.query_xyz,
-                           &b.world.point_mask}) {
-    if (t->defined()) *t = t->to(device, non_blocking);
-  }
+  for_each_tensor(b, [&](torch::Tensor& t) {
+    if (&t != &b.world.seeds) t = t.to(device, non_blocking);
+  });
+}
+
+/// Samples [start, start + length) of the batch: views, no copies.
+inline EmbodimentBatch slice_batch(const EmbodimentBatch& b, int64_t start, int64_t length) {
+  EmbodimentBatch out = b;
+  for_each_tensor(out, [&](torch::Tensor& t) { t = t.narrow(0, start, length); });
+  return out;
 }
 
 /// Loss terms by name: "action/<emb>", "world/<emb>", "total/<emb>", "action", "world", "total".

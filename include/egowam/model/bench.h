@@ -30,12 +30,14 @@ struct ModelBenchOptions {
   std::string attention = "heads";
   // Intra-op threads at inference (model/parallel.h): auto | per-op | per-task, for A/B.
   std::string inference_threads = "auto";
+  // Slices of the batch trained side by side (WamImpl::backward_sharded); 0: WamImpl::auto_shards.
+  int shards = 0;
   uint64_t seed = 0;
 };
 
 struct ModelBenchResult {
   std::string preset, world_head;
-  int threads = 0, batch = 0, euler_steps = 0;
+  int threads = 0, batch = 0, euler_steps = 0, shards = 1;
   int64_t image_height = 0, image_width = 0;
   std::map<std::string, int64_t> parameters;  // total, stem_ego, stems_wrist, stems_proprio, trunk, action_head, world_head
   std::string optimizer, linear, attention, inference_threads;

@@ -17,6 +17,13 @@ namespace egowam::model {
 /// parallel region does not nest). The first exception a task throws is rethrown here.
 void run_concurrently(const std::vector<std::function<void()>>& tasks);
 
+/// Runs every task at once, each on its own thread (the first on the caller's, the others on
+/// fresh ones) with one OpenMP thread and the caller's LibTorch thread-local state (grad mode,
+/// inference mode), and returns when all are done; the first task's exception (in task order)
+/// is rethrown here. Unlike run_concurrently the tasks never run one after another, so they may
+/// wait for each other.
+void run_side_by_side(const std::vector<std::function<void()>>& tasks);
+
 /// How inference uses the intra-op threads (process-wide; bench model's --inference-threads sets
 /// it). kPerOp: every op on all the threads (LibTorch's way), the stems one after the other;
 /// kPerTask: every op on one thread, and the ego and wrist stems side by side, one thread each;

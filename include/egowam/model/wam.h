@@ -43,6 +43,24 @@ class WamImpl : public torch::nn::Module {
   /// weighting; they sum to "total", so its gradient is the embodiment's gradient), "action",
   /// "world", "total".
   LossTerms loss(const std::vector<EmbodimentBatch>& batches);
+  /// The co-training step's forward and backward over `shards` equal slices of every batch,
+  /// side by side, each on one thread (model/parallel.h run_side_by_side): where a
+  /// model's ops are too small to split over threads (sim-small: 0.068 s a step on one thread,
+  /// 0.066 on two), the slices keep the threads busy instead. The shards are in-process ranks:
+  /// each takes its slice's loss with the batch-wide normalisers (set_rank_mean's, and the
+  /// shards' mean), the gradients are their average, added into the parameters' .grad in shard
+  /// order (the same bits every run), and the returned terms, detached, are the shards' means.
+  /// One shard is loss() and a backward of its "total". Throws shard_refusal's reason.
+  LossTerms backward_sharded(const std::vector<EmbodimentBatch>& batches, int shards);
+  /// Why `batches` cannot be split into `shards` ("" when they can): the shards must divide
+  /// every batch, autograd be on, the batches be on the CPU without autocast (thread-local) and
+  /// carry their own flow-matching (and world) draws, and the trunk draw nothing itself (dropout,
+  /// drop-path), or the shards' draws would race for the global generator.
+  std::string shard_refusal(const std::vector<EmbodimentBatch>& batches, int shards) const;
+  /// The shards backward_sharded takes by default on `threads` intra-op threads: one per thread
+  /// where the stems are small (per_task's bound on a stem image's work; the step must also
+  /// pass shard_refusal), else 1.
+  int auto_shards(const std::vector<EmbodimentBatch>& batches, int threads) const;
   /// Data-parallel training: `mean` maps this rank's value of a batch-wide normaliser (the
   /// total valid world weight) to its mean over the ranks, so that the ranks' averaged
   /// gradients are those of one process with the whole batch. Unset: this batch's own.
@@ -63,6 +81,11 @@ class WamImpl : public torch::nn::Module {
   ProprioStem& proprio_stem(const std::string& embodiment);
 
  private:
+  // loss() with `mean` for the batch-wide normalisers (rank_mean_ or the shards' mean).
+  LossTerms loss(const std::vector<EmbodimentBatch>& batches, const std::function<double(double)>& mean);
+  // per_task's bound: a stem image of this size is small enough that one thread per task wins.
+  bool small_stems(int64_t height, int64_t width) const;
+
   ModelConfig config_;
   std::function<double(double)> rank_mean_;
   VisionStem ego_stem_ = nullptr;

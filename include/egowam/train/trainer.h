@@ -52,6 +52,10 @@ struct TrainerOptions {
   /// Transfer diagnostics every this many steps (0: never); they cost one extra backward pass
   /// per embodiment on those steps.
   int64_t diagnostics_every = 100;
+  /// Slices of every step's batch trained side by side, one thread each
+  /// (model::WamImpl::backward_sharded; train.shards). 0: auto, one per intra-op thread where
+  /// the model's stems are small (sim-small), else 1. Diagnostic steps run whole.
+  int64_t shards = 0;
   int64_t checkpoint_every = 0;  ///< 0: only at the end
   int64_t keep_checkpoints = 2;
   std::string device = "cpu";  ///< cpu | cuda
