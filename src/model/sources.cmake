@@ -16,6 +16,7 @@ endif()
 find_library(EGOWAM_DNNL_LIB NAMES dnnl libdnnl.so.2)
 if(EGOWAM_DNNL_LIB)
   target_link_libraries(egowam_model PUBLIC ${EGOWAM_DNNL_LIB})
+  target_compile_definitions(egowam_model PUBLIC EGOWAM_LINKS_DNNL=1)  # the tests then require it
 endif()
 # at::parallel_for is a header template: its `#pragma omp parallel` only makes threads in files
 # compiled with OpenMP (without it every "parallel" loop ran on the calling thread). The files

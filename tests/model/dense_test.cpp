@@ -16,6 +16,14 @@ struct BackendScope {
   DenseBackend saved;
 };
 
+// `all` less kGemm where this build has no oneDNN sgemm (a LibTorch with oneDNN inside).
+std::vector<DenseBackend> backends(std::initializer_list<DenseBackend> all) {
+  std::vector<DenseBackend> out;
+  for (auto b : all)
+    if (b != DenseBackend::kGemm || dense_gemm_available()) out.push_back(b);
+  return out;
+}
+
 double max_rel(const torch::Tensor& a, const torch::Tensor& b) {
   return ((a - b).abs().max() / b.abs().max().clamp_min(1e-12)).item<double>();
 }
@@ -49,7 +57,7 @@ TEST(Dense, EveryBackendComputesTorchsLinearForwardAndBackward) {
       y.backward(g);
       return Grads{y.detach(), xr.grad(), w.grad(), bias ? b.grad() : torch::Tensor()};
     }();
-    for (auto backend : {DenseBackend::kBlas, DenseBackend::kOneDnn, DenseBackend::kGemm, DenseBackend::kAuto}) {
+    for (auto backend : backends({DenseBackend::kBlas, DenseBackend::kOneDnn, DenseBackend::kGemm, DenseBackend::kAuto})) {
       BackendScope scope(backend);
       auto got = run(layer, x, g);
       ASSERT_EQ(got.y.sizes(), ref.y.sizes());
@@ -68,7 +76,11 @@ TEST(Dense, EveryBackendComputesTorchsLinearForwardAndBackward) {
 // own threads from 1024 rows, and a lone call when there are too few columns to share; forward,
 // and the gradients of input, weight and bias, on one and two threads, with and without bias.
 TEST(Dense, GemmMatchesTorchsLinearOnEveryThreadingBranch) {
-  ASSERT_TRUE(dense_gemm_available()) << "Debian's LibTorch links libdnnl.so.2";
+#ifdef EGOWAM_LINKS_DNNL
+  ASSERT_TRUE(dense_gemm_available()) << "the build linked libdnnl, but dnnl_sgemm did not resolve";
+#else
+  if (!dense_gemm_available()) GTEST_SKIP() << "no libdnnl in this build (a LibTorch that carries oneDNN inside)";
+#endif
   torch::manual_seed(4);
   const int saved_threads = at::get_num_threads();
   struct Case { int64_t rows, in, out; };
@@ -105,7 +117,7 @@ TEST(Dense, GemmMatchesTorchsLinearOnEveryThreadingBranch) {
 
 TEST(Dense, TakesNonContiguousAndEmptyInputsOnOneDnn) {
   torch::manual_seed(1);
-  for (auto backend : {DenseBackend::kOneDnn, DenseBackend::kGemm}) {
+  for (auto backend : backends({DenseBackend::kOneDnn, DenseBackend::kGemm})) {
     BackendScope scope(backend);
     Dense layer(64, 32);
     auto x = torch::randn({64, 40}).t();  // [40, 64], transposed strides

@@ -346,6 +346,34 @@ TEST_F(TrainerTest, Bf16AutocastTrainsWithFp32WeightsAndAgreesWithFp32) {
   EXPECT_NE(message.find("train.precision = 'fp16'"), std::string::npos) << message;
 }
 
+// train.shards: the step in two slices side by side trains as the whole batch does (to the
+// kernels' rounding), the same bits in every run; a count that does not divide the batch is an
+// error naming the key's reason.
+TEST_F(TrainerTest, ShardedStepsTrainAsTheWholeBatchAndRepeatExactly) {
+  Config whole = config("flow3d");
+  whole.apply_overrides({"train.batch.robot=4", "train.batch.human=2", "train.steps=4", "train.diagnostics_every=0",
+                         "train.shards=1"});
+  Config sharded = whole;
+  sharded.apply_override("train.shards=2");
+  TrainResult a = train(whole, run_dir("unsharded"));
+  TrainResult b = train(sharded, run_dir("sharded"));
+  TrainResult c = train(sharded, run_dir("sharded_again"));
+  ASSERT_EQ(a.total_loss.size(), 4u);
+  ASSERT_EQ(b.total_loss.size(), 4u);
+  for (size_t i = 0; i < a.total_loss.size(); ++i) {
+    EXPECT_NEAR(b.total_loss[i], a.total_loss[i], 1e-4 * std::abs(a.total_loss[i])) << i;
+    EXPECT_EQ(c.total_loss[i], b.total_loss[i]) << i;
+  }
+  const auto wb = io::load_safetensors(fs::join(b.checkpoint, "weights.safetensors"));
+  const auto wc = io::load_safetensors(fs::join(c.checkpoint, "weights.safetensors"));
+  for (const auto& [name, tensor] : wb) EXPECT_TRUE(torch::equal(tensor, wc.at(name))) << name;
+
+  Config odd = whole;
+  odd.apply_override("train.shards=3");
+  const std::string message = testing::error_of([&] { train(odd, run_dir("sharded_3")); });
+  EXPECT_NE(message.find("does not split into 3 shards"), std::string::npos) << message;
+}
+
 // The world term's share of the encoder gradient scales with model.world.lambda (lambda 0: none).
 TEST_F(TrainerTest, TermDiagnosticsScaleWithLambda) {
   std::map<double, double> world_trunk, action_trunk;
