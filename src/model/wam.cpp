@@ -3,6 +3,7 @@
 #include <ATen/autocast_mode.h>
 
 #include <condition_variable>
+#include <exception>
 #include <mutex>
 #include <sstream>
 
@@ -196,6 +197,11 @@ LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches, const std::
 
 namespace {
 
+// What a shard throws when another one failed (the other's error is the one to report).
+struct ShardAborted : Error {
+  ShardAborted() : Error("sharded step: another shard failed") {}
+};
+
 // The shards' mean of a batch-wide normaliser: each shard brings its value and waits; the last
 // one in takes the mean (and passes it once through `then`, the ranks' mean) and wakes the
 // others. abort() wakes every waiter with an error, so a shard that fails leaves none waiting.
@@ -205,12 +211,12 @@ class ShardMean {
 
   double operator()(double value) {
     std::unique_lock<std::mutex> lock(mutex_);
-    check(!aborted_, "sharded step: another shard failed");
+    if (aborted_) throw ShardAborted();
     sum_ += value;
     if (++arrived_ < shards_) {
       const int64_t generation = generation_;
       cv_.wait(lock, [&] { return aborted_ || generation_ != generation; });
-      check(!aborted_, "sharded step: another shard failed");
+      if (aborted_) throw ShardAborted();
       return result_;
     }
     try {
@@ -300,6 +306,8 @@ LossTerms WamImpl::backward_sharded(const std::vector<EmbodimentBatch>& batches,
   const std::function<double(double)> shard_mean = [&](double v) { return mean(v); };
   std::vector<LossTerms> terms(static_cast<size_t>(shards));
   std::vector<std::vector<torch::Tensor>> grads(static_cast<size_t>(shards));
+  std::exception_ptr cause;  // the first shard's own failure
+  std::mutex cause_mutex;
   std::vector<std::function<void()>> tasks;
   for (int s = 0; s < shards; ++s) {
     tasks.push_back([&, s] {
@@ -312,13 +320,24 @@ LossTerms WamImpl::backward_sharded(const std::vector<EmbodimentBatch>& batches,
         else
           grads[static_cast<size_t>(s)] = torch::autograd::grad({total}, params, {}, false, false, /*allow_unused=*/true);
         for (const auto& [name, value] : t) terms[static_cast<size_t>(s)][name] = value.detach();
+      } catch (const ShardAborted&) {
+        throw;
       } catch (...) {
+        {
+          std::lock_guard<std::mutex> lock(cause_mutex);
+          if (!cause) cause = std::current_exception();
+        }
         mean.abort();
         throw;
       }
     });
   }
-  run_side_by_side(tasks);
+  try {
+    run_side_by_side(tasks);
+  } catch (...) {
+    if (cause) std::rethrow_exception(cause);  // not the abort it caused in another shard
+    throw;
+  }
   torch::NoGradGuard no_grad;
   for (int s = 1; s < shards; ++s) {
     for (size_t i = 0; i < params.size(); ++i) {

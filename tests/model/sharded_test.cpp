@@ -171,6 +171,24 @@ TEST_F(ModelTest, ShardedStepRefusesWhatItCannotSplit) {
   EXPECT_NE(dropout->shard_refusal(batches, 2).find("dropout"), std::string::npos);
 }
 
+// A failure in one shard (here the ranks' mean, which the last shard in calls) is the error
+// reported, not the abort it causes in the other shard, and nothing is left waiting.
+TEST_F(ModelTest, ShardedStepReportsTheFailingShardsError) {
+  ThreadsScope threads(2);
+  auto m = testing::smoke_model("flow3d");
+  Wam wam(m);
+  std::vector<EmbodimentBatch> batches{batch_with_draws(m, "robot", 4), batch_with_draws(m, "human", 2)};
+  wam->set_rank_mean([](double) -> double { throw Error("rank 1 left the group"); });
+  for (int round = 0; round < 5; ++round) {
+    try {
+      wam->backward_sharded(batches, 2);
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), "rank 1 left the group");
+    }
+  }
+}
+
 // The tasks run at once, each on its own thread, even with one intra-op thread: two tasks that
 // wait for each other finish (run_concurrently would run them one after the other here).
 TEST_F(ModelTest, SideBySideTasksRunAtOnceAndRethrow) {
