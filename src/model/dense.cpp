@@ -6,6 +6,7 @@
 #include <atomic>
 
 #include "egowam/core/error.h"
+#include "egowam/model/parallel.h"
 
 #ifndef _OPENMP
 #error "src/model/dense.cpp must be compiled with OpenMP (src/model/sources.cmake): the GEMM shares out its columns"
@@ -22,13 +23,6 @@ namespace egowam::model {
 namespace {
 std::atomic<DenseBackend> g_backend{DenseBackend::kAuto};
 
-// Restores OpenMP's thread count of the calling thread.
-struct OmpThreads {
-  explicit OmpThreads(int n) : saved(omp_get_max_threads()) { omp_set_num_threads(n); }
-  ~OmpThreads() { omp_set_num_threads(saved); }
-  int saved;
-};
-
 // Row-major C [m, n] = op(A) op(B) + beta C through dnnl_sgemm; ta / tb: 'N' or 'T'.
 // oneDNN threads a product itself, but on two threads a 100 x 1024 x 256 product took as long as
 // on one (311 vs 314 us; bench/RESULTS.md, session 17): below 1024 rows the columns of C are
@@ -43,7 +37,7 @@ void gemm(char ta, char tb, int64_t m, int64_t n, int64_t k, const float* a, int
   };
   const int threads = omp_in_parallel() ? 1 : omp_get_max_threads();
   if (threads == 1 || m * n * k < (int64_t{1} << 17)) {
-    OmpThreads one(1);
+    IntraOpThreads one(1);
     call(0, n);
     return;
   }
@@ -107,8 +101,6 @@ struct GemmLinear : torch::autograd::Function<GemmLinear> {
   }
 };
 
-bool has_gemm() { return dnnl_sgemm != nullptr; }
-
 }  // namespace
 
 void set_dense_backend(DenseBackend backend) { g_backend.store(backend); }
@@ -122,7 +114,7 @@ DenseBackend parse_dense_backend(const std::string& name) {
   fail("linear backend '", name, "' (auto | blas | onednn | gemm)");
 }
 
-bool dense_gemm_available() { return has_gemm(); }
+bool dense_gemm_available() { return dnnl_sgemm != nullptr; }
 
 int64_t dense_onednn_min_work() { return int64_t{1} << 24; }
 
@@ -137,21 +129,18 @@ torch::Tensor dense_forward(const torch::Tensor& x, const torch::Tensor& weight,
   if (rows == 0) return torch::nn::functional::linear(x, weight, bias);
   auto sizes = x.sizes().vec();
   sizes.back() = out;
-  const bool gemm = has_gemm() && (backend == DenseBackend::kGemm || backend == DenseBackend::kAuto);
-  if (gemm) {
-    auto x2 = x.reshape({rows, in}).contiguous();  // [rows, in]
-    const bool graph = torch::GradMode::is_enabled() &&
-                       (x.requires_grad() || weight.requires_grad() || (bias.defined() && bias.requires_grad()));
-    auto y = !graph            ? gemm_forward(x2, weight, bias)
-             : bias.defined() ? GemmLinear::apply(x2, weight, bias)
-                              : GemmLinear::apply(x2, weight);  // [rows, out]
-    return y.view(sizes);
-  }
-  if (backend == DenseBackend::kGemm) fail("linear backend 'gemm': no oneDNN sgemm (libdnnl) is loaded in this process");
-  if (!at::hasMKLDNN() || (backend == DenseBackend::kAuto && rows * in * out < dense_onednn_min_work()))
+  const bool gemm = dense_gemm_available() && (backend == DenseBackend::kGemm || backend == DenseBackend::kAuto);
+  if (!gemm && backend == DenseBackend::kGemm)
+    fail("linear backend 'gemm': no oneDNN sgemm (libdnnl) is loaded in this process");
+  if (!gemm && (!at::hasMKLDNN() || (backend == DenseBackend::kAuto && rows * in * out < dense_onednn_min_work())))
     return torch::nn::functional::linear(x, weight, bias);
-  auto x2 = x.reshape({rows, in}).contiguous();                      // [rows, in]
-  auto y = at::mkldnn_linear(x2.to_mkldnn(), weight, bias).to_dense();  // [rows, out]
+  auto x2 = x.reshape({rows, in}).contiguous();  // [rows, in]
+  const bool graph = torch::GradMode::is_enabled() &&
+                     (x.requires_grad() || weight.requires_grad() || (bias.defined() && bias.requires_grad()));
+  auto y = !gemm           ? at::mkldnn_linear(x2.to_mkldnn(), weight, bias).to_dense()
+           : !graph         ? gemm_forward(x2, weight, bias)
+           : bias.defined() ? GemmLinear::apply(x2, weight, bias)
+                            : GemmLinear::apply(x2, weight);  // [rows, out]
   return y.view(sizes);
 }
 

@@ -28,15 +28,23 @@ void one_thread_here() {
   omp_set_num_threads(1);
 }
 
+// Runs `f` as a task on this worker: one OpenMP thread and the caller's autograd modes.
+template <typename F>
+void as_task(bool grad, bool inference, F&& f) {
+  one_thread_here();
+  c10::InferenceMode inference_guard(inference);
+  c10::AutoGradMode grad_guard(grad && !inference);
+  f();
+}
+
 }  // namespace
 
 void run_concurrently(const std::vector<std::function<void()>>& tasks) {
   const bool grad = c10::GradMode::is_enabled(), inference = c10::InferenceMode::is_enabled();
   at::parallel_for(0, static_cast<int64_t>(tasks.size()), 1, [&](int64_t begin, int64_t end) {
-    one_thread_here();
-    c10::InferenceMode inference_guard(inference);
-    c10::AutoGradMode grad_guard(grad && !inference);
-    for (int64_t i = begin; i < end; ++i) tasks[static_cast<size_t>(i)]();
+    as_task(grad, inference, [&] {
+      for (int64_t i = begin; i < end; ++i) tasks[static_cast<size_t>(i)]();
+    });
   });
 }
 
@@ -56,10 +64,7 @@ void run_side_by_side(const std::vector<std::function<void()>>& tasks) {
 #pragma omp barrier
     if (team == n) {
       try {
-        one_thread_here();
-        c10::InferenceMode inference_guard(inference);
-        c10::AutoGradMode grad_guard(grad && !inference);
-        tasks[static_cast<size_t>(i)]();
+        as_task(grad, inference, tasks[static_cast<size_t>(i)]);
       } catch (...) {
         errors[static_cast<size_t>(i)] = std::current_exception();
       }

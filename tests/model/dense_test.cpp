@@ -5,6 +5,7 @@
 
 #include "egowam/model/attention.h"
 #include "egowam/model/vision_stem.h"
+#include "fixture.h"
 
 namespace egowam::model {
 namespace {
@@ -24,9 +25,8 @@ std::vector<DenseBackend> backends(std::initializer_list<DenseBackend> all) {
   return out;
 }
 
-double max_rel(const torch::Tensor& a, const torch::Tensor& b) {
-  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-12)).item<double>();
-}
+using testing::max_rel;
+using testing::ThreadsScope;
 
 struct Grads {
   torch::Tensor y, dx, dw, db;
@@ -82,10 +82,9 @@ TEST(Dense, GemmMatchesTorchsLinearOnEveryThreadingBranch) {
   if (!dense_gemm_available()) GTEST_SKIP() << "no libdnnl in this build (a LibTorch that carries oneDNN inside)";
 #endif
   torch::manual_seed(4);
-  const int saved_threads = at::get_num_threads();
   struct Case { int64_t rows, in, out; };
   for (int threads : {1, 2}) {
-    at::set_num_threads(threads);
+    ThreadsScope scope(threads);
     for (auto c : std::vector<Case>{{4, 64, 20}, {100, 256, 100}, {100, 1024, 256}, {1100, 64, 48}, {300, 128, 20}}) {
       for (bool bias : {true, false}) {
         Dense layer(torch::nn::LinearOptions(c.in, c.out).bias(bias));
@@ -112,7 +111,6 @@ TEST(Dense, GemmMatchesTorchsLinearOnEveryThreadingBranch) {
       }
     }
   }
-  at::set_num_threads(saved_threads);
 }
 
 TEST(Dense, TakesNonContiguousAndEmptyInputsOnOneDnn) {

@@ -50,6 +50,18 @@ inline EmbodimentBatch random_batch(const ModelConfig& m, const std::string& emb
   return batch;
 }
 
+/// Sets LibTorch's intra-op threads for one scope and restores them.
+struct ThreadsScope {
+  explicit ThreadsScope(int n) : saved(at::get_num_threads()) { at::set_num_threads(n); }
+  ~ThreadsScope() { at::set_num_threads(saved); }
+  int saved;
+};
+
+/// max |a - b| relative to max |b|.
+inline double max_rel(const torch::Tensor& a, const torch::Tensor& b) {
+  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-12)).item<double>();
+}
+
 /// Seeds torch's generator before every test.
 class ModelTest : public ::testing::Test {
  protected:

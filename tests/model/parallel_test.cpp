@@ -16,12 +16,7 @@ namespace {
 
 using testing::ModelTest;
 
-// Sets LibTorch's intra-op threads for one test and restores them.
-struct ThreadsScope {
-  explicit ThreadsScope(int n) : saved(at::get_num_threads()) { at::set_num_threads(n); }
-  ~ThreadsScope() { at::set_num_threads(saved); }
-  int saved;
-};
+using testing::ThreadsScope;
 
 // The intra-op thread that runs each of `tasks` tasks through run_concurrently.
 std::vector<int> concurrent_thread_ids(int64_t tasks) {

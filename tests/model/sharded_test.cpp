@@ -19,11 +19,8 @@
 namespace egowam::model {
 namespace {
 
-struct ThreadsScope {
-  explicit ThreadsScope(int n) : saved(at::get_num_threads()) { at::set_num_threads(n); }
-  ~ThreadsScope() { at::set_num_threads(saved); }
-  int saved;
-};
+using testing::max_rel;
+using testing::ThreadsScope;
 
 // A batch with the draws the loader gives every sample (flow-matching u and eps, world seeds).
 EmbodimentBatch batch_with_draws(const ModelConfig& m, const std::string& embodiment, int64_t b) {
@@ -43,10 +40,6 @@ std::vector<torch::Tensor> gradients(Wam& wam) {
 
 void zero_gradients(Wam& wam) {
   for (auto& p : wam->parameters()) p.mutable_grad() = torch::Tensor();
-}
-
-double max_rel(const torch::Tensor& a, const torch::Tensor& b) {
-  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-12)).item<double>();
 }
 
 using testing::ModelTest;
