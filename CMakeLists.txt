@@ -22,29 +22,43 @@ if("${TORCH_CXX_FLAGS}" MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
           "linking them together fails. Use a cxx11-ABI LibTorch (the 'cxx11 ABI' LibTorch download, "
           "or a torch wheel built with it) or Debian's libtorch-dev.")
 endif()
-find_package(HDF5 REQUIRED COMPONENTS CXX)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# EGOWAM_SUBSET=model builds only the model, `egowam bench model` and the model's tests (the
+# `cuda` ones among them) on LibTorch, yaml-cpp, nlohmann-json, Eigen, CLI11 and GoogleTest:
+# what scripts/device-check.sh builds on a GPU machine that has none of the Debian libraries
+# below (HDF5, OpenCV, FFmpeg, MuJoCo, ...). The default, all, builds everything.
+set(EGOWAM_SUBSET "all" CACHE STRING "what to build: all | model")
+set_property(CACHE EGOWAM_SUBSET PROPERTY STRINGS all model)
+if(NOT EGOWAM_SUBSET MATCHES "^(all|model)$")
+  message(FATAL_ERROR "egowam: EGOWAM_SUBSET='${EGOWAM_SUBSET}': expected all or model")
+endif()
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(ZLIB REQUIRED)
-find_package(Snappy REQUIRED)  # libsnappy-dev: Parquet pages (io/parquet)
 find_package(Threads REQUIRED)
-# libzip through pkg-config: Debian's CMake config for it also needs the zip tools' binaries.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-# FFmpeg's libraries (libavformat-dev, libavcodec-dev, libswscale-dev): io/video.
-pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
-set(LIBZIP_TARGET PkgConfig::LIBZIP)
-find_package(mujoco QUIET)
-if(NOT mujoco_FOUND)
-  find_library(MUJOCO_LIB mujoco REQUIRED)
-  add_library(mujoco::mujoco UNKNOWN IMPORTED)
-  set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIB})
+if(EGOWAM_SUBSET STREQUAL "all")
+  find_package(HDF5 REQUIRED COMPONENTS CXX)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+  find_package(ZLIB REQUIRED)
+  find_package(Snappy REQUIRED)  # libsnappy-dev: Parquet pages (io/parquet)
+  # libzip through pkg-config: Debian's CMake config for it also needs the zip tools' binaries.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+  pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+  # FFmpeg's libraries (libavformat-dev, libavcodec-dev, libswscale-dev): io/video.
+  pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+  set(LIBZIP_TARGET PkgConfig::LIBZIP)
+  find_package(mujoco QUIET)
+  if(NOT mujoco_FOUND)
+    find_library(MUJOCO_LIB mujoco REQUIRED)
+    add_library(mujoco::mujoco UNKNOWN IMPORTED)
+    set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIB})
+  endif()
+  find_library(OSMESA_LIB OSMesa REQUIRED)
+  set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
+else()
+  set(EGOWAM_AREAS core geometry model)
 endif()
-find_library(OSMESA_LIB OSMesa REQUIRED)
 
 # Every target: the same definitions and warnings (the precompiled headers need them equal).
 add_compile_definitions(EGOWAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EGOWAM_VERSION="${PROJECT_VERSION}")
@@ -80,18 +94,24 @@ function(egowam_library name)
   endif()
 endfunction()
 
-set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
 foreach(area ${EGOWAM_AREAS})
   include(${CMAKE_SOURCE_DIR}/src/${area}/sources.cmake)
 endforeach()
 
-# The command-line tool: one verbs_<area>.cpp per area.
-add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/verbs_core.cpp tools/egowam/verbs_data.cpp
-               tools/egowam/verbs_eval.cpp tools/egowam/verbs_import.cpp tools/egowam/verbs_io.cpp
-               tools/egowam/verbs_model.cpp tools/egowam/verbs_sim.cpp tools/egowam/verbs_study.cpp
-               tools/egowam/verbs_serve.cpp tools/egowam/verbs_targets.cpp tools/egowam/verbs_train.cpp)
+# The command-line tool: one verbs_<area>.cpp per area (the subset: config and bench model).
+if(EGOWAM_SUBSET STREQUAL "all")
+  add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/checkpoint_option.cpp tools/egowam/verbs_core.cpp
+                 tools/egowam/verbs_data.cpp tools/egowam/verbs_eval.cpp tools/egowam/verbs_import.cpp
+                 tools/egowam/verbs_io.cpp tools/egowam/verbs_model.cpp tools/egowam/verbs_sim.cpp
+                 tools/egowam/verbs_study.cpp tools/egowam/verbs_serve.cpp tools/egowam/verbs_targets.cpp
+                 tools/egowam/verbs_train.cpp)
+  target_link_libraries(egowam_cli PRIVATE egowam_pipeline CLI11::CLI11)
+  target_compile_definitions(egowam_cli PRIVATE EGOWAM_WITH_HDF5=1)  # main reports HDF5's exceptions
+else()
+  add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/verbs_core.cpp tools/egowam/verbs_model.cpp)
+  target_link_libraries(egowam_cli PRIVATE egowam_model CLI11::CLI11)
+endif()
 set_target_properties(egowam_cli PROPERTIES OUTPUT_NAME egowam RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-target_link_libraries(egowam_cli PRIVATE egowam_pipeline CLI11::CLI11)
 # The verbs are torch-free; CLI11 (header-only, ~6 s a file) is precompiled once for them.
 target_precompile_headers(egowam_cli PRIVATE <CLI/CLI.hpp>)
 

@@ -34,6 +34,17 @@ function(egowam_add_test name)
                        WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "${T_FILTER}")
 endfunction()
 
+# The model's tests need nothing above the model, except the DINO encoder's (targets, policy).
+set(EGOWAM_MODEL_TESTS tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
+    tests/model/overfit_test.cpp tests/model/flat_adamw_test.cpp tests/model/dense_test.cpp
+    tests/model/parallel_test.cpp tests/model/sharded_test.cpp)
+# The model on a GPU against the CPU (label cuda; every build, the subset's too).
+egowam_add_test(cuda_model TORCH LABEL cuda LIBS egowam_model SOURCES tests/cuda/model_cuda_test.cpp)
+if(EGOWAM_SUBSET STREQUAL "model")
+  egowam_add_test(model TORCH LIBS egowam_model SOURCES ${EGOWAM_MODEL_TESTS})
+  return()
+endif()
+
 egowam_add_test(core LIBS egowam_core opencv_imgcodecs
   SOURCES tests/core/config_test.cpp tests/core/fs_test.cpp tests/core/log_test.cpp tests/core/prefetch_test.cpp
           tests/core/plot_test.cpp tests/core/schedule_test.cpp)
@@ -64,10 +75,7 @@ egowam_add_test(data LIBS egowam_data
 egowam_add_test(targets TORCH LIBS egowam_targets
   SOURCES tests/targets/flow3d_test.cpp tests/targets/vit_test.cpp tests/targets/pixel_vae_test.cpp
           tests/targets/cache_test.cpp)
-egowam_add_test(model TORCH LIBS egowam_policy
-  SOURCES tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
-          tests/model/overfit_test.cpp tests/model/dino_encoder_test.cpp tests/model/flat_adamw_test.cpp
-          tests/model/dense_test.cpp tests/model/parallel_test.cpp tests/model/sharded_test.cpp)
+egowam_add_test(model TORCH LIBS egowam_policy SOURCES ${EGOWAM_MODEL_TESTS} tests/model/dino_encoder_test.cpp)
 egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.Resume*"
   SOURCES tests/train/metrics_log_test.cpp tests/train/run_dir_test.cpp tests/train/trainer_test.cpp)
 target_include_directories(egowam_test_train PRIVATE ${CMAKE_SOURCE_DIR}/src)  # train/validation.h

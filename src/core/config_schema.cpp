@@ -27,9 +27,11 @@ const std::vector<std::string> kOptionalKeys = {
     "train.stop_after",          // train/trainer.cpp: stop (resumably) after this many steps
     "train.bf16",                // train/trainer.cpp (older form of train.precision: auto)
     "train.precision",
+    "train.tf32",                // train/trainer.cpp: TF32 matmuls on CUDA (core/device.h)
     "train.shards",              // train/trainer.cpp: slices of a step side by side (0: auto)
     "train.dist.timeout_s",      // train/trainer.cpp: data-parallel runs (train/distributed.h)
     "train.dist.bucket_mb",
+    "train.dist.overlap",
     "train.dist.check_every",
     "train.val.data.*",          // train/trainer.cpp: held-out validation loss
     "train.val.every",

@@ -1,5 +1,6 @@
 #include "egowam/core/device.h"
 
+#include <ATen/Context.h>
 #include <torch/cuda.h>
 
 #include <cstdlib>
@@ -25,6 +26,11 @@ torch::Device parse_device(const std::string& spec, const std::string& what, int
   const int count = static_cast<int>(torch::cuda::device_count());
   check(index < count, what, " = '", spec, "': device ", index, " of ", count, " CUDA device(s)");
   return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(index));
+}
+
+void allow_tf32(bool on) {
+  at::globalContext().setAllowTF32CuBLAS(on);
+  at::globalContext().setAllowTF32CuDNN(on);
 }
 
 }  // namespace egowam

@@ -8,11 +8,14 @@
 #include <sstream>
 #include <time.h>
 
+#include <nlohmann/json.hpp>
+
 #include "egowam/core/device.h"
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/percentile.h"
 #include "egowam/core/runtime.h"
+#include "egowam/model/autocast.h"
 #include "egowam/model/dense.h"
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/flops.h"
@@ -110,10 +113,10 @@ EmbodimentBatch synthetic_batch(const ModelConfig& m, const EmbodimentSpec& spec
 // processes a matmul stretches, so one short window can read low and an MFU above 100 %
 // follows; the bench takes the better of two windows of 20, before and after the steps it
 // divides by it, and warns when the MFU still exceeds 1.
-double sgemm_gflops(const torch::Device& device, int reps = 20) {
+double sgemm_gflops(const torch::Device& device, torch::ScalarType dtype, int reps = 20) {
   const int64_t n = device.is_cpu() ? 1024 : 8192;
-  auto a = torch::randn({n, n}, torch::TensorOptions().device(device));
-  auto b = torch::randn({n, n}, torch::TensorOptions().device(device));
+  auto a = torch::randn({n, n}, torch::TensorOptions().device(device).dtype(dtype));
+  auto b = torch::randn({n, n}, torch::TensorOptions().device(device).dtype(dtype));
   (void)torch::mm(a, b).sum().item<double>();  // warm-up (and, on a GPU, a sync)
   double best = 0;
   for (int rep = 0; rep < reps; ++rep) {
@@ -182,6 +185,14 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.image_width = m.image_width;
 
   const torch::Device device = parse_device(opt.device, "bench model --device");
+  check(opt.precision == "fp32" || opt.precision == "bf16", "bench model: --precision '", opt.precision, "' (fp32 | bf16)");
+  const bool bf16 = opt.precision == "bf16";
+  check(!bf16 || opt.shards <= 1, "bench model: --shards ", opt.shards,
+        " with --precision bf16: autocast is per thread, so a bf16 step runs whole (--shards 1)");
+  const auto peak_dtype = bf16 ? torch::kBFloat16 : torch::kFloat32;
+  r.precision = opt.precision;
+  r.tf32 = device.is_cuda() && opt.tf32 && !bf16;
+  if (device.is_cuda()) allow_tf32(opt.tf32);
   KernelScope kernels(parse_dense_backend(opt.linear), parse_attention_kernel(opt.attention),
                       parse_inference_threads(opt.inference_threads));
   r.linear = opt.linear;
@@ -195,7 +206,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.parameters["trunk"] = parameter_count(*wam, "trunk.");
   r.parameters["action_head"] = parameter_count(*wam, "action_head.");
   r.parameters["world_head"] = parameter_count(*wam, "world_head.");
-  r.sgemm_gflops_before = sgemm_gflops(device);
+  r.sgemm_gflops_before = sgemm_gflops(device, peak_dtype);
   const double onednn_before = onednn_gflops(device);
   wam->to(device);
 
@@ -208,7 +219,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   check(opt.optimizer == "flat" || opt.optimizer == "torch", "bench model: --optimizer '", opt.optimizer,
         "' (flat | torch)");
   r.optimizer = opt.optimizer;
-  r.shards = opt.shards > 0 ? opt.shards : wam->auto_shards(batches, r.threads);
+  r.shards = bf16 ? 1 : opt.shards > 0 ? opt.shards : wam->auto_shards(batches, r.threads);
   torch::optim::AdamW optimizer(wam->parameters(), torch::optim::AdamWOptions(1e-4));
   FlatAdamW flat(optimizer);
   // One step as the trainer takes it: gradients zeroed, forward, backward, clipped at norm 1, AdamW.
@@ -218,7 +229,16 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
       optimizer.zero_grad();
     else
       flat.zero_grad();
-    auto terms = wam->backward_sharded(batches, r.shards);
+    LossTerms terms;
+    if (bf16) {  // as the trainer: autocast around the forward only
+      {
+        Bf16Autocast autocast(device);
+        terms = wam->loss(batches);
+      }
+      terms["total"].backward();
+    } else {
+      terms = wam->backward_sharded(batches, r.shards);
+    }
     if (stock) {
       torch::nn::utils::clip_grad_norm_(wam->parameters(), 1.0);
       optimizer.step();
@@ -256,7 +276,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   for (const auto& spec : m.embodiments) flops += static_cast<double>(opt.batch) * forward_flops(m, spec, wam->world_head().get(), 1);
   r.step_gflop = 3 * flops / 1e9;
   r.achieved_gflops = r.step_gflop / r.step_s_median;
-  r.sgemm_gflops_after = sgemm_gflops(device);
+  r.sgemm_gflops_after = sgemm_gflops(device, peak_dtype);
   r.sgemm_gflops = std::max(r.sgemm_gflops_before, r.sgemm_gflops_after);
   r.mfu = r.achieved_gflops / r.sgemm_gflops;
   r.onednn_gflops = std::max(onednn_before, onednn_gflops(device));
@@ -336,7 +356,8 @@ std::string format_model_bench(const ModelBenchResult& r) {
   out << "parameters:";
   for (const auto& [part, n] : r.parameters) out << " " << part << "=" << n;
   out << "\n";
-  out << std::setprecision(3) << "co-training step (" << r.batch << " per embodiment, " << r.optimizer
+  out << std::setprecision(3) << "co-training step (" << r.batch << " per embodiment, " << r.precision
+      << (r.tf32 ? " with TF32" : "") << ", " << r.optimizer
       << " AdamW, " << r.shards << (r.shards == 1 ? " shard" : " shards side by side") << "): median " << r.step_s_median
       << " s, min " << r.step_s_min << " s, process CPU " << r.step_cpu_s_median << " s, " << std::setprecision(1)
       << r.samples_per_s << " samples/s\n";
@@ -348,13 +369,50 @@ std::string format_model_bench(const ModelBenchResult& r) {
     out << "\n";
   }
   out << std::setprecision(2) << "FLOPs (analytic, matmul+conv shapes, backward = 2x forward): " << r.step_gflop
-      << " GFLOP/step, " << r.achieved_gflops << " GFLOP/s achieved, sgemm peak " << r.sgemm_gflops
+      << " GFLOP/step, " << r.achieved_gflops << " GFLOP/s achieved, " << (r.precision == "bf16" ? "bf16" : r.tf32 ? "TF32" : "sgemm")
+      << " matmul peak " << r.sgemm_gflops
       << " GFLOP/s (before " << r.sgemm_gflops_before << ", after " << r.sgemm_gflops_after << "), MFU " << std::setprecision(1) << 100 * r.mfu << " %";
   if (r.onednn_gflops > 0)
     out << "; oneDNN peak " << r.onednn_gflops << " GFLOP/s, MFU against the better peak " << 100 * r.mfu_best << " %";
   out << " (linear: " << r.linear << ", attention: " << r.attention << ", inference threads: " << r.inference_threads << ")\n";
   out << r.profile;
   return out.str();
+}
+
+std::string model_bench_json(const ModelBenchResult& r, const std::string& device) {
+  nlohmann::json j;
+  j["preset"] = r.preset;
+  j["device"] = device;
+  j["world_head"] = r.world_head;
+  j["threads"] = r.threads;
+  j["batch"] = r.batch;
+  j["shards"] = r.shards;
+  j["euler_steps"] = r.euler_steps;
+  j["image"] = {r.image_height, r.image_width};
+  j["parameters"] = r.parameters;
+  j["precision"] = r.precision;
+  j["tf32"] = r.tf32;
+  j["optimizer"] = r.optimizer;
+  j["linear"] = r.linear;
+  j["attention"] = r.attention;
+  j["inference_threads"] = r.inference_threads;
+  j["step_s_median"] = r.step_s_median;
+  j["step_s_min"] = r.step_s_min;
+  j["step_cpu_s_median"] = r.step_cpu_s_median;
+  j["samples_per_s"] = r.samples_per_s;
+  j["latency_ms_p50"] = r.latency_ms_p50;
+  j["latency_ms_p99"] = r.latency_ms_p99;
+  j["latency_cpu_ms_p50"] = r.latency_cpu_ms_p50;
+  j["latency_parts_ms"] = r.latency_parts_ms;
+  j["step_gflop"] = r.step_gflop;
+  j["achieved_gflops"] = r.achieved_gflops;
+  j["peak_gflops"] = r.sgemm_gflops;
+  j["peak_gflops_before"] = r.sgemm_gflops_before;
+  j["peak_gflops_after"] = r.sgemm_gflops_after;
+  j["mfu"] = r.mfu;
+  j["onednn_gflops"] = r.onednn_gflops;
+  j["mfu_best"] = r.mfu_best;
+  return j.dump(2) + "\n";
 }
 
 std::vector<CompareConfig> compare_configs() {

@@ -1,6 +1,7 @@
 #include "egowam/model/flat_adamw.h"
 
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <type_traits>
 
@@ -13,10 +14,13 @@ namespace {
 // as the pointer itself in later versions.
 template <class Map>
 typename Map::key_type state_key(const Map&, const torch::Tensor& p) {
-  if constexpr (std::is_same_v<typename Map::key_type, std::string>)
-    return c10::guts::to_string(p.unsafeGetTensorImpl());
-  else
+  if constexpr (std::is_same_v<typename Map::key_type, std::string>) {
+    std::ostringstream key;  // as 1.13's c10::guts::to_string of a pointer (2.x moved that helper)
+    key << p.unsafeGetTensorImpl();
+    return key.str();
+  } else {
     return static_cast<typename Map::key_type>(p.unsafeGetTensorImpl());
+  }
 }
 
 torch::optim::AdamWOptions& group_options(torch::optim::AdamW& optimizer) {

@@ -1,12 +1,11 @@
 #include "egowam/model/wam.h"
 
-#include <ATen/autocast_mode.h>
-
 #include <condition_variable>
 #include <exception>
 #include <mutex>
 #include <sstream>
 
+#include "egowam/model/autocast.h"
 #include "egowam/model/bench.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/parallel.h"
@@ -261,7 +260,7 @@ std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, 
   }
   if (shards == 1) return "";
   if (!torch::GradMode::is_enabled()) return "autograd is off";
-  if (at::autocast::is_cpu_enabled() || at::autocast::is_enabled()) return "autocast is on (it is per thread)";
+  if (any_autocast()) return "autocast is on (it is per thread)";
   if (is_training() && (config_.trunk.dropout > 0 || config_.trunk.drop_path > 0))
     return "model.trunk.dropout / drop_path draw from the global generator";
   for (const auto& b : batches) {

@@ -418,6 +418,7 @@ std::vector<model::EmbodimentBatch> CoTrainLoader::make(int64_t step) const {
       if (b / per_rank == options_.rank) refs.push_back(ref);
     }
     batches.push_back(source->make_batch(refs, rng(), options_.rank * per_rank));
+    if (options_.pin_memory) model::for_each_tensor(batches.back(), [](torch::Tensor& t) { t = t.pin_memory(); });
   }
   return batches;
 }

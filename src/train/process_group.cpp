@@ -7,6 +7,8 @@
 
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#include <torch/csrc/autograd/function.h>
+#include <torch/csrc/autograd/variable.h>
 
 #include <signal.h>
 #include <unistd.h>
@@ -14,6 +16,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -25,7 +28,6 @@ namespace egowam::train {
 struct ProcessGroup::Impl {
   c10::intrusive_ptr<c10d::Store> store;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
-  bool gradients_checked = false;
 };
 
 namespace {
@@ -135,26 +137,133 @@ void ProcessGroup::broadcast(const std::vector<torch::Tensor>& tensors, const st
   }
 }
 
-void ProcessGroup::average_gradients(torch::Tensor& flat, int64_t bucket_bytes) {
-  TORCH_CHECK(flat.dim() == 1 && flat.is_contiguous(), "average_gradients needs one contiguous 1-D tensor");
-  if (!impl_->gradients_checked) {
-    check_same(static_cast<double>(flat.numel()), "the number of trained parameter values");
-    impl_->gradients_checked = true;
+struct GradientAverager::State {
+  ProcessGroup& group;
+  torch::Tensor flat;
+  std::vector<torch::Tensor> slices;          // bucket b: a slice of flat
+  std::vector<std::vector<int>> param_buckets;  // the buckets each parameter overlaps
+  std::vector<int> needed, ready;             // per bucket: parameters overlapping it, accumulated so far
+  std::vector<c10::intrusive_ptr<c10d::Work>> works;  // in start order
+  std::vector<std::pair<std::shared_ptr<torch::autograd::Node>, uintptr_t>> hooks;
+  std::mutex mutex;
+  bool armed = false;
+  int in_backward = 0, last_in_backward = 0;
+  std::exception_ptr error;  // a start that threw inside the backward, rethrown by finish()
+
+  explicit State(ProcessGroup& g) : group(g) {}
+  int count() const { return static_cast<int>(slices.size()); }
+  // The bucket started n-th: the last first.
+  int bucket_at(size_t n) const { return count() - 1 - static_cast<int>(n); }
+  void start_next() {
+    std::vector<at::Tensor> tensors{slices[static_cast<size_t>(bucket_at(works.size()))]};
+    works.push_back(group.impl_->group->allreduce(tensors));
   }
-  // Consecutive slices of at most bucket_bytes, reduced in place and concurrently.
+  // A parameter's gradient is accumulated: start every bucket whose turn it is and that is complete.
+  void accumulated(size_t param) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!armed) return;
+    for (int b : param_buckets[param]) ++ready[static_cast<size_t>(b)];
+    try {
+      while (static_cast<int>(works.size()) < count()) {
+        const auto b = static_cast<size_t>(bucket_at(works.size()));
+        if (ready[b] < needed[b]) break;
+        start_next();
+        ++in_backward;
+      }
+    } catch (...) {
+      error = std::current_exception();
+      armed = false;
+    }
+  }
+};
+
+namespace {
+
+// Tells the averager that the backward has accumulated one parameter's gradient.
+class AccumulatedHook : public torch::autograd::FunctionPostHook {
+ public:
+  AccumulatedHook(GradientAverager::State* state, size_t param) : state_(state), param_(param) {}
+  torch::autograd::variable_list operator()(const torch::autograd::variable_list& outputs,
+                                            const torch::autograd::variable_list& /*inputs*/) override {
+    state_->accumulated(param_);
+    return outputs;
+  }
+
+ private:
+  GradientAverager::State* state_;
+  size_t param_;
+};
+
+}  // namespace
+
+GradientAverager::GradientAverager(ProcessGroup& group, torch::Tensor flat, const std::vector<torch::Tensor>& params,
+                                   int64_t bucket_bytes, bool overlap)
+    : state_(std::make_unique<State>(group)) {
+  TORCH_CHECK(flat.dim() == 1 && flat.is_contiguous() && flat.scalar_type() == torch::kFloat,
+              "GradientAverager needs one contiguous 1-D float tensor");
+  group.check_same(static_cast<double>(flat.numel()), "the number of trained parameter values");
+  State& s = *state_;
+  s.flat = flat;
   const int64_t per_bucket = std::max<int64_t>(1, bucket_bytes / static_cast<int64_t>(flat.element_size()));
-  std::vector<std::vector<at::Tensor>> slices;
   for (int64_t offset = 0; offset < flat.numel(); offset += per_bucket)
-    slices.push_back({flat.narrow(0, offset, std::min(per_bucket, flat.numel() - offset))});
-  std::vector<c10::intrusive_ptr<c10d::Work>> works;
-  try {
-    for (auto& s : slices) works.push_back(impl_->group->allreduce(s));
-    for (auto& w : works) w->wait();
-  } catch (const std::exception& e) {
-    collective_failed("the gradient all-reduce", e);
+    s.slices.push_back(flat.narrow(0, offset, std::min(per_bucket, flat.numel() - offset)));
+  s.needed.assign(s.slices.size(), 0);
+  s.ready.assign(s.slices.size(), 0);
+  if (!overlap) return;
+  const float* base = flat.data_ptr<float>();
+  for (size_t i = 0; i < params.size(); ++i) {
+    const auto& p = params[i];
+    const auto& grad = p.grad();
+    const int64_t offset = grad.defined() ? grad.data_ptr<float>() - base : -1;
+    check(offset >= 0 && offset + p.numel() <= flat.numel(), "GradientAverager: parameter ", i, " of shape ",
+          p.sizes(), ": its gradient is not a view of the flat buffer");
+    std::vector<int> buckets;
+    if (p.numel() > 0)
+      for (int64_t b = offset / per_bucket; b <= (offset + p.numel() - 1) / per_bucket; ++b) buckets.push_back(static_cast<int>(b));
+    for (int b : buckets) ++s.needed[static_cast<size_t>(b)];
+    s.param_buckets.push_back(buckets);
+    auto accumulator = torch::autograd::impl::grad_accumulator(p);
+    check(accumulator != nullptr, "GradientAverager: parameter ", i, " has no gradient accumulator");
+    const uintptr_t key = accumulator->add_post_hook(std::make_unique<AccumulatedHook>(&s, i));
+    s.hooks.emplace_back(std::move(accumulator), key);
   }
-  flat.mul_(1.0 / world_.world_size);
 }
+
+GradientAverager::~GradientAverager() {
+  for (auto& [node, key] : state_->hooks) node->del_post_hook(key);
+}
+
+void GradientAverager::arm() {
+  State& s = *state_;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  if (s.hooks.empty()) return;
+  std::fill(s.ready.begin(), s.ready.end(), 0);
+  s.works.clear();
+  s.in_backward = 0;
+  s.error = nullptr;
+  s.armed = true;
+}
+
+void GradientAverager::finish() {
+  State& s = *state_;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.armed = false;
+  try {
+    if (s.error) std::rethrow_exception(s.error);
+    while (static_cast<int>(s.works.size()) < s.count()) s.start_next();
+    for (auto& w : s.works) w->wait();
+  } catch (const std::exception& e) {
+    s.works.clear();
+    s.group.collective_failed("the gradient all-reduce", e);
+  }
+  s.works.clear();
+  s.last_in_backward = s.in_backward;
+  s.in_backward = 0;
+  s.flat.mul_(1.0 / s.group.size());
+}
+
+int GradientAverager::buckets() const { return state_->count(); }
+int GradientAverager::started_in_backward() const { return state_->last_in_backward; }
 
 void ProcessGroup::all_reduce_sum(torch::Tensor& t, const std::string& what) {
   try {

@@ -26,10 +26,6 @@ class ProcessGroup {
 
   /// Rank 0's values into every rank's tensors, in place.
   void broadcast(const std::vector<torch::Tensor>& tensors, const std::string& what);
-  /// The mean over the ranks of `flat` (every trained gradient, FlatAdamW::flat_grad()), in
-  /// place, in slices of at most `bucket_bytes` whose all-reduces run concurrently. Every rank
-  /// must have the same size (checked once).
-  void average_gradients(torch::Tensor& flat, int64_t bucket_bytes);
   /// Sum over the ranks, in place.
   void all_reduce_sum(torch::Tensor& t, const std::string& what);
   void barrier(const std::string& what);
@@ -40,6 +36,7 @@ class ProcessGroup {
   void check_same(double value, const std::string& what);
 
  private:
+  friend class GradientAverager;
   [[noreturn]] void collective_failed(const std::string& what, const std::exception& e) const;
   std::string peers_status() const;
 
@@ -49,6 +46,40 @@ class ProcessGroup {
   std::unique_ptr<Impl> impl_;
   std::vector<std::pair<std::string, int>> peers_;  // rank -> (hostname, pid)
   std::string hostname_;
+};
+
+/// The mean over the ranks of the trained gradients: FlatAdamW's flat buffer, of which the
+/// parameters' .grad are views (`params`, FlatAdamW::trained()). It is all-reduced in buckets,
+/// consecutive slices of at most `bucket_bytes`, each on its own and concurrently. With `overlap`,
+/// a bucket's all-reduce starts inside the backward that arm() precedes, as soon as the backward
+/// has accumulated every parameter overlapping it (post-hooks on the parameters' gradient
+/// accumulators). The buckets start in one order on every rank, the last first (the order the
+/// backward reaches them): a bucket ready early waits for the ones before it in that order. So
+/// the ranks' collectives match whatever each one's backward does first. finish() starts the
+/// rest, waits for every bucket and divides by the world size. The result is the same bits with
+/// or without overlap. Every rank must have the same number of values (checked at construction).
+class GradientAverager {
+ public:
+  GradientAverager(ProcessGroup& group, torch::Tensor flat, const std::vector<torch::Tensor>& params,
+                   int64_t bucket_bytes, bool overlap);
+  ~GradientAverager();
+  GradientAverager(const GradientAverager&) = delete;
+  GradientAverager& operator=(const GradientAverager&) = delete;
+
+  /// Before a backward whose accumulation is the step's whole gradient (not a sharded step's
+  /// first shard): its buckets may start inside it. A no-op without overlap.
+  void arm();
+  /// After the backward: every bucket averaged, in place. Throws one line naming a dead rank.
+  void finish();
+
+  int buckets() const;
+  /// Buckets of the last finish() that had started inside the backward.
+  int started_in_backward() const;
+
+  struct State;  // process_group.cpp (its hooks hold a pointer to it)
+
+ private:
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace egowam::train

@@ -1,7 +1,5 @@
 #include "egowam/train/trainer.h"
 
-#include <ATen/autocast_mode.h>
-
 #include <array>
 #include <filesystem>
 #include <iomanip>
@@ -19,6 +17,7 @@
 #include "egowam/io/npy.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/io/state_dict.h"
+#include "egowam/model/autocast.h"
 #include "egowam/model/checkpoint.h"
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/model_config.h"
@@ -59,9 +58,11 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.precision = c.get<std::string>("train.precision", o.precision);
   check(o.precision == "fp32" || o.precision == "bf16" || o.precision == "auto", c.source(), ": train.precision = '",
         o.precision, "' (fp32 | bf16 | auto: bf16 on CUDA, fp32 on the CPU)");
+  o.tf32 = c.get<bool>("train.tf32", o.tf32);
   o.stop_after = c.get<int64_t>("train.stop_after", o.stop_after);
   o.dist_timeout_s = c.get<double>("train.dist.timeout_s", o.dist_timeout_s);
-  o.dist_bucket_mb = c.get<int64_t>("train.dist.bucket_mb", o.dist_bucket_mb);
+  o.dist_bucket_mb = c.get<double>("train.dist.bucket_mb", o.dist_bucket_mb);
+  o.dist_overlap = c.get<bool>("train.dist.overlap", o.dist_overlap);
   o.dist_check_every = c.get<int64_t>("train.dist.check_every", o.dist_check_every);
   o.val_every = c.get<int64_t>("train.val.every", o.val_every);
   o.val_samples = c.get<int64_t>("train.val.samples", o.val_samples);
@@ -201,9 +202,9 @@ class Run {
       stats_ = compute_training_stats(config_, episodes, specs_);
     }
     auto model_config = model::ModelConfig::from_config(config_);
-    // Each local rank of a data-parallel run on its own GPU (cuda:LOCAL_RANK).
     // A data-parallel rank's bare "cuda" is its local rank's GPU (cuda:LOCAL_RANK).
     device_ = parse_device(options_.device, config_.source() + ": train.device", group_ ? group_->local_rank() : 0);
+    if (device_.is_cuda()) allow_tf32(options_.tf32);
     seed_torch(config_.get<uint64_t>("seed", 0));
     wam_ = model::Wam(model_config, /*with_world_head=*/true);
     wam_->to(device_);
@@ -234,6 +235,7 @@ class Run {
       loader_options.rank = group_->rank();
       loader_options.world_size = group_->size();
     }
+    loader_options.pin_memory = device_.is_cuda();  // so that to_device's copies do not block
     expect_current_caches(loader_options, config_);
     loader_ = std::make_unique<CoTrainLoader>(episodes, specs_, stats_, loader_options);
     // Validation frames: normalised with the training data's stats, never augmented.
@@ -354,7 +356,7 @@ class Run {
     if (writer) metrics.emplace(dir_, columns, /*append=*/first_step > 0, first_step);
     int64_t per_step = 0;  // samples per step over every rank
     for (const auto& [e, b] : loader_->options().batch_size) per_step += b * world_size();
-    const int64_t bucket_bytes = options_.dist_bucket_mb << 20;
+    const auto bucket_bytes = static_cast<int64_t>(options_.dist_bucket_mb * (1 << 20));
 
     wam_->train();
     loader_->start(first_step);
@@ -387,13 +389,23 @@ class Run {
       } else {
         terms = forward(batches);
         if (diagnose) diagnosed = transfer_diagnostics(terms);
+        if (averager_) averager_->arm();  // the buckets may start inside this backward
         terms.at("total").backward();
       }
       flat_->bind();
       if (group_) {
+        if (!averager_) {  // the flat gradient buffer exists from the first bind()
+          const bool overlap = options_.dist_overlap && device_.is_cpu();
+          averager_ = std::make_unique<GradientAverager>(*group_, flat_->flat_grad(), flat_->trained(), bucket_bytes, overlap);
+          log_info("train: gradients averaged in ", averager_->buckets(), " bucket(s) of at most ",
+                   options_.dist_bucket_mb, " MiB, ", overlap ? "started inside the backward" : "after the backward");
+        }
         const auto reduce_start = std::chrono::steady_clock::now();
-        group_->average_gradients(flat_->flat_grad(), bucket_bytes);
+        averager_->finish();
         reduce_sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - reduce_start).count();
+        if (step == first_step + 1)
+          log_info("train: step ", step, ": ", averager_->started_in_backward(), " of ", averager_->buckets(),
+                   " gradient bucket(s) started inside the backward");
       }
       const double grad_norm = flat_->clip_grad_norm(options_.grad_clip);
       flat_->step();
@@ -464,8 +476,7 @@ class Run {
     return options_.shards > 0 ? static_cast<int>(options_.shards) : wam_->auto_shards(batches, at::get_num_threads());
   }
 
-  // Pinned host memory is not used yet: the copies are plain (non_blocking only overlaps
-  // from pinned memory).
+  // On CUDA the loader's batches are in pinned memory: the copies run behind the step's work.
   void to_device(model::EmbodimentBatch& b) { model::to_device(b, device_, /*non_blocking=*/true); }
 
   // bf16 autocast (train.precision) around the forward: matmuls and convolutions in bf16, the
@@ -474,26 +485,9 @@ class Run {
 
   model::LossTerms forward(const std::vector<model::EmbodimentBatch>& batches) {
     if (!bf16()) return wam_->loss(batches);
-    // On for the forward, off again however it ends.
-    struct Autocast {
-      bool cuda;
-      explicit Autocast(bool on_cuda) : cuda(on_cuda) {
-        if (cuda) {
-          at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
-          at::autocast::set_enabled(true);
-        } else {
-          at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-          at::autocast::set_cpu_enabled(true);
-        }
-      }
-      ~Autocast() {
-        cuda ? at::autocast::set_enabled(false) : at::autocast::set_cpu_enabled(false);
-        at::autocast::clear_cache();
-      }
-    };
     model::LossTerms terms;
     {
-      Autocast autocast(device_.is_cuda());
+      model::Bf16Autocast autocast(device_);
       terms = wam_->loss(batches);
     }
     for (auto& [name, value] : terms) value = value.to(torch::kFloat32);
@@ -653,6 +647,7 @@ class Run {
   model::Wam wam_ = nullptr;
   std::unique_ptr<torch::optim::AdamW> optimizer_;  // the state checkpoints hold
   std::unique_ptr<model::FlatAdamW> flat_;                  // what steps it
+  std::unique_ptr<GradientAverager> averager_;  // data-parallel: hooks on wam_'s parameters, so after it
   ValidationSources val_sources_;  // train.val.data
   Ema ema_;
   std::unique_ptr<CoTrainLoader> loader_;

@@ -84,5 +84,19 @@ TEST_F(CudaTest, Bf16AutocastAndAnExactResumeOnCuda) {
   for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(rest.total_loss[i], whole.total_loss[3 + i]) << "step " << 3 + i;
 }
 
+// With train.device=cuda the trainer has the loader's workers pin every batch, so that the
+// copies to the GPU do not block.
+TEST_F(CudaTest, TheLoadersBatchesArePinnedForCuda) {
+  auto loader = testing::loader_of(config("cuda"), [](LoaderOptions& o) { o.pin_memory = true; });
+  for (auto& batch : loader->make(0)) {
+    int tensors = 0;
+    model::for_each_tensor(batch, [&](torch::Tensor& t) {
+      EXPECT_TRUE(t.is_pinned()) << batch.embodiment;
+      ++tensors;
+    });
+    EXPECT_GE(tensors, 5) << batch.embodiment;
+  }
+}
+
 }  // namespace
 }  // namespace egowam::train

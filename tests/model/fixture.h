@@ -50,6 +50,29 @@ inline EmbodimentBatch random_batch(const ModelConfig& m, const std::string& emb
   return batch;
 }
 
+/// A random batch with the draws the loader gives every sample (flow-matching u and eps, world seeds).
+inline EmbodimentBatch batch_with_draws(const ModelConfig& m, const std::string& embodiment, int64_t b) {
+  auto batch = random_batch(m, embodiment, b);
+  batch.flow_u = torch::rand({b});
+  batch.flow_eps = torch::randn({b, m.chunk_k, m.action_dim});
+  if (batch.world.target.defined()) batch.world.seeds = torch::randint(int64_t{1} << 40, {b}, torch::kInt64);
+  return batch;
+}
+
+/// Copies of every parameter's gradient (zeros where it has none), in parameter order.
+template <typename Module>
+std::vector<torch::Tensor> gradients(Module& module) {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : module->parameters())
+    out.push_back(p.grad().defined() ? p.grad().clone() : torch::zeros_like(p));
+  return out;
+}
+
+template <typename Module>
+void zero_gradients(Module& module) {
+  for (auto& p : module->parameters()) p.mutable_grad() = torch::Tensor();
+}
+
 /// Sets LibTorch's intra-op threads for one scope and restores them.
 struct ThreadsScope {
   explicit ThreadsScope(int n) : saved(at::get_num_threads()) { at::set_num_threads(n); }

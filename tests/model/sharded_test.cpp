@@ -22,25 +22,9 @@ namespace {
 using testing::max_rel;
 using testing::ThreadsScope;
 
-// A batch with the draws the loader gives every sample (flow-matching u and eps, world seeds).
-EmbodimentBatch batch_with_draws(const ModelConfig& m, const std::string& embodiment, int64_t b) {
-  auto batch = testing::random_batch(m, embodiment, b);
-  batch.flow_u = torch::rand({b});
-  batch.flow_eps = torch::randn({b, m.chunk_k, m.action_dim});
-  if (batch.world.target.defined()) batch.world.seeds = torch::randint(int64_t{1} << 40, {b}, torch::kInt64);
-  return batch;
-}
-
-std::vector<torch::Tensor> gradients(Wam& wam) {
-  std::vector<torch::Tensor> out;
-  for (const auto& p : wam->parameters())
-    out.push_back(p.grad().defined() ? p.grad().clone() : torch::zeros_like(p));
-  return out;
-}
-
-void zero_gradients(Wam& wam) {
-  for (auto& p : wam->parameters()) p.mutable_grad() = torch::Tensor();
-}
+using testing::batch_with_draws;
+using testing::gradients;
+using testing::zero_gradients;
 
 using testing::ModelTest;
 

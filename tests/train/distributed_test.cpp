@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <thread>
 
 #include "egowam/core/config.h"
@@ -196,23 +197,14 @@ std::string DataParallel::root_;
 TEST_F(DataParallel, TheRanksShardsAreTheBatchOfOneProcess) {
   Config config = Config::load("smoke");
   config.apply_overrides(overrides(2));
-  auto episodes = training_episodes(config);
-  std::vector<std::string> embodiments;
-  for (const auto& [e, _] : episodes) embodiments.push_back(e);
-  auto specs = data::chunk_specs_for(config, embodiments);
-  std::vector<data::EpisodeSource> sources;
-  for (const auto& [e, entries] : episodes)
-    for (const auto& entry : entries)
-      sources.push_back({entry.path, e, [p = entry.path] { return io::read_episode(p, {false, false}); }});
-  auto stats = data::compute_stats(sources, specs, data::StatsOptions{}, "test");
   auto loader_with = [&](int batch, int rank, int world) {
-    LoaderOptions o = LoaderOptions::from_config(config, embodiments);
-    for (auto& [e, b] : o.batch_size) b = batch;
-    o.rank = rank;
-    o.world_size = world;
-    o.world_target = "flow3d";
-    o.world_queries = 16;
-    return std::make_unique<CoTrainLoader>(episodes, specs, stats, o);
+    return testing::loader_of(config, [&](LoaderOptions& o) {
+      for (auto& [e, b] : o.batch_size) b = batch;
+      o.rank = rank;
+      o.world_size = world;
+      o.world_target = "flow3d";
+      o.world_queries = 16;
+    });
   };
   auto whole = loader_with(4, 0, 1), first = loader_with(2, 0, 2), second = loader_with(2, 1, 2);
   for (int64_t step : {0, 5}) {
@@ -273,6 +265,33 @@ TEST_F(DataParallel, TwoRanksTrainAsOneProcessWithTwiceTheBatch) {
   EXPECT_EQ(events, 1);
   // The logged samples per second count both ranks' samples.
   EXPECT_GT(table["samples_per_s"].back(), 0);
+}
+
+// Gradient buckets whose all-reduces start inside the backward (10 KiB buckets: dozens of them)
+// give the weights of averaging after the backward, bit for bit, and they did start inside it.
+TEST_F(DataParallel, BucketsStartedInsideTheBackwardGiveTheSameWeights) {
+  auto run = [&](const std::string& name, bool overlap) {
+    const std::string out = fs::join(root_, name);
+    std::vector<std::string> args = {"--threads", "2", "train", "smoke"};
+    for (const auto& o : overrides(2, "train.dist.bucket_mb=0.01")) args.push_back(o);
+    args.insert(args.end(), {std::string("train.dist.overlap=") + (overlap ? "true" : "false"), "--out", out,
+                             "--nproc", "2"});
+    auto [rc, log] = testing::run_command(command(args));
+    EXPECT_EQ(rc, 0) << log;
+    return std::make_pair(out, log);
+  };
+  const auto [inside, inside_log] = run("overlap", true);
+  const auto [after, after_log] = run("no_overlap", false);
+  std::smatch m;
+  const std::regex started("([0-9]+) of ([0-9]+) gradient bucket\\(s\\) started inside the backward");
+  ASSERT_TRUE(std::regex_search(inside_log, m, started)) << inside_log;
+  EXPECT_GT(std::stoi(m[2]), 10) << "buckets";
+  EXPECT_GT(std::stoi(m[1]), std::stoi(m[2]) / 2) << "most buckets start inside the backward";
+  ASSERT_TRUE(std::regex_search(after_log, m, started)) << after_log;
+  EXPECT_EQ(m[1], "0");
+  auto a = weights(inside, 6), b = weights(after, 6);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [name, t] : b) EXPECT_TRUE(torch::equal(a.at(name), t)) << name;
 }
 
 // A 2-rank run stopped after step 4 and resumed from its step-3 checkpoint (as after a crash)

@@ -1,5 +1,7 @@
 // egowam: command-line entry point. Parses, dispatches to the library, catches once.
+#ifdef EGOWAM_WITH_HDF5
 #include <H5Cpp.h>
+#endif
 
 #include <algorithm>
 #include <cstdio>
@@ -10,7 +12,6 @@
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
-#include "egowam/train/run_dir.h"
 #include "verbs.h"
 
 namespace egowam::cli {
@@ -18,11 +19,6 @@ std::vector<Verb>& verb_registry() {
   static std::vector<Verb> verbs;
   return verbs;
 }
-CLI::Option* add_checkpoint_option(CLI::App& app, std::string& target, const std::string& help) {
-  return app.add_option("--checkpoint", target, help + "; a run folder means its latest checkpoint")
-      ->transform([](const std::string& path) { return train::resolve_checkpoint(path); }, "", "checkpoint");
-}
-
 std::vector<Verb>& bench_registry() {
   static std::vector<Verb> verbs;
   return verbs;
@@ -92,7 +88,9 @@ int main(int argc, char** argv) {
     break;
   }
 
+#ifdef EGOWAM_WITH_HDF5
   H5::Exception::dontPrint();
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -110,9 +108,11 @@ int main(int argc, char** argv) {
   } catch (const Error& e) {
     std::fprintf(stderr, "egowam: error: %s\n", e.what());
     return 1;
+#ifdef EGOWAM_WITH_HDF5
   } catch (const H5::Exception& e) {
     std::fprintf(stderr, "egowam: error: HDF5: %s %s\n", e.getFuncName().c_str(), e.getDetailMsg().c_str());
     return 1;
+#endif
   } catch (const std::exception& e) {
     // Torch's c10::Error carries a backtrace after the first line; keep the first line.
     std::string message = e.what();

@@ -2,6 +2,8 @@
 #include <iostream>
 
 #include "egowam/core/config.h"
+#include "egowam/core/error.h"
+#include "egowam/core/fs.h"
 #include "egowam/model/bench.h"
 #include "verbs.h"
 
@@ -25,6 +27,11 @@ BenchRegistrar model_bench("model",
   app.add_flag("--profile-shapes", options->profile_shapes, "profile rows per op and input shapes");
   app.add_option("--bench-threads", options->threads, "intra-op threads for the measurements")->capture_default_str();
   app.add_option("--device", options->device, "cpu | cuda | cuda:N")->capture_default_str();
+  app.add_option("--precision", options->precision,
+                 "fp32 | bf16 (autocast around the forward, as train.precision; MFU against a bf16 matmul peak)")
+      ->capture_default_str();
+  app.add_option("--tf32", options->tf32, "on CUDA, fp32 matmuls and convolutions in TF32 (as train.tf32)")
+      ->capture_default_str();
   app.add_option("--optimizer", options->optimizer,
                  "flat: the trainer's FlatAdamW | torch: torch::optim::AdamW and clip_grad_norm_ (for A/B)")
       ->capture_default_str();
@@ -41,12 +48,15 @@ BenchRegistrar model_bench("model",
   app.add_option("--shards", options->shards,
                  "slices of the batch trained side by side, one thread each (0: auto, one per thread for small stems)")
       ->capture_default_str();
+  auto json = std::make_shared<std::string>();
+  app.add_option("--json", *json, "also write the figures to this file as JSON (not with --compare)");
   auto compare = std::make_shared<bool>(false);
   app.add_flag("--compare", *compare,
                "the small, paper-size and sim-small configurations in one run, as one table (--preset, --batch and "
                "overrides do not apply)");
   app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.head=flow3d)");
   app.callback([=] {
+    if (*compare && !json->empty()) throw UsageError("bench model: --json does not go with --compare");
     if (*compare) {
       std::vector<std::pair<model::CompareConfig, model::ModelBenchResult>> rows;
       for (const auto& c : model::compare_configs()) {
@@ -62,7 +72,9 @@ BenchRegistrar model_bench("model",
     }
     Config config = Config::load(*preset);
     config.apply_overrides(*overrides);
-    std::cout << model::format_model_bench(model::run_model_bench(config, *preset, *options));
+    const auto result = model::run_model_bench(config, *preset, *options);
+    std::cout << model::format_model_bench(result);
+    if (!json->empty()) fs::write_text_atomic(*json, model::model_bench_json(result, options->device));
   });
 });
 

@@ -11,4 +11,8 @@ namespace egowam {
 /// `default_index` is the device of a bare "cuda" (a data-parallel rank passes its local rank).
 torch::Device parse_device(const std::string& spec, const std::string& what, int default_index = 0);
 
+/// Lets CUDA's fp32 matmuls (cuBLAS) and convolutions (cuDNN) run in TF32, or not; process-wide.
+/// No effect on the CPU.
+void allow_tf32(bool on);
+
 }  // namespace egowam

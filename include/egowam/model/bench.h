@@ -32,6 +32,11 @@ struct ModelBenchOptions {
   std::string inference_threads = "auto";
   // Slices of the batch trained side by side (WamImpl::backward_sharded); 0: WamImpl::auto_shards.
   int shards = 0;
+  // fp32 | bf16: bf16 autocast around the step's forward, as train.precision (model/autocast.h);
+  // the peak is then a bf16 matmul's. One shard (autocast is per thread).
+  std::string precision = "fp32";
+  // On CUDA: fp32 matmuls and convolutions in TF32 (core/device.h allow_tf32), as train.tf32.
+  bool tf32 = true;
   uint64_t seed = 0;
 };
 
@@ -40,15 +45,17 @@ struct ModelBenchResult {
   int threads = 0, batch = 0, euler_steps = 0, shards = 1;
   int64_t image_height = 0, image_width = 0;
   std::map<std::string, int64_t> parameters;  // total, stem_ego, stems_wrist, stems_proprio, trunk, action_head, world_head
-  std::string optimizer, linear, attention, inference_threads;
+  std::string optimizer, linear, attention, inference_threads, precision;
+  bool tf32 = false;  // TF32 was allowed (CUDA only)
   double step_s_median = 0, step_s_min = 0;   // one co-training step (forward, backward, clip at 1, AdamW)
   double step_cpu_s_median = 0;               // process CPU seconds per step (all threads)
   double samples_per_s = 0;                   // 2 batch / step_s_median
   double latency_ms_p50 = 0, latency_ms_p99 = 0, latency_cpu_ms_p50 = 0;
   double step_gflop = 0;                      // analytic: forward matmul/conv FLOPs x 3 (backward = 2x forward)
   double achieved_gflops = 0;                 // step_gflop / step_s_median
-  double sgemm_gflops = 0;                    // peak of a 1024^3 float matmul, same threads: the
-                                              // better of the windows before and after the steps
+  double sgemm_gflops = 0;                    // peak of a 1024^3 (GPU: 8192^3) matmul in the step's
+                                              // precision (fp32, TF32 where allowed, or bf16), same
+                                              // threads: the better of the windows before and after the steps
   double sgemm_gflops_before = 0, sgemm_gflops_after = 0;
   double mfu = 0;                             // achieved / sgemm peak
   // The same 1024^3 product through oneDNN (what Dense layers and the convolutions run on CPU),
@@ -72,6 +79,10 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
 
 /// A human-readable report (one line per figure).
 std::string format_model_bench(const ModelBenchResult& result);
+
+/// The result as one JSON object (every figure by the field's name; `--json`, for scripts such
+/// as scripts/device-check.sh), with the device it ran on.
+std::string model_bench_json(const ModelBenchResult& result, const std::string& device);
 
 /// One configuration of `bench model --compare`: a preset, overrides on it, and its batch.
 struct CompareConfig {

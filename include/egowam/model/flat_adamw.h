@@ -40,6 +40,8 @@ class FlatAdamW {
 
   /// The gradients of the trained parameters, one contiguous 1-D tensor (after bind()).
   torch::Tensor& flat_grad() { return grad_; }
+  /// The trained parameters in the order of the flat buffers (after bind()).
+  const std::vector<torch::Tensor>& trained() const { return trained_; }
   bool bound() const { return bound_; }
 
  private:

@@ -27,6 +27,9 @@ struct LoaderOptions {
   /// The target kind the model's world head trains on (its registry entry's `target`,
   /// targets/target_kind.h); empty: no world target.
   std::string world_target;
+  /// Batches in page-locked (pinned) host memory, made so by the workers, for copies to a GPU
+  /// that do not block (set by the trainer when train.device is CUDA; CUDA LibTorch only).
+  bool pin_memory = false;
   /// Query points per sample of a point-query kind (the head's entry's `queries`).
   int64_t world_queries = 0;
   /// Embodiment -> the version record a cached kind's files must carry (the target

@@ -62,14 +62,18 @@ struct TrainerOptions {
   /// fp32 | bf16 (autocast around the forward: fp32 weights, gradients and optimiser state) |
   /// auto (bf16 on CUDA, fp32 on the CPU). train.bf16: true, the older key, means auto.
   std::string precision = "fp32";
+  /// On CUDA: fp32 matmuls and convolutions may run in TF32 (train.tf32; core/device.h allow_tf32).
+  bool tf32 = true;
   /// Stop after this many steps of this invocation (0: run to `steps`); for tests of resume.
   int64_t stop_after = 0;
   /// Data-parallel runs (train/distributed.h; train.dist.*): seconds a collective or the
   /// rendezvous may wait for the other ranks before every rank fails naming the one missing;
-  /// gradient bucket size; every this many steps the ranks compare a checksum of their weights
-  /// (0: never).
+  /// gradient bucket size in MiB; whether the buckets' all-reduces start inside the backward
+  /// (on the CPU; on CUDA they start after it); every this many steps the ranks compare a
+  /// checksum of their weights (0: never).
   double dist_timeout_s = 60;
-  int64_t dist_bucket_mb = 25;
+  double dist_bucket_mb = 25;
+  bool dist_overlap = true;
   int64_t dist_check_every = 100;
   /// Held-out validation (train.val.*): with train.val.data.<embodiment> set (dataset folders
   /// whose every episode is held out), the action (and world) loss on `val_samples` frames per

@@ -1,0 +1,150 @@
+// The model on a GPU against the CPU (CTest label `cuda`): the loss terms, the gradients and
+// an action chunk of every world head agree, and bf16 autocast trains. It needs nothing above
+// the model, so scripts/device-check.sh runs it in the EGOWAM_SUBSET=model build. With no CUDA
+// device every test skips, unless EGOWAM_TEST_DEVICE=cpu makes the CPU the device under test:
+// the same comparisons then run CPU against CPU, which checks the tests themselves where no
+// GPU is (scripts/device-check.sh --local).
+#include <gtest/gtest.h>
+#include <torch/cuda.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <optional>
+#include <string>
+
+#include "egowam/core/device.h"
+#include "egowam/model/autocast.h"
+#include "egowam/model/flat_adamw.h"
+#include "egowam/model/wam.h"
+#include "egowam/model/world_heads/registry.h"
+#include "model/fixture.h"
+
+namespace egowam::model {
+namespace {
+
+// cuda:0, or the CPU under EGOWAM_TEST_DEVICE=cpu; nothing: skip.
+std::optional<torch::Device> device_under_test() {
+  if (torch::cuda::is_available()) return torch::Device(torch::kCUDA, 0);
+  const char* env = std::getenv("EGOWAM_TEST_DEVICE");
+  if (env != nullptr && std::string(env) == "cpu") return torch::Device(torch::kCPU);
+  return std::nullopt;
+}
+
+class ModelOnDevice : public testing::ModelTest, public ::testing::WithParamInterface<std::string> {
+ protected:
+  void SetUp() override {
+    testing::ModelTest::SetUp();
+    auto d = device_under_test();
+    if (!d) GTEST_SKIP() << "this LibTorch has no CUDA device (EGOWAM_TEST_DEVICE=cpu runs these on the CPU)";
+    device_ = *d;
+    allow_tf32(false);  // fp32 on both sides: TF32 alone moves a product by ~1e-3
+  }
+  void TearDown() override {
+    if (device_.is_cuda()) allow_tf32(true);
+  }
+  torch::Device device_{torch::kCPU};
+};
+
+std::vector<EmbodimentBatch> on(const std::vector<EmbodimentBatch>& batches, const torch::Device& device) {
+  std::vector<EmbodimentBatch> out = batches;
+  for (auto& b : out) to_device(b, device);
+  return out;
+}
+
+// A model and its copy on the device, the same weights.
+std::pair<Wam, Wam> model_and_copy(const ModelConfig& m, const torch::Device& device) {
+  seed_torch(11);
+  Wam cpu(m);
+  seed_torch(11);
+  Wam copy(m);
+  copy->to(device);
+  return {cpu, copy};
+}
+
+// Every world head: a robot and a human batch (the robot's world target valid for 3 of its 4
+// samples), the loader's per-sample draws; the terms within 1e-4 relative, each gradient within
+// 1e-3 of its largest entry (cuDNN's convolution algorithms sum in other orders than oneDNN's).
+TEST_P(ModelOnDevice, LossTermsAndGradientsMatchTheCpu) {
+  const auto m = testing::smoke_model(GetParam());
+  auto [cpu, dev] = model_and_copy(m, device_);
+  std::vector<EmbodimentBatch> batches{testing::batch_with_draws(m, "robot", 4),
+                                       testing::batch_with_draws(m, "human", 3)};
+  if (batches[0].world.target.defined()) batches[0].world.valid = torch::tensor({1, 0, 1, 1}, torch::kBool);
+  auto a = cpu->loss(batches);
+  auto b = dev->loss(on(batches, device_));
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [name, value] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    const double x = value.item<double>(), y = b.at(name).item<double>();
+    EXPECT_NEAR(y, x, 1e-4 * std::abs(x) + 1e-6) << name;
+  }
+  a.at("total").backward();
+  b.at("total").backward();
+  const auto ga = testing::gradients(cpu), gb = testing::gradients(dev);
+  ASSERT_EQ(ga.size(), gb.size());
+  const auto names = cpu->named_parameters().keys();
+  for (size_t i = 0; i < ga.size(); ++i) {
+    if (ga[i].abs().max().item<double>() == 0) continue;  // unused by this step (another head's stem)
+    EXPECT_LT(testing::max_rel(gb[i].cpu(), ga[i]), 1e-3) << names[i];
+  }
+}
+
+// The policy's path: eval mode, no world head, inference mode; the same noise on both.
+TEST_P(ModelOnDevice, AnActionChunkMatchesTheCpu) {
+  const auto m = testing::smoke_model(GetParam());
+  seed_torch(5);
+  Wam cpu(m, /*with_world_head=*/false);
+  seed_torch(5);
+  Wam dev(m, /*with_world_head=*/false);
+  dev->to(device_);
+  cpu->eval();
+  dev->eval();
+  auto obs = testing::random_batch(m, "robot", 1);
+  const auto noise = torch::randn({1, m.chunk_k, m.action_dim});
+  c10::InferenceMode inference;
+  const auto a = cpu->sample_actions(obs, noise, 10);
+  const auto b = dev->sample_actions(on({obs}, device_)[0], noise.to(device_), 10).cpu();
+  ASSERT_EQ(a.sizes(), b.sizes());
+  EXPECT_LT((a - b).abs().max().item<double>(), 1e-3);
+  EXPECT_GT(a.abs().max().item<double>(), 1e-2);  // a chunk, not zeros
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryWorldHead, ModelOnDevice, ::testing::ValuesIn(world_head_names()));
+
+// bf16 autocast around the forward (as train.precision: fp32 weights, gradients and AdamW
+// state) lowers the loss of a fixed batch with fixed draws: after 40 steps at lr 1e-3 the total
+// is under 60 % of the first step's, and every step's loss is finite.
+TEST(ModelOnDeviceBf16, AutocastTrainingLowersTheLossOnAFixedBatch) {
+  auto d = device_under_test();
+  if (!d) GTEST_SKIP() << "this LibTorch has no CUDA device (EGOWAM_TEST_DEVICE=cpu runs it on the CPU)";
+  seed_torch(3);
+  const auto m = testing::smoke_model("flow3d");
+  Wam wam(m);
+  wam->to(*d);
+  auto batches = on({testing::batch_with_draws(m, "robot", 6), testing::batch_with_draws(m, "human", 6)}, *d);
+  torch::optim::AdamW adam(wam->parameters(), torch::optim::AdamWOptions(1e-3));
+  FlatAdamW flat(adam);
+  std::vector<double> losses;
+  for (int step = 0; step < 40; ++step) {
+    flat.zero_grad();
+    LossTerms terms;
+    {
+      Bf16Autocast autocast(*d);
+      terms = wam->loss(batches);
+    }
+    EXPECT_FALSE(any_autocast());  // off again after the scope
+    auto total = terms.at("total").to(torch::kFloat32);
+    total.backward();
+    flat.bind();
+    flat.clip_grad_norm(1.0);
+    flat.step();
+    losses.push_back(total.item<double>());
+    ASSERT_TRUE(std::isfinite(losses.back())) << "step " << step;
+  }
+  for (const auto& p : wam->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat32);
+  EXPECT_LT(losses.back(), 0.6 * losses.front()) << "first " << losses.front() << ", last " << losses.back();
+}
+
+}  // namespace
+}  // namespace egowam::model
