@@ -294,6 +294,39 @@ TEST_F(DataParallel, BucketsStartedInsideTheBackwardGiveTheSameWeights) {
   for (const auto& [name, t] : b) EXPECT_TRUE(torch::equal(a.at(name), t)) << name;
 }
 
+// Ranks whose steps are sharded (2 ranks x 2 threads, train.shards=2: each rank's batch of 2
+// trained as 2 slices side by side) train as unsharded ranks: the losses within 1e-4 and the
+// weights within 1e-4 of the weight vector's norm after 6 steps (a sharded step's gradients are
+// the whole batch's to 1e-5). This data's world targets are all valid, so it does not tell a
+// shard's own world normaliser from the averaged one: model/sharded_test.cpp does.
+TEST_F(DataParallel, ShardedRanksTrainAsUnshardedRanks) {
+  auto run = [&](const std::string& name, int shards) {
+    const std::string out = fs::join(root_, name);
+    std::vector<std::string> args = {"--threads", "4", "train", "smoke"};
+    for (const auto& o : overrides(2, "train.shards=" + std::to_string(shards))) args.push_back(o);
+    args.insert(args.end(), {"--out", out, "--nproc", "2"});
+    auto [rc, log] = testing::run_command(command(args));
+    EXPECT_EQ(rc, 0) << log;
+    EXPECT_NE(log.find(shards == 1 ? "on 1 shard" : "on 2 shards side by side"), std::string::npos) << log;
+    return out;
+  };
+  const std::string sharded = run("sharded", 2), whole = run("unsharded", 1);
+  auto a = read_metrics_csv(fs::join(sharded, "metrics.csv")), b = read_metrics_csv(fs::join(whole, "metrics.csv"));
+  for (const std::string column : {"total", "world/robot", "world/human"}) {
+    ASSERT_EQ(a[column].size(), 6u) << column;
+    for (size_t i = 0; i < 6; ++i)
+      EXPECT_NEAR(a[column][i], b[column][i], 1e-4 * std::abs(b[column][i]) + 1e-7) << column << " at step " << i;
+  }
+  auto wa = weights(sharded, 6), wb = weights(whole, 6);
+  double diff = 0, norm = 0;
+  for (const auto& [name, t] : wb) {
+    ASSERT_TRUE(wa.count(name)) << name;
+    diff += (wa.at(name) - t).pow(2).sum().item<double>();
+    norm += t.pow(2).sum().item<double>();
+  }
+  EXPECT_LT(std::sqrt(diff / norm), 1e-4) << "relative weight difference";
+}
+
 // A 2-rank run stopped after step 4 and resumed from its step-3 checkpoint (as after a crash)
 // ends with exactly the weights of an uninterrupted 2-rank run.
 TEST_F(DataParallel, AKilledAndResumedRunEndsAsAnUninterruptedOne) {
