@@ -1,8 +1,6 @@
 cmake_minimum_required(VERSION 3.18)
 project(egowam VERSION 0.1.0 LANGUAGES CXX C)
 
-set(CMAKE_CXX_STANDARD 17)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
@@ -16,6 +14,15 @@ option(EGOWAM_BUILD_TESTS "Build GoogleTest suites" ON)
 # EGOWAM_TORCH_DIR). Its C++ ABI must match the Debian libraries linked beside it.
 find_package(Torch REQUIRED)
 message(STATUS "egowam: LibTorch ${Torch_VERSION} from ${Torch_DIR}")
+# C++17; C++20 against a LibTorch whose ATen headers require it (2.12 on); -DCMAKE_CXX_STANDARD=N wins.
+if(NOT DEFINED CMAKE_CXX_STANDARD)
+  if(Torch_VERSION VERSION_GREATER_EQUAL 2.12)
+    set(CMAKE_CXX_STANDARD 20)
+  else()
+    set(CMAKE_CXX_STANDARD 17)
+  endif()
+endif()
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if("${TORCH_CXX_FLAGS}" MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
   message(FATAL_ERROR "egowam: the LibTorch at ${Torch_DIR} is built with _GLIBCXX_USE_CXX11_ABI=0, "
           "but Debian's C++ libraries (yaml-cpp, HDF5, OpenCV, MuJoCo) use the C++11 ABI (=1): "

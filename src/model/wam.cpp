@@ -202,16 +202,18 @@ struct ShardAborted : Error {
 };
 
 // The shards' mean of a batch-wide normaliser: each shard brings its value and waits; the last
-// one in takes the mean (and passes it once through `then`, the ranks' mean) and wakes the
-// others. abort() wakes every waiter with an error, so a shard that fails leaves none waiting.
+// one in takes the mean, summing in shard order whatever order they came in (the same bits every
+// run), passes it once through `then` (the ranks' mean) and wakes the others. abort() wakes every
+// waiter with an error, so a shard that fails leaves none waiting.
 class ShardMean {
  public:
-  ShardMean(int shards, std::function<double(double)> then) : shards_(shards), then_(std::move(then)) {}
+  ShardMean(int shards, std::function<double(double)> then)
+      : shards_(shards), then_(std::move(then)), values_(static_cast<size_t>(shards), 0.0) {}
 
-  double operator()(double value) {
+  double operator()(int shard, double value) {
     std::unique_lock<std::mutex> lock(mutex_);
     if (aborted_) throw ShardAborted();
-    sum_ += value;
+    values_[static_cast<size_t>(shard)] = value;
     if (++arrived_ < shards_) {
       const int64_t generation = generation_;
       cv_.wait(lock, [&] { return aborted_ || generation_ != generation; });
@@ -219,7 +221,9 @@ class ShardMean {
       return result_;
     }
     try {
-      result_ = sum_ / shards_;
+      double sum = 0;
+      for (double v : values_) sum += v;
+      result_ = sum / shards_;
       if (then_) result_ = then_(result_);
     } catch (...) {
       aborted_ = true;
@@ -227,7 +231,6 @@ class ShardMean {
       throw;
     }
     arrived_ = 0;
-    sum_ = 0;
     ++generation_;
     cv_.notify_all();
     return result_;
@@ -244,9 +247,10 @@ class ShardMean {
   const std::function<double(double)> then_;
   std::mutex mutex_;
   std::condition_variable cv_;
+  std::vector<double> values_;  // this round's, by shard
   int arrived_ = 0;
   int64_t generation_ = 0;
-  double sum_ = 0, result_ = 0;
+  double result_ = 0;
   bool aborted_ = false;
 };
 
@@ -302,7 +306,6 @@ LossTerms WamImpl::backward_sharded(const std::vector<EmbodimentBatch>& batches,
   for (const auto& p : parameters())
     if (p.requires_grad()) params.push_back(p);
   ShardMean mean(shards, rank_mean_);
-  const std::function<double(double)> shard_mean = [&](double v) { return mean(v); };
   std::vector<LossTerms> terms(static_cast<size_t>(shards));
   std::vector<std::vector<torch::Tensor>> grads(static_cast<size_t>(shards));
   std::exception_ptr cause;  // the first shard's own failure
@@ -311,7 +314,7 @@ LossTerms WamImpl::backward_sharded(const std::vector<EmbodimentBatch>& batches,
   for (int s = 0; s < shards; ++s) {
     tasks.push_back([&, s] {
       try {
-        auto t = loss(slices[static_cast<size_t>(s)], shard_mean);
+        auto t = loss(slices[static_cast<size_t>(s)], [&mean, s](double v) { return mean(s, v); });
         auto total = t.at("total") / static_cast<double>(shards);
         // Shard 0 accumulates into .grad; the others keep theirs, added below in shard order.
         if (s == 0)

@@ -110,6 +110,33 @@ void check_against_the_whole_batch(const std::string& head, torch::ScalarType dt
 
 INSTANTIATE_TEST_SUITE_P(Heads, ShardedStep, ::testing::ValuesIn(world_head_names()));
 
+// Four shards on four threads finish in any order; their gradients are added in shard order, so
+// every run gives the same bits. (The world normaliser's mean is summed in shard order too, but
+// this head's per-shard values are whole numbers, whose sum is exact in any order: a mutation that
+// sums in arrival order passes here.)
+TEST_F(ModelTest, FourShardsRepeatBitForBit) {
+  ThreadsScope threads(4);
+  auto m = testing::smoke_model("flow3d");
+  Wam wam(m);
+  std::vector<EmbodimentBatch> batches{batch_with_draws(m, "robot", 4), batch_with_draws(m, "human", 4)};
+  batches[0].world.valid = torch::tensor({1, 0, 1, 1}, torch::kBool);
+  ASSERT_EQ(wam->shard_refusal(batches, 4), "");
+  std::vector<torch::Tensor> first;
+  double first_total = 0;
+  for (int run = 0; run < 4; ++run) {
+    zero_gradients(wam);
+    const double total = wam->backward_sharded(batches, 4).at("total").item<double>();
+    const auto grads = gradients(wam);
+    if (run == 0) {
+      first = grads;
+      first_total = total;
+      continue;
+    }
+    EXPECT_EQ(total, first_total) << "run " << run;
+    for (size_t i = 0; i < grads.size(); ++i) EXPECT_TRUE(torch::equal(grads[i], first[i])) << "run " << run << ", parameter " << i;
+  }
+}
+
 TEST_F(ModelTest, ShardedStepRefusesWhatItCannotSplit) {
   ThreadsScope threads(2);
   auto m = testing::smoke_model("flow3d");
