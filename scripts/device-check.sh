@@ -6,7 +6,8 @@
 # the machine's torch, with the few Debian packages that part needs carried along as .deb files.
 #
 #   scripts/device-check.sh --pack    here: download those packages into .devdeps/ (git-ignored)
-#   scripts/device-check.sh           there (the device tool's run, carry [".devdeps"]): unpack
+#   scripts/device-check.sh           there (the device tool's run, carry [".devdeps"], a
+#                                     timeout_s of ~540 that leaves a rerun's time): unpack
 #                                     them, build, run the `cuda` tests and the model's unit tests,
 #                                     bench sim-small and the paper preset on cuda (fp32 with TF32
 #                                     and bf16, MFU against a matmul peak of the same run), print
@@ -54,7 +55,13 @@ if [ "$mode" = "device" ]; then
   devroot=/tmp/egowam-devroot
   ls "$root"/.devdeps/*.deb >/dev/null 2>&1 || { echo "device-check: no .devdeps/*.deb: run --pack here and carry .devdeps" >&2; exit 1; }
   mkdir -p "$devroot"
-  for f in "$root"/.devdeps/*.deb; do dpkg-deb -x "$f" "$devroot" || exit 1; done
+  unpack() {  # dpkg-deb where there is one, else ar and tar (a .deb is an ar archive)
+    if command -v dpkg-deb >/dev/null; then dpkg-deb -x "$1" "$devroot"; return; fi
+    local tmp; tmp="$(mktemp -d)"
+    (cd "$tmp" && ar x "$1" && tar -xf data.tar.* -C "$devroot"); local rc=$?
+    rm -rf "$tmp"; return $rc
+  }
+  for f in "$root"/.devdeps/*.deb; do unpack "$f" || { echo "device-check: cannot unpack $f" >&2; exit 1; }; done
   torch_prefix="$(python3 -c 'import torch; print(torch.utils.cmake_prefix_path)')" || exit 1
   python3 -c 'import torch; print("torch", torch.__version__, "cuda", torch.version.cuda, "cxx11 abi", torch.compiled_with_cxx11_abi())'
   command -v nvcc >/dev/null || export PATH="/usr/local/cuda/bin:$PATH"
