@@ -29,8 +29,8 @@ if("${TORCH_CXX_FLAGS}" MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
           "linking them together fails. Use a cxx11-ABI LibTorch (the 'cxx11 ABI' LibTorch download, "
           "or a torch wheel built with it) or Debian's libtorch-dev.")
 endif()
-# EGOWAM_SUBSET=model builds only the model, `egowam bench model` and the model's tests (the
-# `cuda` ones among them) on LibTorch, yaml-cpp, nlohmann-json, Eigen, CLI11 and GoogleTest:
+# EGOWAM_SUBSET=model builds only the model and the policy, `egowam bench model` and the model's
+# tests (the `cuda` ones among them) on LibTorch, yaml-cpp, nlohmann-json, Eigen, CLI11 and GoogleTest:
 # what scripts/device-check.sh builds on a GPU machine that has none of the Debian libraries
 # below (HDF5, OpenCV, FFmpeg, MuJoCo, ...). The default, all, builds everything.
 set(EGOWAM_SUBSET "all" CACHE STRING "what to build: all | model")
@@ -64,7 +64,7 @@ if(EGOWAM_SUBSET STREQUAL "all")
   find_library(OSMESA_LIB OSMesa REQUIRED)
   set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
 else()
-  set(EGOWAM_AREAS core geometry model)
+  set(EGOWAM_AREAS core geometry model policy)
 endif()
 
 # Every target: the same definitions and warnings (the precompiled headers need them equal).

@@ -207,7 +207,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.parameters["action_head"] = parameter_count(*wam, "action_head.");
   r.parameters["world_head"] = parameter_count(*wam, "world_head.");
   r.sgemm_gflops_before = sgemm_gflops(device, peak_dtype);
-  const double onednn_before = onednn_gflops(device);
+  const double onednn_before = bf16 ? 0 : onednn_gflops(device);  // an fp32 product: no bf16 peak
   wam->to(device);
 
   // Co-training steps on one robot and one human batch.
@@ -279,7 +279,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.sgemm_gflops_after = sgemm_gflops(device, peak_dtype);
   r.sgemm_gflops = std::max(r.sgemm_gflops_before, r.sgemm_gflops_after);
   r.mfu = r.achieved_gflops / r.sgemm_gflops;
-  r.onednn_gflops = std::max(onednn_before, onednn_gflops(device));
+  r.onednn_gflops = bf16 ? 0 : std::max(onednn_before, onednn_gflops(device));
   r.mfu_best = r.achieved_gflops / std::max(r.sgemm_gflops, r.onednn_gflops);
   if (r.mfu > 1)
     log_warn("bench model: MFU ", r.mfu, " > 1: the sgemm peak was measured under contention (before ",

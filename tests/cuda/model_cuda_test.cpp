@@ -1,6 +1,7 @@
 // The model on a GPU against the CPU (CTest label `cuda`): the loss terms, the gradients and
-// an action chunk of every world head agree, and bf16 autocast trains. It needs nothing above
-// the model, so scripts/device-check.sh runs it in the EGOWAM_SUBSET=model build. With no CUDA
+// an action chunk of every world head agree, bf16 autocast trains, and a checkpoint saved from
+// the GPU acts the same through the policy on either. It needs nothing above the policy, so
+// scripts/device-check.sh runs it in the EGOWAM_SUBSET=model build. With no CUDA
 // device every test skips, unless EGOWAM_TEST_DEVICE=cpu makes the CPU the device under test:
 // the same comparisons then run CPU against CPU, which checks the tests themselves where no
 // GPU is (scripts/device-check.sh --local).
@@ -8,16 +9,21 @@
 #include <torch/cuda.h>
 #include <torch/torch.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <string>
 
 #include "egowam/core/device.h"
 #include "egowam/model/autocast.h"
+#include "egowam/model/checkpoint.h"
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/wam.h"
 #include "egowam/model/world_heads/registry.h"
+#include "egowam/policy/policy.h"
 #include "model/fixture.h"
 
 namespace egowam::model {
@@ -144,6 +150,48 @@ TEST(ModelOnDeviceBf16, AutocastTrainingLowersTheLossOnAFixedBatch) {
   }
   for (const auto& p : wam->parameters()) EXPECT_EQ(p.scalar_type(), torch::kFloat32);
   EXPECT_LT(losses.back(), 0.6 * losses.front()) << "first " << losses.front() << ", last " << losses.back();
+}
+
+// A model trained a step on the device (its weights the device's), saved, loaded by the policy
+// on the CPU and on the device: the same de-normalised chunk from the same observation and seed.
+TEST(PolicyOnDevice, ACheckpointSavedFromTheDeviceActsTheSameOnTheCpu) {
+  auto d = device_under_test();
+  if (!d) GTEST_SKIP() << "this LibTorch has no CUDA device (EGOWAM_TEST_DEVICE=cpu runs it on the CPU)";
+  seed_torch(9);
+  Config config = testing::smoke_config("flow3d");
+  config.apply_override("model.image_size=[32, 32]");
+  const auto m = ModelConfig::from_config(config);
+  Wam wam(m);
+  wam->to(*d);
+  auto batches = on({testing::batch_with_draws(m, "robot", 2), testing::batch_with_draws(m, "human", 2)}, *d);
+  torch::optim::AdamW adam(wam->parameters(), torch::optim::AdamWOptions(1e-2));
+  wam->loss(batches).at("total").backward();
+  adam.step();
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("egowam_cuda_policy_" + std::to_string(::getpid()))).string();
+  save_checkpoint(dir, *wam, config, testing::varied_stats(m));
+
+  std::vector<uint8_t> ego(40 * 48 * 3), wrist(32 * 32 * 3);
+  for (size_t i = 0; i < ego.size(); ++i) ego[i] = static_cast<uint8_t>((i * 7) % 251);
+  for (size_t i = 0; i < wrist.size(); ++i) wrist[i] = static_cast<uint8_t>((i * 13) % 253);
+  policy::Observation obs;
+  obs.embodiment = "robot";
+  obs.ego = {ego.data(), 40, 48};
+  obs.wrist = {{wrist.data(), 32, 32}, {wrist.data(), 32, 32}};
+  for (int i = 0; i < 14; ++i) obs.proprio.push_back(0.1f * static_cast<float>(i));
+  policy::PolicyOptions on_cpu, on_device;
+  on_device.device = d->str();
+  const auto a = policy::Policy::load(dir, on_cpu).act(obs);
+  const auto b = policy::Policy::load(dir, on_device).act(obs);
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(a.values.size(), b.values.size());
+  ASSERT_GT(a.values.size(), 0u);
+  double largest = 0;
+  for (size_t i = 0; i < a.values.size(); ++i) {
+    EXPECT_NEAR(b.values[i], a.values[i], 1e-3) << i;
+    largest = std::max(largest, static_cast<double>(std::abs(a.values[i])));
+  }
+  EXPECT_GT(largest, 1e-2);  // a chunk, not zeros
 }
 
 }  // namespace

@@ -33,7 +33,8 @@ struct ModelBenchOptions {
   // Slices of the batch trained side by side (WamImpl::backward_sharded); 0: WamImpl::auto_shards.
   int shards = 0;
   // fp32 | bf16: bf16 autocast around the step's forward, as train.precision (model/autocast.h);
-  // the peak is then a bf16 matmul's. One shard (autocast is per thread).
+  // the peak is then a bf16 matmul's. One shard (autocast is per thread). The inference stays
+  // fp32, as the policy runs.
   std::string precision = "fp32";
   // On CUDA: fp32 matmuls and convolutions in TF32 (core/device.h allow_tf32), as train.tf32.
   bool tf32 = true;
