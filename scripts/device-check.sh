@@ -11,7 +11,9 @@
 #                                     them, build, run the `cuda` tests and the model's unit tests,
 #                                     bench sim-small and the paper preset on cuda (fp32 with TF32
 #                                     and bf16, MFU against a matmul peak of the same run), print
-#                                     one table; the logs and JSON go to $OUT when it is set
+#                                     one table; with $OUT set (the device tool) the table and a
+#                                     tarball of the logs and JSON go there (2 files: the tool
+#                                     brings back at most 8)
 #   scripts/device-check.sh --local   here, no GPU: the same steps against Debian's LibTorch on
 #                                     the CPU (the cuda tests with EGOWAM_TEST_DEVICE=cpu, short
 #                                     benches): checks this script and the subset build
@@ -35,8 +37,8 @@ if [ "$mode" != "device" ] && [ "$mode" != "--local" ]; then
 fi
 
 started=$(date +%s)
-out="${OUT:-$root/build-device-out}"
-mkdir -p "$out"
+out="$root/build-device-out"  # the logs and JSON
+rm -rf "$out" && mkdir -p "$out"
 build="${EGOWAM_DEVICE_BUILD:-$root/build-device}"
 summary=()  # "step|status|detail" rows
 failed=0
@@ -125,7 +127,8 @@ fi
 gpus=$(command -v nvidia-smi >/dev/null && nvidia-smi -L | wc -l || echo 0)
 note "2-GPU data-parallel step" "not run" "$gpus GPU(s); needs the full build and NCCL"
 
-# The table.
+# The tables.
+{
 echo
 echo "| step | status | detail |"
 echo "|---|---|---|"
@@ -149,5 +152,10 @@ if rows:
     print("\n".join(rows))
 EOF
 echo
-echo "device-check: $( [ $failed = 0 ] && echo passed || echo FAILED ) in $(elapsed); logs in $out"
+echo "device-check ($mode): $( [ $failed = 0 ] && echo passed || echo FAILED ) in $(elapsed); logs in $out"
+} | tee "$out/summary.md"
+if [ -n "${OUT:-}" ]; then
+  cp "$out/summary.md" "$OUT/summary.md"
+  tar -czf "$OUT/device-check-logs.tgz" -C "$out" .
+fi
 exit $failed
