@@ -1,15 +1,14 @@
 #include "egowam/core/fs.h"
 
-#include <array>
-
+#include <fcntl.h>  // AT_FDCWD
 #include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
-
+#include <array>
 #include <atomic>
+#include <cerrno>
 #include <cstdint>
-#include <cstdio>
+#include <cstdio>  // renameat2, RENAME_EXCHANGE
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -20,9 +19,9 @@ namespace egowam::fs {
 namespace stdfs = std::filesystem;
 
 namespace {
-std::string make_tmp_name(const std::string& final_path) {
+std::string make_tmp_name(const std::string& final_path, const char* infix = ".tmp-") {
   static std::atomic<int> counter{0};
-  return final_path + ".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  return final_path + infix + std::to_string(getpid()) + "-" + std::to_string(counter++);
 }
 }  // namespace
 
@@ -39,7 +38,30 @@ AtomicPath::~AtomicPath() {
 
 void AtomicPath::commit() {
   std::error_code ec;
-  if (stdfs::is_directory(final_, ec) && stdfs::is_directory(tmp_, ec)) stdfs::remove_all(final_, ec);
+  if (stdfs::is_directory(final_, ec) && stdfs::is_directory(tmp_, ec)) {
+    // A folder over a folder: swap the two in one step (renameat2's RENAME_EXCHANGE), then remove
+    // the old one, now at tmp_. At every moment final_ is a whole folder, the old or the new; a
+    // crash before the removal leaves the old one at tmp_, swept as a stale temporary.
+    if (::renameat2(AT_FDCWD, tmp_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE) == 0) {
+      committed_ = true;
+      stdfs::remove_all(tmp_, ec);
+      return;
+    }
+    // A file system that cannot swap: the old folder moves aside first (kept, not deleted, until
+    // the new one is in place; a crash in between leaves it at <final>.old-<pid>-<n>).
+    const std::string old = make_tmp_name(final_, ".old-");
+    stdfs::rename(final_, old, ec);
+    if (ec) fail(final_, ": cannot move the old folder aside: ", ec.message());
+    stdfs::rename(tmp_, final_, ec);
+    if (ec) {
+      std::error_code restore;
+      stdfs::rename(old, final_, restore);
+      fail(final_, ": cannot rename temporary output into place: ", ec.message());
+    }
+    committed_ = true;
+    stdfs::remove_all(old, ec);
+    return;
+  }
   stdfs::rename(tmp_, final_, ec);
   if (ec) fail(final_, ": cannot rename temporary output into place: ", ec.message());
   committed_ = true;

@@ -122,6 +122,28 @@ void plot_bars(const std::string& png_path, const BarPlot& plot, const std::vect
   run_gnuplot(png_path, body.str(), {data.str()}, plot.width, plot.height);
 }
 
+void plot_timeline(const std::string& png_path, const TimelinePlot& plot, const std::vector<TimelineSeries>& series) {
+  check(!series.empty(), png_path, ": a timeline needs at least one series");
+  check(plot.rows >= 1, png_path, ": a timeline needs at least one row (rows = ", plot.rows, ")");
+  std::vector<std::string> blocks;
+  std::ostringstream body;
+  body << "set title " << quote(plot.title) << "\nset xlabel " << quote(plot.xlabel) << "\nset ylabel "
+       << quote(plot.ylabel) << "\nset grid\nset key outside right\nset yrange [0.5:" << plot.rows << ".5]\n"
+       << "set ytics 1\nset style fill solid 1.0 border lc rgb 'white'\nplot ";
+  for (size_t i = 0; i < series.size(); ++i) {
+    const auto& s = series[i];
+    check(s.start.size() == s.end.size() && s.row.size() == s.start.size(), png_path, ": series '", s.name,
+          "' needs a start, an end and a row per bar");
+    std::ostringstream data;  // x y xlow xhigh ylow yhigh: a box per bar, 0.6 of a row high
+    for (size_t j = 0; j < s.start.size(); ++j)
+      data << number(0.5 * (s.start[j] + s.end[j])) << " " << s.row[j] << " " << number(s.start[j]) << " "
+           << number(s.end[j]) << " " << s.row[j] - 0.3 << " " << s.row[j] + 0.3 << "\n";
+    blocks.push_back(data.str().empty() ? "NaN NaN NaN NaN NaN NaN\n" : data.str());
+    body << (i ? ", " : "") << "$d" << i << " using 1:2:3:4:5:6 with boxxyerror title " << quote(s.name);
+  }
+  run_gnuplot(png_path, body.str(), blocks, plot.width, plot.height);
+}
+
 void plot_scatter(const std::string& png_path, const std::string& title, const std::vector<ScatterSeries>& series,
                   int width, int height) {
   check(!series.empty(), png_path, ": a scatter plot needs at least one series");

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "egowam/core/error.h"
 
@@ -43,6 +45,10 @@ TEST(AtomicPath, DirectoriesCommitOverAnOldDirectory) {
     out.commit();
   }
   EXPECT_EQ(fs::read_text(fs::join(target, "a.txt")), "second");
+  // The old folder is gone, and nothing but the folder is left beside it.
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"dataset"});
   std::filesystem::remove_all(dir);
 }
 

@@ -54,6 +54,7 @@ TEST_F(PlotTest, LinesBarsAndScatterWriteValidPngs) {
 
 TEST_F(PlotTest, MismatchedSeriesIsAnErrorAndWritesNothing) {
   EXPECT_THROW(plot_lines(path("bad.png"), LinePlot{}, {{"s", {0, 1}, {0}}}), Error);
+  EXPECT_THROW(plot_timeline(path("bad.png"), TimelinePlot{}, {{"s", {0, 1}, {1}, {1, 1}}}), Error);
   EXPECT_FALSE(std::filesystem::exists(path("bad.png")));
 }
 

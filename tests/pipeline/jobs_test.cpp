@@ -4,11 +4,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
@@ -104,6 +106,38 @@ TEST(StudyJobs, AFailedStageStopsTheOthersAndIsOneLineNamingItAndItsLog) {
   bool failed = false;
   for (const auto& s : schedule["stages"]) failed |= s["stage"] == "bad" && s["status"] == "failed";
   EXPECT_TRUE(failed) << schedule.dump();
+}
+
+// Stages of one kind back to back in a slot are separate bars in the schedule's picture, not
+// one: in slot 1 two "train" stages meet at 10 minutes, in slot 2 an "eval" runs throughout.
+// Left of the key, the bar rows hold two runs of coloured pixels and one.
+TEST(StudyJobs, TheScheduleFigureShowsBackToBackStagesApart) {
+  Fixture f;
+  const std::string figure = fs::join(f.dir, "schedule.png");
+  std::vector<StageRecord> records(3);
+  records[0] = {"train a", "done", 0, 0, 600};
+  records[1] = {"train b", "done", 0, 600, 1200};
+  records[2] = {"eval a", "done", 1, 0, 1200};
+  plot_schedule(figure, 2, 1, records);
+  cv::Mat image = cv::imread(figure);
+  ASSERT_FALSE(image.empty()) << figure;
+  std::vector<int> runs_per_bar_row;  // the rows that are mostly bar
+  const int key_x = image.cols * 85 / 100;  // the key (legend) is right of this
+  for (int y = 0; y < image.rows; ++y) {
+    int coloured = 0, runs = 0;
+    bool in_run = false;
+    for (int x = 0; x < key_x; ++x) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+      const bool colour = std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) > 60;
+      coloured += colour;
+      if (colour && !in_run) ++runs;
+      in_run = colour;
+    }
+    if (coloured > image.cols / 3) runs_per_bar_row.push_back(runs);
+  }
+  ASSERT_FALSE(runs_per_bar_row.empty());
+  EXPECT_NE(std::find(runs_per_bar_row.begin(), runs_per_bar_row.end(), 2), runs_per_bar_row.end());  // slot 1
+  EXPECT_NE(std::find(runs_per_bar_row.begin(), runs_per_bar_row.end(), 1), runs_per_bar_row.end());  // slot 2
 }
 
 TEST(StudyJobs, ACycleIsAnError) {

@@ -46,6 +46,22 @@ struct ScatterSeries {
   std::vector<double> x, y;
 };
 
+/// Bars on rows over time (a schedule): bar i of a series spans [start[i], end[i]] on row[i]
+/// (rows 1..rows, bottom up), a filled box with a white edge, so bars that touch show apart.
+struct TimelineSeries {
+  std::string name;
+  std::vector<double> start, end;
+  std::vector<int> row;
+};
+
+struct TimelinePlot {
+  std::string title, xlabel, ylabel;
+  int rows = 1;
+  int width = 900, height = 300;
+};
+
+void plot_timeline(const std::string& png_path, const TimelinePlot& plot, const std::vector<TimelineSeries>& series);
+
 void plot_scatter(const std::string& png_path, const std::string& title, const std::vector<ScatterSeries>& series,
                   int width = 700, int height = 600);
 

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <map>
 #include <thread>
 
@@ -30,11 +29,7 @@ struct Running {
   Clock::time_point started;
 };
 
-struct Record {
-  std::string stage, status = "pending";
-  int slot = -1;
-  double start_s = 0, end_s = 0;
-};
+using Record = StageRecord;
 
 double since(Clock::time_point t0, Clock::time_point t) { return std::chrono::duration<double>(t - t0).count(); }
 
@@ -51,36 +46,31 @@ void write_schedule(const JobRunner& r, const std::vector<Record>& records) {
 }
 
 // Stages as bars on their slot's row, one colour per kind of stage.
-void plot_schedule(const JobRunner& r, const std::vector<Record>& records) {
-  if (r.figure.empty()) return;
-  std::map<std::string, LineSeries> kinds;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+void plot_schedule(const std::string& figure, int slots, int threads, const std::vector<StageRecord>& records) {
+  std::map<std::string, TimelineSeries> kinds;  // by the stage's first word
   for (const auto& rec : records) {
     if (rec.slot < 0 || rec.status == "running") continue;
     const std::string kind = rec.stage.substr(0, rec.stage.find(' '));
-    LineSeries& s = kinds[kind];
+    TimelineSeries& s = kinds[kind];
     s.name = kind;
-    const double y = rec.slot + 1;
-    s.x.insert(s.x.end(), {rec.start_s / 60, rec.end_s / 60, nan});
-    s.y.insert(s.y.end(), {y, y, nan});
+    s.start.push_back(rec.start_s / 60);
+    s.end.push_back(rec.end_s / 60);
+    s.row.push_back(rec.slot + 1);
   }
   if (kinds.empty()) return;
-  std::vector<LineSeries> series;
+  std::vector<TimelineSeries> series;
   for (auto& [kind, s] : kinds) series.push_back(std::move(s));
-  LinePlot plot;
-  plot.title = "study stages side by side (" + std::to_string(r.slots) + " slots, " + std::to_string(r.threads) +
+  TimelinePlot plot;
+  plot.title = "study stages side by side (" + std::to_string(slots) + " slots, " + std::to_string(threads) +
                " thread(s) each)";
   plot.xlabel = "minutes since the stages started";
   plot.ylabel = "slot";
-  plot.height = 120 + 40 * r.slots;
-  plot.break_at_nan = true;
-  plot.line_width = 14;
-  plot.ymin = 0.5;
-  plot.ymax = r.slots + 0.5;
-  plot_lines(r.figure, plot, series);
+  plot.rows = slots;
+  plot.height = 120 + 40 * slots;
+  plot_timeline(figure, plot, series);
 }
-
-}  // namespace
 
 std::string stage_log_name(const std::string& stage) {
   std::string name = stage;
@@ -186,7 +176,7 @@ void JobRunner::run(const std::vector<Job>& jobs) const {
              jobs.size(), " done)");
     write_schedule(*this, records);
   }
-  plot_schedule(*this, records);
+  if (!figure.empty()) plot_schedule(figure, slots, threads, records);
   log_info("study: the ", jobs.size(), " stages took ", format_duration(since(t0, Clock::now())), " side by side");
 }
 

@@ -28,6 +28,18 @@ struct JobRunner {
   void run(const std::vector<Job>& jobs) const;
 };
 
+/// When a stage ran: its slot (-1: never started) and seconds since the first stage started.
+struct StageRecord {
+  std::string stage, status = "pending";
+  int slot = -1;
+  double start_s = 0, end_s = 0;
+};
+
+/// The schedule as a picture: one row per slot, a bar per stage coloured by its kind (the
+/// stage's first word), edged in white so that stages back to back show apart. Running and
+/// never-started stages are left out.
+void plot_schedule(const std::string& figure, int slots, int threads, const std::vector<StageRecord>& records);
+
 /// The log file name of a stage: "train bc_robot" -> "train_bc_robot.log".
 std::string stage_log_name(const std::string& stage);
 
