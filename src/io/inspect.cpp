@@ -176,6 +176,17 @@ std::string inspect_episode(const std::string& path) {
     return "[" + fixed(lo, 2) + ", " + fixed(hi, 2) + "]";
   };
   rest.row({"gripper", "left " + grip_range(0) + "  right " + grip_range(1)});
+  // pose/tracked: the share of frames each arm (hand) is tracked; without it, every frame is.
+  if (ep.tracked.empty()) {
+    rest.row({"tracked", "every frame (no pose/tracked)"});
+  } else {
+    auto share = [&](int side) {
+      int64_t n = 0;
+      for (int64_t t = 0; t < ep.length(); ++t) n += ep.tracked[static_cast<size_t>(t * 2 + side)] ? 1 : 0;
+      return fixed(100.0 * static_cast<double>(n) / static_cast<double>(std::max<int64_t>(1, ep.length())), 1) + " %";
+    };
+    rest.row({"tracked", "left " + share(0) + "  right " + share(1) + " of frames"});
+  }
   if (ep.num_joints > 0) {
     auto [lo, hi] = std::minmax_element(ep.joints_q.begin(), ep.joints_q.end());
     rest.row({"joints", std::to_string(ep.num_joints) + " values, range [" + fixed(*lo, 3) + ", " + fixed(*hi, 3) + "]"});

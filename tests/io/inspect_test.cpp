@@ -53,6 +53,7 @@ TEST_F(InspectTest, EpisodeSummaryNamesWhatTheFileHolds) {
   EXPECT_TRUE(contains(text, "left   ego camera")) << text;
   EXPECT_TRUE(contains(text, "joints            14 values")) << text;
   EXPECT_TRUE(contains(text, "tracks            5 points")) << text;
+  EXPECT_TRUE(contains(text, "tracked           every frame (no pose/tracked)")) << text;
   EXPECT_TRUE(contains(text, "camera/ego/segmentation")) << text;
   EXPECT_FALSE(contains(text, "camera/ego/depth")) << text;
   // A frame exported as PNG decodes to the stored pixels (RGB order kept).
@@ -67,6 +68,17 @@ TEST_F(InspectTest, EpisodeSummaryNamesWhatTheFileHolds) {
   // The ego-frame range matches T_world_cam^-1 * T_world_ee for the first frame's z.
   Eigen::Vector4d p_cam = ep.cameras.at("ego").T_world_cam[0].inverse() * ep.T_world_ee_left[0].col(3);
   EXPECT_GT(p_cam.z(), 0.0);
+}
+
+// pose/tracked, where an episode has it, is the share of frames each hand is tracked.
+TEST_F(InspectTest, EpisodeSummaryGivesTheTrackedShareOfEachArm) {
+  Episode ep = data::make_synthetic_episode("human", 4, tiny());
+  ep.tracked.assign(static_cast<size_t>(ep.length() * 2), 1);
+  for (int64_t t = 0; t < 10; ++t) ep.tracked[static_cast<size_t>(t * 2 + 1)] = 0;  // right hand lost for 10 of 40
+  write_episode(path("ep.h5"), ep);
+  const std::string text = inspect(path("ep.h5"));
+  EXPECT_TRUE(contains(text, "tracked           left 100.0 %  right 75.0 % of frames")) << text;
+  EXPECT_FALSE(contains(text, "pose/tracked")) << text;  // not among the missing keys
 }
 
 TEST_F(InspectTest, DatasetSummaryCountsPerEmbodimentTaskSplit) {
