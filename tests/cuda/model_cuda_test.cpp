@@ -37,7 +37,8 @@ std::optional<torch::Device> device_under_test() {
   return std::nullopt;
 }
 
-class ModelOnDevice : public testing::ModelTest, public ::testing::WithParamInterface<std::string> {
+// Every test here: the device under test (or a skip), TF32 off.
+class OnDevice : public testing::ModelTest {
  protected:
   void SetUp() override {
     testing::ModelTest::SetUp();
@@ -52,18 +53,21 @@ class ModelOnDevice : public testing::ModelTest, public ::testing::WithParamInte
   torch::Device device_{torch::kCPU};
 };
 
+class ModelOnDevice : public OnDevice, public ::testing::WithParamInterface<std::string> {};
+
 std::vector<EmbodimentBatch> on(const std::vector<EmbodimentBatch>& batches, const torch::Device& device) {
   std::vector<EmbodimentBatch> out = batches;
   for (auto& b : out) to_device(b, device);
   return out;
 }
 
-// A model and its copy on the device, the same weights.
-std::pair<Wam, Wam> model_and_copy(const ModelConfig& m, const torch::Device& device) {
-  seed_torch(11);
-  Wam cpu(m);
-  seed_torch(11);
-  Wam copy(m);
+// A model and its copy on the device, the same weights (drawn from `seed`).
+std::pair<Wam, Wam> model_and_copy(const ModelConfig& m, const torch::Device& device, bool with_world_head = true,
+                                   uint64_t seed = 11) {
+  seed_torch(seed);
+  Wam cpu(m, with_world_head);
+  seed_torch(seed);
+  Wam copy(m, with_world_head);
   copy->to(device);
   return {cpu, copy};
 }
@@ -99,11 +103,7 @@ TEST_P(ModelOnDevice, LossTermsAndGradientsMatchTheCpu) {
 // The policy's path: eval mode, no world head, inference mode; the same noise on both.
 TEST_P(ModelOnDevice, AnActionChunkMatchesTheCpu) {
   const auto m = testing::smoke_model(GetParam());
-  seed_torch(5);
-  Wam cpu(m, /*with_world_head=*/false);
-  seed_torch(5);
-  Wam dev(m, /*with_world_head=*/false);
-  dev->to(device_);
+  auto [cpu, dev] = model_and_copy(m, device_, /*with_world_head=*/false, /*seed=*/5);
   cpu->eval();
   dev->eval();
   auto obs = testing::random_batch(m, "robot", 1);
@@ -121,14 +121,12 @@ INSTANTIATE_TEST_SUITE_P(EveryWorldHead, ModelOnDevice, ::testing::ValuesIn(worl
 // bf16 autocast around the forward (as train.precision: fp32 weights, gradients and AdamW
 // state) lowers the loss of a fixed batch with fixed draws: after 40 steps at lr 1e-3 the total
 // is under 60 % of the first step's, and every step's loss is finite.
-TEST(ModelOnDeviceBf16, AutocastTrainingLowersTheLossOnAFixedBatch) {
-  auto d = device_under_test();
-  if (!d) GTEST_SKIP() << "this LibTorch has no CUDA device (EGOWAM_TEST_DEVICE=cpu runs it on the CPU)";
+TEST_F(OnDevice, Bf16AutocastTrainingLowersTheLossOnAFixedBatch) {
   seed_torch(3);
   const auto m = testing::smoke_model("flow3d");
   Wam wam(m);
-  wam->to(*d);
-  auto batches = on({testing::batch_with_draws(m, "robot", 6), testing::batch_with_draws(m, "human", 6)}, *d);
+  wam->to(device_);
+  auto batches = on({testing::batch_with_draws(m, "robot", 6), testing::batch_with_draws(m, "human", 6)}, device_);
   torch::optim::AdamW adam(wam->parameters(), torch::optim::AdamWOptions(1e-3));
   FlatAdamW flat(adam);
   std::vector<double> losses;
@@ -136,7 +134,7 @@ TEST(ModelOnDeviceBf16, AutocastTrainingLowersTheLossOnAFixedBatch) {
     flat.zero_grad();
     LossTerms terms;
     {
-      Bf16Autocast autocast(*d);
+      Bf16Autocast autocast(device_);
       terms = wam->loss(batches);
     }
     EXPECT_FALSE(any_autocast());  // off again after the scope
@@ -154,21 +152,23 @@ TEST(ModelOnDeviceBf16, AutocastTrainingLowersTheLossOnAFixedBatch) {
 
 // A model trained a step on the device (its weights the device's), saved, loaded by the policy
 // on the CPU and on the device: the same de-normalised chunk from the same observation and seed.
-TEST(PolicyOnDevice, ACheckpointSavedFromTheDeviceActsTheSameOnTheCpu) {
-  auto d = device_under_test();
-  if (!d) GTEST_SKIP() << "this LibTorch has no CUDA device (EGOWAM_TEST_DEVICE=cpu runs it on the CPU)";
+TEST_F(OnDevice, ACheckpointSavedFromTheDeviceActsTheSameThroughThePolicyOnTheCpu) {
   seed_torch(9);
   Config config = testing::smoke_config("flow3d");
   config.apply_override("model.image_size=[32, 32]");
   const auto m = ModelConfig::from_config(config);
   Wam wam(m);
-  wam->to(*d);
-  auto batches = on({testing::batch_with_draws(m, "robot", 2), testing::batch_with_draws(m, "human", 2)}, *d);
+  wam->to(device_);
+  auto batches = on({testing::batch_with_draws(m, "robot", 2), testing::batch_with_draws(m, "human", 2)}, device_);
   torch::optim::AdamW adam(wam->parameters(), torch::optim::AdamWOptions(1e-2));
   wam->loss(batches).at("total").backward();
   adam.step();
   const std::string dir = (std::filesystem::temp_directory_path() /
                            ("egowam_cuda_policy_" + std::to_string(::getpid()))).string();
+  struct RemoveAtEnd {
+    std::string dir;
+    ~RemoveAtEnd() { std::filesystem::remove_all(dir); }
+  } remove_at_end{dir};
   save_checkpoint(dir, *wam, config, testing::varied_stats(m));
 
   std::vector<uint8_t> ego(40 * 48 * 3), wrist(32 * 32 * 3);
@@ -180,10 +180,9 @@ TEST(PolicyOnDevice, ACheckpointSavedFromTheDeviceActsTheSameOnTheCpu) {
   obs.wrist = {{wrist.data(), 32, 32}, {wrist.data(), 32, 32}};
   for (int i = 0; i < 14; ++i) obs.proprio.push_back(0.1f * static_cast<float>(i));
   policy::PolicyOptions on_cpu, on_device;
-  on_device.device = d->str();
+  on_device.device = device_.str();
   const auto a = policy::Policy::load(dir, on_cpu).act(obs);
   const auto b = policy::Policy::load(dir, on_device).act(obs);
-  std::filesystem::remove_all(dir);
   ASSERT_EQ(a.values.size(), b.values.size());
   ASSERT_GT(a.values.size(), 0u);
   double largest = 0;

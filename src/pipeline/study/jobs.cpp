@@ -45,9 +45,9 @@ void write_schedule(const JobRunner& r, const std::vector<Record>& records) {
   fs::write_text_atomic(r.schedule, j.dump(2) + "\n");
 }
 
-// Stages as bars on their slot's row, one colour per kind of stage.
 }  // namespace
 
+// Stages as bars on their slot's row, one colour per kind of stage.
 void plot_schedule(const std::string& figure, int slots, int threads, const std::vector<StageRecord>& records) {
   std::map<std::string, TimelineSeries> kinds;  // by the stage's first word
   for (const auto& rec : records) {
