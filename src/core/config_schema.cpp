@@ -33,6 +33,7 @@ const std::vector<std::string> kOptionalKeys = {
     "train.dist.bucket_mb",
     "train.dist.overlap",
     "train.dist.check_every",
+    "train.dist.backend",
     "train.val.data.*",          // train/trainer.cpp: held-out validation loss
     "train.val.every",
     "train.val.samples",

@@ -210,7 +210,7 @@ EmbeddingSummary embedding_projection(const std::string& run_dir, int64_t points
 
   // 2-D PCA for the picture.
   auto centred = x - x.mean(0, true);
-  auto svd = torch::linalg::svd(centred, false, c10::nullopt);
+  auto svd = torch::linalg_svd(centred, /*full_matrices=*/false);
   auto sv2 = std::get<1>(svd).pow(2);
   const double total = sv2.sum().item<double>();
   s.explained[0] = total > 0 ? sv2[0].item<double>() / total : 0;

@@ -1,11 +1,22 @@
 #include "egowam/model/conv.h"
 
+#include <torch/version.h>
+
+#include <variant>
+
 namespace egowam::model {
 namespace {
 
+// The options' variants: c10::variant in LibTorch 1.x, std::variant from 2.0.
+#if TORCH_VERSION_MAJOR >= 2
+namespace variants = std;
+#else
+namespace variants = c10;
+#endif
+
 // The explicit padding of `o`, or nothing for 'valid' / 'same'.
 c10::optional<std::vector<int64_t>> explicit_padding(const torch::nn::detail::ConvNdOptions<2>& o) {
-  if (const auto* p = c10::get_if<torch::ExpandingArray<2>>(&o.padding())) return std::vector<int64_t>((*p)->begin(), (*p)->end());
+  if (const auto* p = variants::get_if<torch::ExpandingArray<2>>(&o.padding())) return std::vector<int64_t>((*p)->begin(), (*p)->end());
   return c10::nullopt;
 }
 
@@ -15,7 +26,7 @@ std::vector<int64_t> vec(const torch::ExpandingArray<2>& a) { return std::vector
 
 void ConvImpl::pack() {
   const auto padding = explicit_padding(options);
-  if (!at::hasMKLDNN() || !padding || !c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode()) ||
+  if (!at::hasMKLDNN() || !padding || !variants::holds_alternative<torch::enumtype::kZeros>(options.padding_mode()) ||
       !weight.device().is_cpu() || weight.scalar_type() != torch::kFloat) {
     unpack();
     return;

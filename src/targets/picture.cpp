@@ -22,7 +22,7 @@ torch::Tensor pca_rgb(const torch::Tensor& features, const torch::Tensor& basis,
   check(features.size(0) == grid_h * grid_w, "pca_rgb: ", features.size(0), " features do not fill a ", grid_h, "x",
         grid_w, " grid");
   auto mean = basis.mean(0, true);
-  auto v = std::get<2>(torch::linalg::svd(basis - mean, false, c10::nullopt)).slice(0, 0, 3).t();  // [D, 3]
+  auto v = std::get<2>(torch::linalg_svd(basis - mean, /*full_matrices=*/false)).slice(0, 0, 3).t();  // [D, 3]
   auto ref = torch::matmul(basis - mean, v);
   auto lo = std::get<0>(ref.min(0, true)), hi = std::get<0>(ref.max(0, true));
   auto pc = (torch::matmul(features - mean, v) - lo) / (hi - lo + 1e-8);  // [N, 3]

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "egowam/core/attributes.h"
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/io/safetensors.h"
@@ -10,8 +11,8 @@
 namespace egowam::targets {
 namespace {
 
-const torch::Tensor& need(const std::map<std::string, torch::Tensor>& state, const std::string& key,
-                          const std::string& source) {
+EGOWAM_NO_DANGLING const torch::Tensor& need(const std::map<std::string, torch::Tensor>& state,
+                                             const std::string& key, const std::string& source) {
   auto it = state.find(key);
   if (it == state.end()) fail(source, ": ViT weights lack key '", key, "'");
   return it->second;

@@ -1,11 +1,20 @@
 // ProcessGroupGloo.hpp declares its class only under USE_C10D_GLOO (Debian's LibTorch is built
 // with Gloo; its CMake config does not export the definition).
+// ProcessGroupNCCL.hpp likewise under USE_C10D_NCCL; EGOWAM_WITH_NCCL comes from CMake where the
+// LibTorch has CUDA and nccl.h was found (src/train/sources.cmake).
 #ifndef USE_C10D_GLOO
 #define USE_C10D_GLOO 1
 #endif
+#if defined(EGOWAM_WITH_NCCL) && !defined(USE_C10D_NCCL)
+#define USE_C10D_NCCL 1
+#endif
 #include "process_group.h"
 
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#ifdef EGOWAM_WITH_NCCL
+#include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
+#endif
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #include <torch/csrc/autograd/function.h>
 #include <torch/csrc/autograd/variable.h>
@@ -25,9 +34,41 @@
 
 namespace egowam::train {
 
+bool nccl_available() {
+#ifdef EGOWAM_WITH_NCCL
+  return true;
+#else
+  return false;
+#endif
+}
+
+// Gloo for every CPU tensor (the control values: agreement, checksums, losses) and, without
+// NCCL, for CUDA tensors too (through host copies); NCCL, where chosen, for CUDA tensors.
 struct ProcessGroup::Impl {
   c10::intrusive_ptr<c10d::Store> store;
-  c10::intrusive_ptr<c10d::ProcessGroupGloo> group;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> gloo;
+#ifdef EGOWAM_WITH_NCCL
+  c10::intrusive_ptr<c10d::ProcessGroupNCCL> nccl;
+#endif
+  bool on_nccl(const std::vector<at::Tensor>& tensors) const {
+#ifdef EGOWAM_WITH_NCCL
+    return nccl && tensors.front().is_cuda();
+#else
+    return false;
+#endif
+  }
+  c10::intrusive_ptr<c10d::Work> allreduce(std::vector<at::Tensor>& tensors) {
+#ifdef EGOWAM_WITH_NCCL
+    if (on_nccl(tensors)) return nccl->allreduce(tensors);
+#endif
+    return gloo->allreduce(tensors);
+  }
+  c10::intrusive_ptr<c10d::Work> broadcast(std::vector<at::Tensor>& tensors) {
+#ifdef EGOWAM_WITH_NCCL
+    if (on_nccl(tensors)) return nccl->broadcast(tensors);
+#endif
+    return gloo->broadcast(tensors);
+  }
 };
 
 namespace {
@@ -52,8 +93,11 @@ bool has_exited(int pid) {
 
 }  // namespace
 
-ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds timeout)
+ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds timeout, bool nccl)
     : world_(world), timeout_(timeout), impl_(std::make_unique<Impl>()) {
+  check(!nccl || nccl_available(), "train: rank ", world_.rank,
+        ": train.dist.backend = nccl, but this build has no ProcessGroupNCCL (a CUDA LibTorch with nccl.h; "
+        "see EGOWAM_NCCL in src/train/sources.cmake)");
   char host[256] = {0};
   ::gethostname(host, sizeof(host) - 1);
   hostname_ = host;
@@ -89,13 +133,25 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
       options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
     else
       options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
-    impl_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, world_.rank, world_.world_size, options);
+    impl_->gloo = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, world_.rank, world_.world_size, options);
+#ifdef EGOWAM_WITH_NCCL
+    if (nccl) {
+      // A blocking wait() throws after the timeout, so a dead peer gives this class's one line
+      // (collective_failed) instead of the watchdog's abort. A launcher's own setting wins.
+      ::setenv("TORCH_NCCL_BLOCKING_WAIT", "1", /*overwrite=*/0);
+      auto nccl_options = c10d::ProcessGroupNCCL::Options::create();
+      nccl_options->timeout = timeout_;
+      auto nccl_store = c10::make_intrusive<c10d::PrefixStore>("egowam/nccl", impl_->store);
+      impl_->nccl = c10::make_intrusive<c10d::ProcessGroupNCCL>(nccl_store, world_.rank, world_.world_size, nccl_options);
+    }
+#endif
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
     collective_failed("the rendezvous at " + where, e);
   }
-  log_info("train: rank ", world_.rank, " of ", world_.world_size, " joined at ", where, " (", world_.source, ")");
+  log_info("train: rank ", world_.rank, " of ", world_.world_size, " joined at ", where, " (", world_.source, "; ",
+           nccl ? "NCCL for CUDA tensors, Gloo for the rest" : "Gloo", ")");
 }
 
 ProcessGroup::~ProcessGroup() = default;
@@ -129,7 +185,7 @@ void ProcessGroup::broadcast(const std::vector<torch::Tensor>& tensors, const st
     for (const auto& t : tensors) {
       TORCH_CHECK(t.is_contiguous(), "broadcast needs contiguous tensors");
       held.push_back({t});
-      works.push_back(impl_->group->broadcast(held.back()));
+      works.push_back(impl_->broadcast(held.back()));
     }
     for (auto& w : works) w->wait();
   } catch (const std::exception& e) {
@@ -156,7 +212,7 @@ struct GradientAverager::State {
   int bucket_at(size_t n) const { return count() - 1 - static_cast<int>(n); }
   void start_next() {
     std::vector<at::Tensor> tensors{slices[static_cast<size_t>(bucket_at(works.size()))]};
-    works.push_back(group.impl_->group->allreduce(tensors));
+    works.push_back(group.impl_->allreduce(tensors));
   }
   // A parameter's gradient is accumulated: start every bucket whose turn it is and that is complete.
   void accumulated(size_t param) {
@@ -268,7 +324,7 @@ int GradientAverager::started_in_backward() const { return state_->last_in_backw
 void ProcessGroup::all_reduce_sum(torch::Tensor& t, const std::string& what) {
   try {
     std::vector<at::Tensor> v{t};
-    impl_->group->allreduce(v)->wait();
+    impl_->allreduce(v)->wait();
   } catch (const std::exception& e) {
     collective_failed(what, e);
   }
@@ -276,7 +332,7 @@ void ProcessGroup::all_reduce_sum(torch::Tensor& t, const std::string& what) {
 
 void ProcessGroup::barrier(const std::string& what) {
   try {
-    impl_->group->barrier()->wait();
+    impl_->gloo->barrier()->wait();
   } catch (const std::exception& e) {
     collective_failed(what, e);
   }

@@ -16,8 +16,9 @@ namespace egowam::train {
 class ProcessGroup {
  public:
   /// Rendezvous of world.world_size ranks at world.master_addr:master_port (rank 0 serves it);
-  /// every collective, and the rendezvous itself, fails after `timeout`.
-  ProcessGroup(const WorldInfo& world, std::chrono::milliseconds timeout);
+  /// every collective, and the rendezvous itself, fails after `timeout`. Collectives run on Gloo;
+  /// with `nccl` (nccl_available() builds only), those on CUDA tensors run on NCCL instead.
+  ProcessGroup(const WorldInfo& world, std::chrono::milliseconds timeout, bool nccl = false);
   ~ProcessGroup();
 
   int rank() const { return world_.rank; }

@@ -3,3 +3,39 @@ egowam_library(egowam_train TORCH
   PLAIN src/train/metrics_log.cpp src/train/run_dir.cpp src/train/loader_options.cpp
         src/train/provenance.cpp src/train/distributed.cpp src/train/bench.cpp
   DEPS egowam_model)
+
+# ProcessGroupNCCL for CUDA tensors (train.dist.backend). A CUDA LibTorch carries it (libtorch_cuda);
+# its header needs nccl.h, which a torch wheel leaves to the nvidia-nccl wheel's include folder:
+# NCCL_INCLUDE_DIR (or the environment's NCCL_INCLUDE_DIR / NCCL_ROOT) points there, and CUDA's own
+# include folder is looked in too. auto: on where both are there; on: fail the configure otherwise.
+set(EGOWAM_NCCL "auto" CACHE STRING "ProcessGroupNCCL: auto | on | off")
+set_property(CACHE EGOWAM_NCCL PROPERTY STRINGS auto on off)
+if(NOT EGOWAM_NCCL MATCHES "^(auto|on|off)$")
+  message(FATAL_ERROR "egowam: EGOWAM_NCCL='${EGOWAM_NCCL}': expected auto, on or off")
+endif()
+set(egowam_nccl_why "EGOWAM_NCCL=off")
+if(NOT EGOWAM_NCCL STREQUAL "off")
+  find_file(EGOWAM_PG_NCCL_HEADER torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp PATHS ${TORCH_INCLUDE_DIRS} NO_DEFAULT_PATH)
+  find_path(NCCL_INCLUDE_DIR nccl.h HINTS $ENV{NCCL_INCLUDE_DIR} $ENV{NCCL_ROOT}/include ${CUDAToolkit_INCLUDE_DIRS}
+            ${CUDA_INCLUDE_DIRS} /usr/local/cuda/include)
+  if(NOT (TARGET torch_cuda OR TORCH_CUDA_LIBRARIES))
+    set(egowam_nccl_why "LibTorch ${Torch_VERSION} has no CUDA")
+  elseif(NOT EGOWAM_PG_NCCL_HEADER)
+    set(egowam_nccl_why "LibTorch's include folders have no ProcessGroupNCCL.hpp")
+  elseif(NOT NCCL_INCLUDE_DIR)
+    set(egowam_nccl_why "nccl.h not found (set NCCL_INCLUDE_DIR)")
+  else()
+    set(egowam_nccl_why "")
+  endif()
+endif()
+if(egowam_nccl_why STREQUAL "")
+  # process_group.cpp alone: its definitions differ from the shared torch PCH's, so it skips it.
+  # nccl_available() is defined there, so the rest of the area needs nothing of this.
+  set_source_files_properties(src/train/process_group.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON
+                              COMPILE_DEFINITIONS EGOWAM_WITH_NCCL=1 INCLUDE_DIRECTORIES "${NCCL_INCLUDE_DIR}")
+  message(STATUS "egowam: ProcessGroupNCCL on (nccl.h in ${NCCL_INCLUDE_DIR})")
+elseif(EGOWAM_NCCL STREQUAL "on")
+  message(FATAL_ERROR "egowam: EGOWAM_NCCL=on, but ${egowam_nccl_why}")
+else()
+  message(STATUS "egowam: ProcessGroupNCCL off: ${egowam_nccl_why}")
+endif()

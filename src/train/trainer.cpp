@@ -64,6 +64,7 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   o.dist_bucket_mb = c.get<double>("train.dist.bucket_mb", o.dist_bucket_mb);
   o.dist_overlap = c.get<bool>("train.dist.overlap", o.dist_overlap);
   o.dist_check_every = c.get<int64_t>("train.dist.check_every", o.dist_check_every);
+  o.dist_backend = c.get<std::string>("train.dist.backend", o.dist_backend);
   o.val_every = c.get<int64_t>("train.val.every", o.val_every);
   o.val_samples = c.get<int64_t>("train.val.samples", o.val_samples);
   check(o.val_every > 0, c.source(), ": train.val.every = ", o.val_every, " must be positive");
@@ -90,6 +91,13 @@ TrainerOptions TrainerOptions::from_config(const Config& c) {
   check(o.ema_decay >= 0 && o.ema_decay < 1, c.source(), ": train.ema_decay = ", o.ema_decay, " must be in [0, 1)");
   check(o.device == "cpu" || o.device == "cuda" || o.device.rfind("cuda:", 0) == 0, c.source(), ": train.device = '",
         o.device, "' (cpu | cuda | cuda:N)");
+  check(o.dist_backend == "auto" || o.dist_backend == "gloo" || o.dist_backend == "nccl", c.source(),
+        ": train.dist.backend = '", o.dist_backend, "' (auto | gloo | nccl)");
+  check(o.dist_backend != "nccl" || o.device != "cpu", c.source(),
+        ": train.dist.backend = 'nccl' needs train.device cuda (NCCL carries CUDA tensors only)");
+  check(o.dist_backend != "nccl" || nccl_available(), c.source(),
+        ": train.dist.backend = 'nccl', but this build has no ProcessGroupNCCL (it needs a CUDA LibTorch and nccl.h;"
+        " EGOWAM_NCCL in src/train/sources.cmake)");
   return o;
 }
 
@@ -664,8 +672,9 @@ std::unique_ptr<ProcessGroup> join_world(const TrainerOptions& options) {
   const WorldInfo world = world_from_environment();
   if (!world.distributed()) return nullptr;
   if (world.rank > 0 && log_level() < LogLevel::kWarn) set_log_level(LogLevel::kWarn);
+  const bool nccl = options.dist_backend == "nccl" || (options.dist_backend == "auto" && options.device != "cpu" && nccl_available());
   return std::make_unique<ProcessGroup>(
-      world, std::chrono::milliseconds(static_cast<int64_t>(options.dist_timeout_s * 1000.0)));
+      world, std::chrono::milliseconds(static_cast<int64_t>(options.dist_timeout_s * 1000.0)), nccl);
 }
 
 // Runs `part` on this rank, then makes every rank agree that it succeeded everywhere: a rank

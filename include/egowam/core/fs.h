@@ -2,6 +2,7 @@
 // File utilities. Every output is written to a temporary name beside its target and
 // renamed on success, so a killed run never leaves a file that looks complete.
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace egowam::fs {

@@ -4,6 +4,7 @@
 // study's `relabel` control co-trains robot episodes relabelled this way as a second
 // embodiment with its own stems and normaliser: co-training with zero embodiment gap, which
 // must not hurt if the co-training machinery is right.
+#include <cstdint>
 #include <string>
 
 namespace egowam::data {

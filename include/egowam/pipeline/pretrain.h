@@ -5,6 +5,7 @@
 //    teacher, teacher centring and sharpening, multi-crop (2 global + L local crops).
 // Both write their weights as safetensors atomically (with the options in the metadata),
 // show progress, and write the resolved config beside the weights (<out>.yaml).
+#include <cstdint>
 #include <string>
 #include <vector>
 

@@ -1,6 +1,7 @@
 #pragma once
 // Videos of recorded episodes: the ego view with its 3D tracks drawn (projected with the
 // episode's K and T_world_cam), and the wrist views beside it when the episode has them.
+#include <cstdint>
 #include <string>
 
 #include "egowam/io/episode.h"

@@ -1,9 +1,11 @@
 #pragma once
 // Data-parallel training on PyTorch's c10d process groups (the engine torchrun / DDP use):
-// ProcessGroupGloo over TCP, on CPU tensors (and on CUDA tensors through host copies; NCCL is
-// not wired up yet). Every rank holds the whole model; parameters are broadcast from rank 0 at
-// the start, gradients averaged in buckets after each backward, so every rank takes the same
-// optimiser step and holds the same weights (checked every train.dist.check_every steps).
+// ProcessGroupGloo over TCP for CPU tensors, and for CUDA tensors either ProcessGroupNCCL
+// (train.dist.backend: nccl, or auto on CUDA, in a build against a CUDA LibTorch where nccl.h was
+// found: nccl_available()) or Gloo through host copies. Every rank holds the whole model;
+// parameters are broadcast from rank 0 at the start, gradients averaged in buckets after each
+// backward, so every rank takes the same optimiser step and holds the same weights (checked
+// every train.dist.check_every steps).
 //
 // Who is who comes from the launcher's environment, torchrun's names first, then SLURM's:
 //   RANK, WORLD_SIZE, LOCAL_RANK, MASTER_ADDR, MASTER_PORT      (torchrun, `egowam train --nproc`)
@@ -28,6 +30,9 @@ struct WorldInfo {
   bool launcher_store = false;
   bool distributed() const { return world_size > 1; }
 };
+
+/// Whether this build has ProcessGroupNCCL (CMake's EGOWAM_NCCL, src/train/sources.cmake).
+bool nccl_available();
 
 /// The launcher's variables (above). A malformed or inconsistent value is a one-line error
 /// naming the variable and value. `getenv` is replaceable for tests.

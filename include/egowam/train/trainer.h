@@ -70,11 +70,13 @@ struct TrainerOptions {
   /// rendezvous may wait for the other ranks before every rank fails naming the one missing;
   /// gradient bucket size in MiB; whether the buckets' all-reduces start inside the backward
   /// (on the CPU; on CUDA they start after it); every this many steps the ranks compare a
-  /// checksum of their weights (0: never).
+  /// checksum of their weights (0: never); which c10d backend carries the CUDA tensors: gloo,
+  /// nccl, or auto (nccl on CUDA where the build has it, train/distributed.h nccl_available()).
   double dist_timeout_s = 60;
   double dist_bucket_mb = 25;
   bool dist_overlap = true;
   int64_t dist_check_every = 100;
+  std::string dist_backend = "auto";
   /// Held-out validation (train.val.*): with train.val.data.<embodiment> set (dataset folders
   /// whose every episode is held out), the action (and world) loss on `val_samples` frames per
   /// embodiment spread evenly over them, with fixed flow-matching draws, no augmentation and

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "egowam/core/attributes.h"
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/geometry/quaternion.h"
@@ -187,7 +188,7 @@ namespace {
 
 using nlohmann::json;
 
-const json& require_key(const json& obj, const std::string& key, const std::string& where) {
+EGOWAM_NO_DANGLING const json& require_key(const json& obj, const std::string& key, const std::string& where) {
   if (!obj.is_object() || !obj.contains(key)) fail(where, ": missing key '", key, "'");
   return obj.at(key);
 }

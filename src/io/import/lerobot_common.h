@@ -1,6 +1,7 @@
 #pragma once
 // What import-lerobot and export-lerobot share (internal): the layout constants of egowam's own
 // LeRobot features and the pose packing.
+#include <cstdint>
 #include <string>
 
 #include "egowam/geometry/se3.h"

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "egowam/core/attributes.h"
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/geometry/grasp_frame.h"
@@ -60,7 +61,7 @@ class Egoverse : public ::testing::Test {
   }
   void TearDown() override { stdfs::remove_all(dir_); }
 
-  static const NpyArray& truth(const std::string& key) {
+  EGOWAM_NO_DANGLING static const NpyArray& truth(const std::string& key) {
     auto it = truth_->find(key);
     if (it == truth_->end()) throw Error("truth.npz has no " + key);
     return it->second;

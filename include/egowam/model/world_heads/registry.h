@@ -10,10 +10,13 @@
 //
 // Torch-free (the module type is only forward-declared), so config validation, the loader's
 // options and the study can ask about heads without LibTorch.
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "egowam/core/attributes.h"
 
 namespace egowam {
 class Config;
@@ -60,7 +63,8 @@ struct WorldHeadEntry {
 /// Every head, in registry order.
 const std::vector<WorldHeadEntry>& world_heads();
 /// The entry named `name`; throws egowam::Error naming `source`, the key and the known heads.
-const WorldHeadEntry& world_head(const std::string& name, const std::string& source = "model.world.head");
+EGOWAM_NO_DANGLING const WorldHeadEntry& world_head(const std::string& name,
+                                                 const std::string& source = "model.world.head");
 /// Names accepted by `model.world.head`, in registry order.
 std::vector<std::string> world_head_names();
 
