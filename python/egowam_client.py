@@ -24,6 +24,10 @@ import numpy as np
 import websockets
 
 
+def _websockets_major():
+    return int(websockets.__version__.split(".")[0])
+
+
 # NumPy arrays and scalars as openpi's msgpack_numpy writes them: bin marker keys, dtype.str.
 def pack_array(obj):
     if isinstance(obj, (np.ndarray, np.generic)) and obj.dtype.kind in ("V", "O", "c"):
@@ -66,9 +70,12 @@ class Client:
 
         # Connected from inside the loop (websockets 10 binds to the running loop). No
         # keepalive pings: the loop runs only inside calls.
+        # websockets 14 made its new client the default, which names the headers differently.
+        header_key = "additional_headers" if _websockets_major() >= 14 else "extra_headers"
+
         async def connect():
             return await websockets.connect(f"ws://{host}:{port}", compression=None, max_size=None,
-                                            extra_headers=headers, ping_interval=None)
+                                            ping_interval=None, **{header_key: headers})
 
         self._ws = self._run(connect())
         self.metadata = unpackb(self._run(self._ws.recv()))

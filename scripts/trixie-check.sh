@@ -9,6 +9,8 @@
 # run downloads ~1.5 GB and builds everything (~30 min on 2 cores); later runs are incremental.
 #
 #   scripts/trixie-check.sh [ctest arguments]
+#   scripts/trixie-check.sh --run 'command'   # a command in the root, in /src (the checkout),
+#                                             # after a first full run (the build is /build/egowam)
 #
 # EGOWAM_TRIXIE_ROOT   the root (default .trixie/ in the checkout, git-ignored)
 # EGOWAM_TRIXIE_MIRROR Debian mirror (default http://deb.debian.org/debian)
@@ -54,6 +56,16 @@ bind /dev/pts /dev/pts
 bind "$repo" /src
 cp -L /etc/resolv.conf "$root/etc/resolv.conf"
 
+in_root() {  # in_root <bash command>: in the root, in /src, with a clean environment
+  chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+    LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive /bin/bash -c "cd /src && $1"
+}
+if [ "${1:-}" = "--run" ]; then
+  [ $# -eq 2 ] || { echo "trixie-check: --run takes one command" >&2; exit 1; }
+  in_root "$2"
+  exit $?
+fi
+
 log="$root/build/trixie-check.log"
 mkdir -p "$root/build"
 echo "trixie-check: scripts/test.sh inside $root (log: $log)"
@@ -86,7 +98,7 @@ torch_version=$(chroot "$root" dpkg-query -W -f='${Version}' libtorch-dev 2>/dev
 gcc_version=$(chroot "$root" gcc -dumpfullversion 2>/dev/null || echo "?")
 warnings=$(grep -c 'warning:' "$log" || true)
 echo "trixie-check: libtorch-dev $torch_version, gcc $gcc_version; $warnings compiler warning line(s) in this run's build"
-grep 'warning:' "$log" | sed 's|^/src/||' | sort | uniq -c | sort -rn | head -20
+{ grep 'warning:' "$log" || true; } | sed 's|^/src/||' | sort | uniq -c | sort -rn | head -20
 echo "trixie-check: the NCCL code (process_group.cpp, EGOWAM_WITH_NCCL): $nccl"
 echo "trixie-check: exit $rc"
 exit "$rc"

@@ -6,8 +6,13 @@
 
 #include <omp.h>
 
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
 #include <atomic>
+#include <cmath>
 #include <exception>
+#include <mutex>
 
 #include "egowam/core/error.h"
 
@@ -18,13 +23,22 @@
 namespace egowam::model {
 namespace {
 std::atomic<InferenceThreads> g_inference{InferenceThreads::kAuto};
-// OpenMP's count for the rest of this thread's task: 1. Inside a team it is still the caller's,
-// and LibTorch sets a thread's count to its global one at the thread's first parallel_for
-// (lazy_init_num_threads, done here first so that the 1 stays): oneDNN would build primitives
-// for that many threads and run them on one, and those that wait at their own barrier (the
-// convolutions' weight gradients) would wait for ever.
+// LibTorch sets a thread's OpenMP count to its global one the first time the thread asks for it
+// (lazy_init_num_threads, whose thread-local "done" flag is an inline function's): done here
+// first, so that a count set after it stays. The flag comes twice where LibTorch keeps its own
+// copy: 1.13 exports it, so this binary and the library share one; 2.x hides it (Debian's 2.6
+// does), so this binary's parallel_for inits its copy and the library's first get_num_threads
+// inits the other, each resetting the count.
+void init_thread_count_here() {
+  at::internal::lazy_init_num_threads();  // this binary's flag
+  (void)at::get_num_threads();            // the library's (the same one where it is exported)
+}
+
+// OpenMP's count for the rest of this thread's task: 1. Inside a team it is still the caller's:
+// oneDNN would build primitives for that many threads and run them on one, and those that wait
+// at their own barrier (the convolutions' weight gradients) would wait for ever.
 void one_thread_here() {
-  at::internal::lazy_init_num_threads();
+  init_thread_count_here();
   omp_set_num_threads(1);
 }
 
@@ -75,6 +89,33 @@ void run_side_by_side(const std::vector<std::function<void()>>& tasks) {
     if (e) std::rethrow_exception(e);
 }
 
+bool concurrent_conv_gradients_ok() {
+  static std::once_flag once;
+  static bool ok = false;
+  std::call_once(once, [] {
+    c10::InferenceMode not_inference(false);
+    torch::AutoGradMode grad(true);
+    auto generator = at::detail::createCPUGenerator(20261224);
+    const auto weight = torch::randn({8, 3, 7, 7}, generator, torch::kFloat).requires_grad_();
+    const std::vector<torch::Tensor> inputs{torch::randn({2, 3, 48, 64}, generator, torch::kFloat),
+                                            torch::randn({3, 3, 48, 64}, generator, torch::kFloat)};
+    auto gradient = [&](size_t i) {
+      const auto y = torch::conv2d(inputs[i], weight, {}, 2, 3);
+      return torch::autograd::grad({y.pow(2).sum()}, {weight})[0];
+    };
+    const std::vector<torch::Tensor> apart{gradient(0), gradient(1)};
+    std::vector<torch::Tensor> together(2);
+    run_side_by_side({[&] { together[0] = gradient(0); }, [&] { together[1] = gradient(1); }});
+    ok = true;
+    for (size_t i = 0; i < 2; ++i) {
+      const double scale = apart[i].abs().max().item<double>();
+      const double diff = (together[i] - apart[i]).abs().max().item<double>();
+      ok = ok && std::isfinite(diff) && diff <= 1e-4 * scale;
+    }
+  });
+  return ok;
+}
+
 void set_inference_threads(InferenceThreads mode) { g_inference.store(mode); }
 InferenceThreads inference_threads() { return g_inference.load(); }
 
@@ -89,7 +130,9 @@ InferenceThreads parse_inference_threads(const std::string& name) {
 // OpenBLAS all read: at::set_num_threads would also rebuild LibTorch's pthreadpool each time,
 // which made a per-task inference of sim-small take 10 ms instead of 3.
 IntraOpThreads::IntraOpThreads(int threads) {
-  if (threads <= 0 || threads == omp_get_max_threads()) return;
+  if (threads <= 0) return;
+  init_thread_count_here();  // else LibTorch's first call on this thread would undo the count set here
+  if (threads == omp_get_max_threads()) return;
   previous_ = omp_get_max_threads();
   omp_set_num_threads(threads);
 }

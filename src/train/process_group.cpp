@@ -79,6 +79,17 @@ std::string first_line(const char* text) {
   return end == std::string::npos ? s : s.substr(0, end);
 }
 
+// Turns TCPStoreOptions::useLibUV (LibTorch 2.2 on) off; false where the option does not exist.
+template <typename Options>
+auto without_libuv(Options& o, int) -> decltype(o.useLibUV = false, true) {
+  o.useLibUV = false;
+  return true;
+}
+template <typename Options>
+bool without_libuv(Options&, long) {
+  return false;
+}
+
 bool is_loopback(const std::string& addr) { return addr == "localhost" || addr.rfind("127.", 0) == 0; }
 
 // A process on this machine that has exited (or is a zombie waiting for its parent to reap it).
@@ -109,7 +120,14 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
     options.numWorkers = static_cast<size_t>(world_.world_size);
     options.waitWorkers = true;
     options.timeout = timeout_;
-    impl_->store = c10::make_intrusive<c10d::TCPStore>(world_.master_addr, options);
+    try {
+      impl_->store = c10::make_intrusive<c10d::TCPStore>(world_.master_addr, options);
+    } catch (const std::exception& e) {
+      // LibTorch 2.4 on asks for the libuv store by default, which a LibTorch built without
+      // libuv (Debian's 2.6) refuses at once: the classic one then.
+      if (std::string(e.what()).find("libuv") == std::string::npos || !without_libuv(options, 0)) throw;
+      impl_->store = c10::make_intrusive<c10d::TCPStore>(world_.master_addr, options);
+    }
   } catch (const std::exception& e) {
     const bool serving = world_.rank == 0 && !world_.launcher_store;
     fail("train: rank ", world_.rank, ": cannot ", serving ? "serve" : "reach", " the rendezvous at ", where,
