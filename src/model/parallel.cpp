@@ -97,11 +97,15 @@ bool concurrent_conv_gradients_ok() {
     torch::AutoGradMode grad(true);
     auto generator = at::detail::createCPUGenerator(20261224);
     const auto weight = torch::randn({8, 3, 7, 7}, generator, torch::kFloat).requires_grad_();
+    const auto next = torch::randn({8, 8, 3, 3}, generator, torch::kFloat).requires_grad_();
     const std::vector<torch::Tensor> inputs{torch::randn({2, 3, 48, 64}, generator, torch::kFloat),
                                             torch::randn({3, 3, 48, 64}, generator, torch::kFloat)};
+    // A stem's start: the first convolution, ReLU, max-pool, a 3x3 convolution. (The first
+    // convolution alone comes out right on 2.6: the second's backward beside it is what breaks it.)
     auto gradient = [&](size_t i) {
-      const auto y = torch::conv2d(inputs[i], weight, {}, 2, 3);
-      return torch::autograd::grad({y.pow(2).sum()}, {weight})[0];
+      auto y = torch::max_pool2d(torch::relu(torch::conv2d(inputs[i], weight, {}, 2, 3)), 3, 2, 1);
+      y = torch::conv2d(y, next, {}, 1, 1);
+      return torch::autograd::grad({y.pow(2).sum()}, {weight, next})[0];
     };
     const std::vector<torch::Tensor> apart{gradient(0), gradient(1)};
     std::vector<torch::Tensor> together(2);

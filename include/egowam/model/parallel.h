@@ -26,8 +26,9 @@ void run_side_by_side(const std::vector<std::function<void()>>& tasks);
 
 /// Whether this LibTorch computes convolution weight gradients right when two threads compute
 /// them at once, as run_side_by_side's sharded steps do: two tasks each take the weight gradient
-/// of a 7x7 stride-2 convolution of 3 channels (a vision stem's first) on batches of their own,
-/// which must match the same taken one after the other. Debian trixie's LibTorch 2.6 (its
+/// of a 7x7 stride-2 convolution of 3 channels followed by ReLU, max-pool and a 3x3 convolution
+/// (a vision stem's start) on batches of their own, which must match the same taken one after
+/// the other. Debian trixie's LibTorch 2.6 (its
 /// system oneDNN 3.6) gets them wrong, up to NaN; 1.13 gets them right. Measured once per
 /// process (a few ms), on generators of its own (the global one is left as it is).
 bool concurrent_conv_gradients_ok();
