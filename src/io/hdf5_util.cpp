@@ -139,14 +139,22 @@ void rethrow(const std::string& file, const std::string& what, const H5::Excepti
   fail(file, ": ", what, " (HDF5: ", detail, ")");
 }
 
-MemoryFile::MemoryFile(const std::string& path, size_t expected_bytes) {
+namespace {
+
+// A file that never touches the disk; its buffer grows in steps of the expected size (plus room
+// for metadata). Returned by value so the member is built from it, not assigned (H5File's
+// implicit copy assignment is deprecated).
+H5::H5File core_file(const std::string& path, size_t expected_bytes) {
   static std::atomic<int64_t> counter{0};
   const std::string name = path + ".in-memory-" + std::to_string(counter++);
   H5::FileAccPropList access;
-  // Never touches the disk; grows in steps of the expected size (plus room for metadata).
   access.setCore(std::max<size_t>(1 << 20, expected_bytes + (1 << 20)), /*backing_store=*/false);
-  file_ = H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
+  return H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
 }
+
+}  // namespace
+
+MemoryFile::MemoryFile(const std::string& path, size_t expected_bytes) : file_(core_file(path, expected_bytes)) {}
 
 MemoryFile::~MemoryFile() {
   // In memory a close cannot meet a disk error; it may still report one, ignored here.

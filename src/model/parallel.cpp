@@ -6,13 +6,8 @@
 
 #include <omp.h>
 
-#include <ATen/CPUGeneratorImpl.h>
-#include <torch/torch.h>
-
 #include <atomic>
-#include <cmath>
 #include <exception>
-#include <mutex>
 
 #include "egowam/core/error.h"
 
@@ -87,37 +82,6 @@ void run_side_by_side(const std::vector<std::function<void()>>& tasks) {
   check(team == n, "run_side_by_side: OpenMP gave a team of ", team.load(), " threads for ", n, " tasks");
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
-}
-
-bool concurrent_conv_gradients_ok() {
-  static std::once_flag once;
-  static bool ok = false;
-  std::call_once(once, [] {
-    c10::InferenceMode not_inference(false);
-    torch::AutoGradMode grad(true);
-    auto generator = at::detail::createCPUGenerator(20261224);
-    const auto weight = torch::randn({8, 3, 7, 7}, generator, torch::kFloat).requires_grad_();
-    const auto next = torch::randn({8, 8, 3, 3}, generator, torch::kFloat).requires_grad_();
-    const std::vector<torch::Tensor> inputs{torch::randn({2, 3, 48, 64}, generator, torch::kFloat),
-                                            torch::randn({3, 3, 48, 64}, generator, torch::kFloat)};
-    // A stem's start: the first convolution, ReLU, max-pool, a 3x3 convolution. (The first
-    // convolution alone comes out right on 2.6: the second's backward beside it is what breaks it.)
-    auto gradient = [&](size_t i) {
-      auto y = torch::max_pool2d(torch::relu(torch::conv2d(inputs[i], weight, {}, 2, 3)), 3, 2, 1);
-      y = torch::conv2d(y, next, {}, 1, 1);
-      return torch::autograd::grad({y.pow(2).sum()}, {weight, next})[0];
-    };
-    const std::vector<torch::Tensor> apart{gradient(0), gradient(1)};
-    std::vector<torch::Tensor> together(2);
-    run_side_by_side({[&] { together[0] = gradient(0); }, [&] { together[1] = gradient(1); }});
-    ok = true;
-    for (size_t i = 0; i < 2; ++i) {
-      const double scale = apart[i].abs().max().item<double>();
-      const double diff = (together[i] - apart[i]).abs().max().item<double>();
-      ok = ok && std::isfinite(diff) && diff <= 1e-4 * scale;
-    }
-  });
-  return ok;
 }
 
 void set_inference_threads(InferenceThreads mode) { g_inference.store(mode); }

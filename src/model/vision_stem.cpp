@@ -44,7 +44,8 @@ TORCH_MODULE(BasicBlock);
 }  // namespace
 
 torch::Tensor max_pool_3x3_stride2(const torch::Tensor& x) {
-  if (!x.device().is_cpu() || x.scalar_type() != torch::kFloat || !at::hasMKLDNN())
+  if (!x.device().is_cpu() || x.scalar_type() != torch::kFloat || !at::hasMKLDNN() ||
+      !at::globalContext().userEnabledMkldnn())  // core/runtime.h guard_convolution_gradients
     return torch::max_pool2d(x, 3, 2, 1);
   return at::mkldnn_max_pool2d(x.contiguous().to_mkldnn(), {3, 3}, {2, 2}, {1, 1}).to_dense();
 }

@@ -278,12 +278,6 @@ std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, 
       return why.str();
     }
   }
-  bool trains_convolutions = false;
-  for (const auto& m : modules(/*include_self=*/false))
-    if (const auto* conv = m->as<torch::nn::Conv2dImpl>()) trains_convolutions |= conv->weight.requires_grad();
-  if (trains_convolutions && !concurrent_conv_gradients_ok())
-    return "this LibTorch gets convolution weight gradients wrong when two threads take them at once "
-           "(model/parallel.h concurrent_conv_gradients_ok)";
   return "";
 }
 

@@ -8,6 +8,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "egowam/core/runtime.h"
 #include "egowam/model/wam.h"
 #include "fixture.h"
 
@@ -106,6 +107,30 @@ TEST_F(ModelTest, PerTaskInferenceGivesPerOpInferencesActions) {
   EXPECT_TRUE(wam->per_task(robot.ego));
   at::set_num_threads(1);
   EXPECT_FALSE(wam->per_task(robot.ego));
+}
+
+}  // namespace
+}  // namespace egowam::model
+
+namespace egowam::model {
+namespace {
+
+// core/runtime.h guard_convolution_gradients (configure_runtime ran in the fixture): whatever
+// this LibTorch, a stem's convolution weight gradient on two threads is then the one-thread one,
+// and oneDNN is off exactly where the check found it wrong.
+TEST_F(ModelTest, ConvolutionGradientsOnTwoThreadsMatchOneAfterTheGuard) {
+  EXPECT_EQ(at::globalContext().userEnabledMkldnn(), multithreaded_conv_gradients_ok() || !at::hasMKLDNN());
+  torch::manual_seed(3);
+  auto first = torch::randn({8, 3, 7, 7}).requires_grad_();
+  auto second = torch::randn({8, 8, 3, 3}).requires_grad_();
+  const auto image = torch::randn({3, 3, 40, 56});
+  auto gradient = [&](int threads) {
+    ThreadsScope scope(threads);
+    auto y = torch::max_pool2d(torch::relu(torch::conv2d(image, first, {}, 2, 3)), 3, 2, 1);
+    return torch::autograd::grad({torch::conv2d(y, second, {}, 1, 1).pow(2).sum()}, {first})[0];
+  };
+  const auto one = gradient(1), two = gradient(2);
+  EXPECT_LT(((two - one).abs().max() / one.abs().max()).item<double>(), 1e-4);
 }
 
 }  // namespace

@@ -15,7 +15,6 @@
 #include "egowam/model/wam.h"
 #include "egowam/model/world_heads/registry.h"
 #include "fixture.h"
-#include "sharding.h"
 
 namespace egowam::model {
 namespace {
@@ -43,7 +42,6 @@ TEST_P(ShardedStep, GivesTheWholeBatchsGradientsAndTerms) {
 }
 
 void check_against_the_whole_batch(const std::string& head, torch::ScalarType dtype, double tolerance) {
-  EGOWAM_SKIP_UNLESS_SHARDED_STEPS_WORK();
   SCOPED_TRACE(std::string(head) + (dtype == torch::kDouble ? " float64" : " float32"));
   ThreadsScope threads(2);
   seed_torch(7);
@@ -117,7 +115,6 @@ INSTANTIATE_TEST_SUITE_P(Heads, ShardedStep, ::testing::ValuesIn(world_head_name
 // this head's per-shard values are whole numbers, whose sum is exact in any order: a mutation that
 // sums in arrival order passes here.)
 TEST_F(ModelTest, FourShardsRepeatBitForBit) {
-  EGOWAM_SKIP_UNLESS_SHARDED_STEPS_WORK();
   ThreadsScope threads(4);
   auto m = testing::smoke_model("flow3d");
   Wam wam(m);
@@ -145,11 +142,6 @@ TEST_F(ModelTest, ShardedStepRefusesWhatItCannotSplit) {
   auto m = testing::smoke_model("flow3d");
   Wam wam(m);
   std::vector<EmbodimentBatch> batches{batch_with_draws(m, "robot", 4), batch_with_draws(m, "human", 2)};
-  if (!concurrent_conv_gradients_ok()) {  // this LibTorch: every split is refused, naming why
-    EXPECT_NE(wam->shard_refusal(batches, 2).find("convolution weight gradients wrong"), std::string::npos);
-    EXPECT_EQ(wam->auto_shards(batches, 2), 1);
-    GTEST_SKIP() << "the rest needs sharded steps: " << wam->shard_refusal(batches, 2);
-  }
   EXPECT_EQ(wam->shard_refusal(batches, 2), "");
   EXPECT_EQ(wam->auto_shards(batches, 2), 2);  // the smoke stems are small
   EXPECT_EQ(wam->auto_shards(batches, 1), 1);
@@ -186,7 +178,6 @@ TEST_F(ModelTest, ShardedStepRefusesWhatItCannotSplit) {
 // A failure in one shard (here the ranks' mean, which the last shard in calls) is the error
 // reported, not the abort it causes in the other shard, and nothing is left waiting.
 TEST_F(ModelTest, ShardedStepReportsTheFailingShardsError) {
-  EGOWAM_SKIP_UNLESS_SHARDED_STEPS_WORK();
   ThreadsScope threads(2);
   auto m = testing::smoke_model("flow3d");
   Wam wam(m);

@@ -31,7 +31,6 @@
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
 #include "error_message.h"
-#include "sharding.h"
 #include "shell.h"
 #include "train/tiny_dataset.h"
 
@@ -301,7 +300,6 @@ TEST_F(DataParallel, BucketsStartedInsideTheBackwardGiveTheSameWeights) {
 // the whole batch's to 1e-5). This data's world targets are all valid, so it does not tell a
 // shard's own world normaliser from the averaged one: model/sharded_test.cpp does.
 TEST_F(DataParallel, ShardedRanksTrainAsUnshardedRanks) {
-  EGOWAM_SKIP_UNLESS_SHARDED_STEPS_WORK();
   auto run = [&](const std::string& name, int shards) {
     const std::string out = fs::join(root_, name);
     std::vector<std::string> args = {"--threads", "4", "train", "smoke"};

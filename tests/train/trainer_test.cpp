@@ -23,7 +23,6 @@
 #include <nlohmann/json.hpp>
 #include "egowam/train/loader.h"
 #include "error_message.h"
-#include "sharding.h"
 #include "io/full_disk.h"
 #include "train/tiny_dataset.h"
 #include "egowam/train/metrics_log.h"
@@ -351,7 +350,6 @@ TEST_F(TrainerTest, Bf16AutocastTrainsWithFp32WeightsAndAgreesWithFp32) {
 // kernels' rounding), the same bits in every run; a count that does not divide the batch is an
 // error naming the key's reason.
 TEST_F(TrainerTest, ShardedStepsTrainAsTheWholeBatchAndRepeatExactly) {
-  EGOWAM_SKIP_UNLESS_SHARDED_STEPS_WORK();
   Config whole = config("flow3d");
   whole.apply_overrides({"train.batch.robot=4", "train.batch.human=2", "train.steps=4", "train.diagnostics_every=0",
                          "train.shards=1"});

@@ -8,10 +8,21 @@
 
 namespace egowam {
 
-/// Tunes the heap (core/allocator.h, once) and sets LibTorch's intra-op thread count (0: all
-/// cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool that Debian's OpenBLAS
-/// (openmp build) also uses. Returns the count.
+/// Tunes the heap (core/allocator.h, once), guards against a LibTorch whose multi-threaded
+/// convolution gradients are wrong (guard_convolution_gradients) and sets LibTorch's intra-op
+/// thread count (0: all cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool
+/// that Debian's OpenBLAS (openmp build) also uses. Returns the count.
 int configure_runtime(int threads);
+/// Whether this LibTorch's convolution weight gradient on two threads matches the one on one
+/// thread, on a vision stem's start (a 7x7 stride-2 convolution of 3 channels, ReLU, max-pool, a
+/// 3x3 convolution). Debian trixie's LibTorch 2.6 (system oneDNN 3.6) gets it wrong, up to NaN,
+/// on two threads; 1.13 gets it right. Measured once per process (a few ms) on a generator of
+/// its own; true where oneDNN is not in use.
+bool multithreaded_conv_gradients_ok();
+/// Once per process: where multithreaded_conv_gradients_ok() is false, turns oneDNN off for
+/// LibTorch's operators (setUserEnabledMkldnn(false): convolutions on LibTorch's own kernels,
+/// right and slower) and warns once.
+void guard_convolution_gradients();
 /// `requested` when positive, else the machine's core count (at least 1): thread and worker counts.
 int resolve_workers(int requested);
 /// Runs fn(i) for i in [0, count) on `workers` threads (resolve_workers; at most `count`),

@@ -24,15 +24,6 @@ void run_concurrently(const std::vector<std::function<void()>>& tasks);
 /// wait for each other.
 void run_side_by_side(const std::vector<std::function<void()>>& tasks);
 
-/// Whether this LibTorch computes convolution weight gradients right when two threads compute
-/// them at once, as run_side_by_side's sharded steps do: two tasks each take the weight gradient
-/// of a 7x7 stride-2 convolution of 3 channels followed by ReLU, max-pool and a 3x3 convolution
-/// (a vision stem's start) on batches of their own, which must match the same taken one after
-/// the other. Debian trixie's LibTorch 2.6 (its
-/// system oneDNN 3.6) gets them wrong, up to NaN; 1.13 gets them right. Measured once per
-/// process (a few ms), on generators of its own (the global one is left as it is).
-bool concurrent_conv_gradients_ok();
-
 /// How inference uses the intra-op threads (process-wide; bench model's --inference-threads sets
 /// it). kPerOp: every op on all the threads (LibTorch's way), the stems one after the other;
 /// kPerTask: every op on one thread, and the ego and wrist stems side by side, one thread each;
