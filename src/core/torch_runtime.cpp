@@ -52,7 +52,6 @@ void guard_convolution_gradients() {
 
 int configure_runtime(int threads) {
   tune_allocator();
-  guard_convolution_gradients();
   at::set_num_threads(resolve_workers(threads));
   return at::get_num_threads();
 }

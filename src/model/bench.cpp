@@ -175,6 +175,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   check(opt.euler_steps >= 1, "bench model: --euler-steps = ", opt.euler_steps, ", expected at least 1");
   ModelBenchResult r;
   r.threads = configure_runtime(opt.threads);
+  guard_convolution_gradients();
   seed_torch(opt.seed);
   const auto m = ModelConfig::from_config(config);
   r.preset = preset;

@@ -128,6 +128,7 @@ PretrainReport pretrain_vae(const Config& config, const std::vector<std::string>
   targets::PixelVaeOptions opt;
   opt.base_channels(c.get<int64_t>("base_channels", 32)).latent_channels(c.get<int64_t>("latent_channels", 8));
   targets::PixelVae vae(opt);
+  guard_convolution_gradients();
   torch::optim::Adam optimizer(vae->parameters(), torch::optim::AdamOptions(lr));
 
   PretrainReport report;
@@ -206,6 +207,7 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
   for (auto& p : teacher_head->parameters()) p.set_requires_grad(false);
   std::vector<torch::Tensor> params = student->parameters();
   for (auto& p : student_head->parameters()) params.push_back(p);
+  guard_convolution_gradients();
   torch::optim::AdamW optimizer(params, torch::optim::AdamWOptions(lr_schedule.lr)
                                             .weight_decay(c.get<double>("weight_decay", 0.04)));
   auto center = torch::zeros({1, out_dim});  // [1, K]

@@ -90,6 +90,7 @@ class ModelTest : public ::testing::Test {
  protected:
   void SetUp() override {
     configure_runtime(1);
+    guard_convolution_gradients();
     seed_torch(1234);
   }
 };

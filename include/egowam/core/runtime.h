@@ -8,9 +8,7 @@
 
 namespace egowam {
 
-/// Tunes the heap (core/allocator.h, once), guards against a LibTorch whose multi-threaded
-/// convolution gradients are wrong (guard_convolution_gradients) and sets LibTorch's intra-op
-/// thread count (0: all cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool
+/// Tunes the heap (core/allocator.h, once) and sets LibTorch's intra-op thread count (0: all cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool
 /// that Debian's OpenBLAS (openmp build) also uses. Returns the count.
 int configure_runtime(int threads);
 /// Whether this LibTorch's convolution weight gradient on two threads matches the one on one
@@ -21,7 +19,8 @@ int configure_runtime(int threads);
 bool multithreaded_conv_gradients_ok();
 /// Once per process: where multithreaded_conv_gradients_ok() is false, turns oneDNN off for
 /// LibTorch's operators (setUserEnabledMkldnn(false): convolutions on LibTorch's own kernels,
-/// right and slower) and warns once.
+/// right and slower) and warns once. What trains convolutions calls it first (the trainer, the
+/// VAE and DINO pretraining, bench model); inference needs no guard (the forward is right).
 void guard_convolution_gradients();
 /// `requested` when positive, else the machine's core count (at least 1): thread and worker counts.
 int resolve_workers(int requested);
