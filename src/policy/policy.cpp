@@ -81,6 +81,9 @@ Policy Policy::load(const std::string& dir, const PolicyOptions& options) {
         " does not match data.rotation (", data::step_dims(impl->rotation), " values per step)");
   impl->steps = options.steps > 0 ? options.steps : m.action_head.steps;
   impl->noise.reseed(options.seed);
+  // The same convolution kernels as a process that trains (core/runtime.h), so a policy acts
+  // alike in every process; after the checks, so bad input stays a one-line error.
+  guard_convolution_gradients();
   return Policy(std::move(impl));
 }
 

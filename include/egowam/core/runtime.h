@@ -20,7 +20,8 @@ bool multithreaded_conv_gradients_ok();
 /// Once per process: where multithreaded_conv_gradients_ok() is false, turns oneDNN off for
 /// LibTorch's operators (setUserEnabledMkldnn(false): convolutions on LibTorch's own kernels,
 /// right and slower) and warns once. What trains convolutions calls it first (the trainer, the
-/// VAE and DINO pretraining, bench model); inference needs no guard (the forward is right).
+/// VAE and DINO pretraining, bench model), and Policy::load once its checks pass, so that a
+/// policy's chunks are the same bits in a server and in the process that trained it.
 void guard_convolution_gradients();
 /// `requested` when positive, else the machine's core count (at least 1): thread and worker counts.
 int resolve_workers(int requested);
