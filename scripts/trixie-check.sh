@@ -56,13 +56,13 @@ bind /dev/pts /dev/pts
 bind "$repo" /src
 cp -L /etc/resolv.conf "$root/etc/resolv.conf"
 
-in_root() {  # in_root <bash command>: in the root, in /src, with a clean environment
+in_root() {  # in_root [VAR=value ...] program [arguments]: in the root, with a clean environment
   chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive /bin/bash -c "cd /src && $1"
+    LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive "$@"
 }
 if [ "${1:-}" = "--run" ]; then
   [ $# -eq 2 ] || { echo "trixie-check: --run takes one command" >&2; exit 1; }
-  in_root "$2"
+  in_root /bin/bash -c "cd /src && $2"
   exit $?
 fi
 
@@ -70,9 +70,7 @@ log="$root/build/trixie-check.log"
 mkdir -p "$root/build"
 echo "trixie-check: scripts/test.sh inside $root (log: $log)"
 set +e
-chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-  LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive EGOWAM_BUILD_DIR=/build/egowam \
-  EGOWAM_CMAKE_ARGS="${EGOWAM_CMAKE_ARGS:-}" \
+in_root EGOWAM_BUILD_DIR=/build/egowam EGOWAM_CMAKE_ARGS="${EGOWAM_CMAKE_ARGS:-}" \
   /bin/bash -c 'apt-get update -qq && cd /src && scripts/test.sh "$@"' trixie-check "$@" 2>&1 | tee "$log"
 rc=${PIPESTATUS[0]}
 set -e
@@ -84,7 +82,7 @@ if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nc
   # The one header a CUDA LibTorch build generates that the CPU package lacks.
   mkdir -p "$root/tmp/egowam-cuda-stub/c10/cuda/impl"
   echo '#define C10_CUDA_BUILD_SHARED_LIBS' >"$root/tmp/egowam-cuda-stub/c10/cuda/impl/cuda_cmake_macros.h"
-  if chroot "$root" /usr/bin/c++ -std=gnu++17 -fsyntax-only -Wall -Wextra -Wno-unused-parameter -DUSE_DISTRIBUTED \
+  if in_root /usr/bin/c++ -std=gnu++17 -fsyntax-only -Wall -Wextra -Wno-unused-parameter -DUSE_DISTRIBUTED \
       -DEGOWAM_WITH_NCCL=1 -I/tmp/egowam-cuda-stub -I/opt/egowam-cuda/include -I/src/include -I/src/src \
       -isystem /usr/include/torch/csrc/api/include /src/src/train/process_group.cpp >"$root/build/nccl-check.log" 2>&1; then
     nccl="compiles ($(grep -c 'warning:' "$root/build/nccl-check.log" || true) warning(s)) against CUDA in $cuda_home"
@@ -94,8 +92,8 @@ if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nc
   fi
 fi
 
-torch_version=$(chroot "$root" dpkg-query -W -f='${Version}' libtorch-dev 2>/dev/null || echo "not installed")
-gcc_version=$(chroot "$root" gcc -dumpfullversion 2>/dev/null || echo "?")
+torch_version=$(in_root dpkg-query -W -f='${Version}' libtorch-dev 2>/dev/null || echo "not installed")
+gcc_version=$(in_root gcc -dumpfullversion 2>/dev/null || echo "?")
 warnings=$(grep -c 'warning:' "$log" || true)
 echo "trixie-check: libtorch-dev $torch_version, gcc $gcc_version; $warnings compiler warning line(s) in this run's build"
 { grep 'warning:' "$log" || true; } | sed 's|^/src/||' | sort | uniq -c | sort -rn | head -20

@@ -10,9 +10,9 @@
 #endif
 #include "process_group.h"
 
-#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #ifdef EGOWAM_WITH_NCCL
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
 #endif
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
@@ -50,24 +50,19 @@ struct ProcessGroup::Impl {
 #ifdef EGOWAM_WITH_NCCL
   c10::intrusive_ptr<c10d::ProcessGroupNCCL> nccl;
 #endif
-  bool on_nccl(const std::vector<at::Tensor>& tensors) const {
+  // `collective(group)` on the group that carries `tensors`.
+  template <typename F>
+  c10::intrusive_ptr<c10d::Work> on_group_of(const std::vector<at::Tensor>& tensors, F&& collective) {
 #ifdef EGOWAM_WITH_NCCL
-    return nccl && tensors.front().is_cuda();
-#else
-    return false;
+    if (nccl && tensors.front().is_cuda()) return collective(*nccl);
 #endif
+    return collective(*gloo);
   }
   c10::intrusive_ptr<c10d::Work> allreduce(std::vector<at::Tensor>& tensors) {
-#ifdef EGOWAM_WITH_NCCL
-    if (on_nccl(tensors)) return nccl->allreduce(tensors);
-#endif
-    return gloo->allreduce(tensors);
+    return on_group_of(tensors, [&](auto& group) { return group.allreduce(tensors); });
   }
   c10::intrusive_ptr<c10d::Work> broadcast(std::vector<at::Tensor>& tensors) {
-#ifdef EGOWAM_WITH_NCCL
-    if (on_nccl(tensors)) return nccl->broadcast(tensors);
-#endif
-    return gloo->broadcast(tensors);
+    return on_group_of(tensors, [&](auto& group) { return group.broadcast(tensors); });
   }
 };
 

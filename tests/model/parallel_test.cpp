@@ -115,7 +115,7 @@ TEST_F(ModelTest, PerTaskInferenceGivesPerOpInferencesActions) {
 namespace egowam::model {
 namespace {
 
-// core/runtime.h guard_convolution_gradients (configure_runtime ran in the fixture): whatever
+// core/runtime.h guard_convolution_gradients (ModelTest's SetUp calls it): whatever
 // this LibTorch, a stem's convolution weight gradient on two threads is then the one-thread one,
 // and oneDNN is off exactly where the check found it wrong.
 TEST_F(ModelTest, ConvolutionGradientsOnTwoThreadsMatchOneAfterTheGuard) {

@@ -8,8 +8,9 @@
 
 namespace egowam {
 
-/// Tunes the heap (core/allocator.h, once) and sets LibTorch's intra-op thread count (0: all cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool
-/// that Debian's OpenBLAS (openmp build) also uses. Returns the count.
+/// Tunes the heap (core/allocator.h, once) and sets LibTorch's intra-op thread count (0: all
+/// cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool that Debian's OpenBLAS
+/// (openmp build) also uses. Returns the count.
 int configure_runtime(int threads);
 /// Whether this LibTorch's convolution weight gradient on two threads matches the one on one
 /// thread, on a vision stem's start (a 7x7 stride-2 convolution of 3 channels, ReLU, max-pool, a
