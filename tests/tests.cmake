@@ -106,7 +106,7 @@ egowam_add_test(serve_server TORCH LIBS egowam_serve SOURCES tests/serve/server_
 target_compile_definitions(egowam_test_serve_server PRIVATE EGOWAM_CLI="$<TARGET_FILE:egowam_cli>")
 add_dependencies(egowam_test_serve_server egowam_cli)
 egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
-          tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp)
+          tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp tests/eval/llvm_binding_test.cpp)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline
   SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp
           tests/pipeline/jobs_test.cpp)

@@ -7,3 +7,7 @@ egowam_library(egowam_sim
           src/sim/demonstrators/bag_grocery_demo.cpp src/sim/simulation.cpp src/sim/tracks.cpp
           src/sim/recorder.cpp src/sim/env.cpp src/sim/collect.cpp src/sim/replay.cpp src/sim/bench.cpp
   DEPS egowam_io mujoco::mujoco ${OSMESA_LIB})
+# Mesa's libLLVM ahead of LibTorch's exported copy of LLVM (cmake/llvm_ahead_of_torch.cmake).
+if(EGOWAM_LLVM_AHEAD)
+  target_link_options(egowam_sim INTERFACE "SHELL:-Wl,--push-state,--no-as-needed ${EGOWAM_LLVM_AHEAD} -Wl,--pop-state")
+endif()
