@@ -3,7 +3,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <set>
+
+#include <sys/stat.h>
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
@@ -72,8 +75,31 @@ std::string dataset_fingerprint(const std::string& dir) {
 
 std::string file_fingerprint(const std::string& path) {
   if (!fs::exists(path) || fs::is_directory(path)) return "";
+  // A study asks for the same checkpoint's fingerprint several times (each evaluation split,
+  // its check, the analysis): the hash of a large file (the paper preset's weights are 224 MB)
+  // is kept while its device, inode, size and modification and change times stay the same.
+  // Small files are hashed anew every time: the file system's clock ticks in milliseconds, and
+  // a small file can be replaced, inode and size alike, within one tick.
+  constexpr off_t kKeptFrom = off_t{64} << 20;
+  struct stat st {};
+  const bool stated = ::stat(path.c_str(), &st) == 0 && st.st_size >= kKeptFrom;
+  const std::string key = path + "|" + std::to_string(st.st_dev) + "|" + std::to_string(st.st_ino) + "|" +
+                          std::to_string(st.st_size) + "|" + std::to_string(st.st_mtim.tv_sec) + "." +
+                          std::to_string(st.st_mtim.tv_nsec) + "|" + std::to_string(st.st_ctim.tv_sec) + "." +
+                          std::to_string(st.st_ctim.tv_nsec);
+  static std::mutex mutex;
+  static std::map<std::string, std::string> known;
+  if (stated) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = known.find(key); it != known.end()) return it->second;
+  }
   const std::string bytes = fs::read_text(path);
-  return fs::hash_hex(bytes.data(), bytes.size());  // as io::file_hash_hex
+  std::string hash = fs::hash_hex(bytes.data(), bytes.size());  // as io::file_hash_hex
+  if (stated) {
+    std::lock_guard<std::mutex> lock(mutex);
+    known[key] = hash;
+  }
+  return hash;
 }
 
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {

@@ -10,6 +10,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/train/distributed.h"
+#include "egowam/train/provenance.h"
 #include "egowam/train/trainer.h"
 
 namespace egowam::train {
@@ -168,6 +169,31 @@ TEST_F(RunDirTest, TemporariesOfDeadWritersAreCleaned) {
   int left = 0;
   for (const auto& entry : stdfs::directory_iterator(ckpts)) left += entry.path().filename().string().find(".tmp-") != std::string::npos;
   EXPECT_EQ(left, 0);
+}
+
+// A large file's hash is kept between calls (a study asks for a checkpoint's several times),
+// but never past a change: a replacement by rename (a checkpoint save) and an in-place
+// rewrite of the same size each give the new content's hash.
+TEST_F(RunDirTest, AFileFingerprintFollowsEveryChangeOfTheFile) {
+  const std::string path = fs::join(dir_, "weights.safetensors");
+  std::string bytes(std::size_t{64} << 20, 'a');  // from this size the hash is kept
+  fs::write_text_atomic(path, bytes);
+  const std::string first = file_fingerprint(path);
+  EXPECT_EQ(file_fingerprint(path), first);
+  bytes[12345] = 'b';
+  fs::write_text_atomic(path, bytes);
+  const std::string renamed = file_fingerprint(path);
+  EXPECT_NE(renamed, first);
+  bytes[12345] = 'c';
+  usleep(20000);  // past the file system clock's tick
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(12345);
+    f.put('c');
+  }
+  const std::string rewritten = file_fingerprint(path);
+  EXPECT_NE(rewritten, renamed);
+  EXPECT_EQ(rewritten, fs::hash_hex(bytes.data(), bytes.size()));
 }
 
 }  // namespace

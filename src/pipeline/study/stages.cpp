@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
+#include <optional>
 
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
@@ -225,8 +226,13 @@ bool run_current(const Plan& p, const std::string& run, int64_t steps, const Con
 void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std::function<Config()>& make_config,
                 const std::string& what) {
   const std::string dir = p.run(run);
+  std::optional<Config> config;  // made once, where it is needed
+  auto made = [&]() -> const Config& {
+    if (!config) config = make_config();
+    return *config;
+  };
   if (fs::exists(fs::join(dir, "config.yaml"))) {
-    const auto changes = run_changes(dir, make_config());
+    const auto changes = run_changes(dir, made());
     if (!changes.empty()) {
       log_warn("study: ", what, " in ", dir, " was trained under other settings (", train::join_differences(changes),
                "): training anew");
@@ -243,7 +249,7 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
   } else {
     if (fs::exists(dir)) std::filesystem::remove_all(dir);  // started, no checkpoint
     log_info("study: training ", what);
-    train::train(make_config(), dir);
+    train::train(made(), dir);
   }
   record_stage(p, "train " + run, seconds_since(start));
 }
