@@ -11,8 +11,16 @@
 #   scripts/trixie-check.sh [ctest arguments]
 #   scripts/trixie-check.sh --run 'command'   # a command in the root, in /src (the checkout),
 #                                             # after a first full run (the build is /build/egowam)
+#   scripts/trixie-check.sh --cuda [--run 'command']
+#       builds (does not run) everything against trixie's CUDA LibTorch 2.6 (contrib's
+#       libtorch-cuda-dev, non-free's CUDA 12.4 and NCCL) in a root of its own (.trixie-cuda/,
+#       the build in /build/egowam-cuda): CMake's CUDA path, ProcessGroupNCCL compiled and linked.
+#       cuDNN is not installed: Debian's nvidia-cudnn fetches it from NVIDIA at install time, so
+#       LibTorch goes in with dpkg --force-depends and executables link with
+#       -Wl,--allow-shlib-undefined (egowam's own references must still all resolve); without cuDNN
+#       (and a GPU) nothing built there can run. ~3 GB more to download.
 #
-# EGOWAM_TRIXIE_ROOT   the root (default .trixie/ in the checkout, git-ignored)
+# EGOWAM_TRIXIE_ROOT   the root (default .trixie/ in the checkout, or .trixie-cuda/; git-ignored)
 # EGOWAM_TRIXIE_MIRROR Debian mirror (default http://deb.debian.org/debian)
 # EGOWAM_CMAKE_ARGS    passed on to scripts/build.sh inside the root (e.g. -DEGOWAM_SUBSET=model)
 # EGOWAM_CUDA_HOME     a CUDA toolkit with nccl.h (default /usr/local/cuda): where it is there, the
@@ -21,7 +29,9 @@
 #                      has the headers, not the libraries)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
-root="${EGOWAM_TRIXIE_ROOT:-$repo/.trixie}"
+cuda=0
+if [ "${1:-}" = "--cuda" ]; then cuda=1; shift; fi
+if [ "$cuda" = 1 ]; then root="${EGOWAM_TRIXIE_ROOT:-$repo/.trixie-cuda}"; else root="${EGOWAM_TRIXIE_ROOT:-$repo/.trixie}"; fi
 mirror="${EGOWAM_TRIXIE_MIRROR:-http://deb.debian.org/debian}"
 
 [ "$(id -u)" -eq 0 ] || { echo "trixie-check: needs root (debootstrap, chroot, mount)" >&2; exit 1; }
@@ -40,6 +50,10 @@ if ! grep -qs '^VERSION_CODENAME=trixie$' "$root/etc/os-release"; then
   rm -rf "$root" && mv "$partial" "$root" && rm -f "$partial.log"
 fi
 
+# CUDA LibTorch is in contrib, CUDA and NCCL in non-free.
+if [ "$cuda" = 1 ]; then echo "deb $mirror trixie main contrib non-free" >"$root/etc/apt/sources.list"; fi
+
+cuda_home="$(readlink -f "${EGOWAM_CUDA_HOME:-/usr/local/cuda}" || true)"
 mounted=()
 cleanup() {
   local i
@@ -66,6 +80,73 @@ if [ "${1:-}" = "--run" ]; then
   exit $?
 fi
 
+if [ "$cuda" = 1 ]; then
+  log="$root/build/trixie-cuda-check.log"
+  mkdir -p "$root/build"
+  # cuDNN: trixie's nvidia-cudnn fetches it from NVIDIA at install time, so it is not installed.
+  # Where this machine has a cuDNN 9 (EGOWAM_CUDNN_DIR, or the CUDA toolkit's lib/ or lib64/),
+  # executables link against it and run (on the CPU: the `cuda` tests skip without a GPU);
+  # else they link with -Wl,--allow-shlib-undefined and nothing is run.
+  cudnn_dir="${EGOWAM_CUDNN_DIR:-}"
+  if [ -z "$cudnn_dir" ]; then
+    for d in "$cuda_home/lib" "$cuda_home/lib64"; do [ -f "$d/libcudnn.so.9" ] && { cudnn_dir="$d"; break; }; done
+  fi
+  if [ -n "$cudnn_dir" ]; then
+    [ -f "$cudnn_dir/libcudnn.so.9" ] || { echo "trixie-check: EGOWAM_CUDNN_DIR=$cudnn_dir has no libcudnn.so.9" >&2; exit 1; }
+    # Only cuDNN's loader library: the toolkit beside it may be another CUDA than trixie's 12.4.
+    mkdir -p "$root/opt/egowam-cudnn"
+    rm -f "$root"/opt/egowam-cudnn/libcudnn*
+    cp -P "$cudnn_dir"/libcudnn.so* "$root/opt/egowam-cudnn/"  # the loader; it opens the rest on use
+    link_args="-DCMAKE_EXE_LINKER_FLAGS=-Wl,-rpath-link,/opt/egowam-cudnn"
+    library_path=/opt/egowam-cudnn
+    test_labels='^(unit|integration|cuda)$'
+  else
+    # --no-as-needed: trixie's GCC links --as-needed, and with --allow-shlib-undefined that left
+    # libblas's sgemm_ undefined for model/attention.cpp.
+    link_args="-DCMAKE_EXE_LINKER_FLAGS=-Wl,--no-as-needed,--allow-shlib-undefined"
+    link_args="$link_args -DCMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE=PRE_TEST"  # nothing runs at build time
+    library_path=""
+    test_labels=""
+  fi
+  echo "trixie-check: build against trixie's CUDA LibTorch inside $root (log: $log)"
+  echo "trixie-check: cuDNN: ${cudnn_dir:-none (build only)}"
+  set +e
+  in_root EGOWAM_CMAKE_ARGS="${EGOWAM_CMAKE_ARGS:-}" LINK_ARGS="$link_args" LD_LIBRARY_PATH="$library_path" \
+    TEST_LABELS="$test_labels" /bin/bash -euo pipefail -c '
+    apt-get update -qq
+    if ! dpkg-query -W -f="\${Status}" libtorch-cuda-dev 2>/dev/null | grep -q "install ok installed"; then
+      (cd /src && scripts/setup.sh)  # the rest of what egowam needs, with the CPU LibTorch ...
+      apt-get remove -y -qq libtorch-dev libtorch2.6  # ... which conflicts with the CUDA one
+      apt-get install -y -qq nvidia-cuda-toolkit libnccl-dev libnccl2 libcuda1 libcudart12 libcublas12 \
+        libcublaslt12 libcufft11 libcurand10 libcusolver11 libcusparse12 libnvrtc12 libnvtoolsext1 \
+        libgloo-cuda-0 libgloo-cuda-dev libtensorpipe-cuda-0 python3-dev libprotobuf-dev
+      cd /tmp && apt-get download -qq libtorch-cuda-2.6 libtorch-cuda-dev
+      dpkg -i --force-depends libtorch-cuda-2.6_*.deb libtorch-cuda-dev_*.deb  # all but nvidia-cudnn
+      rm -f libtorch-cuda-2.6_*.deb libtorch-cuda-dev_*.deb
+    fi
+    [ -z "$LD_LIBRARY_PATH" ] && unset LD_LIBRARY_PATH
+    cmake -S /src -B /build/egowam-cuda -G Ninja $LINK_ARGS $EGOWAM_CMAKE_ARGS
+    ninja -C /build/egowam-cuda -j "$(nproc)"
+    if [ -n "$TEST_LABELS" ]; then
+      cd /build/egowam-cuda && ctest -L "$TEST_LABELS" -j "$(nproc)" --output-on-failure --timeout 1500
+    fi
+  ' 2>&1 | tee "$log"
+  rc=${PIPESTATUS[0]}
+  set -e
+  torch_version=$(in_root dpkg-query -W -f='${Version}' libtorch-cuda-dev 2>/dev/null || echo "not installed")
+  nccl_refs=0
+  if [ -x "$root/build/egowam-cuda/bin/egowam" ]; then
+    nccl_refs=$(in_root nm -C --undefined-only /build/egowam-cuda/bin/egowam | grep -c 'ProcessGroupNCCL::' || true)
+  fi
+  echo "trixie-check: libtorch-cuda-dev $torch_version, $(grep -c 'warning:' "$log" || true) compiler warning line(s) in this run's build"
+  { grep 'warning:' "$log" || true; } | sed 's|^/src/||' | sort | uniq -c | sort -rn | head -20
+  grep -E 'egowam: (LibTorch|ProcessGroupNCCL)' "$log" || true
+  echo "trixie-check: bin/egowam references $nccl_refs ProcessGroupNCCL function(s) of libtorch_cuda"
+  grep -E '^[0-9]+% tests passed' "$log" || echo "trixie-check: no tests run"
+  echo "trixie-check: exit $rc"
+  exit "$rc"
+fi
+
 log="$root/build/trixie-check.log"
 mkdir -p "$root/build"
 echo "trixie-check: scripts/test.sh inside $root (log: $log)"
@@ -76,7 +157,6 @@ rc=${PIPESTATUS[0]}
 set -e
 
 nccl="not checked (no cuda_runtime_api.h and nccl.h under ${EGOWAM_CUDA_HOME:-/usr/local/cuda}/include)"
-cuda_home="$(readlink -f "${EGOWAM_CUDA_HOME:-/usr/local/cuda}" || true)"
 if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nccl.h" ]; then
   bind "$cuda_home" /opt/egowam-cuda
   # The one header a CUDA LibTorch build generates that the CPU package lacks.

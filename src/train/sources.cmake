@@ -32,7 +32,12 @@ if(egowam_nccl_why STREQUAL "")
   # process_group.cpp alone: its definitions differ from the shared torch PCH's, so it skips it.
   # nccl_available() is defined there, so the rest of the area needs nothing of this.
   set_source_files_properties(src/train/process_group.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON
-                              COMPILE_DEFINITIONS EGOWAM_WITH_NCCL=1 INCLUDE_DIRECTORIES "${NCCL_INCLUDE_DIR}")
+                              COMPILE_DEFINITIONS EGOWAM_WITH_NCCL=1)
+  # Not the compiler's own folder (Debian's libnccl-dev puts nccl.h in /usr/include): as
+  # -isystem /usr/include it would break <cstdlib>'s #include_next <stdlib.h>.
+  if(NOT NCCL_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+    set_source_files_properties(src/train/process_group.cpp PROPERTIES INCLUDE_DIRECTORIES "${NCCL_INCLUDE_DIR}")
+  endif()
   message(STATUS "egowam: ProcessGroupNCCL on (nccl.h in ${NCCL_INCLUDE_DIR})")
 elseif(EGOWAM_NCCL STREQUAL "on")
   message(FATAL_ERROR "egowam: EGOWAM_NCCL=on, but ${egowam_nccl_why}")
