@@ -175,7 +175,6 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   check(opt.euler_steps >= 1, "bench model: --euler-steps = ", opt.euler_steps, ", expected at least 1");
   ModelBenchResult r;
   r.threads = configure_runtime(opt.threads);
-  guard_convolution_gradients();
   seed_torch(opt.seed);
   const auto m = ModelConfig::from_config(config);
   r.preset = preset;
@@ -199,6 +198,7 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.linear = opt.linear;
   r.attention = opt.attention;
   r.inference_threads = opt.inference_threads;
+  guard_convolution_gradients();  // after the checks: its warning must not precede their errors
   Wam wam(m);
   r.parameters["total"] = parameter_count(*wam);
   r.parameters["stem_ego"] = parameter_count(*wam, "stem_ego.");

@@ -210,10 +210,10 @@ class Run {
       stats_ = compute_training_stats(config_, episodes, specs_);
     }
     auto model_config = model::ModelConfig::from_config(config_);
-    guard_convolution_gradients();  // before the first convolution this process trains
     // A data-parallel rank's bare "cuda" is its local rank's GPU (cuda:LOCAL_RANK).
     device_ = parse_device(options_.device, config_.source() + ": train.device", group_ ? group_->local_rank() : 0);
     if (device_.is_cuda()) allow_tf32(options_.tf32);
+    guard_convolution_gradients();  // before the first convolution this process trains
     seed_torch(config_.get<uint64_t>("seed", 0));
     wam_ = model::Wam(model_config, /*with_world_head=*/true);
     wam_->to(device_);
