@@ -12,17 +12,19 @@
 #   scripts/trixie-check.sh --run 'command'   # a command in the root, in /src (the checkout),
 #                                             # after a first full run (the build is /build/egowam)
 #   scripts/trixie-check.sh --cuda [--run 'command']
-#       builds (does not run) everything against trixie's CUDA LibTorch 2.6 (contrib's
-#       libtorch-cuda-dev, non-free's CUDA 12.4 and NCCL) in a root of its own (.trixie-cuda/,
-#       the build in /build/egowam-cuda): CMake's CUDA path, ProcessGroupNCCL compiled and linked.
-#       cuDNN is not installed: Debian's nvidia-cudnn fetches it from NVIDIA at install time, so
-#       LibTorch goes in with dpkg --force-depends and executables link with
-#       -Wl,--allow-shlib-undefined (egowam's own references must still all resolve); without cuDNN
-#       (and a GPU) nothing built there can run. ~3 GB more to download.
+#       builds everything against trixie's CUDA LibTorch 2.6 (contrib's libtorch-cuda-dev,
+#       non-free's CUDA 12.4 and NCCL) in a root of its own (.trixie-cuda/, the build in
+#       /build/egowam-cuda): CMake's CUDA path, ProcessGroupNCCL compiled and linked. cuDNN is not
+#       installed (Debian's nvidia-cudnn fetches it from NVIDIA at install time), so LibTorch goes in
+#       with dpkg --force-depends. With a cuDNN 9 on this machine (EGOWAM_CUDNN_DIR, or the lib/ or
+#       lib64/ of EGOWAM_CUDA_HOME) the suite then runs there on the CPU, `cuda` label included;
+#       without one, executables link with -Wl,--allow-shlib-undefined (egowam's own references
+#       must still all resolve) and nothing runs. ~3 GB more to download.
 #
 # EGOWAM_TRIXIE_ROOT   the root (default .trixie/ in the checkout, or .trixie-cuda/; git-ignored)
 # EGOWAM_TRIXIE_MIRROR Debian mirror (default http://deb.debian.org/debian)
 # EGOWAM_CMAKE_ARGS    passed on to scripts/build.sh inside the root (e.g. -DEGOWAM_SUBSET=model)
+# EGOWAM_CUDNN_DIR     --cuda: a folder with libcudnn.so.9 (default: looked for in EGOWAM_CUDA_HOME)
 # EGOWAM_CUDA_HOME     a CUDA toolkit with nccl.h (default /usr/local/cuda): where it is there, the
 #                      NCCL code (src/train/process_group.cpp with EGOWAM_WITH_NCCL) is also
 #                      compiled against trixie's LibTorch headers (-fsyntax-only: the CPU LibTorch

@@ -76,10 +76,10 @@ std::string dataset_fingerprint(const std::string& dir) {
 std::string file_fingerprint(const std::string& path) {
   if (!fs::exists(path) || fs::is_directory(path)) return "";
   // A study asks for the same checkpoint's fingerprint several times (each evaluation split,
-  // its check, the analysis): the hash of a large file (the paper preset's weights are 224 MB)
-  // is kept while its device, inode, size and modification and change times stay the same.
-  // Small files are hashed anew every time: the file system's clock ticks in milliseconds, and
-  // a small file can be replaced, inode and size alike, within one tick.
+  // its check, the analysis): the hash of a large file (the paper preset's 41.5 M weights are
+  // 166 MB) is kept while its device, inode, size and modification and change times stay the
+  // same. Small files are hashed anew every time: the file system's clock ticks in milliseconds,
+  // and a small file can be replaced, inode and size alike, within one tick.
   constexpr off_t kKeptFrom = off_t{64} << 20;
   struct stat st {};
   const bool stated = ::stat(path.c_str(), &st) == 0 && st.st_size >= kKeptFrom;
