@@ -14,6 +14,14 @@ option(EGOWAM_BUILD_TESTS "Build GoogleTest suites" ON)
 # EGOWAM_TORCH_DIR). Its C++ ABI must match the Debian libraries linked beside it.
 find_package(Torch REQUIRED)
 message(STATUS "egowam: LibTorch ${Torch_VERSION} from ${Torch_DIR}")
+# Its libtorch_cpu, whose exports and dependencies decide how some libraries are linked
+# (model's oneDNN, cmake/llvm_ahead_of_torch.cmake); empty where there is none beside libtorch.
+get_filename_component(egowam_torch_lib_dir "${TORCH_LIBRARY}" DIRECTORY)
+file(GLOB EGOWAM_TORCH_CPU_LIB "${egowam_torch_lib_dir}/libtorch_cpu.so*")
+if(EGOWAM_TORCH_CPU_LIB)
+  list(SORT EGOWAM_TORCH_CPU_LIB)
+  list(GET EGOWAM_TORCH_CPU_LIB 0 EGOWAM_TORCH_CPU_LIB)  # libtorch_cpu.so, the link, sorts first
+endif()
 # C++17; C++20 against a LibTorch whose ATen headers require it (2.12 on); -DCMAKE_CXX_STANDARD=N wins.
 if(NOT DEFINED CMAKE_CXX_STANDARD)
   if(Torch_VERSION VERSION_GREATER_EQUAL 2.12)

@@ -8,22 +8,16 @@
 # that Mesa's calls (and LibTorch's, which egowam never makes: it runs no TorchScript) find Mesa's
 # LLVM. Sets EGOWAM_LLVM_AHEAD (the library, or empty) for egowam_sim's link options.
 set(EGOWAM_LLVM_AHEAD "")
-get_filename_component(egowam_torch_lib_dir "${TORCH_LIBRARY}" DIRECTORY)
-file(GLOB egowam_torch_cpu "${egowam_torch_lib_dir}/libtorch_cpu.so*")
-if(egowam_torch_cpu)
-  list(SORT egowam_torch_cpu)
-  list(GET egowam_torch_cpu 0 egowam_torch_cpu)  # libtorch_cpu.so, the link, sorts first
-endif()
 execute_process(COMMAND ldd "${OSMESA_LIB}" OUTPUT_VARIABLE egowam_osmesa_deps ERROR_QUIET)
 string(REGEX MATCH "libLLVM[^ \t]* => ([^ \t]+)" egowam_osmesa_llvm "${egowam_osmesa_deps}")
 set(egowam_osmesa_llvm "${CMAKE_MATCH_1}")
-if(egowam_torch_cpu AND egowam_osmesa_llvm AND CMAKE_NM)
-  execute_process(COMMAND "${CMAKE_NM}" -D --defined-only "${egowam_torch_cpu}"
+if(EGOWAM_TORCH_CPU_LIB AND egowam_osmesa_llvm AND CMAKE_NM)
+  execute_process(COMMAND "${CMAKE_NM}" -D --defined-only "${EGOWAM_TORCH_CPU_LIB}"
                   COMMAND grep -m 1 -E " T LLVM[A-Z][A-Za-z]+$"
                   OUTPUT_VARIABLE egowam_torch_llvm OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
   if(egowam_torch_llvm)
     set(EGOWAM_LLVM_AHEAD "${egowam_osmesa_llvm}")
-    message(STATUS "egowam: ${egowam_torch_cpu} exports LLVM's C API; executables that render list "
+    message(STATUS "egowam: ${EGOWAM_TORCH_CPU_LIB} exports LLVM's C API; executables that render list "
             "${EGOWAM_LLVM_AHEAD} (OSMesa's) ahead of it (cmake/llvm_ahead_of_torch.cmake)")
   endif()
 endif()
