@@ -22,6 +22,18 @@ if(EGOWAM_TORCH_CPU_LIB)
   list(SORT EGOWAM_TORCH_CPU_LIB)
   list(GET EGOWAM_TORCH_CPU_LIB 0 EGOWAM_TORCH_CPU_LIB)  # libtorch_cpu.so, the link, sorts first
 endif()
+# egowam_loaded_dependency(<var> <library> <name>): the path of the library called <name>*
+# that <library> loads (as ldd resolves it), or "" where it loads none (or <library> is "").
+function(egowam_loaded_dependency var library name)
+  set(path "")
+  if(library)
+    execute_process(COMMAND ldd "${library}" OUTPUT_VARIABLE deps ERROR_QUIET)
+    if(deps MATCHES "${name}[^ \t]* => ([^ \t]+)")
+      set(path "${CMAKE_MATCH_1}")
+    endif()
+  endif()
+  set(${var} "${path}" PARENT_SCOPE)
+endfunction()
 # C++17; C++20 against a LibTorch whose ATen headers require it (2.12 on); -DCMAKE_CXX_STANDARD=N wins.
 if(NOT DEFINED CMAKE_CXX_STANDARD)
   if(Torch_VERSION VERSION_GREATER_EQUAL 2.12)

@@ -8,9 +8,7 @@
 # that Mesa's calls (and LibTorch's, which egowam never makes: it runs no TorchScript) find Mesa's
 # LLVM. Sets EGOWAM_LLVM_AHEAD (the library, or empty) for egowam_sim's link options.
 set(EGOWAM_LLVM_AHEAD "")
-execute_process(COMMAND ldd "${OSMESA_LIB}" OUTPUT_VARIABLE egowam_osmesa_deps ERROR_QUIET)
-string(REGEX MATCH "libLLVM[^ \t]* => ([^ \t]+)" egowam_osmesa_llvm "${egowam_osmesa_deps}")
-set(egowam_osmesa_llvm "${CMAKE_MATCH_1}")
+egowam_loaded_dependency(egowam_osmesa_llvm "${OSMESA_LIB}" libLLVM)
 if(EGOWAM_TORCH_CPU_LIB AND egowam_osmesa_llvm AND CMAKE_NM)
   execute_process(COMMAND "${CMAKE_NM}" -D --defined-only "${EGOWAM_TORCH_CPU_LIB}"
                   COMMAND grep -m 1 -E " T LLVM[A-Z][A-Za-z]+$"

@@ -27,13 +27,7 @@ endif()
 # separate libdnnl (a wheel's, which carries it inside) builds and falls back. Where LibTorch
 # links one, egowam links the same file: the one libtorch_cpu depends on (Debian 12's 1.13:
 # libdnnl.so.2; trixie's 2.6: libdnnl.so.3.6, which a search by name did not find).
-set(EGOWAM_TORCH_DNNL "")
-if(EGOWAM_TORCH_CPU_LIB)
-  execute_process(COMMAND ldd "${EGOWAM_TORCH_CPU_LIB}" OUTPUT_VARIABLE egowam_torch_deps ERROR_QUIET)
-  if(egowam_torch_deps MATCHES "libdnnl[^ \t]* => ([^ \t]+)")
-    set(EGOWAM_TORCH_DNNL "${CMAKE_MATCH_1}")
-  endif()
-endif()
+egowam_loaded_dependency(EGOWAM_TORCH_DNNL "${EGOWAM_TORCH_CPU_LIB}" libdnnl)
 if(EGOWAM_TORCH_DNNL)
   target_link_libraries(egowam_model PUBLIC ${EGOWAM_TORCH_DNNL})
   target_compile_definitions(egowam_model PUBLIC EGOWAM_LINKS_DNNL=1)  # the tests then require it

@@ -82,20 +82,20 @@ std::string file_fingerprint(const std::string& path) {
   // and a small file can be replaced, inode and size alike, within one tick.
   constexpr off_t kKeptFrom = off_t{64} << 20;
   struct stat st {};
-  const bool stated = ::stat(path.c_str(), &st) == 0 && st.st_size >= kKeptFrom;
+  const bool keep = ::stat(path.c_str(), &st) == 0 && st.st_size >= kKeptFrom;
   const std::string key = path + "|" + std::to_string(st.st_dev) + "|" + std::to_string(st.st_ino) + "|" +
                           std::to_string(st.st_size) + "|" + std::to_string(st.st_mtim.tv_sec) + "." +
                           std::to_string(st.st_mtim.tv_nsec) + "|" + std::to_string(st.st_ctim.tv_sec) + "." +
                           std::to_string(st.st_ctim.tv_nsec);
   static std::mutex mutex;
   static std::map<std::string, std::string> known;
-  if (stated) {
+  if (keep) {
     std::lock_guard<std::mutex> lock(mutex);
     if (auto it = known.find(key); it != known.end()) return it->second;
   }
   const std::string bytes = fs::read_text(path);
   std::string hash = fs::hash_hex(bytes.data(), bytes.size());  // as io::file_hash_hex
-  if (stated) {
+  if (keep) {
     std::lock_guard<std::mutex> lock(mutex);
     known[key] = hash;
   }
