@@ -81,7 +81,9 @@ if(EGOWAM_SUBSET STREQUAL "all")
     add_library(mujoco::mujoco UNKNOWN IMPORTED)
     set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION ${MUJOCO_LIB})
   endif()
-  find_library(OSMESA_LIB OSMesa REQUIRED)
+  # The simulator renders through OSMesa or EGL, loaded at run time (src/sim/gl_context.h); it
+  # needs EGL's headers (libegl-dev) to build and one of the two libraries to render.
+  find_path(EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
   include(${CMAKE_SOURCE_DIR}/cmake/llvm_ahead_of_torch.cmake)
   set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
 else()

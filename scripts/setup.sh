@@ -6,7 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libtorch-dev libopenblas0-openmp libblas-dev
   libhdf5-dev
-  libmujoco-dev libqhull-dev libosmesa6-dev
+  libmujoco-dev libqhull-dev libegl-dev libegl1 libegl-mesa0
   libgloo-dev
   libopencv-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
@@ -18,6 +18,11 @@ packages=(
   libboost-dev python3-websockets python3-msgpack
   libsnappy-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev ffmpeg
 )
+# The simulator renders through OSMesa where Mesa still has it (Debian 12; Mesa 25.1 removed it),
+# else through EGL (src/sim/gl_context.h): libosmesa6 where the archive carries it (asked again
+# after apt-get update below, for a machine whose package lists are empty).
+osmesa_in_archive() { apt-cache show libosmesa6 >/dev/null 2>&1; }
+if osmesa_in_archive; then packages+=(libosmesa6); fi
 # Node.js runs the independent Parquet implementations the io tests compare against
 # (tests/io/parquet/js); Debian's packages unless a Node.js with npm is already installed.
 if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
@@ -54,6 +59,7 @@ fi
 echo "setup: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
+if [[ " ${packages[*]} " != *" libosmesa6 "* ]] && osmesa_in_archive; then missing+=(libosmesa6); fi
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 
 # Debian's LibTorch must pick OpenBLAS (OpenMP build), not reference BLAS: ~15x faster.

@@ -5,6 +5,11 @@
 # runs the README's test command (scripts/test.sh: setup, build, the CI labels), then prints the
 # compiler warnings of the build and the LibTorch it built against.
 #
+#   scripts/trixie-check.sh --suite forky [...]
+#       the same against another Debian suite, in a root of its own (.forky/): forky (testing)
+#       carried LibTorch 2.14.1, GCC 16, CMake 4.3, HDF5 2.2 and Mesa 26 without OSMesa on
+#       2026-12-24. --suite comes first; --cuda is for trixie only (its package names).
+#
 # Needs root (debootstrap, chroot, bind mounts) and Debian's archive. Not part of CI: a first
 # run downloads ~1.5 GB and builds everything (~30 min on 2 cores); later runs are incremental.
 #
@@ -31,27 +36,42 @@
 #                      has the headers, not the libraries)
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
+suite=trixie
+if [ "${1:-}" = "--suite" ]; then
+  [ -n "${2:-}" ] || { echo "trixie-check: --suite needs a Debian suite (forky, sid)" >&2; exit 1; }
+  suite="$2"; shift 2
+fi
 cuda=0
 if [ "${1:-}" = "--cuda" ]; then cuda=1; shift; fi
-if [ "$cuda" = 1 ]; then root="${EGOWAM_TRIXIE_ROOT:-$repo/.trixie-cuda}"; else root="${EGOWAM_TRIXIE_ROOT:-$repo/.trixie}"; fi
+[ "$cuda" = 0 ] || [ "$suite" = trixie ] || { echo "trixie-check: --cuda is for trixie only" >&2; exit 1; }
+if [ "$cuda" = 1 ]; then root="${EGOWAM_TRIXIE_ROOT:-$repo/.trixie-cuda}"; else root="${EGOWAM_TRIXIE_ROOT:-$repo/.$suite}"; fi
 mirror="${EGOWAM_TRIXIE_MIRROR:-http://deb.debian.org/debian}"
 
 [ "$(id -u)" -eq 0 ] || { echo "trixie-check: needs root (debootstrap, chroot, mount)" >&2; exit 1; }
 
-if ! grep -qs '^VERSION_CODENAME=trixie$' "$root/etc/os-release"; then
+codename="$suite"
+[ "$suite" = sid ] && codename=forky  # sid's os-release names the next release
+if ! grep -qs "^VERSION_CODENAME=$codename\$" "$root/etc/os-release"; then
   if [ -e "$root" ] && [ -n "$(ls -A "$root" 2>/dev/null)" ]; then
-    echo "trixie-check: $root exists but is not a trixie root; remove it or set EGOWAM_TRIXIE_ROOT" >&2
+    echo "trixie-check: $root exists but is not a $suite root; remove it or set EGOWAM_TRIXIE_ROOT" >&2
     exit 1
   fi
   command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap
-  echo "trixie-check: debootstrap trixie into $root"
+  echo "trixie-check: debootstrap $suite into $root"
   partial="$root.partial-$$"
   rm -rf "$partial"
-  debootstrap --variant=minbase trixie "$partial" "$mirror" >"$partial.log" 2>&1 ||
+  script=/usr/share/debootstrap/scripts/$suite
+  [ -e "$script" ] || script=/usr/share/debootstrap/scripts/sid  # an older debootstrap's name for what follows
+  debootstrap --variant=minbase "$suite" "$partial" "$mirror" "$script" >"$partial.log" 2>&1 ||
     { echo "trixie-check: debootstrap failed, see $partial.log" >&2; exit 1; }
   rm -rf "$root" && mv "$partial" "$root" && rm -f "$partial.log"
 fi
 
+# A testing or unstable suite's Release file expires within days; the mirror may serve one older
+# than that (forky's had expired 48 days before 2026-12-24 here), which apt then refuses.
+if [ "$suite" != trixie ]; then
+  echo 'Acquire::Check-Valid-Until "false";' >"$root/etc/apt/apt.conf.d/99egowam-valid-until"
+fi
 # CUDA LibTorch is in contrib, CUDA and NCCL in non-free.
 if [ "$cuda" = 1 ]; then echo "deb $mirror trixie main contrib non-free" >"$root/etc/apt/sources.list"; fi
 
@@ -149,9 +169,9 @@ if [ "$cuda" = 1 ]; then
   exit "$rc"
 fi
 
-log="$root/build/trixie-check.log"
+log="$root/build/$suite-check.log"
 mkdir -p "$root/build"
-echo "trixie-check: scripts/test.sh inside $root (log: $log)"
+echo "trixie-check: scripts/test.sh inside the $suite root $root (log: $log)"
 set +e
 in_root EGOWAM_BUILD_DIR=/build/egowam EGOWAM_CMAKE_ARGS="${EGOWAM_CMAKE_ARGS:-}" \
   /bin/bash -c 'apt-get update -qq && cd /src && scripts/test.sh "$@"' trixie-check "$@" 2>&1 | tee "$log"

@@ -94,7 +94,14 @@ add_dependencies(egowam_test_train_distributed egowam_cli)
 egowam_add_test(policy TORCH LIBS egowam_policy SOURCES tests/policy/policy_test.cpp)
 egowam_add_test(sim LIBS egowam_sim egowam_data
   SOURCES tests/sim/kinematics_test.cpp tests/sim/recorder_test.cpp tests/sim/tracks_test.cpp tests/sim/env_test.cpp
-          tests/sim/bag_grocery_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_test.cpp tests/sim/replay_test.cpp)
+          tests/sim/bag_grocery_test.cpp tests/sim/grasp_probe.cpp tests/sim/human_test.cpp tests/sim/replay_test.cpp
+          tests/sim/gl_platform_test.cpp)
+# One render through the platform EGOWAM_GL names, in a process of its own (gl_platform_test).
+add_executable(egowam_gl_probe tests/sim/gl_probe.cpp)
+target_link_libraries(egowam_gl_probe PRIVATE egowam_sim)
+set_target_properties(egowam_gl_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+target_compile_definitions(egowam_test_sim PRIVATE EGOWAM_GL_PROBE="$<TARGET_FILE:egowam_gl_probe>")
+add_dependencies(egowam_test_sim egowam_gl_probe)
 # Demonstrator success over 20 seeds per demonstrator, and grasp-frame agreement between the
 # embodiments over 20 seeds, take minutes on a small CPU: `slow`, not part of CI.
 egowam_add_test(sim_slow LABEL slow LIBS egowam_sim

@@ -11,6 +11,7 @@
 #include "egowam/core/prefetch.h"
 #include "egowam/core/runtime.h"
 #include "egowam/io/dataset.h"
+#include "egowam/sim/renderer.h"
 
 namespace egowam::sim {
 
@@ -98,6 +99,7 @@ CollectSummary collect(const CollectOptions& o) {
                                    {"fps", o.record.fps},
                                    {"track_points", o.record.tracks.num_points},
                                    {"track_query_every", o.record.tracks.query_every},
+                                   {"renderer", render_platform()},
                                    {"successes", summary.successes},
                                    {"failures", summary.failures},
                                    {"seconds", summary.seconds}};

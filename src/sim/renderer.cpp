@@ -1,40 +1,30 @@
 #include "egowam/sim/renderer.h"
 
-#include <GL/osmesa.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
 
 #include "egowam/core/error.h"
+#include "sim/gl_context.h"
 
 namespace egowam::sim {
 namespace {
 // Context creation and teardown one at a time: mjr_makeContext loads the process-wide GL
-// function table. Rendering itself runs concurrently, each renderer in its own OSMesa context.
+// function table. Rendering itself runs concurrently, each renderer in its own GL context.
 std::mutex& context_mutex() {
   static std::mutex m;
   return m;
 }
 }  // namespace
 
-struct Renderer::Gl {
-  OSMesaContext context = nullptr;
-  std::vector<uint8_t> buffer;  // [H, W, 4] window buffer OSMesa draws into
-};
-
 Renderer::Renderer(const mjModel* model, int max_width, int max_height)
-    : gl_(std::make_unique<Gl>()), model_(model), max_width_(max_width), max_height_(max_height) {
+    : model_(model), max_width_(max_width), max_height_(max_height) {
   check(model->vis.global.offwidth >= max_width && model->vis.global.offheight >= max_height,
         "sim: renderer needs an off-screen buffer of ", max_width, "x", max_height, ", model has ",
         model->vis.global.offwidth, "x", model->vis.global.offheight);
   std::lock_guard<std::mutex> lock(context_mutex());
-  gl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
-  check(gl_->context != nullptr, "sim: OSMesaCreateContextExt failed");
-  gl_->buffer.resize(static_cast<size_t>(max_width) * max_height * 4);
-  check(OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, max_width, max_height),
-        "sim: OSMesaMakeCurrent failed");
+  gl_ = std::make_unique<GlContext>(max_width, max_height);  // current on return
   mjv_defaultScene(&scene_);
   mjr_defaultContext(&context_);
   mjv_defaultOption(&option_);
@@ -42,22 +32,32 @@ Renderer::Renderer(const mjModel* model, int max_width, int max_height)
   mjr_makeContext(model, &context_, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   check(context_.currentBuffer == mjFB_OFFSCREEN, "sim: off-screen framebuffer unavailable");
+  gl_->release();
 }
 
 Renderer::~Renderer() {
   std::lock_guard<std::mutex> lock(context_mutex());
-  OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, max_width_, max_height_);
+  gl_->make_current();
   mjr_freeContext(&context_);
   mjv_freeScene(&scene_);
-  OSMesaDestroyContext(gl_->context);
+  gl_.reset();
+}
+
+std::string render_platform() {
+  std::lock_guard<std::mutex> lock(context_mutex());
+  GlContext gl(1, 1);
+  const std::string out = gl.describe();
+  gl.release();
+  return out;
 }
 
 void Renderer::render(const mjData* data, int camera_id, int width, int height, std::vector<uint8_t>& rgb,
                       std::vector<float>* depth) {
   check(width > 0 && height > 0 && width <= max_width_ && height <= max_height_, "sim: render size ", width,
         "x", height, " outside 1..", max_width_, "x", max_height_);
-  // Several renderers may live in one thread: make this one's context current.
-  OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, max_width_, max_height_);
+  // Several renderers may live in one thread, and one may move between threads: this one's
+  // context is current from here to the end of the call.
+  gl_->make_current();
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   mjvCamera camera;
   mjv_defaultCamera(&camera);
@@ -70,6 +70,7 @@ void Renderer::render(const mjData* data, int camera_id, int width, int height, 
   rgb_flipped_.resize(pixels * 3);
   if (depth) depth_raw_.resize(pixels);
   mjr_readPixels(rgb_flipped_.data(), depth ? depth_raw_.data() : nullptr, viewport, &context_);
+  gl_->release();
   // Flip rows: GL's origin is the bottom-left corner.
   rgb.resize(pixels * 3);
   for (int r = 0; r < height; ++r)

@@ -1,14 +1,22 @@
 #pragma once
-// Off-screen rendering of a MuJoCo model through OSMesa (CPU, no display).
+// Off-screen rendering of a MuJoCo model through OSMesa or EGL (no display; src/sim/gl_context.h
+// says which platform a process uses: EGOWAM_GL).
 #include <mujoco/mujoco.h>
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace egowam::sim {
 
-/// One OSMesa GL context plus MuJoCo's render context and scene for one model.
+class GlContext;
+
+/// The GL platform and renderer this process renders with, e.g. "osmesa: llvmpipe (LLVM 15.0.6,
+/// 256 bits)" (chooses the platform if no renderer has yet, src/sim/gl_context.h).
+std::string render_platform();
+
+/// One GL context plus MuJoCo's render context and scene for one model.
 /// Images come back top row first (MuJoCo reads bottom-up; rows are flipped here).
 class Renderer {
  public:
@@ -26,8 +34,7 @@ class Renderer {
               std::vector<float>* depth = nullptr);
 
  private:
-  struct Gl;
-  std::unique_ptr<Gl> gl_;
+  std::unique_ptr<GlContext> gl_;
   const mjModel* model_;
   int max_width_, max_height_;
   mjvScene scene_;

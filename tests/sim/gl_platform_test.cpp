@@ -1,0 +1,97 @@
+// The GL platforms (src/sim/gl_context.h): each renders the same scene, a renderer may move
+// between threads, OSMesa and EGL agree where both are Mesa's llvmpipe, and a bad EGOWAM_GL is a
+// one-line error. The platform is chosen once per process, so each case runs tests/sim/gl_probe.cpp.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "shell.h"
+
+namespace egowam::sim {
+namespace {
+
+constexpr size_t kImageBytes = 96 * 96 * 3;
+
+struct Probe {
+  int rc = -1;
+  std::string output;                    // stdout and stderr
+  std::string platform;                  // the first line
+  std::vector<unsigned char> first, second;  // the two renders
+};
+
+Probe probe(const std::string& environment) {
+  const std::string path = ::testing::TempDir() + "gl_probe_" + std::to_string(std::rand()) + ".rgb";
+  Probe p;
+  auto [rc, text] = testing::run_command(environment + " " + EGOWAM_GL_PROBE + " " + path);
+  p.rc = rc;
+  p.output = text;
+  p.platform = text.substr(0, text.find('\n'));
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() == 2 * kImageBytes) {
+    p.first.assign(bytes.begin(), bytes.begin() + kImageBytes);
+    p.second.assign(bytes.begin() + kImageBytes, bytes.end());
+  }
+  std::remove(path.c_str());
+  return p;
+}
+
+double mean_abs_difference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += std::abs(int(a[i]) - int(b[i]));
+  return sum / static_cast<double>(a.size());
+}
+
+// A scene, not a blank: the table, the arms and the floor differ by tens of levels.
+void expect_a_scene(const std::vector<unsigned char>& image, const std::string& what) {
+  ASSERT_EQ(image.size(), kImageBytes) << what;
+  const auto [lo, hi] = std::minmax_element(image.begin(), image.end());
+  EXPECT_GT(int(*hi) - int(*lo), 60) << what << ": an image of one colour";
+}
+
+TEST(GlPlatform, EglRendersTheSceneOnAnyThread) {
+  const Probe egl = probe("EGOWAM_GL=egl");
+  if (egl.rc != 0 && egl.output.find("no EGL display initialises") != std::string::npos)
+    GTEST_SKIP() << "no EGL driver here: " << egl.output;
+  ASSERT_EQ(egl.rc, 0) << egl.output;
+  EXPECT_EQ(egl.platform.rfind("egl: ", 0), 0u) << egl.platform;
+  expect_a_scene(egl.first, "egl");
+  EXPECT_EQ(egl.first, egl.second) << "the render on a second thread differs";
+}
+
+TEST(GlPlatform, OsmesaAndEglAgreeOnLlvmpipe) {
+  const Probe osmesa = probe("EGOWAM_GL=osmesa");
+  if (osmesa.rc != 0 && osmesa.output.find("cannot load libOSMesa") != std::string::npos)
+    GTEST_SKIP() << "no OSMesa here (Mesa 25.1 removed it): " << osmesa.output;
+  ASSERT_EQ(osmesa.rc, 0) << osmesa.output;
+  EXPECT_EQ(osmesa.platform.rfind("osmesa: ", 0), 0u) << osmesa.platform;
+  expect_a_scene(osmesa.first, "osmesa");
+  EXPECT_EQ(osmesa.first, osmesa.second) << "the render on a second thread differs";
+  const Probe egl = probe("EGOWAM_GL=egl");
+  ASSERT_EQ(egl.rc, 0) << egl.output;
+  if (egl.platform.find("llvmpipe") == std::string::npos)
+    GTEST_SKIP() << "EGL renders on " << egl.platform << ", not llvmpipe: no pixel agreement to expect";
+  // The same rasteriser behind both: the same bytes (so datasets recorded through OSMesa and
+  // through EGL on one Mesa are interchangeable).
+  EXPECT_EQ(osmesa.first, egl.first) << osmesa.platform << " vs " << egl.platform << ": mean |difference| "
+                                     << mean_abs_difference(osmesa.first, egl.first);
+}
+
+TEST(GlPlatform, AnUnknownPlatformIsAOneLineError) {
+  const Probe bad = probe("EGOWAM_GL=vulkan");
+  EXPECT_EQ(bad.rc, 1) << bad.output;
+  EXPECT_NE(bad.output.find("EGOWAM_GL='vulkan' is not a GL platform (osmesa | egl)"), std::string::npos) << bad.output;
+  EXPECT_EQ(std::count(bad.output.begin(), bad.output.end(), '\n'), 1) << bad.output;
+  // MuJoCo's own variable may name a platform egowam does not use: ignored, not an error.
+  const Probe glfw = probe("MUJOCO_GL=glfw");
+  EXPECT_EQ(glfw.rc, 0) << glfw.output;
+  EXPECT_TRUE(glfw.platform.rfind("osmesa: ", 0) == 0 || glfw.platform.rfind("egl: ", 0) == 0) << glfw.platform;
+}
+
+}  // namespace
+}  // namespace egowam::sim
