@@ -122,10 +122,10 @@ if [ $failed = 0 ] || [ -x "$build/bin/egowam" ]; then
   done
 fi
 
-# 4. Data-parallel training over GPUs needs the full build (the trainer, HDF5 data), which
-# this machine cannot build; NCCL is not wired up either.
+# 4. Data-parallel training over GPUs needs the full build (the trainer, HDF5 data, and the
+# ProcessGroupNCCL it links where the LibTorch has CUDA), which this machine cannot build.
 gpus=$(command -v nvidia-smi >/dev/null && nvidia-smi -L | wc -l || echo 0)
-note "2-GPU data-parallel step" "not run" "$gpus GPU(s); needs the full build and NCCL"
+note "2-GPU data-parallel step" "not run" "$gpus GPU(s); needs the full build"
 
 # The tables.
 {

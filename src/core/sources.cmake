@@ -2,7 +2,7 @@ egowam_library(egowam_core
   SOURCES src/core/allocator.cpp src/core/config.cpp src/core/config_schema.cpp src/core/fs.cpp src/core/log.cpp src/core/plot.cpp src/core/runtime.cpp
           src/core/subprocess.cpp
           src/core/schedule.cpp
-  DEPS yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+  DEPS ${EGOWAM_YAML_CPP} nlohmann_json::nlohmann_json Threads::Threads)
 # The runtime calls that need LibTorch (threads, seeding): only torch areas link it.
 egowam_library(egowam_core_torch TORCH
   SOURCES src/core/torch_runtime.cpp src/core/device.cpp

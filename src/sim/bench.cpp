@@ -6,6 +6,7 @@
 #include "egowam/core/log.h"
 #include "egowam/sim/kinematics.h"
 #include "egowam/sim/recorder.h"
+#include "egowam/sim/renderer.h"
 
 namespace egowam::sim {
 namespace {
@@ -47,8 +48,8 @@ std::string bench_sim(const SimBenchOptions& o) {
     world.renderer().render(world.data(), world.camera("ego"), size, size, rgb);  // warm-up
     const auto start = std::chrono::steady_clock::now();
     for (int i = 0; i < o.render_frames; ++i) world.renderer().render(world.data(), world.camera("ego"), size, size, rgb);
-    report << "| render ego " << size << "x" << size << " | " << 1e3 * seconds_since(start) / o.render_frames
-           << " ms/frame |\n";
+    report << "| render ego " << size << "x" << size << " (" << render_platform() << ") | "
+           << 1e3 * seconds_since(start) / o.render_frames << " ms/frame |\n";
   }
   // Collection: recorded episodes per minute (default recording: images, wrist, 64 tracks).
   struct Demo { const char* embodiment; const char* style; const char* scenes; };
