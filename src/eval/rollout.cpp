@@ -21,6 +21,7 @@
 #include "egowam/policy/policy.h"
 #include "egowam/serve/client.h"
 #include "egowam/sim/env.h"
+#include "egowam/sim/renderer.h"
 #include "egowam/sim/replay.h"
 #include "egowam/sim/simulation.h"
 #include "egowam/sim/tasks/task.h"
@@ -187,7 +188,9 @@ nlohmann::json options_record(const EvalOptions& o) {
   return {{"task", o.task},           {"split", o.split},         {"episodes", o.episodes},
           {"first_seed", o.first_seed}, {"execute_s", o.execute_s}, {"image_size", o.image_size},
           {"max_duration_s", o.max_duration_s}, {"placement", o.placement}, {"policy_seed", o.policy_seed},
-          {"weights", o.weights}};
+          {"weights", o.weights},
+          // What draws the policy's images: another GL renderer is another input distribution.
+          {"renderer", sim::render_platform()}};
 }
 
 

@@ -88,7 +88,8 @@ EvalSummary summarise(std::vector<EpisodeResult> episodes, uint64_t bound_seed);
 
 /// The weights hash an evaluation of `checkpoint_dir` records.
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir);
-/// The options an evaluation records (everything that changes its result).
+/// The options an evaluation records (everything that changes its result, the GL renderer that
+/// draws its images among them: sim::render_platform()).
 nlohmann::json options_record(const EvalOptions& options);
 
 /// A one-line human-readable summary.
