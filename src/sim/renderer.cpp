@@ -37,7 +37,11 @@ Renderer::Renderer(const mjModel* model, int max_width, int max_height)
 
 Renderer::~Renderer() {
   std::lock_guard<std::mutex> lock(context_mutex());
-  gl_->make_current();
+  try {
+    gl_->make_current();
+  } catch (const Error&) {
+    // Nothing to throw to from here: MuJoCo's GL objects then go with the context itself.
+  }
   mjr_freeContext(&context_);
   mjv_freeScene(&scene_);
   gl_.reset();
