@@ -28,6 +28,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
@@ -213,7 +214,9 @@ struct GradientAverager::State {
   std::vector<std::vector<int>> param_buckets;  // the buckets each parameter overlaps
   std::vector<int> needed, ready;             // per bucket: parameters overlapping it, accumulated so far
   std::vector<c10::intrusive_ptr<c10d::Work>> works;  // in start order
-  std::vector<std::pair<std::shared_ptr<torch::autograd::Node>, uintptr_t>> hooks;
+  // A std::shared_ptr to 2.x, a c10::intrusive_ptr in 2.14: the type grad_accumulator returns.
+  using NodePtr = decltype(torch::autograd::impl::grad_accumulator(std::declval<const torch::Tensor&>()));
+  std::vector<std::pair<NodePtr, uintptr_t>> hooks;
   std::mutex mutex;
   bool armed = false;
   int in_backward = 0, last_in_backward = 0;
