@@ -14,8 +14,8 @@ option(EGOWAM_BUILD_TESTS "Build GoogleTest suites" ON)
 # EGOWAM_TORCH_DIR). Its C++ ABI must match the Debian libraries linked beside it.
 find_package(Torch REQUIRED)
 message(STATUS "egowam: LibTorch ${Torch_VERSION} from ${Torch_DIR}")
-# Its libtorch_cpu, whose exports and dependencies decide how some libraries are linked
-# (model's oneDNN, cmake/llvm_ahead_of_torch.cmake); empty where there is none beside libtorch.
+# Its libtorch_cpu, whose dependencies decide how model's oneDNN is linked; empty where there is
+# none beside libtorch.
 get_filename_component(egowam_torch_lib_dir "${TORCH_LIBRARY}" DIRECTORY)
 file(GLOB EGOWAM_TORCH_CPU_LIB "${egowam_torch_lib_dir}/libtorch_cpu.so*")
 if(EGOWAM_TORCH_CPU_LIB)
@@ -122,7 +122,6 @@ if(EGOWAM_SUBSET STREQUAL "all")
   # The simulator renders through OSMesa or EGL, loaded at run time (src/sim/gl_context.h); it
   # needs EGL's headers (libegl-dev) to build and one of the two libraries to render.
   find_path(EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
-  include(${CMAKE_SOURCE_DIR}/cmake/llvm_ahead_of_torch.cmake)
   set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
 else()
   set(EGOWAM_AREAS core geometry model policy)

@@ -114,6 +114,8 @@ target_compile_definitions(egowam_test_serve_server PRIVATE EGOWAM_CLI="$<TARGET
 add_dependencies(egowam_test_serve_server egowam_cli)
 egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
           tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp tests/eval/llvm_binding_test.cpp)
+target_compile_definitions(egowam_test_eval PRIVATE EGOWAM_GL_PROBE="$<TARGET_FILE:egowam_gl_probe>")
+add_dependencies(egowam_test_eval egowam_gl_probe)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline
   SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp
           tests/pipeline/jobs_test.cpp)

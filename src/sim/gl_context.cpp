@@ -27,6 +27,7 @@ constexpr unsigned kGlRgba = 0x1908, kGlUnsignedByte = 0x1401, kGlRenderer = 0x1
 // the platform must be found there; and only one of the two libraries is ever loaded.
 struct Platform {
   std::string name;
+  bool deep = false;  // Mesa loaded with RTLD_DEEPBIND (a LibTorch in the process exports LLVM)
   void* library = nullptr;
   GetProcFn get_proc = nullptr;
   // OSMesa
@@ -158,14 +159,34 @@ void load_egl(Platform& p) {
         "sim: GL platform egl: no RGBA8 config with depth 24 and stencil 8 on ", p.display_kind);
 }
 
+// Some LibTorch builds carry a copy of LLVM of their own (the TensorExpr fuser's) and export its
+// symbols: Debian trixie's 2.6 and forky's 2.14 export LLVM's C API (pytorch/pytorch#96060,
+// #87642). Loaded before Mesa, that copy takes Mesa's calls into LLVM (llvmpipe then crashes in
+// its first context: trixie, forky), and a libLLVM linked ahead of LibTorch instead makes the
+// two LLVMs register their command-line options twice (forky's LLVM 21: "Option
+// 'print-inst-addrs' registered more than once!" at start). Where the process has LLVM's C API
+// before Mesa loads, Mesa's libraries that link LLVM are loaded with RTLD_DEEPBIND: their
+// references bind within their own dependencies (Mesa's libLLVM) before the process's.
+bool foreign_llvm_loaded() { return dlsym(RTLD_DEFAULT, "LLVMCloneModule") != nullptr; }
+
+// Mesa's EGL reaches llvmpipe through libraries glvnd and Mesa open themselves; opened here
+// first with RTLD_DEEPBIND, they keep that binding when those open them again. Mesa 24.1 on:
+// libEGL_mesa links libgallium-*, which links libLLVM; before: the DRI driver swrast_dri.so.
+void preload_mesa_egl_deep() {
+  for (const std::string& name : {std::string("libEGL_mesa.so.0"), std::string(EGOWAM_DRI_DIR) + "/swrast_dri.so"})
+    dlopen(name.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);  // absent: nothing to bind
+}
+
 Platform& platform() {
   static Platform p;
   static std::once_flag once;
   std::call_once(once, [] {
     Platform loaded;
     loaded.name = requested_platform();
+    loaded.deep = foreign_llvm_loaded();
+    const int deep = loaded.deep ? RTLD_DEEPBIND : 0;
     // Unnamed: OSMesa where it loads (Debian 12, where every recorded dataset was rendered), else EGL.
-    void* osmesa = loaded.name != "egl" ? dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_GLOBAL) : nullptr;
+    void* osmesa = loaded.name != "egl" ? dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_GLOBAL | deep) : nullptr;
     check(osmesa != nullptr || loaded.name != "osmesa", "sim: EGOWAM_GL/MUJOCO_GL=osmesa: cannot load libOSMesa.so.8 (",
           dl_error(), "); install libosmesa6, or use egl");
     if (osmesa != nullptr) {
@@ -173,6 +194,7 @@ Platform& platform() {
       load_osmesa(loaded, osmesa);
     } else {
       loaded.name = "egl";
+      if (loaded.deep) preload_mesa_egl_deep();
       load_egl(loaded);
     }
     p = std::move(loaded);
@@ -249,6 +271,7 @@ std::string GlContext::describe() {
   const unsigned char* renderer = get_string ? get_string(kGlRenderer) : nullptr;
   std::string out = p.name + ": " + (renderer ? reinterpret_cast<const char*>(renderer) : "unknown renderer");
   if (!p.display_kind.empty()) out += ", on " + p.display_kind;
+  if (p.deep) out += ", Mesa bound to its own LLVM";
   return out;
 }
 

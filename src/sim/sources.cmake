@@ -8,7 +8,7 @@ egowam_library(egowam_sim
           src/sim/recorder.cpp src/sim/env.cpp src/sim/collect.cpp src/sim/replay.cpp src/sim/bench.cpp
   DEPS egowam_io mujoco::mujoco ${CMAKE_DL_LIBS}
   INCLUDES ${EGL_INCLUDE_DIR})
-# Mesa's libLLVM ahead of LibTorch's exported copy of LLVM (cmake/llvm_ahead_of_torch.cmake).
-if(EGOWAM_LLVM_AHEAD)
-  target_link_options(egowam_sim INTERFACE "SHELL:-Wl,--push-state,--no-as-needed ${EGOWAM_LLVM_AHEAD} -Wl,--pop-state")
-endif()
+# Where Mesa's DRI drivers are (src/sim/gl_context.cpp opens llvmpipe's itself where a LibTorch
+# exports LLVM).
+set_source_files_properties(src/sim/gl_context.cpp PROPERTIES
+  COMPILE_DEFINITIONS "EGOWAM_DRI_DIR=\"/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/dri\"")

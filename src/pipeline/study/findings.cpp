@@ -68,9 +68,11 @@ std::vector<std::string> study_findings(const std::vector<ArmSummaries>& arms, c
        << extreme("wam_dino_wild", wild_arms, "wild", true) << ".";
   if (has("wam_dino_wild") && has_split("ood")) add() << "DINO strongest OOD (among the wild co-trained arms): " << extreme("wam_dino_wild", wild_arms, "ood", true) << ".";
   if (has("wam_flow3d_wild")) add() << "3D flow strongest ID (among the wild co-trained arms): " << extreme("wam_flow3d_wild", wild_arms, "id", true) << ".";
+  // Named, not a temporary in the call: GCC 16 warned (-Wfree-nonheap-object) on the temporary.
+  const std::vector<std::string> feature_wam_arms = {"wam_dino_wild", "wam_flow3d_wild"};
   if (has("wam_pixel_wild")) {
     add() << "Pixel transfers weakest (id, among the WAM arms): "
-       << extreme("wam_pixel_wild", {"wam_dino_wild", "wam_flow3d_wild"}, "id", false) << ".";
+       << extreme("wam_pixel_wild", feature_wam_arms, "id", false) << ".";
   }
   // The machinery control: co-training with zero embodiment gap must not hurt.
   if (has("bc_relabel") && has("bc_robot")) {
