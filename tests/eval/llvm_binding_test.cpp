@@ -6,6 +6,8 @@
 // The reference image comes from tests/sim/gl_probe.cpp, which links no LibTorch.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -28,7 +30,7 @@ TEST(LlvmBinding, AProcessWithLibTorchRendersTheBytesOfOneWithout) {
   world.renderer().render(world.data(), world.camera("ego"), 96, 96, here);
   // The same platform in a process without LibTorch.
   const std::string name = platform.substr(0, platform.find(':'));
-  const std::string path = ::testing::TempDir() + "llvm_binding_probe.rgb";
+  const std::string path = ::testing::TempDir() + "llvm_binding_probe_" + std::to_string(getpid()) + ".rgb";
   auto [rc, text] = testing::run_command("EGOWAM_GL=" + name + " " + EGOWAM_GL_PROBE + " " + path);
   ASSERT_EQ(rc, 0) << text;
   std::ifstream in(path, std::ios::binary);

@@ -3,6 +3,8 @@
 // one-line error. The platform is chosen once per process, so each case runs tests/sim/gl_probe.cpp.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
@@ -25,7 +27,9 @@ struct Probe {
 };
 
 Probe probe(const std::string& environment) {
-  const std::string path = ::testing::TempDir() + "gl_probe_" + std::to_string(std::rand()) + ".rgb";
+  static int calls = 0;  // one file per probe and process (ctest runs these tests side by side)
+  const std::string path =
+      ::testing::TempDir() + "gl_probe_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".rgb";
   Probe p;
   auto [rc, text] = testing::run_command(environment + " " + EGOWAM_GL_PROBE + " " + path);
   p.rc = rc;
