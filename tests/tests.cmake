@@ -118,7 +118,7 @@ target_compile_definitions(egowam_test_eval PRIVATE EGOWAM_GL_PROBE="$<TARGET_FI
 add_dependencies(egowam_test_eval egowam_gl_probe)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline
   SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp
-          tests/pipeline/jobs_test.cpp)
+          tests/pipeline/jobs_test.cpp tests/pipeline/info_test.cpp)
 target_include_directories(egowam_test_pipeline PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
 egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline
   SOURCES tests/pipeline/study_test.cpp tests/eval/policy_learning_test.cpp tests/io/import/cotrain_test.cpp

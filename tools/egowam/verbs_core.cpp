@@ -1,7 +1,8 @@
-// Verbs of the core area: config inspection.
+// Verbs of the core area: config inspection, what the build runs on.
 #include <iostream>
 
 #include "egowam/core/config.h"
+#include "egowam/pipeline/info.h"
 #include "verbs.h"
 
 namespace egowam::cli {
@@ -17,6 +18,16 @@ VerbRegistrar config_verb("config", "print a preset or YAML file fully resolved,
     Config config = Config::load(*preset);
     config.apply_overrides(*overrides);
     std::cout << config.dump();
+  });
+});
+
+VerbRegistrar info_verb("info", "what this build runs on: versions, threads, BLAS, oneDNN, CUDA, NCCL, GL renderer",
+                        [](CLI::App& app) {
+  auto json = std::make_shared<bool>(false);
+  app.add_flag("--json", *json, "as one JSON object");
+  app.callback([=] {
+    const nlohmann::json info = pipeline::build_info();
+    std::cout << (*json ? info.dump(2) + "\n" : pipeline::format_info(info));
   });
 });
 

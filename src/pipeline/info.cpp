@@ -1,0 +1,73 @@
+#include "egowam/pipeline/info.h"
+
+#include <H5public.h>
+#include <dlfcn.h>
+#include <mujoco/mujoco.h>
+#include <torch/torch.h>
+
+#include <opencv2/core/version.hpp>
+
+#include <filesystem>
+#include <sstream>
+
+#include "egowam/core/error.h"
+#include "egowam/core/runtime.h"
+#include "egowam/sim/renderer.h"
+#include "egowam/train/distributed.h"
+
+namespace egowam::pipeline {
+namespace {
+
+// The file that defines `symbol` in this process, links resolved (Debian's libblas.so.3 is an
+// alternative: OpenBLAS or reference BLAS, ~15x slower here), or "not loaded".
+std::string defining_library(const char* symbol) {
+  void* address = dlsym(RTLD_DEFAULT, symbol);
+  Dl_info where{};
+  if (address == nullptr || dladdr(address, &where) == 0 || where.dli_fname == nullptr) return "not loaded";
+  std::error_code error;
+  const auto file = std::filesystem::canonical(where.dli_fname, error);
+  return error ? where.dli_fname : file.string();
+}
+
+}  // namespace
+
+nlohmann::json build_info() {
+  nlohmann::json info;
+  info["egowam"] = EGOWAM_VERSION;
+  info["libtorch"] = TORCH_VERSION;
+  info["threads"] = runtime_threads();
+  info["blas"] = defining_library("sgemm_");
+  info["onednn"] = !at::hasMKLDNN() ? "not in this LibTorch"
+                   : !at::globalContext().userEnabledMkldnn()
+                       ? "off"
+                       : (multithreaded_conv_gradients_ok() ? "on" : "on, but its convolution gradients are wrong on "
+                                                                     "two threads: training turns it off (core/runtime.h)");
+  info["cuda"] = torch::cuda::is_available()
+                     ? std::to_string(torch::cuda::device_count()) + " device(s)"
+                     : std::string(at::hasCUDA() ? "built with CUDA, no device visible" : "not in this LibTorch");
+  info["nccl"] = train::nccl_available() ? "linked" : "not linked";
+  try {
+    info["renderer"] = sim::render_platform();
+  } catch (const Error& e) {
+    info["renderer"] = e.what();
+  }
+  info["mujoco"] = mj_versionString();
+  unsigned major = 0, minor = 0, release = 0;
+  H5get_libversion(&major, &minor, &release);
+  info["hdf5"] = std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release);
+  info["opencv"] = CV_VERSION;
+  return info;
+}
+
+std::string format_info(const nlohmann::json& info) {
+  std::ostringstream out;
+  for (const char* key : {"egowam", "libtorch", "threads", "blas", "onednn", "cuda", "nccl", "renderer", "mujoco",
+                          "hdf5", "opencv"}) {
+    const auto& v = info.at(key);
+    out << key << std::string(10 - std::string(key).size(), ' ') << (v.is_string() ? v.get<std::string>() : v.dump())
+        << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace egowam::pipeline
