@@ -58,26 +58,28 @@ void expect_a_scene(const std::vector<unsigned char>& image, const std::string& 
   EXPECT_GT(int(*hi) - int(*lo), 60) << what << ": an image of one colour";
 }
 
+// The probe ran on `name` and drew the scene, the same on both threads.
+void expect_it_rendered(const Probe& p, const std::string& name) {
+  ASSERT_EQ(p.rc, 0) << p.output;
+  EXPECT_EQ(p.platform.rfind(name + ": ", 0), 0u) << p.platform;
+  expect_a_scene(p.first, name);
+  EXPECT_EQ(p.first, p.second) << name << ": the render on a second thread differs";
+}
+
 TEST(GlPlatform, EglRendersTheSceneOnAnyThread) {
   const Probe egl = probe("EGOWAM_GL=egl");
   if (egl.rc != 0 && egl.output.find("no EGL display initialises") != std::string::npos)
     GTEST_SKIP() << "no EGL driver here: " << egl.output;
-  ASSERT_EQ(egl.rc, 0) << egl.output;
-  EXPECT_EQ(egl.platform.rfind("egl: ", 0), 0u) << egl.platform;
-  expect_a_scene(egl.first, "egl");
-  EXPECT_EQ(egl.first, egl.second) << "the render on a second thread differs";
+  expect_it_rendered(egl, "egl");
 }
 
 TEST(GlPlatform, OsmesaAndEglAgreeOnLlvmpipe) {
   const Probe osmesa = probe("EGOWAM_GL=osmesa");
   if (osmesa.rc != 0 && osmesa.output.find("cannot load libOSMesa") != std::string::npos)
     GTEST_SKIP() << "no OSMesa here (Mesa 25.1 removed it): " << osmesa.output;
-  ASSERT_EQ(osmesa.rc, 0) << osmesa.output;
-  EXPECT_EQ(osmesa.platform.rfind("osmesa: ", 0), 0u) << osmesa.platform;
-  expect_a_scene(osmesa.first, "osmesa");
-  EXPECT_EQ(osmesa.first, osmesa.second) << "the render on a second thread differs";
+  expect_it_rendered(osmesa, "osmesa");
   const Probe egl = probe("EGOWAM_GL=egl");
-  ASSERT_EQ(egl.rc, 0) << egl.output;
+  expect_it_rendered(egl, "egl");
   if (egl.platform.find("llvmpipe") == std::string::npos)
     GTEST_SKIP() << "EGL renders on " << egl.platform << ", not llvmpipe: no pixel agreement to expect";
   // The same rasteriser behind both: the same bytes (so datasets recorded through OSMesa and

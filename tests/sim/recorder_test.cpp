@@ -104,7 +104,7 @@ TEST(Recorder, HumanEpisodeHasMovingHeadAndNoWrists) {
 
 // Collection with several workers writes the same dataset as with one: the same seeds, in the
 // same order, byte-identical images and trajectories (each worker has its own simulator and
-// OSMesa context).
+// GL context).
 TEST(Collect, WorkerCountDoesNotChangeTheDataset) {
   namespace stdfs = std::filesystem;
   const std::string dir = (stdfs::temp_directory_path() / ("egowam_collect_" + std::to_string(getpid()))).string();
