@@ -114,6 +114,12 @@ void load_egl(Platform& p) {
   auto platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(p.get_proc("eglGetPlatformDisplayEXT"));
   auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(p.get_proc("eglQueryDevicesEXT"));
   const char* wanted = std::getenv("EGOWAM_EGL_DEVICE");
+  auto take = [&](EGLDisplay d, std::string kind) {  // d, where it initialises
+    EGLint major = 0, minor = 0;
+    if (d == EGL_NO_DISPLAY || !initialize(d, &major, &minor)) return;
+    p.display = d;
+    p.display_kind = std::move(kind);
+  };
   if (platform_display && query_devices && has_extension(client, "EGL_EXT_platform_device")) {
     EGLint count = 0;
     std::vector<EGLDeviceEXT> devices(16);
@@ -126,26 +132,15 @@ void load_egl(Platform& p) {
               count - 1);
         index = static_cast<int>(v);
       }
-      EGLDisplay d = platform_display(EGL_PLATFORM_DEVICE_EXT, devices[index], nullptr);
-      EGLint major = 0, minor = 0;
-      if (d != EGL_NO_DISPLAY && initialize(d, &major, &minor)) {
-        p.display = d;
-        p.display_kind = "EGL device " + std::to_string(index) + " of " + std::to_string(count);
-      }
+      take(platform_display(EGL_PLATFORM_DEVICE_EXT, devices[index], nullptr),
+           "EGL device " + std::to_string(index) + " of " + std::to_string(count));
     }
   }
   check(p.display != EGL_NO_DISPLAY || wanted == nullptr || *wanted == '\0', "sim: EGOWAM_EGL_DEVICE='", wanted,
         "' set, but this EGL lists no device that initialises");
-  if (p.display == EGL_NO_DISPLAY && platform_display && has_extension(client, "EGL_MESA_platform_surfaceless")) {
-    EGLDisplay d = platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    EGLint major = 0, minor = 0;
-    if (d != EGL_NO_DISPLAY && initialize(d, &major, &minor)) p.display = d, p.display_kind = "Mesa's surfaceless display";
-  }
-  if (p.display == EGL_NO_DISPLAY) {
-    EGLDisplay d = get_display(EGL_DEFAULT_DISPLAY);
-    EGLint major = 0, minor = 0;
-    if (d != EGL_NO_DISPLAY && initialize(d, &major, &minor)) p.display = d, p.display_kind = "the default display";
-  }
+  if (p.display == EGL_NO_DISPLAY && platform_display && has_extension(client, "EGL_MESA_platform_surfaceless"))
+    take(platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr), "Mesa's surfaceless display");
+  if (p.display == EGL_NO_DISPLAY) take(get_display(EGL_DEFAULT_DISPLAY), "the default display");
   check(p.display != EGL_NO_DISPLAY, "sim: GL platform egl: no EGL display initialises (EGL error 0x", std::hex,
         p.egl_error(), "); is a driver installed (libegl-mesa0, or the GPU's)?");
   check(has_extension(query_string(p.display, EGL_EXTENSIONS), "EGL_KHR_surfaceless_context"),

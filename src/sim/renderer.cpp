@@ -48,11 +48,15 @@ Renderer::~Renderer() {
 }
 
 std::string render_platform() {
+  // The same for the whole process (one platform, one driver): asked of a 1x1 context once.
   std::lock_guard<std::mutex> lock(context_mutex());
-  GlContext gl(1, 1);
-  const std::string out = gl.describe();
-  gl.release();
-  return out;
+  static std::string described;
+  if (described.empty()) {
+    GlContext gl(1, 1);
+    described = gl.describe();
+    gl.release();
+  }
+  return described;
 }
 
 void Renderer::render(const mjData* data, int camera_id, int width, int height, std::vector<uint8_t>& rgb,

@@ -6,17 +6,13 @@
 // The reference image comes from tests/sim/gl_probe.cpp, which links no LibTorch.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
-#include <cstdio>
-#include <fstream>
-#include <iterator>
+#include <algorithm>
 #include <string>
 #include <vector>
 
 #include "egowam/sim/renderer.h"
 #include "egowam/sim/world.h"
-#include "shell.h"
+#include "gl_probe_run.h"
 
 namespace egowam {
 namespace {
@@ -30,15 +26,11 @@ TEST(LlvmBinding, AProcessWithLibTorchRendersTheBytesOfOneWithout) {
   world.renderer().render(world.data(), world.camera("ego"), 96, 96, here);
   // The same platform in a process without LibTorch.
   const std::string name = platform.substr(0, platform.find(':'));
-  const std::string path = ::testing::TempDir() + "llvm_binding_probe_" + std::to_string(getpid()) + ".rgb";
-  auto [rc, text] = testing::run_command("EGOWAM_GL=" + name + " " + EGOWAM_GL_PROBE + " " + path);
-  ASSERT_EQ(rc, 0) << text;
-  std::ifstream in(path, std::ios::binary);
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::remove(path.c_str());
-  ASSERT_EQ(bytes.size(), 2 * here.size()) << text;
-  EXPECT_TRUE(std::equal(here.begin(), here.end(), bytes.begin()))
-      << "with LibTorch: " << platform << "; without: " << text.substr(0, text.find('\n'));
+  const testing::GlProbe probe = testing::run_gl_probe("EGOWAM_GL=" + name);
+  ASSERT_EQ(probe.rc, 0) << probe.output;
+  ASSERT_EQ(probe.first.size(), here.size()) << probe.output;
+  EXPECT_TRUE(std::equal(here.begin(), here.end(), probe.first.begin()))
+      << "with LibTorch: " << platform << "; without: " << probe.platform;
 }
 
 }  // namespace

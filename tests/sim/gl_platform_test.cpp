@@ -3,47 +3,20 @@
 // one-line error. The platform is chosen once per process, so each case runs tests/sim/gl_probe.cpp.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdlib>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
-#include "shell.h"
+#include "gl_probe_run.h"
 
 namespace egowam::sim {
 namespace {
 
-constexpr size_t kImageBytes = 96 * 96 * 3;
+using Probe = testing::GlProbe;
+constexpr size_t kImageBytes = Probe::kImageBytes;
 
-struct Probe {
-  int rc = -1;
-  std::string output;                    // stdout and stderr
-  std::string platform;                  // the first line
-  std::vector<unsigned char> first, second;  // the two renders
-};
-
-Probe probe(const std::string& environment) {
-  static int calls = 0;  // one file per probe and process (ctest runs these tests side by side)
-  const std::string path =
-      ::testing::TempDir() + "gl_probe_" + std::to_string(getpid()) + "_" + std::to_string(calls++) + ".rgb";
-  Probe p;
-  auto [rc, text] = testing::run_command(environment + " " + EGOWAM_GL_PROBE + " " + path);
-  p.rc = rc;
-  p.output = text;
-  p.platform = text.substr(0, text.find('\n'));
-  std::ifstream in(path, std::ios::binary);
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.size() == 2 * kImageBytes) {
-    p.first.assign(bytes.begin(), bytes.begin() + kImageBytes);
-    p.second.assign(bytes.begin() + kImageBytes, bytes.end());
-  }
-  std::remove(path.c_str());
-  return p;
-}
+Probe probe(const std::string& environment) { return testing::run_gl_probe(environment); }
 
 double mean_abs_difference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b) {
   double sum = 0;
