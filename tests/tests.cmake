@@ -37,7 +37,7 @@ endfunction()
 # The model's tests need nothing above the model, except the DINO encoder's (targets, policy).
 set(EGOWAM_MODEL_TESTS tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
     tests/model/overfit_test.cpp tests/model/flat_adamw_test.cpp tests/model/dense_test.cpp
-    tests/model/parallel_test.cpp tests/model/sharded_test.cpp)
+    tests/model/parallel_test.cpp tests/model/sharded_test.cpp tests/model/draws_test.cpp)
 # The model and the policy on a GPU against the CPU (label cuda; every build, the subset's too).
 egowam_add_test(cuda_model TORCH LABEL cuda LIBS egowam_policy SOURCES tests/cuda/model_cuda_test.cpp)
 if(EGOWAM_SUBSET STREQUAL "model")

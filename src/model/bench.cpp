@@ -106,6 +106,7 @@ EmbodimentBatch synthetic_batch(const ModelConfig& m, const EmbodimentSpec& spec
     batch.world = world->random_target(b, {m.image_height, m.image_width});
     batch.world.seeds = torch::randint(int64_t{1} << 40, {b}, torch::kInt64);
   }
+  batch.seeds = torch::randint(int64_t{1} << 40, {b}, torch::kInt64);
   return batch;
 }
 

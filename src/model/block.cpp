@@ -1,4 +1,5 @@
 #include "egowam/model/block.h"
+#include "egowam/model/draws.h"
 #include "egowam/model/norm.h"
 
 namespace egowam::model {
@@ -38,21 +39,16 @@ BlockImpl::BlockImpl(const BlockOptions& options_) : options(options_) {
   }
 }
 
-torch::Tensor BlockImpl::drop_path(const torch::Tensor& branch) const {
-  if (!is_training() || options.drop_path() <= 0) return branch;
-  const double keep = 1.0 - options.drop_path();
-  auto mask = torch::bernoulli(torch::full({branch.size(0), 1, 1}, keep, branch.options()));  // [B, 1, 1]
-  return branch * mask / keep;
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& context, const torch::Tensor& cond,
+                                 const torch::Tensor& seeds) {
+  if (!cross_attn_) return run(x, {}, cond, seeds);
+  return run(x, [&](const torch::Tensor& t) { return cross_attn_->forward(t, context); }, cond, seeds);
 }
 
-torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& context, const torch::Tensor& cond) {
-  if (!cross_attn_) return run(x, {}, cond);
-  return run(x, [&](const torch::Tensor& t) { return cross_attn_->forward(t, context); }, cond);
-}
-
-torch::Tensor BlockImpl::forward(const torch::Tensor& x, const KeysValues& context, const torch::Tensor& cond) {
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const KeysValues& context, const torch::Tensor& cond,
+                                 const torch::Tensor& seeds) {
   TORCH_CHECK(cross_attn_, "cross-attention keys and values given to a block without cross-attention");
-  return run(x, [&](const torch::Tensor& t) { return cross_attn_->forward(t, context); }, cond);
+  return run(x, [&](const torch::Tensor& t) { return cross_attn_->forward(t, context); }, cond, seeds);
 }
 
 KeysValues BlockImpl::keys_values(const torch::Tensor& context) {
@@ -61,23 +57,30 @@ KeysValues BlockImpl::keys_values(const torch::Tensor& context) {
 }
 
 torch::Tensor BlockImpl::run(const torch::Tensor& x_in, const std::function<torch::Tensor(const torch::Tensor&)>& cross,
-                             const torch::Tensor& cond) {
+                             const torch::Tensor& cond, const torch::Tensor& seeds) {
   auto x = x_in;  // [B, N, D]
-  auto dropout = [&](const torch::Tensor& t) {
-    return options.dropout() > 0 ? torch::dropout(t, options.dropout(), is_training()) : t;
+  // Each draw its own site: attention, cross-attention, MLP (dropout), then their drop-paths.
+  enum Site : uint64_t { kAttention, kCross, kMlp };
+  const uint64_t base = options.draw_site() * kSitesPerBlock;
+  auto dropout = [&](const torch::Tensor& t, Site site) {
+    return sample_dropout(t, options.dropout(), is_training(), seeds, base + site);
   };
-  auto mlp = [&](const torch::Tensor& t) { return fc2_->forward(dropout(torch::gelu(fc1_->forward(t)))); };
+  auto drop_path = [&](const torch::Tensor& t, Site site) {
+    return sample_drop_path(t, options.drop_path(), is_training(), seeds, base + 3 + site);
+  };
+  auto mlp = [&](const torch::Tensor& t) { return fc2_->forward(dropout(torch::gelu(fc1_->forward(t)), kMlp)); };
   if (modulation_) {
     TORCH_CHECK(cond.defined(), "adaLN block needs a conditioning tensor");
     auto mods = modulation_->forward(torch::silu(cond)).chunk(6, -1);  // 6 x [B, (N,) D]
-    x = x + drop_path(per_token(mods[2]) * dropout(self_attn_->forward(modulate(normed(norm1_, x), mods[0], mods[1]))));
-    if (cross) x = x + drop_path(dropout(cross(normed(norm_cross_, x))));
-    x = x + drop_path(per_token(mods[5]) * mlp(modulate(normed(norm2_, x), mods[3], mods[4])));
+    auto attended = self_attn_->forward(modulate(normed(norm1_, x), mods[0], mods[1]));
+    x = x + drop_path(per_token(mods[2]) * dropout(attended, kAttention), kAttention);
+    if (cross) x = x + drop_path(dropout(cross(normed(norm_cross_, x)), kCross), kCross);
+    x = x + drop_path(per_token(mods[5]) * mlp(modulate(normed(norm2_, x), mods[3], mods[4])), kMlp);
     return x;
   }
-  x = x + drop_path(dropout(self_attn_->forward(normed(norm1_, x))));
-  if (cross) x = x + drop_path(dropout(cross(normed(norm_cross_, x))));
-  x = x + drop_path(mlp(normed(norm2_, x)));
+  x = x + drop_path(dropout(self_attn_->forward(normed(norm1_, x)), kAttention), kAttention);
+  if (cross) x = x + drop_path(dropout(cross(normed(norm_cross_, x)), kCross), kCross);
+  x = x + drop_path(mlp(normed(norm2_, x)), kMlp);
   return x;
 }
 

@@ -12,7 +12,8 @@ TrunkImpl::TrunkImpl(const TrunkOptions& options_) : options(options_) {
     blocks_->push_back(Block(BlockOptions(d, options.heads())
                                  .mlp_ratio(options.mlp_ratio())
                                  .dropout(options.dropout())
-                                 .drop_path(rate)));
+                                 .drop_path(rate)
+                                 .draw_site(static_cast<uint64_t>(i))));
   }
   register_module("blocks", blocks_);
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(1e-6)));
@@ -31,7 +32,7 @@ TrunkImpl::TrunkImpl(const TrunkOptions& options_) : options(options_) {
 }
 
 TrunkOutput TrunkImpl::forward(const std::vector<std::pair<TokenGroup, torch::Tensor>>& stem_tokens,
-                               int64_t embodiment) {
+                               int64_t embodiment, const torch::Tensor& seeds) {
   TORCH_CHECK(!stem_tokens.empty(), "trunk needs at least one stem's tokens");
   const int64_t b = stem_tokens.front().second.size(0), d = options.width(), nf = options.future_tokens();
   std::vector<torch::Tensor> parts;
@@ -46,7 +47,7 @@ TrunkOutput TrunkImpl::forward(const std::vector<std::pair<TokenGroup, torch::Te
   if (nf > 0) parts.push_back(future_tokens_.unsqueeze(0).expand({b, -1, -1}));
   auto x = torch::cat(parts, 1);  // [B, N, D]
   x = x + embodiment_->weight[embodiment].view({1, 1, d});
-  for (const auto& block : *blocks_) x = block->as<Block>()->forward(x);
+  for (const auto& block : *blocks_) x = block->as<Block>()->forward(x, torch::Tensor(), torch::Tensor(), seeds);
   x = normed(norm_, x);
   const int64_t n = x.size(1), na = options.action_tokens();
   return {x.narrow(1, n - na - nf, na), nf > 0 ? x.narrow(1, n - nf, nf) : torch::Tensor()};

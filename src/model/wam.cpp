@@ -129,7 +129,7 @@ TrunkOutput WamImpl::encode(const EmbodimentBatch& batch) {
   auto tokens = vision_tokens(batch);
   IntraOpThreads threads(per_task(batch.ego) ? 1 : 0);
   tokens.emplace_back(TokenGroup::kProprio, proprio_stems_.at(batch.embodiment)->forward(batch.proprio));
-  return trunk_->forward(tokens, id);
+  return trunk_->forward(tokens, id, batch.seeds);
 }
 
 LossTerms WamImpl::loss(const std::vector<EmbodimentBatch>& batches) { return loss(batches, rank_mean_); }
@@ -265,8 +265,7 @@ std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, 
   if (shards == 1) return "";
   if (!torch::GradMode::is_enabled()) return "autograd is off";
   if (any_autocast()) return "autocast is on (it is per thread)";
-  if (is_training() && (config_.trunk.dropout > 0 || config_.trunk.drop_path > 0))
-    return "model.trunk.dropout / drop_path draw from the global generator";
+  const bool draws = is_training() && (config_.trunk.dropout > 0 || config_.trunk.drop_path > 0);
   for (const auto& b : batches) {
     if (!b.ego.device().is_cpu()) return "the batches are not on the CPU";
     if (b.size() % shards != 0) {
@@ -275,6 +274,11 @@ std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, 
     }
     if (!b.flow_u.defined() || !b.flow_eps.defined() || (b.world.target.defined() && !b.world.seeds.defined())) {
       why << "the '" << b.embodiment << "' batch carries no flow-matching draws of its own (the loader's)";
+      return why.str();
+    }
+    if (draws && !b.seeds.defined()) {
+      why << "the '" << b.embodiment << "' batch carries no per-sample seeds for model.trunk.dropout / drop_path "
+          << "(the loader's): they would draw from the global generator";
       return why.str();
     }
   }

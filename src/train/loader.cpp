@@ -243,6 +243,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   auto flow_u = torch::empty({B});          // [B] ~ U(0, 1)
   auto flow_eps = torch::empty({B, k, D});  // [B, k, D] ~ N(0, 1)
   auto world_seeds = torch::empty({B}, torch::kInt64);  // [B] the world head's draws
+  auto model_seeds = torch::empty({B}, torch::kInt64);  // [B] the trunk's dropout and drop-path
 
   auto ego = torch::empty({B, 3, H, W});  // [B, 3, H, W]
   torch::Tensor wrist_images;              // [B, 2, 3, h, w]
@@ -288,12 +289,14 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     const int64_t t = refs[b].t;
     // Every draw of a sample comes from its own stream: a batch split in shards (ranks) draws
     // what the whole batch would.
-    // (`rng`: augmentation and flow3d queries; `draws`: the heads' flow-matching draws.)
+    // (`rng`: augmentation and flow3d queries; `draws`: the heads' flow-matching draws, then the
+    // seeds of the world head's draws and of the trunk's dropout.)
     std::mt19937_64 rng(sample_seed(seed, first_index + b)), draws(sample_seed(~seed, first_index + b));
     flow_u.data_ptr<float>()[b] = u_draw(draws);
     float* eps_row = flow_eps.data_ptr<float>() + b * k * D;
     for (int64_t i = 0; i < k * D; ++i) eps_row[i] = eps_draw(draws);
     world_seeds.data_ptr<int64_t>()[b] = static_cast<int64_t>(draws() >> 1);
+    model_seeds.data_ptr<int64_t>()[b] = static_cast<int64_t>(draws() >> 1);
     Augment a;
     if (options_.augment) {
       a.shift = options_.shift_px;
@@ -367,6 +370,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   batch.action_mask = action_mask;
   batch.flow_u = flow_u;
   batch.flow_eps = flow_eps;
+  batch.seeds = model_seeds;
   if (cached) {
     batch.world.target = cached_target;
     batch.world.valid = cached_valid;

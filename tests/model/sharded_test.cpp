@@ -30,7 +30,7 @@ using testing::ModelTest;
 
 class ShardedStep : public ModelTest, public ::testing::WithParamInterface<std::string> {};
 
-void check_against_the_whole_batch(const std::string& head, torch::ScalarType dtype, double tolerance);
+void check_against_the_whole_batch(const std::string& label, const ModelConfig& m, double tolerance);
 
 // 4 robot and 6 human samples in 2 shards, a world target valid for 3 of the robot's samples
 // only (so the shards' world normalisers differ and must be averaged), on two threads. Against
@@ -38,14 +38,29 @@ void check_against_the_whole_batch(const std::string& head, torch::ScalarType dt
 // gradients move by 1.4-3.0e-5 between one and two threads (the kernels' rounding), and the
 // shards' by 1.1-4.0e-5; the halves taken in turn give the shards' gradients to 1e-6.
 TEST_P(ShardedStep, GivesTheWholeBatchsGradientsAndTerms) {
-  check_against_the_whole_batch(GetParam(), torch::kFloat, 1e-4);
+  check_against_the_whole_batch(GetParam(), testing::smoke_model(GetParam()), 1e-4);
 }
 
-void check_against_the_whole_batch(const std::string& head, torch::ScalarType dtype, double tolerance) {
-  SCOPED_TRACE(std::string(head) + (dtype == torch::kDouble ? " float64" : " float32"));
+// The paper trunk drops out (model.trunk.dropout 0.1, drop_path 0.1): with the samples' own
+// seeds (model/draws.h) the shards drop out what the whole batch does, so the same holds.
+TEST_F(ModelTest, ShardedStepWithTrunkDropoutGivesTheWholeBatchsGradients) {
+  auto config = testing::smoke_config("flow3d");
+  config.apply_overrides({"model.trunk.dropout=0.1", "model.trunk.drop_path=0.3"});
+  const auto m = ModelConfig::from_config(config);
+  check_against_the_whole_batch("flow3d with dropout", m, 1e-4);
+  // Not vacuous: the trunk does drop out in training.
+  Wam wam(m);
+  std::vector<EmbodimentBatch> batches{batch_with_draws(m, "robot", 4), batch_with_draws(m, "human", 6)};
+  torch::NoGradGuard no_grad;
+  const double trained = wam->loss(batches).at("total").item<double>();
+  wam->eval();
+  EXPECT_NE(trained, wam->loss(batches).at("total").item<double>());
+}
+
+void check_against_the_whole_batch(const std::string& label, const ModelConfig& m, double tolerance) {
+  SCOPED_TRACE(label);
   ThreadsScope threads(2);
   seed_torch(7);
-  auto m = testing::smoke_model(head);
   Wam wam(m);
   std::vector<EmbodimentBatch> batches{batch_with_draws(m, "robot", 4), batch_with_draws(m, "human", 6)};
   if (batches[0].world.target.defined()) batches[0].world.valid = torch::tensor({1, 0, 1, 1}, torch::kBool);
@@ -172,7 +187,13 @@ TEST_F(ModelTest, ShardedStepRefusesWhatItCannotSplit) {
   config.apply_override("model.trunk.dropout=0.1");
   Wam dropout(ModelConfig::from_config(config));
   dropout->train();
-  EXPECT_NE(dropout->shard_refusal(batches, 2).find("dropout"), std::string::npos);
+  EXPECT_EQ(dropout->shard_refusal(batches, 2), "");  // the batches carry per-sample seeds
+  auto unseeded = batches;
+  unseeded[1].seeds = torch::Tensor();
+  EXPECT_NE(dropout->shard_refusal(unseeded, 2).find("'human' batch carries no per-sample seeds for model.trunk.dropout"),
+            std::string::npos)
+      << dropout->shard_refusal(unseeded, 2);
+  EXPECT_EQ(wam->shard_refusal(unseeded, 2), "");  // a trunk that draws nothing needs none
 }
 
 // A failure in one shard (here the ranks' mean, which the last shard in calls) is the error

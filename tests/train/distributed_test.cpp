@@ -104,7 +104,11 @@ class DataParallel : public ::testing::Test {
                                   "train.dist.check_every=1",
                                   "train.dist.timeout_s=20",
                                   "model.world.head=flow3d",
-                                  "model.world.flow3d.points=16"};
+                                  "model.world.flow3d.points=16",
+                                  // The paper trunk's draws: per sample, so the ranks' shards drop
+                                  // out as one process's batch does (model/draws.h).
+                                  "model.trunk.dropout=0.1",
+                                  "model.trunk.drop_path=0.2"};
     if (!extra.empty()) o.push_back(extra);
     return o;
   }
@@ -218,6 +222,7 @@ TEST_F(DataParallel, TheRanksShardsAreTheBatchOfOneProcess) {
       }
       EXPECT_TRUE(torch::equal(w[e].world.query_uv, torch::cat({a[e].world.query_uv, b[e].world.query_uv})));
       EXPECT_TRUE(torch::equal(w[e].world.seeds, torch::cat({a[e].world.seeds, b[e].world.seeds})));
+      EXPECT_TRUE(torch::equal(w[e].seeds, torch::cat({a[e].seeds, b[e].seeds})));
       EXPECT_FALSE(torch::equal(a[e].flow_eps, b[e].flow_eps));  // the shards are different samples
     }
   }

@@ -40,6 +40,10 @@ struct EmbodimentBatch {
   /// seed, so a batch split across ranks trains on the draws one process would; undefined: the
   /// head draws them from the global generator.
   torch::Tensor flow_u, flow_eps;
+  /// [B] int64: each sample's seed for what the model draws itself in training (the trunk's
+  /// dropout and drop-path, model/draws.h), the loader's, per sample, like flow_u; read on the
+  /// CPU. Undefined: the global generator.
+  torch::Tensor seeds;
   WorldTarget world;
 
   int64_t size() const { return ego.size(0); }
@@ -49,18 +53,18 @@ struct EmbodimentBatch {
 template <typename F>
 void for_each_tensor(EmbodimentBatch& b, F&& f) {
   for (torch::Tensor* t : {&b.ego, &b.wrist, &b.proprio, &b.actions, &b.action_mask, &b.flow_u, &b.flow_eps,
-                           &b.world.target, &b.world.valid, &b.world.query_uv, &b.world.query_xyz,
+                           &b.seeds, &b.world.target, &b.world.valid, &b.world.query_uv, &b.world.query_xyz,
                            &b.world.point_mask, &b.world.seeds}) {
     if (t->defined()) f(*t);
   }
 }
 
-/// Moves every tensor of the batch to `device` (a no-op on the CPU). The world draws' seeds
-/// stay where they are: they are read on the CPU.
+/// Moves every tensor of the batch to `device` (a no-op on the CPU). The draws' seeds stay
+/// where they are: they are read on the CPU.
 inline void to_device(EmbodimentBatch& b, const torch::Device& device, bool non_blocking = false) {
   if (device.is_cpu()) return;
   for_each_tensor(b, [&](torch::Tensor& t) {
-    if (&t != &b.world.seeds) t = t.to(device, non_blocking);
+    if (&t != &b.seeds && &t != &b.world.seeds) t = t.to(device, non_blocking);
   });
 }
 

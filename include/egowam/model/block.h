@@ -25,25 +25,30 @@ struct BlockOptions {
   TORCH_ARG(int64_t, context_width) = 0;
   /// Width of an adaLN conditioning vector; 0: plain LayerNorm.
   TORCH_ARG(int64_t, cond_width) = 0;
+  /// Where the block's per-sample draws (dropout, drop-path; model/draws.h) take their sites:
+  /// blocks fed the same seeds draw apart when their draw_site differs. Default: 0
+  TORCH_ARG(uint64_t, draw_site) = 0;
 };
 
 class BlockImpl : public torch::nn::Module {
  public:
   explicit BlockImpl(const BlockOptions& options);
   /// x [B, N, D]; context [B, M, Dc] when cross-attending; cond [B, C] or [B, N, C] with
-  /// adaLN -> [B, N, D].
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context = {}, const torch::Tensor& cond = {});
+  /// adaLN -> [B, N, D]. seeds [B] (int64, CPU): each sample's seed for the block's dropout and
+  /// drop-path in training (model/draws.h); undefined: the global generator.
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& context = {}, const torch::Tensor& cond = {},
+                        const torch::Tensor& seeds = {});
   /// The same with the cross-attention's keys and values over the context precomputed.
-  torch::Tensor forward(const torch::Tensor& x, const KeysValues& context, const torch::Tensor& cond = {});
+  torch::Tensor forward(const torch::Tensor& x, const KeysValues& context, const torch::Tensor& cond = {},
+                        const torch::Tensor& seeds = {});
   /// The cross-attention's keys and values over `context` (a block that cross-attends).
   KeysValues keys_values(const torch::Tensor& context);
   BlockOptions options;
 
  private:
-  torch::Tensor drop_path(const torch::Tensor& branch) const;
   // The block with `cross(x_normed)` as its cross-attention (undefined function: none).
   torch::Tensor run(const torch::Tensor& x, const std::function<torch::Tensor(const torch::Tensor&)>& cross,
-                    const torch::Tensor& cond);
+                    const torch::Tensor& cond, const torch::Tensor& seeds);
 
   torch::nn::LayerNorm norm1_ = nullptr, norm_cross_ = nullptr, norm2_ = nullptr;
   Attention self_attn_ = nullptr, cross_attn_ = nullptr;

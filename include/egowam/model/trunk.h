@@ -44,8 +44,11 @@ struct TrunkOutput {
 class TrunkImpl : public torch::nn::Module {
  public:
   explicit TrunkImpl(const TrunkOptions& options);
-  /// Stem tokens per group ([B, n_g, D] each) and the embodiment id -> read-outs.
-  TrunkOutput forward(const std::vector<std::pair<TokenGroup, torch::Tensor>>& stem_tokens, int64_t embodiment);
+  /// Stem tokens per group ([B, n_g, D] each) and the embodiment id -> read-outs. seeds [B]
+  /// (int64, CPU): each sample's seed for the blocks' dropout and drop-path in training
+  /// (model/draws.h); undefined: the global generator.
+  TrunkOutput forward(const std::vector<std::pair<TokenGroup, torch::Tensor>>& stem_tokens, int64_t embodiment,
+                      const torch::Tensor& seeds = {});
   TrunkOptions options;
 
  private:

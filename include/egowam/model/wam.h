@@ -54,8 +54,9 @@ class WamImpl : public torch::nn::Module {
   LossTerms backward_sharded(const std::vector<EmbodimentBatch>& batches, int shards);
   /// Why `batches` cannot be split into `shards` ("" when they can): the shards must divide
   /// every batch, autograd be on, the batches be on the CPU without autocast (thread-local) and
-  /// carry their own flow-matching (and world) draws, and the trunk draw nothing itself (dropout,
-  /// drop-path), or the shards' draws would race for the global generator.
+  /// carry their own flow-matching (and world) draws and, where the trunk drops out in training
+  /// (dropout, drop-path), their per-sample seeds, or the shards' draws would race for the
+  /// global generator.
   std::string shard_refusal(const std::vector<EmbodimentBatch>& batches, int shards) const;
   /// The shards backward_sharded takes by default on `threads` intra-op threads: one per thread
   /// where the stems are small (per_task's bound on a stem image's work; the step must also
