@@ -79,16 +79,16 @@ bool WamImpl::per_task(const torch::Tensor& images) const {
     case InferenceThreads::kAuto:
       break;
   }
-  return small_stems(images.size(-2), images.size(-1));
-}
-
-bool WamImpl::small_stems(int64_t height, int64_t width) const {
-  // Below 2^30 FLOPs a stem image, the ops are too small to split over threads. Measured at 2
-  // threads (bench/RESULTS.md, session 16), per op -> per task: sim-small (0.011 GFLOP a stem
+  // Below 2^30 FLOPs a stem image, inference's ops are too small to split over threads. Measured
+  // at 2 threads (bench/RESULTS.md, session 16), per op -> per task: sim-small (0.011 GFLOP a stem
   // image) 5.4 -> 2.5 ms; the compare table's small config (64 px ResNet-18 stems, 0.32 GFLOP)
   // 20-22 -> 16 ms; the paper preset (224 px, 3.7 GFLOP) 138-140 -> 162-172 ms, so it stays per op.
+  return small_stems(images.size(-2), images.size(-1), 30);
+}
+
+bool WamImpl::small_stems(int64_t height, int64_t width, int log2_flops) const {
   return vision_stem_flops(config_, static_cast<double>(height), static_cast<double>(width)) <
-         static_cast<double>(int64_t{1} << 30);
+         static_cast<double>(int64_t{1} << log2_flops);
 }
 
 std::vector<std::pair<TokenGroup, torch::Tensor>> WamImpl::vision_tokens(const EmbodimentBatch& batch) {
@@ -286,7 +286,12 @@ std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, 
 }
 
 int WamImpl::auto_shards(const std::vector<EmbodimentBatch>& batches, int threads) const {
-  if (threads < 2 || batches.empty() || !small_stems(batches.front().ego.size(-2), batches.front().ego.size(-1)))
+  // A training step's ops split well over threads from smaller stems on than inference's do: below
+  // 2^26 FLOPs a stem image the shards win. Measured at 2 threads, batch 32 + 32, one shard -> two
+  // (bench/RESULTS.md, session 22): sim-small (0.011 GFLOP) 0.064 -> 0.044 s, at 128 px (0.044)
+  // 0.135 -> 0.110-0.126 s; the compare table's small config at 32 px (0.08) 0.35 -> 0.49-0.55 s,
+  // at 64 px (0.32) 0.61 -> 0.71-0.75 s.
+  if (threads < 2 || batches.empty() || !small_stems(batches.front().ego.size(-2), batches.front().ego.size(-1), 26))
     return 1;
   return shard_refusal(batches, threads).empty() ? threads : 1;
 }

@@ -232,7 +232,8 @@ class Run {
         group->all_reduce_sum(t, "the world-weight all-reduce");
         return t.item<double>() / group->size();
       });
-      // Each rank its own stream for whatever the model draws itself (dropout).
+      // Each rank its own stream for whatever the model draws itself from the global generator
+      // (dropout on CUDA; on the CPU it draws from each sample's seed, model/draws.h).
       seed_rank_stream("");
     }
     optimizer_ = std::make_unique<torch::optim::AdamW>(wam_->parameters(), adam);
@@ -474,8 +475,8 @@ class Run {
   int rank() const { return group_ ? group_->rank() : 0; }
   int world_size() const { return group_ ? group_->size() : 1; }
 
-  // Ranks other than 0 get their own stream for what the model draws itself (dropout), from
-  // (seed, rank, tag); rank 0 keeps the run's.
+  // Ranks other than 0 get their own stream for what the model draws from the global generator
+  // (dropout on CUDA), from (seed, rank, tag); rank 0 keeps the run's.
   void seed_rank_stream(const std::string& tag) {
     if (rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(rank()) + tag));
   }

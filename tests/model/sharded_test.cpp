@@ -196,6 +196,28 @@ TEST_F(ModelTest, ShardedStepRefusesWhatItCannotSplit) {
   EXPECT_EQ(wam->shard_refusal(unseeded, 2), "");  // a trunk that draws nothing needs none
 }
 
+// The compare table's small config (the paper's ResNet-18 stems at 64 px, 0.32 GFLOP an image)
+// trains slower in shards (0.61 -> 0.71 s a step, session 22), so auto takes one, though the step
+// could be split.
+TEST_F(ModelTest, AutoShardsKeepLargeStemsWhole) {
+  ThreadsScope threads(2);
+  Config config = Config::load("paper");
+  config.apply_overrides({"model.image_size=[64, 64]", "model.trunk.width=128", "model.trunk.depth=4",
+                          "model.action_head.width=128", "model.world.head=none"});
+  const auto m = ModelConfig::from_config(config);
+  Wam wam(m);
+  std::vector<EmbodimentBatch> batches;
+  for (const std::string e : {"robot", "human"}) {
+    auto b = testing::random_batch(m, e, 2, 64);
+    b.flow_u = torch::rand({2});
+    b.flow_eps = torch::randn({2, m.chunk_k, m.action_dim});
+    b.seeds = torch::randint(int64_t{1} << 40, {2}, torch::kInt64);
+    batches.push_back(b);
+  }
+  EXPECT_EQ(wam->shard_refusal(batches, 2), "");
+  EXPECT_EQ(wam->auto_shards(batches, 2), 1);
+}
+
 // A failure in one shard (here the ranks' mean, which the last shard in calls) is the error
 // reported, not the abort it causes in the other shard, and nothing is left waiting.
 TEST_F(ModelTest, ShardedStepReportsTheFailingShardsError) {

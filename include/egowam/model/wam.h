@@ -59,7 +59,7 @@ class WamImpl : public torch::nn::Module {
   /// global generator.
   std::string shard_refusal(const std::vector<EmbodimentBatch>& batches, int shards) const;
   /// The shards backward_sharded takes by default on `threads` intra-op threads: one per thread
-  /// where the stems are small (per_task's bound on a stem image's work; the step must also
+  /// where the stems are small (under 2^26 FLOPs a stem image, measured; the step must also
   /// pass shard_refusal), else 1.
   int auto_shards(const std::vector<EmbodimentBatch>& batches, int threads) const;
   /// Data-parallel training: `mean` maps this rank's value of a batch-wide normaliser (the
@@ -84,8 +84,9 @@ class WamImpl : public torch::nn::Module {
  private:
   // loss() with `mean` for the batch-wide normalisers (rank_mean_ or the shards' mean).
   LossTerms loss(const std::vector<EmbodimentBatch>& batches, const std::function<double(double)>& mean);
-  // per_task's bound: a stem image of this size is small enough that one thread per task wins.
-  bool small_stems(int64_t height, int64_t width) const;
+  // Whether a stem image of this size costs under 2^log2_flops FLOPs (per_task's and
+  // auto_shards' bounds: small enough that one thread per task or shard wins).
+  bool small_stems(int64_t height, int64_t width, int log2_flops) const;
 
   ModelConfig config_;
   std::function<double(double)> rank_mean_;
