@@ -3,8 +3,12 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include "egowam/core/allocator.h"
 #include "egowam/core/log.h"
@@ -12,9 +16,10 @@
 
 namespace egowam {
 
-bool multithreaded_conv_gradients_ok() {
+// Whether oneDNN's convolution gradients match LibTorch's own kernels on one and on two threads.
+std::string onednn_conv_gradient_fault() {
   static std::once_flag once;
-  static bool ok = true;
+  static std::string fault;
   std::call_once(once, [] {
     if (!at::hasMKLDNN() || !at::globalContext().userEnabledMkldnn()) return;
     c10::InferenceMode not_inference(false);
@@ -23,30 +28,47 @@ bool multithreaded_conv_gradients_ok() {
     const auto first = torch::randn({8, 3, 7, 7}, generator, torch::kFloat).requires_grad_();
     const auto second = torch::randn({8, 8, 3, 3}, generator, torch::kFloat).requires_grad_();
     const auto image = torch::randn({2, 3, 48, 64}, generator, torch::kFloat);
-    // A vision stem's start, as model/vision_stem.cpp has it.
-    auto gradient = [&](int threads) {
+    // A vision stem's start, as model/vision_stem.cpp has it. The first weight's gradient goes
+    // through the second convolution's input gradient, which trixie's 2.6 gets wrong on one thread.
+    auto gradients = [&](bool onednn, int threads) {
+      at::globalContext().setUserEnabledMkldnn(onednn);
       at::set_num_threads(threads);
       auto y = torch::max_pool2d(torch::relu(torch::conv2d(image, first, {}, 2, 3)), 3, 2, 1);
       y = torch::conv2d(y, second, {}, 1, 1);
-      return torch::autograd::grad({y.pow(2).sum()}, {first})[0];
+      return torch::autograd::grad({y.pow(2).sum()}, {first, second});
     };
     const int saved = at::get_num_threads();
-    const auto one = gradient(1), two = gradient(2);
+    const auto reference = gradients(false, 1);  // LibTorch's own kernels
+    std::vector<std::string> wrong;
+    for (int threads : {1, 2}) {
+      const auto got = gradients(true, threads);
+      double worst = 0;
+      for (size_t i = 0; i < got.size(); ++i) {
+        const double diff = (got[i] - reference[i]).abs().max().item<double>();
+        const double rel = diff / reference[i].abs().max().item<double>();
+        worst = std::isfinite(rel) ? std::max(worst, rel) : INFINITY;
+      }
+      if (worst <= 1e-4) continue;
+      char text[96];
+      std::snprintf(text, sizeof(text), "on %d thread%s (relative error %.2g)", threads, threads > 1 ? "s" : "", worst);
+      wrong.emplace_back(text);
+    }
     at::set_num_threads(saved);
-    const double diff = (two - one).abs().max().item<double>(), scale = one.abs().max().item<double>();
-    ok = std::isfinite(diff) && diff <= 1e-4 * scale;
+    at::globalContext().setUserEnabledMkldnn(true);
+    for (size_t i = 0; i < wrong.size(); ++i) fault += (i ? " and " : "") + wrong[i];
   });
-  return ok;
+  return fault;
 }
 
 void guard_convolution_gradients() {
   static std::once_flag once;
   std::call_once(once, [] {
-    if (multithreaded_conv_gradients_ok()) return;
+    const auto fault = onednn_conv_gradient_fault();
+    if (fault.empty()) return;
     at::globalContext().setUserEnabledMkldnn(false);
-    log_warn("this LibTorch (", TORCH_VERSION, ") gets convolution weight gradients wrong on more than one thread "
-             "through oneDNN (seen with Debian trixie's 2.6): convolutions run on LibTorch's own kernels instead, "
-             "slower (core/runtime.h)");
+    log_warn("this LibTorch (", TORCH_VERSION, ") gets convolution gradients wrong through oneDNN ", fault,
+             " (seen with Debian trixie's 2.6: input gradients of 3x3 convolutions of 8 channels or fewer, on one "
+             "thread every time, on two now and then): convolutions run on LibTorch's own kernels instead, slower (core/runtime.h)");
   });
 }
 

@@ -288,7 +288,7 @@ std::string WamImpl::shard_refusal(const std::vector<EmbodimentBatch>& batches, 
 int WamImpl::auto_shards(const std::vector<EmbodimentBatch>& batches, int threads) const {
   // A training step's ops split well over threads from smaller stems on than inference's do: below
   // 2^26 FLOPs a stem image the shards win. Measured at 2 threads, batch 32 + 32, one shard -> two
-  // (bench/RESULTS.md, session 22): sim-small (0.011 GFLOP) 0.064 -> 0.044 s, at 128 px (0.044)
+  // (bench/RESULTS.md, session 22): sim-small (0.011 GFLOP) 0.062-0.066 -> 0.044 s, at 128 px (0.044)
   // 0.135 -> 0.110-0.126 s; the compare table's small config at 32 px (0.08) 0.35 -> 0.49-0.55 s,
   // at 64 px (0.32) 0.61 -> 0.71-0.75 s.
   if (threads < 2 || batches.empty() || !small_stems(batches.front().ego.size(-2), batches.front().ego.size(-1), 26))

@@ -40,8 +40,10 @@ nlohmann::json build_info() {
   info["onednn"] = !at::hasMKLDNN() ? "not in this LibTorch"
                    : !at::globalContext().userEnabledMkldnn()
                        ? "off"
-                       : (multithreaded_conv_gradients_ok() ? "on" : "on, but its convolution gradients are wrong on "
-                                                                     "two threads: training turns it off (core/runtime.h)");
+                       : (onednn_conv_gradient_fault().empty()
+                              ? "on"
+                              : "on, but its convolution gradients are wrong " + onednn_conv_gradient_fault() +
+                                    ": training turns it off (core/runtime.h)");
   info["cuda"] = torch::cuda::is_available()
                      ? std::to_string(torch::cuda::device_count()) + " device(s)"
                      : std::string(at::hasCUDA() ? "built with CUDA, no device visible" : "not in this LibTorch");

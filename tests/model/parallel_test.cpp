@@ -115,22 +115,30 @@ TEST_F(ModelTest, PerTaskInferenceGivesPerOpInferencesActions) {
 namespace egowam::model {
 namespace {
 
-// core/runtime.h guard_convolution_gradients (ModelTest's SetUp calls it): whatever
-// this LibTorch, a stem's convolution weight gradient on two threads is then the one-thread one,
-// and oneDNN is off exactly where the check found it wrong.
-TEST_F(ModelTest, ConvolutionGradientsOnTwoThreadsMatchOneAfterTheGuard) {
-  EXPECT_EQ(at::globalContext().userEnabledMkldnn(), multithreaded_conv_gradients_ok() || !at::hasMKLDNN());
+// core/runtime.h guard_convolution_gradients (ModelTest's SetUp calls it): whatever this
+// LibTorch, a stem's convolution gradients on one and on two threads are then LibTorch's own
+// kernels', and oneDNN is off exactly where the check found a fault.
+TEST_F(ModelTest, ConvolutionGradientsOnOneAndTwoThreadsMatchLibTorchsKernelsAfterTheGuard) {
+  EXPECT_EQ(at::globalContext().userEnabledMkldnn(), onednn_conv_gradient_fault().empty() || !at::hasMKLDNN());
   torch::manual_seed(3);
   auto first = torch::randn({8, 3, 7, 7}).requires_grad_();
   auto second = torch::randn({8, 8, 3, 3}).requires_grad_();
   const auto image = torch::randn({3, 3, 40, 56});
-  auto gradient = [&](int threads) {
+  auto gradients = [&](int threads) {
     ThreadsScope scope(threads);
     auto y = torch::max_pool2d(torch::relu(torch::conv2d(image, first, {}, 2, 3)), 3, 2, 1);
-    return torch::autograd::grad({torch::conv2d(y, second, {}, 1, 1).pow(2).sum()}, {first})[0];
+    return torch::autograd::grad({torch::conv2d(y, second, {}, 1, 1).pow(2).sum()}, {first, second});
   };
-  const auto one = gradient(1), two = gradient(2);
-  EXPECT_LT(((two - one).abs().max() / one.abs().max()).item<double>(), 1e-4);
+  const bool onednn = at::globalContext().userEnabledMkldnn();
+  at::globalContext().setUserEnabledMkldnn(false);
+  const auto reference = gradients(1);
+  at::globalContext().setUserEnabledMkldnn(onednn);
+  for (int threads : {1, 2}) {
+    const auto got = gradients(threads);
+    for (size_t i = 0; i < got.size(); ++i)
+      EXPECT_LT(((got[i] - reference[i]).abs().max() / reference[i].abs().max()).item<double>(), 1e-4)
+          << "weight " << i << ", " << threads << " thread(s)";
+  }
 }
 
 }  // namespace

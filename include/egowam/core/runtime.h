@@ -12,17 +12,21 @@ namespace egowam {
 /// cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool that Debian's OpenBLAS
 /// (openmp build) also uses. Returns the count.
 int configure_runtime(int threads);
-/// Whether this LibTorch's convolution weight gradient on two threads matches the one on one
-/// thread, on a vision stem's start (a 7x7 stride-2 convolution of 3 channels, ReLU, max-pool, a
-/// 3x3 convolution). Debian trixie's LibTorch 2.6 (system oneDNN 3.6) gets it wrong, up to NaN,
-/// on two threads; 1.13 gets it right. Measured once per process (a few ms) on a generator of
-/// its own; true where oneDNN is not in use.
-bool multithreaded_conv_gradients_ok();
-/// Once per process: where multithreaded_conv_gradients_ok() is false, turns oneDNN off for
+/// "" where this LibTorch's oneDNN convolution gradients match its own kernels' on one and on
+/// two threads, on a vision stem's start (a 7x7 stride-2 convolution of 3 channels, ReLU,
+/// max-pool, a 3x3 convolution of 8 channels); else which thread counts are wrong and by how
+/// much. Debian trixie's LibTorch 2.6 (system oneDNN 3.6) gets the input gradient of 3x3
+/// stride-1 convolutions of 4 or 8 channels wrong on one thread every time, and on two threads
+/// now and then (bench/RESULTS.md, session 22); 1.13 and forky's 2.14 get them right. Measured once per
+/// process (a few ms) on a generator of its own; "" where oneDNN is not in use.
+std::string onednn_conv_gradient_fault();
+/// Once per process: where onednn_conv_gradient_fault() finds a fault, turns oneDNN off for
 /// LibTorch's operators (setUserEnabledMkldnn(false): convolutions on LibTorch's own kernels,
-/// right and slower) and warns once. What trains convolutions calls it first (the trainer, the
-/// VAE and DINO pretraining, bench model), and Policy::load once its checks pass, so that a
-/// policy's chunks are the same bits in a server and in the process that trained it.
+/// right and slower) and warns once. Process-wide, since a step's thread count is not fixed: a
+/// sharded step, a data-parallel rank or `--threads 1` runs its convolutions on one thread.
+/// What trains convolutions calls it first (the trainer, the VAE and DINO pretraining, bench
+/// model), and Policy::load once its checks pass, so that a policy's chunks are the same bits in
+/// a server and in the process that trained it.
 void guard_convolution_gradients();
 /// `requested` when positive, else the machine's core count (at least 1): thread and worker counts.
 int resolve_workers(int requested);
