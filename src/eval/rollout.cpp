@@ -112,6 +112,7 @@ nlohmann::json summary_json(const EvalSummary& s) {
           {"success_cp95", {s.cp_interval.lower, s.cp_interval.upper}},
           {"score_mean", s.score.mean},
           {"score_ci95", {s.score.interval.lower, s.score.interval.upper}},
+          {"training_renderers", s.training_renderers},
           {"seconds", s.seconds}};
 }
 
@@ -184,6 +185,32 @@ std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
   return train::checkpoint_fingerprint(checkpoint_dir);
 }
 
+std::map<std::string, std::string> training_renderers(const Config& config) {
+  std::map<std::string, std::string> out;
+  for (const auto& [embodiment, dir] : train::training_datasets(config)) {
+    const std::string settings = fs::join(dir, "collect.json");
+    if (!fs::exists(settings)) continue;
+    const auto j = nlohmann::json::parse(fs::read_text(settings), nullptr, false);
+    if (j.is_object() && j.contains("renderer") && j["renderer"].is_string())
+      out[embodiment + ": " + dir] = j["renderer"].get<std::string>();
+  }
+  return out;
+}
+
+namespace {
+
+// Warns where the policy's training images came from another renderer than this evaluation's.
+void warn_of_other_renderers(const std::string& checkpoint, const std::map<std::string, std::string>& trained) {
+  const std::string now = sim::render_platform();
+  for (const auto& [dataset, renderer] : trained) {
+    if (renderer == now) continue;
+    log_warn("eval: ", checkpoint, " trained on images drawn by '", renderer, "' (", dataset,
+             "); this evaluation draws them with '", now, "': the policy sees another renderer's images");
+  }
+}
+
+}  // namespace
+
 nlohmann::json options_record(const EvalOptions& o) {
   return {{"task", o.task},           {"split", o.split},         {"episodes", o.episodes},
           {"first_seed", o.first_seed}, {"execute_s", o.execute_s}, {"image_size", o.image_size},
@@ -247,6 +274,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   // What the rollouts need to know about the policy: from the checkpoint, or the server's metadata.
   std::unique_ptr<ChunkSource> first_source;
   std::string checkpoint = checkpoint_dir, fingerprint, weights;
+  std::map<std::string, std::string> trained_renderers;
   double horizon_s = 1.5;
   data::RotationRep rotation = data::RotationRep::kYpr;
   bool wrist = false;
@@ -257,6 +285,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   policy_options.device = options.device;
   if (options.server.empty()) {
     Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
+    trained_renderers = training_renderers(config);
     horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
     // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
     rotation = data::rotation_rep_from_config(config);
@@ -295,6 +324,8 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
       check(checkpoint_fingerprint(checkpoint_dir) == fingerprint, options.server, ": serves ", spec.checkpoint,
             " (weights ", fingerprint, "), not ", checkpoint_dir);
     }
+    const std::string served_config = fs::join(checkpoint, "config.yaml");
+    if (fs::exists(served_config)) trained_renderers = training_renderers(Config::load(served_config));
     first_source = std::make_unique<RemotePolicy>(std::move(client));
   }
   // Another worker's policy: loaded (or connected) in that worker's thread, whose intra-op
@@ -304,6 +335,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     return std::make_unique<RemotePolicy>(serve::Client::connect(options.server, options.api_key));
   };
   const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
+  warn_of_other_renderers(checkpoint, trained_renderers);
 
   sim::EnvOptions env_options;
   env_options.image_size = options.image_size;
@@ -382,6 +414,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   summary.seeds = options.first_seed >= 0 ? std::to_string(options.first_seed) + ":" + std::to_string(options.episodes)
                                           : "fixed";
   summary.weights = weights;
+  summary.training_renderers = trained_renderers;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!out_dir.empty()) {
     fs::write_text_atomic(fs::join(out_dir, "episodes.csv"), results_csv(summary));

@@ -112,18 +112,27 @@ std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
   return fingerprint;
 }
 
+std::vector<std::pair<std::string, std::string>> training_datasets(const Config& config) {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!config.has("train.data")) return out;
+  for (const auto& item : config.root()["train"]["data"]) {
+    const auto embodiment = item.first.as<std::string>();
+    if (item.second.IsSequence()) {
+      for (const auto& d : item.second.as<std::vector<std::string>>()) out.emplace_back(embodiment, d);
+    } else {
+      out.emplace_back(embodiment, item.second.as<std::string>());
+    }
+  }
+  return out;
+}
+
 nlohmann::json run_provenance(const Config& config) {
   nlohmann::json j;
   j["code_version"] = code_version();
   nlohmann::json data = nlohmann::json::object();
-  if (config.has("train.data")) {
-    for (const auto& item : config.root()["train"]["data"]) {
-      std::vector<std::string> dirs = item.second.IsSequence() ? item.second.as<std::vector<std::string>>()
-                                                               : std::vector<std::string>{item.second.as<std::string>()};
-      nlohmann::json list = nlohmann::json::array();
-      for (const auto& d : dirs) list.push_back({{"dir", d}, {"fingerprint", dataset_fingerprint(d)}});
-      data[item.first.as<std::string>()] = list;
-    }
+  for (const auto& [embodiment, dir] : training_datasets(config)) {
+    if (!data.contains(embodiment)) data[embodiment] = nlohmann::json::array();
+    data[embodiment].push_back({{"dir", dir}, {"fingerprint", dataset_fingerprint(dir)}});
   }
   j["datasets"] = data;
   nlohmann::json encoders = nlohmann::json::object();

@@ -4,12 +4,17 @@
 // success rate with its 95 % bounds (randomised UMA and Clopper-Pearson) and the mean
 // normalised sub-task score with a 95 % interval. Torch-free header.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "egowam/eval/bounds.h"
+
+namespace egowam {
+class Config;
+}
 
 namespace egowam::eval {
 
@@ -76,6 +81,9 @@ struct EvalSummary {
   Interval cp_interval;             ///< two-sided 95 % Clopper-Pearson interval
   MeanInterval score;               ///< mean normalised score, 95 % t-interval
   double seconds = 0;
+  /// The GL renderers that drew the policy's training images (training_renderers), by
+  /// "<embodiment>: <folder>"; empty where unknown (a server without a checkpoint folder).
+  std::map<std::string, std::string> training_renderers;
 };
 
 /// Runs the rollouts; writes `out_dir`/episodes.csv, summary.json and videos/ when out_dir
@@ -85,6 +93,13 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
 
 /// Summary statistics from per-episode results (exposed for the study and tests).
 EvalSummary summarise(std::vector<EpisodeResult> episodes, uint64_t bound_seed);
+
+/// The GL renderers that drew a run's training images: the "renderer" of the collect.json in
+/// each train.data folder of its resolved `config`, by "<embodiment>: <folder>". Folders
+/// without one (imported data, a collection older than the record, a folder moved away) are
+/// left out. evaluate() warns where one differs from sim::render_platform(): the policy then
+/// sees images from another renderer than it trained on.
+std::map<std::string, std::string> training_renderers(const Config& config);
 
 /// The weights hash an evaluation of `checkpoint_dir` records.
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "egowam/core/config.h"
@@ -28,6 +29,10 @@ std::string file_fingerprint(const std::string& path);
 /// A checkpoint folder's weights hash: weights.safetensors, "+" the EMA weights' hash when the
 /// folder has them (model/checkpoint.h). Throws naming the file when the weights are missing.
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir);
+
+/// The train.data folders of `config` as (embodiment, folder) pairs, in the config's order (an
+/// embodiment's value is one folder or a list).
+std::vector<std::pair<std::string, std::string>> training_datasets(const Config& config);
 
 /// What a run trained from, under `config`: code version, {embodiment: [{dir,
 /// fingerprint}]} of train.data, and {config key: hash} of the encoder weights it names.
