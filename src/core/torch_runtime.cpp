@@ -68,7 +68,8 @@ void guard_convolution_gradients() {
     at::globalContext().setUserEnabledMkldnn(false);
     log_warn("this LibTorch (", TORCH_VERSION, ") gets convolution gradients wrong through oneDNN ", fault,
              " (seen with Debian trixie's 2.6: input gradients of 3x3 convolutions of 8 channels or fewer, on one "
-             "thread every time, on two now and then): convolutions run on LibTorch's own kernels instead, slower (core/runtime.h)");
+             "thread every time, on two now and then): convolutions run on LibTorch's own kernels instead, "
+             "slower (core/runtime.h)");
   });
 }
 

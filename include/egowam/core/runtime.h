@@ -17,8 +17,8 @@ int configure_runtime(int threads);
 /// max-pool, a 3x3 convolution of 8 channels); else which thread counts are wrong and by how
 /// much. Debian trixie's LibTorch 2.6 (system oneDNN 3.6) gets the input gradient of 3x3
 /// stride-1 convolutions of 4 or 8 channels wrong on one thread every time, and on two threads
-/// now and then (bench/RESULTS.md, session 22); 1.13 and forky's 2.14 get them right. Measured once per
-/// process (a few ms) on a generator of its own; "" where oneDNN is not in use.
+/// now and then (bench/RESULTS.md, session 22); 1.13 and forky's 2.14 get them right. Measured
+/// once per process (a few ms) on a generator of its own; "" where oneDNN is not in use.
 std::string onednn_conv_gradient_fault();
 /// Once per process: where onednn_conv_gradient_fault() finds a fault, turns oneDNN off for
 /// LibTorch's operators (setUserEnabledMkldnn(false): convolutions on LibTorch's own kernels,
