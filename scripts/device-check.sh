@@ -92,6 +92,17 @@ if [ $failed = 0 ]; then
   fi
 fi
 
+# What the build runs on (egowam info: LibTorch, threads, BLAS, oneDNN and its gradient check, CUDA).
+if [ -x "$build/bin/egowam" ]; then
+  if timeout 60 "$build/bin/egowam" info >"$out/info.txt" 2>&1; then
+    cat "$out/info.txt"
+    note "egowam info" ok "$(grep -E '^cuda' "$out/info.txt" | sed 's/^cuda *//')"
+  else
+    tail -5 "$out/info.txt"
+    note "egowam info" FAILED "see info.txt"
+  fi
+fi
+
 # 2. The tests: the cuda label (the model on the device against the CPU), then the model's
 # unit tests on this LibTorch.
 if [ $failed = 0 ]; then

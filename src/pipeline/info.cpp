@@ -1,19 +1,26 @@
 #include "egowam/pipeline/info.h"
 
-#include <H5public.h>
 #include <dlfcn.h>
-#include <mujoco/mujoco.h>
 #include <torch/torch.h>
 
+// The EGOWAM_SUBSET=model build (scripts/device-check.sh) compiles this file into its egowam
+// without the simulator, HDF5, OpenCV or the distributed trainer.
+#ifndef EGOWAM_MODEL_SUBSET
+#include <H5public.h>
+#include <mujoco/mujoco.h>
+
 #include <opencv2/core/version.hpp>
+#endif
 
 #include <filesystem>
 #include <sstream>
 
 #include "egowam/core/error.h"
 #include "egowam/core/runtime.h"
+#ifndef EGOWAM_MODEL_SUBSET
 #include "egowam/sim/renderer.h"
 #include "egowam/train/distributed.h"
+#endif
 
 namespace egowam::pipeline {
 namespace {
@@ -47,6 +54,9 @@ nlohmann::json build_info() {
   info["cuda"] = torch::cuda::is_available()
                      ? std::to_string(torch::cuda::device_count()) + " device(s)"
                      : std::string(at::hasCUDA() ? "built with CUDA, no device visible" : "not in this LibTorch");
+#ifdef EGOWAM_MODEL_SUBSET
+  for (const char* key : {"nccl", "renderer", "mujoco", "hdf5", "opencv"}) info[key] = "not in this build (EGOWAM_SUBSET=model)";
+#else
   info["nccl"] = train::nccl_available() ? "linked" : "not linked";
   try {
     info["renderer"] = sim::render_platform();
@@ -58,6 +68,7 @@ nlohmann::json build_info() {
   H5get_libversion(&major, &minor, &release);
   info["hdf5"] = std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release);
   info["opencv"] = CV_VERSION;
+#endif
   return info;
 }
 
