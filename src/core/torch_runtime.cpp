@@ -50,7 +50,10 @@ std::string onednn_conv_gradient_fault() {
       }
       if (worst <= 1e-4) continue;
       char text[96];
-      std::snprintf(text, sizeof(text), "on %d thread%s (relative error %.2g)", threads, threads > 1 ? "s" : "", worst);
+      if (std::isfinite(worst))
+        std::snprintf(text, sizeof(text), "on %d thread%s (relative error %.2g)", threads, threads > 1 ? "s" : "", worst);
+      else
+        std::snprintf(text, sizeof(text), "on %d thread%s (non-finite values)", threads, threads > 1 ? "s" : "");
       wrong.emplace_back(text);
     }
     at::set_num_threads(saved);
