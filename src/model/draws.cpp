@@ -28,9 +28,10 @@ torch::Tensor keep_mask(const torch::Tensor& seeds, int64_t per_row, double keep
   const uint64_t threshold = static_cast<uint64_t>(std::ldexp(keep, 32));  // u < threshold: kept
   const float scale = static_cast<float>(1.0 / keep);
   const uint64_t site_key = mix((site + 1) * kGolden);
+  const int64_t* row_seeds = s.data_ptr<int64_t>();
   float* out = mask.data_ptr<float>();
   for (int64_t b = 0; b < rows; ++b) {
-    uint64_t state = mix(static_cast<uint64_t>(s.data_ptr<int64_t>()[b]) ^ site_key);
+    uint64_t state = mix(static_cast<uint64_t>(row_seeds[b]) ^ site_key);
     float* row = out + b * per_row;
     for (int64_t i = 0; i < per_row; i += 2) {
       const uint64_t z = mix(state += kGolden);

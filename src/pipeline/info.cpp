@@ -44,13 +44,12 @@ nlohmann::json build_info() {
   info["libtorch"] = TORCH_VERSION;
   info["threads"] = runtime_threads();
   info["blas"] = defining_library("sgemm_");
-  info["onednn"] = !at::hasMKLDNN() ? "not in this LibTorch"
-                   : !at::globalContext().userEnabledMkldnn()
-                       ? "off"
-                       : (onednn_conv_gradient_fault().empty()
-                              ? "on"
-                              : "on, but its convolution gradients are wrong " + onednn_conv_gradient_fault() +
-                                    ": training turns it off (core/runtime.h)");
+  const std::string fault = onednn_conv_gradient_fault();
+  info["onednn"] = !at::hasMKLDNN()                            ? "not in this LibTorch"
+                   : !at::globalContext().userEnabledMkldnn() ? "off"
+                   : fault.empty()                            ? "on"
+                                   : "on, but its convolution gradients are wrong " + fault +
+                                         ": training turns it off (core/runtime.h)";
   info["cuda"] = torch::cuda::is_available()
                      ? std::to_string(torch::cuda::device_count()) + " device(s)"
                      : std::string(at::hasCUDA() ? "built with CUDA, no device visible" : "not in this LibTorch");

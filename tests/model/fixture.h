@@ -52,8 +52,9 @@ inline EmbodimentBatch random_batch(const ModelConfig& m, const std::string& emb
 
 /// A random batch with the draws the loader gives every sample (flow-matching u and eps, world
 /// seeds, the trunk's dropout seeds).
-inline EmbodimentBatch batch_with_draws(const ModelConfig& m, const std::string& embodiment, int64_t b) {
-  auto batch = random_batch(m, embodiment, b);
+inline EmbodimentBatch batch_with_draws(const ModelConfig& m, const std::string& embodiment, int64_t b,
+                                        int64_t image = 32) {
+  auto batch = random_batch(m, embodiment, b, image);
   batch.flow_u = torch::rand({b});
   batch.flow_eps = torch::randn({b, m.chunk_k, m.action_dim});
   if (batch.world.target.defined()) batch.world.seeds = torch::randint(int64_t{1} << 40, {b}, torch::kInt64);

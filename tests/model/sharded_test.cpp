@@ -206,14 +206,7 @@ TEST_F(ModelTest, AutoShardsKeepLargeStemsWhole) {
                           "model.action_head.width=128", "model.world.head=none"});
   const auto m = ModelConfig::from_config(config);
   Wam wam(m);
-  std::vector<EmbodimentBatch> batches;
-  for (const std::string e : {"robot", "human"}) {
-    auto b = testing::random_batch(m, e, 2, 64);
-    b.flow_u = torch::rand({2});
-    b.flow_eps = torch::randn({2, m.chunk_k, m.action_dim});
-    b.seeds = torch::randint(int64_t{1} << 40, {2}, torch::kInt64);
-    batches.push_back(b);
-  }
+  std::vector<EmbodimentBatch> batches{batch_with_draws(m, "robot", 2, 64), batch_with_draws(m, "human", 2, 64)};
   EXPECT_EQ(wam->shard_refusal(batches, 2), "");
   EXPECT_EQ(wam->auto_shards(batches, 2), 1);
 }
