@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(egowam VERSION 0.1.0 LANGUAGES CXX C)
+project(egowam VERSION 0.2.0 LANGUAGES CXX C)
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
@@ -73,7 +73,7 @@ if("${TORCH_CXX_FLAGS}" MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
           "linking them together fails. Use a cxx11-ABI LibTorch (the 'cxx11 ABI' LibTorch download, "
           "or a torch wheel built with it) or Debian's libtorch-dev.")
 endif()
-# EGOWAM_SUBSET=model builds only the model and the policy, `egowam bench model` and the model's
+# EGOWAM_SUBSET=model builds only the model, the policy, the process group, `egowam bench model` and the model's
 # tests (the `cuda` ones among them) on LibTorch, yaml-cpp, nlohmann-json, Eigen, CLI11 and GoogleTest:
 # what scripts/device-check.sh builds on a GPU machine that has none of the Debian libraries
 # below (HDF5, OpenCV, FFmpeg, MuJoCo, ...). The default, all, builds everything.
@@ -124,7 +124,7 @@ if(EGOWAM_SUBSET STREQUAL "all")
   find_path(EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
   set(EGOWAM_AREAS core geometry io data targets model train policy sim serve eval pipeline)
 else()
-  set(EGOWAM_AREAS core geometry model policy)
+  set(EGOWAM_AREAS core geometry model policy train)  # train: its process group alone
 endif()
 
 # Every target: the same definitions and warnings (the precompiled headers need them equal).

@@ -67,6 +67,11 @@ if [ "$mode" = "device" ]; then
   torch_prefix="$(python3 -c 'import torch; print(torch.utils.cmake_prefix_path)')" || exit 1
   python3 -c 'import torch; print("torch", torch.__version__, "cuda", torch.version.cuda, "cxx11 abi", torch.compiled_with_cxx11_abi())'
   command -v nvcc >/dev/null || export PATH="/usr/local/cuda/bin:$PATH"
+  # nccl.h for ProcessGroupNCCL (src/train/sources.cmake): the nvidia-nccl wheel's, where there is one.
+  if [ -z "${NCCL_INCLUDE_DIR:-}" ]; then
+    nccl_include="$(python3 -c 'import nvidia.nccl, os; print(os.path.join(list(nvidia.nccl.__path__)[0], "include"))' 2>/dev/null)"
+    [ -n "$nccl_include" ] && [ -f "$nccl_include/nccl.h" ] && export NCCL_INCLUDE_DIR="$nccl_include"
+  fi
   cmake_args+=("-DCMAKE_PREFIX_PATH=$devroot/usr;$torch_prefix" "-DTORCH_CUDA_ARCH_LIST=9.0")
   export LD_LIBRARY_PATH="$devroot/usr/lib/x86_64-linux-gnu${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
   device=cuda
@@ -78,7 +83,7 @@ fi
 
 # 1. Configure and build the subset.
 if cmake -S "$root" -B "$build" "${cmake_args[@]}" >"$out/configure.log" 2>&1; then
-  note configure ok "$(grep -m1 'egowam: LibTorch' "$out/configure.log" | sed 's/^-- egowam: //')"
+  note configure ok "$(grep -m1 'egowam: LibTorch' "$out/configure.log" | sed 's/^-- egowam: //'); $(grep -m1 'egowam: ProcessGroupNCCL' "$out/configure.log" | sed 's/^-- egowam: //')"
 else
   tail -40 "$out/configure.log"
   note configure FAILED "see configure.log"
@@ -103,10 +108,10 @@ if [ -x "$build/bin/egowam" ]; then
   fi
 fi
 
-# 2. The tests: the cuda label (the model on the device against the CPU), then the model's
-# unit tests on this LibTorch.
+# 2. The tests: the cuda label (the model on the device against the CPU; two ranks' collectives
+# on the device, a group of one on NCCL), then the model's unit tests on this LibTorch.
 if [ $failed = 0 ]; then
-  for t in cuda_model model; do
+  for t in cuda_model cuda_group model; do
     bin="$build/tests/egowam_test_$t"
     if timeout 240 "$bin" --gtest_brief=1 >"$out/test_$t.log" 2>&1; then
       note "tests $t" ok "$(grep -Eo '\[  PASSED  \] [0-9]+ tests?' "$out/test_$t.log" | grep -Eo '[0-9]+') passed, $(grep -Eo '\[  SKIPPED \] [0-9]+' "$out/test_$t.log" | grep -Eo '[0-9]+$' || echo 0) skipped, $(elapsed)"
@@ -117,7 +122,8 @@ if [ $failed = 0 ]; then
   done
 fi
 
-# 3. The benches: sim-small and the paper preset, fp32 (TF32 on CUDA) and bf16.
+# 3. The benches: sim-small and the paper preset, fp32 (TF32 on CUDA) and bf16; the paper preset
+# again with the device generator's dropout masks.
 if [ $failed = 0 ] || [ -x "$build/bin/egowam" ]; then
   for preset in sim-small paper; do
     for precision in fp32 bf16; do
@@ -131,12 +137,25 @@ if [ $failed = 0 ] || [ -x "$build/bin/egowam" ]; then
       fi
     done
   done
+  # The paper trunk's per-sample dropout masks (int64 ops on the device) against the device's
+  # generator: what exact shards and ranks cost a GPU step.
+  name=bench_paper_fp32_generator
+  if timeout 150 "$build/bin/egowam" bench model --preset paper --device "$device" --draws generator \
+       "${bench_steps[@]}" --json "$out/$name.json" >"$out/$name.log" 2>&1; then
+    note "$name" ok "$(elapsed)"
+  else
+    tail -5 "$out/$name.log"
+    note "$name" FAILED "see $name.log"
+  fi
 fi
 
-# 4. Data-parallel training over GPUs needs the full build (the trainer, HDF5 data, and the
-# ProcessGroupNCCL it links where the LibTorch has CUDA), which this machine cannot build.
+# 4. Data-parallel training: the collectives above (cuda_group) ran two ranks on the device(s),
+# on NCCL where there are two GPUs; the whole trainer needs the full build (HDF5 data), which
+# this machine cannot build.
 gpus=$(command -v nvidia-smi >/dev/null && nvidia-smi -L | wc -l || echo 0)
-note "2-GPU data-parallel step" "not run" "$gpus GPU(s); needs the full build"
+ranks=$(grep -m1 -o '\[ ranks    \] .*' "$out/test_cuda_group.log" 2>/dev/null | sed 's/^\[ ranks    \] //')
+if [ -n "$ranks" ]; then ran=ran; else ran="not run"; fi
+note "2-rank data-parallel collectives" "$ran" "$gpus GPU(s)${ranks:+: $ranks}; the trainer needs the full build"
 
 # The tables.
 {
@@ -152,14 +171,15 @@ for path in sorted(glob.glob(os.path.join(sys.argv[1], "bench_*.json"))):
     with open(path) as f:
         r = json.load(f)
     peak = "bf16" if r["precision"] == "bf16" else ("TF32" if r["tf32"] else "fp32")
-    rows.append(f"| {r['preset']} | {r['device']} | {r['precision']}{' (TF32)' if r['tf32'] else ''} | "
+    masks = r.get("draws", "per-sample")
+    rows.append(f"| {r['preset']} | {r['device']} | {r['precision']}{' (TF32)' if r['tf32'] else ''} | {masks} | "
                 f"{r['parameters']['total'] / 1e6:.1f} M | {r['batch']} | {r['step_s_median'] * 1e3:.1f} | "
                 f"{r['samples_per_s']:.0f} | {r['latency_ms_p50']:.2f} / {r['latency_ms_p99']:.2f} | "
                 f"{r['achieved_gflops'] / 1e3:.2f} | {r['peak_gflops'] / 1e3:.1f} ({peak}) | {100 * r['mfu']:.1f} % |")
 if rows:
-    print("| preset | device | precision | params | batch per embodiment | train step ms | samples/s | "
+    print("| preset | device | precision | dropout masks | params | batch per embodiment | train step ms | samples/s | "
           "inference p50 / p99 ms | achieved TFLOP/s | matmul peak TFLOP/s | MFU |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
 EOF
 echo

@@ -40,6 +40,9 @@ set(EGOWAM_MODEL_TESTS tests/model/model_config_test.cpp tests/model/action_head
     tests/model/parallel_test.cpp tests/model/sharded_test.cpp tests/model/draws_test.cpp)
 # The model and the policy on a GPU against the CPU (label cuda; every build, the subset's too).
 egowam_add_test(cuda_model TORCH LABEL cuda LIBS egowam_policy SOURCES tests/cuda/model_cuda_test.cpp)
+# Data-parallel collectives on the device, two ranks of this executable (every build too).
+egowam_add_test(cuda_group TORCH LABEL cuda LIBS egowam_train egowam_model SOURCES tests/cuda/group_cuda_test.cpp)
+target_include_directories(egowam_test_cuda_group PRIVATE ${CMAKE_SOURCE_DIR}/src)  # train/process_group.h
 if(EGOWAM_SUBSET STREQUAL "model")
   egowam_add_test(model TORCH LIBS egowam_model SOURCES ${EGOWAM_MODEL_TESTS})
   return()

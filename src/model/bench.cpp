@@ -190,6 +190,11 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   const bool bf16 = opt.precision == "bf16";
   check(!bf16 || opt.shards <= 1, "bench model: --shards ", opt.shards,
         " with --precision bf16: autocast is per thread, so a bf16 step runs whole (--shards 1)");
+  check(opt.draws == "per-sample" || opt.draws == "generator", "bench model: --draws '", opt.draws,
+        "' (per-sample | generator)");
+  check(opt.draws == "per-sample" || opt.shards <= 1, "bench model: --shards ", opt.shards,
+        " with --draws generator: shards need per-sample draws (model/draws.h)");
+  r.draws = opt.draws;
   const auto peak_dtype = bf16 ? torch::kBFloat16 : torch::kFloat32;
   r.precision = opt.precision;
   r.tf32 = device.is_cuda() && opt.tf32 && !bf16;
@@ -220,6 +225,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   }
   check(opt.optimizer == "flat" || opt.optimizer == "torch", "bench model: --optimizer '", opt.optimizer,
         "' (flat | torch)");
+  if (opt.draws == "generator")
+    for (auto& b : batches) b.seeds = torch::Tensor();
   r.optimizer = opt.optimizer;
   r.shards = bf16 ? 1 : opt.shards > 0 ? opt.shards : wam->auto_shards(batches, r.threads);
   torch::optim::AdamW optimizer(wam->parameters(), torch::optim::AdamWOptions(1e-4));
@@ -360,7 +367,8 @@ std::string format_model_bench(const ModelBenchResult& r) {
   out << "\n";
   out << std::setprecision(3) << "co-training step (" << r.batch << " per embodiment, " << r.precision
       << (r.tf32 ? " with TF32" : "") << ", " << r.optimizer
-      << " AdamW, " << r.shards << (r.shards == 1 ? " shard" : " shards side by side") << "): median " << r.step_s_median
+      << " AdamW, " << r.shards << (r.shards == 1 ? " shard" : " shards side by side") << ", " << r.draws
+      << " dropout masks): median " << r.step_s_median
       << " s, min " << r.step_s_min << " s, process CPU " << r.step_cpu_s_median << " s, " << std::setprecision(1)
       << r.samples_per_s << " samples/s\n";
   out << std::setprecision(2) << "inference, batch 1, " << r.euler_steps << " Euler steps: p50 " << r.latency_ms_p50
@@ -395,6 +403,7 @@ std::string model_bench_json(const ModelBenchResult& r, const std::string& devic
   j["precision"] = r.precision;
   j["tf32"] = r.tf32;
   j["optimizer"] = r.optimizer;
+  j["draws"] = r.draws;
   j["linear"] = r.linear;
   j["attention"] = r.attention;
   j["inference_threads"] = r.inference_threads;

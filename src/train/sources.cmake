@@ -1,8 +1,15 @@
-egowam_library(egowam_train TORCH
-  SOURCES src/train/loader.cpp src/train/trainer.cpp src/train/process_group.cpp src/train/validation.cpp
-  PLAIN src/train/metrics_log.cpp src/train/run_dir.cpp src/train/loader_options.cpp
-        src/train/provenance.cpp src/train/distributed.cpp src/train/bench.cpp
-  DEPS egowam_model)
+if(EGOWAM_SUBSET STREQUAL "model")
+  # The subset: the process group and the launcher's environment alone, for the cuda label's
+  # data-parallel test (tests/cuda/group_cuda_test.cpp) on a GPU machine.
+  egowam_library(egowam_train TORCH SOURCES src/train/process_group.cpp PLAIN src/train/distributed.cpp
+    DEPS egowam_core_torch)
+else()
+  egowam_library(egowam_train TORCH
+    SOURCES src/train/loader.cpp src/train/trainer.cpp src/train/process_group.cpp src/train/validation.cpp
+    PLAIN src/train/metrics_log.cpp src/train/run_dir.cpp src/train/loader_options.cpp
+          src/train/provenance.cpp src/train/distributed.cpp src/train/bench.cpp
+    DEPS egowam_model)
+endif()
 
 # ProcessGroupNCCL for CUDA tensors (train.dist.backend). A CUDA LibTorch carries it (libtorch_cuda);
 # its header needs nccl.h, which a torch wheel leaves to the nvidia-nccl wheel's include folder:

@@ -20,30 +20,24 @@
 #include "egowam/core/device.h"
 #include "egowam/model/autocast.h"
 #include "egowam/model/checkpoint.h"
+#include "egowam/model/draws.h"
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/wam.h"
 #include "egowam/model/world_heads/registry.h"
 #include "egowam/policy/policy.h"
+#include "cuda/device_under_test.h"
 #include "model/fixture.h"
 
 namespace egowam::model {
 namespace {
-
-// cuda:0, or the CPU under EGOWAM_TEST_DEVICE=cpu; nothing: skip.
-std::optional<torch::Device> device_under_test() {
-  if (torch::cuda::is_available()) return torch::Device(torch::kCUDA, 0);
-  const char* env = std::getenv("EGOWAM_TEST_DEVICE");
-  if (env != nullptr && std::string(env) == "cpu") return torch::Device(torch::kCPU);
-  return std::nullopt;
-}
 
 // Every test here: the device under test (or a skip), TF32 off.
 class OnDevice : public testing::ModelTest {
  protected:
   void SetUp() override {
     testing::ModelTest::SetUp();
-    auto d = device_under_test();
-    if (!d) GTEST_SKIP() << "this LibTorch has no CUDA device (EGOWAM_TEST_DEVICE=cpu runs these on the CPU)";
+    auto d = testing::device_under_test();
+    if (!d) GTEST_SKIP() << testing::kNoDeviceUnderTest;
     device_ = *d;
     allow_tf32(false);  // fp32 on both sides: TF32 alone moves a product by ~1e-3
   }
@@ -116,7 +110,50 @@ TEST_P(ModelOnDevice, AnActionChunkMatchesTheCpu) {
   EXPECT_GT(a.abs().max().item<double>(), 1e-2);  // a chunk, not zeros
 }
 
+// A training step with the trunk's dropout and drop-path on: the device draws the CPU's
+// per-sample masks (model/draws.h), so the terms and gradients agree as they do without.
+TEST_P(ModelOnDevice, ATrainingStepWithTrunkDropoutMatchesTheCpu) {
+  Config config = testing::smoke_config(GetParam());
+  config.apply_override("model.trunk.dropout=0.2");
+  config.apply_override("model.trunk.drop_path=0.3");
+  const auto m = ModelConfig::from_config(config);
+  auto [cpu, dev] = model_and_copy(m, device_);
+  const std::vector<EmbodimentBatch> batches{testing::batch_with_draws(m, "robot", 4),
+                                             testing::batch_with_draws(m, "human", 3)};
+  auto a = cpu->loss(batches);
+  auto b = dev->loss(on(batches, device_));
+  for (const auto& [name, value] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    const double x = value.item<double>(), y = b.at(name).item<double>();
+    EXPECT_NEAR(y, x, 1e-4 * std::abs(x) + 1e-6) << name;
+  }
+  a.at("total").backward();
+  b.at("total").backward();
+  const auto ga = testing::gradients(cpu), gb = testing::gradients(dev);
+  const auto names = cpu->named_parameters().keys();
+  for (size_t i = 0; i < ga.size(); ++i) {
+    if (ga[i].abs().max().item<double>() == 0) continue;
+    EXPECT_LT(testing::max_rel(gb[i].cpu(), ga[i]), 1e-3) << names[i];
+  }
+  cpu->eval();  // the step did drop out: eval mode's total is another
+  EXPECT_GT(std::abs(cpu->loss(batches).at("total").item<double>() - a.at("total").item<double>()), 1e-4);
+}
+
 INSTANTIATE_TEST_SUITE_P(EveryWorldHead, ModelOnDevice, ::testing::ValuesIn(world_head_names()));
+
+// The masks themselves: bit for bit the CPU's, dropout and drop-path, seeds kept on the CPU
+// (as the loader's batches keep them) or moved to the device.
+TEST_F(OnDevice, PerSampleMasksAreTheCpusBitForBit) {
+  const auto seeds = torch::arange(5, torch::kInt64) * 104729 - 77;
+  const auto x = torch::randn({5, 7, 33});
+  const auto cpu = sample_dropout(x, 0.3, true, seeds, 17);
+  EXPECT_TRUE(torch::equal(sample_dropout(x.to(device_), 0.3, true, seeds, 17).cpu(), cpu));
+  EXPECT_TRUE(torch::equal(sample_dropout(x.to(device_), 0.3, true, seeds.to(device_), 17).cpu(), cpu));
+  const auto path = sample_drop_path(x, 0.5, true, seeds, 4);
+  EXPECT_TRUE(torch::equal(sample_drop_path(x.to(device_), 0.5, true, seeds, 4).cpu(), path));
+  EXPECT_TRUE(torch::equal(keep_mask_by_tensor_ops(seeds, 231, 0.7, 17, device_).cpu(),
+                           sample_dropout(torch::ones({5, 231}), 0.3, true, seeds, 17)));
+}
 
 // bf16 autocast around the forward (as train.precision: fp32 weights, gradients and AdamW
 // state) lowers the loss of a fixed batch with fixed draws: after 40 steps at lr 1e-3 the total

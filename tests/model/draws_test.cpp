@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <limits>
+
 #include "egowam/core/runtime.h"
 #include "egowam/model/block.h"
 #include "egowam/model/trunk.h"
@@ -75,6 +77,28 @@ TEST(SampleDraws, SeedsOfTheWrongShapeAreAnError) {
   const auto x = torch::randn({3, 4});
   EXPECT_THROW(sample_dropout(x, 0.1, true, some_seeds(2), 0), c10::Error);
   EXPECT_THROW(sample_drop_path(x, 0.1, true, some_seeds(4).view({2, 2}), 0), c10::Error);
+}
+
+// A GPU draws the masks with int64 tensor ops (keep_mask_by_tensor_ops); run on the CPU they
+// give the loop's bits exactly, for odd and even rows, negative and large seeds, any rate.
+TEST(SampleDraws, TensorOpsDrawTheLoopsBits) {
+  const auto seeds = torch::tensor({int64_t{0}, int64_t{-1}, int64_t{123456789}, std::numeric_limits<int64_t>::min(),
+                                    std::numeric_limits<int64_t>::max(), int64_t{-987654321987}},
+                                   torch::kInt64);
+  for (const int64_t per_row : {1, 2, 33, 1000}) {
+    for (const double p : {0.1, 0.5, 0.77}) {
+      for (const uint64_t site : {uint64_t{0}, uint64_t{13}}) {
+        const auto loop = sample_dropout(torch::ones({6, per_row}), p, true, seeds, site);
+        const auto ops = keep_mask_by_tensor_ops(seeds, per_row, 1.0 - p, site, torch::kCPU);
+        ASSERT_EQ(ops.scalar_type(), torch::kFloat32);
+        EXPECT_TRUE(torch::equal(loop, ops)) << "row of " << per_row << ", p " << p << ", site " << site;
+      }
+    }
+  }
+  EXPECT_TRUE(torch::equal(sample_drop_path(torch::ones({6, 1}), 0.4, true, seeds, 5),
+                           keep_mask_by_tensor_ops(seeds, 1, 0.6, 5, torch::kCPU)));
+  EXPECT_TRUE(torch::equal(keep_mask_by_tensor_ops(seeds, 5, 1.0, 0, torch::kCPU), torch::ones({6, 5})));  // p = 0
+  EXPECT_THROW(keep_mask_by_tensor_ops(seeds, 4, 0.0, 0, torch::kCPU), c10::Error);  // p = 1
 }
 
 // Blocks fed the same seeds draw apart where their draw sites differ.

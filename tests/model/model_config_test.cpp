@@ -6,6 +6,7 @@
 #include "egowam/model/bench.h"
 #include "egowam/model/vision_stem.h"
 #include "egowam/model/wam.h"
+#include "error_message.h"
 #include "fixture.h"
 
 namespace egowam::model {
@@ -140,6 +141,33 @@ TEST(ModelBench, EmptyCountsAreOneLineErrors) {
             "bench model: --latency-iters = 0, expected at least 1");
   EXPECT_EQ(message([](ModelBenchOptions& o) { o.batch = -1; }), "bench model: --batch = -1, expected at least 1");
   EXPECT_EQ(message([](ModelBenchOptions& o) { o.euler_steps = 0; }), "bench model: --euler-steps = 0, expected at least 1");
+}
+
+// --draws generator benches the trunk's dropout from the device's generator: the batches lose
+// their per-sample seeds, so the auto shards (which need them where the trunk drops out) are one.
+TEST(ModelBench, GeneratorDrawsDropTheSeedsAndTheShards) {
+  Config config = Config::load("smoke");
+  config.apply_override("model.trunk.dropout=0.1");
+  ModelBenchOptions o;
+  o.threads = 2;
+  o.batch = 2;
+  o.train_steps = 1;
+  o.warmup_steps = 0;
+  o.latency_iters = 1;
+  const auto per_sample = run_model_bench(config, "smoke", o);
+  EXPECT_EQ(per_sample.draws, "per-sample");
+  EXPECT_EQ(per_sample.shards, 2);
+  o.draws = "generator";
+  const auto generator = run_model_bench(config, "smoke", o);
+  EXPECT_EQ(generator.draws, "generator");
+  EXPECT_EQ(generator.shards, 1);
+  o.shards = 2;
+  EXPECT_EQ(egowam::testing::error_of([&] { run_model_bench(config, "smoke", o); }),
+            "bench model: --shards 2 with --draws generator: shards need per-sample draws (model/draws.h)");
+  o.shards = 0;
+  o.draws = "bogus";
+  EXPECT_EQ(egowam::testing::error_of([&] { run_model_bench(config, "smoke", o); }),
+            "bench model: --draws 'bogus' (per-sample | generator)");
 }
 
 }  // namespace

@@ -48,6 +48,10 @@ BenchRegistrar model_bench("model",
   app.add_option("--shards", options->shards,
                  "slices of the batch trained side by side, one thread each (0: auto, one per thread for small stems)")
       ->capture_default_str();
+  app.add_option("--draws", options->draws,
+                 "the trunk's dropout masks: per-sample (from the batch's seeds, as training) | generator (the "
+                 "device's generator) (for A/B)")
+      ->capture_default_str();
   auto json = std::make_shared<std::string>();
   app.add_option("--json", *json, "also write the figures to this file as JSON (not with --compare)");
   auto compare = std::make_shared<bool>(false);

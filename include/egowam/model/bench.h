@@ -38,6 +38,9 @@ struct ModelBenchOptions {
   std::string precision = "fp32";
   // On CUDA: fp32 matmuls and convolutions in TF32 (core/device.h allow_tf32), as train.tf32.
   bool tf32 = true;
+  // The trunk's dropout and drop-path masks: per-sample (from the batch's seeds, as the loader's
+  // batches train; model/draws.h) | generator (the device's generator, no seeds), for A/B.
+  std::string draws = "per-sample";
   uint64_t seed = 0;
 };
 
@@ -46,7 +49,7 @@ struct ModelBenchResult {
   int threads = 0, batch = 0, euler_steps = 0, shards = 1;
   int64_t image_height = 0, image_width = 0;
   std::map<std::string, int64_t> parameters;  // total, stem_ego, stems_wrist, stems_proprio, trunk, action_head, world_head
-  std::string optimizer, linear, attention, inference_threads, precision;
+  std::string optimizer, linear, attention, inference_threads, precision, draws;
   bool tf32 = false;  // TF32 was allowed (CUDA only)
   double step_s_median = 0, step_s_min = 0;   // one co-training step (forward, backward, clip at 1, AdamW)
   double step_cpu_s_median = 0;               // process CPU seconds per step (all threads)
