@@ -6,22 +6,16 @@
 // The whole trainer needs the full build; these need the model subset only, so
 // scripts/device-check.sh runs them on a GPU machine. No device: they skip (EGOWAM_TEST_DEVICE=cpu
 // runs them on the CPU, over Gloo).
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <spawn.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <torch/cuda.h>
 #include <torch/torch.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "cuda/device_under_test.h"
@@ -30,26 +24,13 @@
 #include "egowam/model/wam.h"
 #include "egowam/train/distributed.h"
 #include "model/fixture.h"
+#include "ranks.h"
 #include "train/process_group.h"
-
-extern char** environ;
 
 namespace egowam::train {
 namespace {
 
 namespace stdfs = std::filesystem;
-
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof(addr);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  ::close(fd);
-  return ntohs(addr.sin_port);
-}
 
 // Two GPUs and NCCL: a rank a GPU, on NCCL. Otherwise every rank on the device under test, Gloo.
 bool ranks_on_nccl() { return nccl_available() && torch::cuda::device_count() >= 2; }
@@ -129,43 +110,21 @@ class GroupOnDevice : public model::testing::ModelTest {
   // This executable again as rank `rank` of 2 of the running test; its output to `log`.
   static pid_t spawn_rank(int rank, int port, const std::string& out, const std::string& log) {
     const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::vector<std::string> env = {"RANK=" + std::to_string(rank), "LOCAL_RANK=" + std::to_string(rank),
-                                    "WORLD_SIZE=2", "MASTER_ADDR=127.0.0.1", "MASTER_PORT=" + std::to_string(port),
-                                    "EGOWAM_GROUP_OUT=" + out};
-    for (char** e = environ; *e; ++e) {
-      const std::string s = *e;
-      if (s.rfind("RANK=", 0) && s.rfind("LOCAL_RANK=", 0) && s.rfind("WORLD_SIZE=", 0) && s.rfind("MASTER_", 0) &&
-          s.rfind("EGOWAM_GROUP_OUT=", 0))
-        env.push_back(s);
-    }
-    std::vector<std::string> args = {"/proc/self/exe",
-                                     std::string("--gtest_filter=") + test->test_suite_name() + "." + test->name()};
-    std::vector<char*> envp, argv;
-    for (auto& s : env) envp.push_back(s.data());
-    envp.push_back(nullptr);
-    for (auto& s : args) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    pid_t pid = -1;
-    const int rc = ::posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, argv.data(), envp.data());
-    posix_spawn_file_actions_destroy(&actions);
-    EXPECT_EQ(rc, 0) << "cannot start this test again as rank " << rank;
-    return pid;
+    egowam::testing::RankLaunch launch;
+    launch.program = "/proc/self/exe";
+    launch.args = {std::string("--gtest_filter=") + test->test_suite_name() + "." + test->name()};
+    launch.rank = rank;
+    launch.port = port;
+    launch.env = {"EGOWAM_GROUP_OUT=" + out};
+    launch.log = log;
+    launch.stdout_to_log = true;
+    return egowam::testing::spawn_rank(launch);
   }
-  // The exit status of `pid` within `seconds`, or -1 (it is killed).
-  static int wait_for(pid_t pid, double seconds) {
-    const auto start = std::chrono::steady_clock::now();
-    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < seconds) {
-      int status = 0;
-      if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ::kill(pid, SIGKILL);
-    ::waitpid(pid, nullptr, 0);
-    return -1;
+  // The exit code of `pid` within `seconds`: 128 + the signal that killed it, -1 past the time.
+  static int exit_code(pid_t pid, double seconds) {
+    const int status = egowam::testing::wait_for(pid, seconds);
+    if (status == -1) return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
   static std::string read(const std::string& path) {
     std::ifstream in(path);
@@ -184,10 +143,10 @@ TEST_F(GroupOnDevice, TwoRanksBroadcastTheWeightsAndAverageTheGradients) {
   }
   const std::string out = (stdfs::temp_directory_path() / "group").string();
   stdfs::create_directories(out);
-  const int port = free_port();
+  const int port = egowam::testing::free_loopback_port();
   const pid_t first = spawn_rank(0, port, out, out + "/rank0.log");
   const pid_t second = spawn_rank(1, port, out, out + "/rank1.log");
-  const int rc0 = wait_for(first, 240), rc1 = wait_for(second, 240);
+  const int rc0 = exit_code(first, 240), rc1 = exit_code(second, 240);
   ASSERT_EQ(rc0, 0) << read(out + "/rank0.log");
   ASSERT_EQ(rc1, 0) << read(out + "/rank1.log");
   std::vector<torch::Tensor> r0, r1;
@@ -219,7 +178,7 @@ TEST_F(GroupOnDevice, AGroupOfOneRunsOnNccl) {
   if (!device_.is_cuda()) GTEST_SKIP() << "NCCL needs a CUDA device";
   if (!nccl_available()) GTEST_SKIP() << "this build has no ProcessGroupNCCL (EGOWAM_NCCL, src/train/sources.cmake)";
   WorldInfo world;
-  world.master_port = free_port();
+  world.master_port = egowam::testing::free_loopback_port();
   ProcessGroup group(world, std::chrono::seconds(60), /*nccl=*/true);
   auto x = torch::arange(1000, torch::TensorOptions().dtype(torch::kFloat).device(device_));
   const auto before = x.clone();

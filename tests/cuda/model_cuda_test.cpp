@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -66,32 +67,43 @@ std::pair<Wam, Wam> model_and_copy(const ModelConfig& m, const torch::Device& de
   return {cpu, copy};
 }
 
-// Every world head: a robot and a human batch (the robot's world target valid for 3 of its 4
-// samples), the loader's per-sample draws; the terms within 1e-4 relative, each gradient within
-// 1e-3 of its largest entry (cuDNN's convolution algorithms sum in other orders than oneDNN's).
-TEST_P(ModelOnDevice, LossTermsAndGradientsMatchTheCpu) {
-  const auto m = testing::smoke_model(GetParam());
-  auto [cpu, dev] = model_and_copy(m, device_);
-  std::vector<EmbodimentBatch> batches{testing::batch_with_draws(m, "robot", 4),
-                                       testing::batch_with_draws(m, "human", 3)};
-  if (batches[0].world.target.defined()) batches[0].world.valid = torch::tensor({1, 0, 1, 1}, torch::kBool);
+// One training step's loss terms of `batches` on the CPU and the device: within 1e-4 relative,
+// each gradient within 1e-3 of its largest entry (cuDNN's convolution algorithms sum in other
+// orders than oneDNN's). Returns the CPU's total.
+double expect_the_steps_agree(Wam& cpu, Wam& dev, const std::vector<EmbodimentBatch>& batches,
+                              const torch::Device& device) {
   auto a = cpu->loss(batches);
-  auto b = dev->loss(on(batches, device_));
-  ASSERT_EQ(a.size(), b.size());
+  auto b = dev->loss(on(batches, device));
+  EXPECT_EQ(a.size(), b.size());
   for (const auto& [name, value] : a) {
-    ASSERT_TRUE(b.count(name)) << name;
+    if (!b.count(name)) {
+      ADD_FAILURE() << "no " << name << " on the device";
+      continue;
+    }
     const double x = value.item<double>(), y = b.at(name).item<double>();
     EXPECT_NEAR(y, x, 1e-4 * std::abs(x) + 1e-6) << name;
   }
   a.at("total").backward();
   b.at("total").backward();
   const auto ga = testing::gradients(cpu), gb = testing::gradients(dev);
-  ASSERT_EQ(ga.size(), gb.size());
+  EXPECT_EQ(ga.size(), gb.size());
   const auto names = cpu->named_parameters().keys();
-  for (size_t i = 0; i < ga.size(); ++i) {
+  for (size_t i = 0; i < std::min(ga.size(), gb.size()); ++i) {
     if (ga[i].abs().max().item<double>() == 0) continue;  // unused by this step (another head's stem)
     EXPECT_LT(testing::max_rel(gb[i].cpu(), ga[i]), 1e-3) << names[i];
   }
+  return a.at("total").item<double>();
+}
+
+// Every world head: a robot and a human batch (the robot's world target valid for 3 of its 4
+// samples), the loader's per-sample draws.
+TEST_P(ModelOnDevice, LossTermsAndGradientsMatchTheCpu) {
+  const auto m = testing::smoke_model(GetParam());
+  auto [cpu, dev] = model_and_copy(m, device_);
+  std::vector<EmbodimentBatch> batches{testing::batch_with_draws(m, "robot", 4),
+                                       testing::batch_with_draws(m, "human", 3)};
+  if (batches[0].world.target.defined()) batches[0].world.valid = torch::tensor({1, 0, 1, 1}, torch::kBool);
+  expect_the_steps_agree(cpu, dev, batches, device_);
 }
 
 // The policy's path: eval mode, no world head, inference mode; the same noise on both.
@@ -120,23 +132,9 @@ TEST_P(ModelOnDevice, ATrainingStepWithTrunkDropoutMatchesTheCpu) {
   auto [cpu, dev] = model_and_copy(m, device_);
   const std::vector<EmbodimentBatch> batches{testing::batch_with_draws(m, "robot", 4),
                                              testing::batch_with_draws(m, "human", 3)};
-  auto a = cpu->loss(batches);
-  auto b = dev->loss(on(batches, device_));
-  for (const auto& [name, value] : a) {
-    ASSERT_TRUE(b.count(name)) << name;
-    const double x = value.item<double>(), y = b.at(name).item<double>();
-    EXPECT_NEAR(y, x, 1e-4 * std::abs(x) + 1e-6) << name;
-  }
-  a.at("total").backward();
-  b.at("total").backward();
-  const auto ga = testing::gradients(cpu), gb = testing::gradients(dev);
-  const auto names = cpu->named_parameters().keys();
-  for (size_t i = 0; i < ga.size(); ++i) {
-    if (ga[i].abs().max().item<double>() == 0) continue;
-    EXPECT_LT(testing::max_rel(gb[i].cpu(), ga[i]), 1e-3) << names[i];
-  }
+  const double total = expect_the_steps_agree(cpu, dev, batches, device_);
   cpu->eval();  // the step did drop out: eval mode's total is another
-  EXPECT_GT(std::abs(cpu->loss(batches).at("total").item<double>() - a.at("total").item<double>()), 1e-4);
+  EXPECT_GT(std::abs(cpu->loss(batches).at("total").item<double>() - total), 1e-4);
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryWorldHead, ModelOnDevice, ::testing::ValuesIn(world_head_names()));

@@ -2,11 +2,9 @@
 // shards, and whole runs of the egowam binary as 2 ranks on loopback Gloo.
 #include "egowam/train/distributed.h"
 
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -31,10 +29,9 @@
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
 #include "error_message.h"
+#include "ranks.h"
 #include "shell.h"
 #include "train/tiny_dataset.h"
-
-extern char** environ;
 
 namespace egowam::train {
 namespace {
@@ -131,54 +128,16 @@ class DataParallel : public ::testing::Test {
 
   // One rank started by hand with the launcher's variables; stderr to `log`.
   static pid_t spawn_rank(int rank, int port, const std::vector<std::string>& args, const std::string& log) {
-    std::vector<std::string> env_strings = {"RANK=" + std::to_string(rank), "WORLD_SIZE=2",
-                                            "LOCAL_RANK=" + std::to_string(rank), "MASTER_ADDR=127.0.0.1",
-                                            "MASTER_PORT=" + std::to_string(port)};
-    for (char** e = environ; *e; ++e) {
-      const std::string s = *e;
-      if (s.rfind("RANK=", 0) && s.rfind("WORLD_SIZE=", 0) && s.rfind("MASTER_", 0)) env_strings.push_back(s);
-    }
-    std::vector<char*> envp;
-    for (auto& s : env_strings) envp.push_back(s.data());
-    envp.push_back(nullptr);
-    std::vector<std::string> argv_strings = {EGOWAM_BINARY};
-    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& s : argv_strings) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, EGOWAM_BINARY, &actions, nullptr, argv.data(), envp.data());
-    posix_spawn_file_actions_destroy(&actions);
-    EXPECT_EQ(rc, 0) << "cannot start " << EGOWAM_BINARY;
-    return pid;
+    testing::RankLaunch launch;
+    launch.program = EGOWAM_BINARY;
+    launch.args = args;
+    launch.rank = rank;
+    launch.port = port;
+    launch.log = log;
+    return testing::spawn_rank(launch);
   }
-  // Waits up to `seconds` for `pid`; returns its wait status, or -1 (and kills it) on timeout.
-  static int wait_for(pid_t pid, double seconds) {
-    const auto start = std::chrono::steady_clock::now();
-    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < seconds) {
-      int status = 0;
-      if (waitpid(pid, &status, WNOHANG) == pid) return status;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    kill(pid, SIGKILL);
-    waitpid(pid, nullptr, 0);
-    return -1;
-  }
-  static int free_port() {
-    const int fd = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof(addr);
-    bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
-    getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-    close(fd);
-    return ntohs(addr.sin_port);
-  }
+  static int wait_for(pid_t pid, double seconds) { return testing::wait_for(pid, seconds); }
+  static int free_port() { return testing::free_loopback_port(); }
   static std::vector<std::string> train_args(const std::string& out, const std::string& extra = "",
                                              int64_t steps = 6) {
     std::vector<std::string> args = {"--threads", "1", "train", "smoke"};
