@@ -107,7 +107,7 @@ torch::Tensor VisionStemImpl::forward(const torch::Tensor& images) {
   auto f = proj_->forward(features(images));                              // [B, D, h, w]
   const int64_t b = f.size(0), d = f.size(1), h = f.size(2), w = f.size(3);
   auto kv = f.flatten(2).transpose(1, 2);                                 // [B, h w, D]
-  kv = kv + sincos_2d(h, w, d).to(kv.device()).unsqueeze(0);
+  kv = kv + sincos_2d(h, w, d).to(kv.device(), /*non_blocking=*/true).unsqueeze(0);  // no wait for a GPU stream
   auto q = queries_.unsqueeze(0).expand({b, options.tokens(), d});        // [B, T, D]
   auto tokens = q + attn_->forward(normed(norm_q_, q), normed(norm_kv_, kv));
   return tokens + fc2_->forward(torch::gelu(fc1_->forward(normed(norm_mlp_, tokens))));  // [B, T, D]

@@ -18,8 +18,10 @@ std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> linear_path(const torch:
       taus.push_back(torch::rand({1}, gen, cpu));
       epss.push_back(torch::randn(sample_shape, gen, cpu));
     }
-    tau = torch::cat(taus).to(target.options());  // [B]
-    eps = torch::stack(epss).to(target.options());
+    // Non-blocking: a copy from pageable memory is staged before it returns, and a GPU stream
+    // is not waited for in the middle of the forward.
+    tau = torch::cat(taus).to(target.options(), /*non_blocking=*/true);  // [B]
+    eps = torch::stack(epss).to(target.options(), /*non_blocking=*/true);
   } else {
     tau = torch::rand({b}, target.options());  // [B]
     eps = torch::randn_like(target);
