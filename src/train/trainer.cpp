@@ -475,8 +475,9 @@ class Run {
   int rank() const { return group_ ? group_->rank() : 0; }
   int world_size() const { return group_ ? group_->size() : 1; }
 
-  // Ranks other than 0 get their own stream for what the model draws from the global generator
-  // (dropout on CUDA), from (seed, rank, tag); rank 0 keeps the run's.
+  // Ranks other than 0 get their own stream for whatever still draws from the global generator
+  // (the loader's batches carry every training draw, dropout's seeds included, so nothing in a
+  // step should), from (seed, rank, tag); rank 0 keeps the run's.
   void seed_rank_stream(const std::string& tag) {
     if (rank() > 0) seed_torch(derive_seed(config_.get<uint64_t>("seed", 0), "rank/" + std::to_string(rank()) + tag));
   }
