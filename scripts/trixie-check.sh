@@ -184,7 +184,11 @@ if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nc
   # The one header a CUDA LibTorch build generates that the CPU package lacks.
   mkdir -p "$root/tmp/egowam-cuda-stub/c10/cuda/impl"
   echo '#define C10_CUDA_BUILD_SHARED_LIBS' >"$root/tmp/egowam-cuda-stub/c10/cuda/impl/cuda_cmake_macros.h"
-  if in_root /usr/bin/c++ -std=gnu++17 -fsyntax-only -Wall -Wextra -Wno-unused-parameter -DUSE_DISTRIBUTED \
+  # The standard CMake picks (CMakeLists.txt): C++20 against a LibTorch of 2.12 on, else C++17.
+  std=gnu++17
+  in_root dpkg --compare-versions "$(in_root dpkg-query -W -f='${Version}' libtorch-dev 2>/dev/null || echo 0)" ge 2.12 &&
+    std=gnu++20
+  if in_root /usr/bin/c++ -std=$std -fsyntax-only -Wall -Wextra -Wno-unused-parameter -DUSE_DISTRIBUTED \
       -DEGOWAM_WITH_NCCL=1 -I/tmp/egowam-cuda-stub -I/opt/egowam-cuda/include -I/src/include -I/src/src \
       -isystem /usr/include/torch/csrc/api/include /src/src/train/process_group.cpp >"$root/build/nccl-check.log" 2>&1; then
     nccl="compiles ($(grep -c 'warning:' "$root/build/nccl-check.log" || true) warning(s)) against CUDA in $cuda_home"

@@ -415,7 +415,9 @@ std::vector<uint8_t> serialize_npy(const NpyArray& array) {
   size_t pad = (64 - total % 64) % 64;
   dict.append(pad, ' ');
   dict += '\n';
-  std::vector<uint8_t> out(kMagic, kMagic + 6);
+  std::vector<uint8_t> out;
+  out.reserve(preamble + dict.size() + array.data.size());
+  out.insert(out.end(), kMagic, kMagic + 6);
   out.push_back(v2 ? 2 : 1);
   out.push_back(0);
   if (v2) wr32(out, static_cast<uint32_t>(dict.size()));
