@@ -417,7 +417,7 @@ std::vector<uint8_t> serialize_npy(const NpyArray& array) {
   dict += '\n';
   std::vector<uint8_t> out;
   out.reserve(preamble + dict.size() + array.data.size());
-  out.insert(out.end(), kMagic, kMagic + 6);
+  for (const uint8_t byte : kMagic) out.push_back(byte);  // (an insert or a 6-byte start: GCC 12 or 16 warns)
   out.push_back(v2 ? 2 : 1);
   out.push_back(0);
   if (v2) wr32(out, static_cast<uint32_t>(dict.size()));
