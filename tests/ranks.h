@@ -81,8 +81,10 @@ inline pid_t spawn_rank(const RankLaunch& launch) {
   return rc == 0 ? pid : -1;
 }
 
-/// The wait status of `pid` within `seconds`; -1 when it ran longer (it is then killed).
+/// The wait status of `pid` within `seconds`; -1 when it ran longer (it is then killed), or when
+/// `pid` is no process (a failed start: kill(-1) would signal every process).
 inline int wait_for(pid_t pid, double seconds) {
+  if (pid <= 0) return -1;
   const auto start = std::chrono::steady_clock::now();
   while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < seconds) {
     int status = 0;
