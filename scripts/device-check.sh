@@ -124,29 +124,23 @@ fi
 
 # 3. The benches: sim-small and the paper preset, fp32 (TF32 on CUDA) and bf16; the paper preset
 # again with the device generator's dropout masks.
-if [ $failed = 0 ] || [ -x "$build/bin/egowam" ]; then
-  for preset in sim-small paper; do
-    for precision in fp32 bf16; do
-      name="bench_${preset}_${precision}"
-      if timeout 150 "$build/bin/egowam" bench model --preset "$preset" --device "$device" --precision "$precision" \
-           "${bench_steps[@]}" --json "$out/$name.json" >"$out/$name.log" 2>&1; then
-        note "$name" ok "$(elapsed)"
-      else
-        tail -5 "$out/$name.log"
-        note "$name" FAILED "see $name.log"
-      fi
-    done
-  done
-  # The paper trunk's per-sample dropout masks (int64 ops on the device) against the device's
-  # generator: what exact shards and ranks cost a GPU step.
-  name=bench_paper_fp32_generator
-  if timeout 150 "$build/bin/egowam" bench model --preset paper --device "$device" --draws generator \
-       "${bench_steps[@]}" --json "$out/$name.json" >"$out/$name.log" 2>&1; then
+bench() {  # bench NAME ARGS...: one `egowam bench model` run on the device, its row in the table
+  local name="$1"; shift
+  if timeout 150 "$build/bin/egowam" bench model --device "$device" "$@" "${bench_steps[@]}" \
+       --json "$out/$name.json" >"$out/$name.log" 2>&1; then
     note "$name" ok "$(elapsed)"
   else
     tail -5 "$out/$name.log"
     note "$name" FAILED "see $name.log"
   fi
+}
+if [ $failed = 0 ] || [ -x "$build/bin/egowam" ]; then
+  for preset in sim-small paper; do
+    for precision in fp32 bf16; do bench "bench_${preset}_${precision}" --preset "$preset" --precision "$precision"; done
+  done
+  # The paper trunk's per-sample dropout masks (int64 ops on the device) against the device's
+  # generator: what exact shards and ranks cost a GPU step.
+  bench bench_paper_fp32_generator --preset paper --draws generator
 fi
 
 # 4. Data-parallel training: the collectives above (cuda_group) ran two ranks on the device(s),

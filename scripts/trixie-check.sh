@@ -178,6 +178,7 @@ in_root EGOWAM_BUILD_DIR=/build/egowam EGOWAM_CMAKE_ARGS="${EGOWAM_CMAKE_ARGS:-}
 rc=${PIPESTATUS[0]}
 set -e
 
+torch_version=$(in_root dpkg-query -W -f='${Version}' libtorch-dev 2>/dev/null || echo "not installed")
 nccl="not checked (no cuda_runtime_api.h and nccl.h under ${EGOWAM_CUDA_HOME:-/usr/local/cuda}/include)"
 if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nccl.h" ]; then
   bind "$cuda_home" /opt/egowam-cuda
@@ -186,8 +187,7 @@ if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nc
   echo '#define C10_CUDA_BUILD_SHARED_LIBS' >"$root/tmp/egowam-cuda-stub/c10/cuda/impl/cuda_cmake_macros.h"
   # The standard CMake picks (CMakeLists.txt): C++20 against a LibTorch of 2.12 on, else C++17.
   std=gnu++17
-  in_root dpkg --compare-versions "$(in_root dpkg-query -W -f='${Version}' libtorch-dev 2>/dev/null || echo 0)" ge 2.12 &&
-    std=gnu++20
+  in_root dpkg --compare-versions "$torch_version" ge 2.12 2>/dev/null && std=gnu++20
   if in_root /usr/bin/c++ -std=$std -fsyntax-only -Wall -Wextra -Wno-unused-parameter -DUSE_DISTRIBUTED \
       -DEGOWAM_WITH_NCCL=1 -I/tmp/egowam-cuda-stub -I/opt/egowam-cuda/include -I/src/include -I/src/src \
       -isystem /usr/include/torch/csrc/api/include /src/src/train/process_group.cpp >"$root/build/nccl-check.log" 2>&1; then
@@ -198,7 +198,6 @@ if [ -f "$cuda_home/include/cuda_runtime_api.h" ] && [ -f "$cuda_home/include/nc
   fi
 fi
 
-torch_version=$(in_root dpkg-query -W -f='${Version}' libtorch-dev 2>/dev/null || echo "not installed")
 gcc_version=$(in_root gcc -dumpfullversion 2>/dev/null || echo "?")
 warnings=$(grep -c 'warning:' "$log" || true)
 echo "trixie-check: libtorch-dev $torch_version, gcc $gcc_version; $warnings compiler warning line(s) in this run's build"

@@ -14,11 +14,11 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "cuda/device_under_test.h"
+#include "egowam/core/fs.h"
 #include "egowam/core/runtime.h"
 #include "egowam/model/flat_adamw.h"
 #include "egowam/model/wam.h"
@@ -126,10 +126,6 @@ class GroupOnDevice : public model::testing::ModelTest {
     if (status == -1) return -1;
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
-  static std::string read(const std::string& path) {
-    std::ifstream in(path);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }
   torch::Device device_{torch::kCPU};
 };
 
@@ -147,8 +143,8 @@ TEST_F(GroupOnDevice, TwoRanksBroadcastTheWeightsAndAverageTheGradients) {
   const pid_t first = spawn_rank(0, port, out, out + "/rank0.log");
   const pid_t second = spawn_rank(1, port, out, out + "/rank1.log");
   const int rc0 = exit_code(first, 240), rc1 = exit_code(second, 240);
-  ASSERT_EQ(rc0, 0) << read(out + "/rank0.log");
-  ASSERT_EQ(rc1, 0) << read(out + "/rank1.log");
+  ASSERT_EQ(rc0, 0) << fs::read_text(out + "/rank0.log");
+  ASSERT_EQ(rc1, 0) << fs::read_text(out + "/rank1.log");
   std::vector<torch::Tensor> r0, r1;
   torch::load(r0, out + "/rank0.pt");
   torch::load(r1, out + "/rank1.pt");
