@@ -20,11 +20,14 @@ namespace egowam::io::h5 {
 
 std::recursive_mutex& mutex() {
   static std::recursive_mutex m;
+  quiet();  // every HDF5 call of the io area comes through here, on whatever thread
   return m;
 }
 
 void quiet() {
-  static bool done = [] {
+  // Per thread: a thread-safe libhdf5 keeps an error stack, and its printing switch, for each
+  // thread (a loader worker's unreadable chunk printed HDF5's 40-line stack beside our line).
+  thread_local bool done = [] {
     H5::Exception::dontPrint();
     return true;
   }();

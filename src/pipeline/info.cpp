@@ -47,7 +47,7 @@ nlohmann::json build_info() {
   const std::string fault = onednn_conv_gradient_fault();
   info["onednn"] = !at::hasMKLDNN()                            ? "not in this LibTorch"
                    : !at::globalContext().userEnabledMkldnn() ? "off"
-                   : fault.empty()                            ? "on"
+                   : fault.empty()                            ? "on (convolution gradients match LibTorch's own on 1 and 2 threads)"
                                    : "on, but its convolution gradients are wrong " + fault +
                                          ": training turns it off (core/runtime.h)";
   info["cuda"] = torch::cuda::is_available()

@@ -702,12 +702,22 @@ void on_every_rank(ProcessGroup* group, const std::string& what, F&& part) {
 
 // A run folder holds a run once config.yaml is there; it is written last, after the
 // options, data, stats and model have been validated and built, so a start that fails
-// leaves a folder the same command can use again. In a data-parallel run rank 0 alone locks
-// and writes the folder; the others read it.
+// leaves a folder the same command can use again, and none where this call made it. In a
+// data-parallel run rank 0 alone locks and writes the folder; the others read it.
 TrainResult train(const Config& config, const std::string& run_dir) {
   const TrainerOptions options = TrainerOptions::from_config(config);  // bad values fail before anything is written
   auto group = join_world(options);
   const bool writer = !group || group->rank() == 0;
+  // Removes the folder this call made if the start fails (declared before the lock, so that
+  // the lock is released first).
+  struct RemoveIfTheStartFails {
+    std::string dir;
+    bool armed = false;
+    ~RemoveIfTheStartFails() {
+      std::error_code ignored;
+      if (armed) std::filesystem::remove_all(dir, ignored);
+    }
+  } undo{run_dir, writer && !fs::exists(run_dir)};
   std::optional<RunLock> lock;
   on_every_rank(group.get(), "the check of the run folder", [&] {
     if (!writer) return;
@@ -723,6 +733,7 @@ TrainResult train(const Config& config, const std::string& run_dir) {
   on_every_rank(group.get(), "writing the run's start", [&] {
     if (writer) run->write_start();
   });
+  undo.armed = false;  // a run now: a later failure leaves it to --resume
   return run->run(0);
 }
 

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
 
 #include "egowam/core/error.h"
 
@@ -408,6 +409,40 @@ TEST_F(EpisodeStoreTest, CorruptFileIsAnError) {
   }
   std::string message = read_error(p);
   EXPECT_NE(message.find("corrupt.h5"), std::string::npos) << message;
+}
+
+// A chunk that no longer inflates, read on another thread than the one that opened the file
+// (the loader's workers): one error naming the file, key and frame, and nothing from HDF5's own
+// error printing, which a thread-safe libhdf5 switches per thread.
+TEST_F(EpisodeStoreTest, UnreadableFrameOnAWorkerThreadIsOneErrorAndPrintsNothing) {
+  std::string p = path("bad_chunk.h5");
+  write_episode(p, make_episode(6, 32, 32));
+  EpisodeReader reader(p);  // the small arrays are read and checked here
+  const auto size = stdfs::file_size(p);
+  {
+    std::fstream file(p, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(static_cast<std::streamoff>(size / 10));
+    std::string junk(size - size / 10, '\xAB');
+    file.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  std::vector<std::string> errors;
+  ::testing::internal::CaptureStderr();
+  std::thread worker([&] {
+    for (const auto& camera : reader.camera_names())
+      for (int64_t t = 0; t < reader.length(); ++t) {
+        try {
+          reader.rgb(camera, t);
+        } catch (const Error& e) {
+          errors.push_back(e.what());
+        }
+      }
+  });
+  worker.join();
+  const std::string printed = ::testing::internal::GetCapturedStderr();
+  ASSERT_FALSE(errors.empty()) << "every frame read";
+  EXPECT_NE(errors[0].find("bad_chunk.h5: cannot read key 'camera/"), std::string::npos) << errors[0];
+  EXPECT_EQ(errors[0].find('\n'), std::string::npos) << errors[0];
+  EXPECT_EQ(printed.find("HDF5-DIAG"), std::string::npos) << printed.substr(0, 400);
 }
 
 TEST_F(EpisodeStoreTest, InterruptedWriteLeavesNothingAtFinalPath) {

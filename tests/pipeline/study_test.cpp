@@ -11,12 +11,14 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
+#include <set>
 
 #include <unistd.h>
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "pipeline/study/jobs.h"
+#include "pipeline/study/plan.h"
 
 namespace egowam::pipeline {
 namespace {
@@ -131,6 +133,27 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   EXPECT_NE(stamp("eval/bc_robot_id/summary.json"), eval_time);
   EXPECT_NE(fs::read_text(third.report).find("Training: " + std::to_string(steps) + " steps per arm,"), std::string::npos);
   stdfs::remove_all(dir);
+}
+
+// Which datasets get which cached targets: an arm's kind on its own data and the robot's; the
+// Pixel-PT pretraining's pixel on the robot's and every human regime's, never on the relabel
+// control's (its embodiment has no horizon in the presets: preparing it failed `--arms all`).
+TEST(Study, TargetsArePreparedOnlyWhereSomethingTrainsOnThem) {
+  using Kinds = std::set<std::string>;
+  const auto pt = study::target_needs(study_arms("bc_relabel,wam_pixelpt_wild"));
+  EXPECT_EQ(pt.size(), 2u);
+  EXPECT_EQ(pt.at(""), Kinds{"pixel"});
+  EXPECT_EQ(pt.at("wild"), Kinds{"pixel"});
+  const auto all = study::target_needs(study_arms("all"));
+  EXPECT_EQ(all.count("relabel"), 0u);
+  EXPECT_EQ(all.at(""), (Kinds{"dino", "pixel"}));
+  EXPECT_EQ(all.at("indomain"), (Kinds{"dino", "pixel"}));
+  EXPECT_EQ(all.at("steady"), Kinds{"pixel"});  // Pixel-PT's pretraining reads it
+  const auto core = study::target_needs(study_arms("core"));
+  EXPECT_EQ(core.at("wild"), (Kinds{"dino", "pixel"}));
+  EXPECT_EQ(core.count("unaligned"), 0u);  // 3D flow comes from the tracks, cached by no one
+  EXPECT_EQ(core.count("relabel"), 0u);
+  EXPECT_TRUE(study::target_needs(study_arms("bc_robot,bc_wild")).empty());
 }
 
 // --jobs 2: the stages after collection as processes of the egowam binary, side by side; a

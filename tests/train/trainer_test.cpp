@@ -101,14 +101,20 @@ TEST_F(TrainerTest, ResumeAfterAKillGivesTheLossesOfAnUninterruptedRun) {
   EXPECT_EQ(latest_checkpoint(run_dir("interrupted")), run_dir("interrupted") + "/checkpoints/step_0000006");
 }
 
-// Issue 15, finding 6: a start that fails leaves a folder the same command can use again;
-// a resume with a bad override fails before it changes the run's config.yaml.
+// Issue 15, finding 6: a start that fails leaves a folder the same command can use again
+// (none where the failed start made it; the user's own folder and files stay); a resume with
+// a bad override fails before it changes the run's config.yaml.
 TEST_F(TrainerTest, AFailedStartLeavesTheRunFolderReusable) {
   const std::string dir = run_dir("failed_start");
   Config bad = config("none");
   bad.apply_override("train.data.robot=" + fs::join(root_, "no_such_dataset"));
   EXPECT_THROW(train(bad, dir), Error);
+  EXPECT_FALSE(fs::exists(dir));
+  fs::ensure_dir(dir);
+  fs::write_text_atomic(fs::join(dir, "notes.txt"), "mine");
+  EXPECT_THROW(train(bad, dir), Error);
   EXPECT_FALSE(fs::exists(fs::join(dir, "config.yaml")));
+  EXPECT_EQ(fs::read_text(fs::join(dir, "notes.txt")), "mine");
   Config short_run = config("none");
   short_run.apply_override("train.steps=3");
   TrainResult ok = train(short_run, dir);

@@ -15,10 +15,10 @@
 namespace egowam::io::h5 {
 
 /// Serialises every HDF5 call of the io area (the C++ API's reference counting is not
-/// thread-safe). Recursive so helpers may nest.
+/// thread-safe). Recursive so helpers may nest. Calls quiet() for the calling thread.
 std::recursive_mutex& mutex();
 
-/// Switches HDF5's automatic error printing off (idempotent).
+/// Switches HDF5's automatic error printing off for the calling thread (idempotent).
 void quiet();
 
 /// "[120,4,4]".

@@ -1,9 +1,12 @@
 #include "pipeline/study/plan.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "egowam/core/error.h"
 #include "egowam/model/model_config.h"
+#include "egowam/model/world_heads/registry.h"
+#include "egowam/targets/target_kind.h"
 #include "egowam/train/loader_options.h"
 #include "egowam/train/trainer.h"
 
@@ -74,6 +77,26 @@ Plan make_plan(const StudyOptions& options) {
   p.robot_batch = loader.batch_size.at("robot");
   p.human_batch = loader.batch_size.at("human");
   return p;
+}
+
+std::string cached_kind(const std::string& head) {
+  const std::string& kind = model::world_head(head).target;
+  return !kind.empty() && !targets::target_kind(kind).cache_array.empty() ? kind : std::string();
+}
+
+std::map<std::string, std::set<std::string>> target_needs(const std::vector<StudyArm>& arms) {
+  std::map<std::string, std::set<std::string>> needs;
+  const bool pixel_pretrain = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
+  for (const auto& a : arms) {
+    const std::string kind = cached_kind(a.head);
+    if (!kind.empty()) {
+      needs[""].insert(kind);
+      if (!a.human.empty()) needs[a.human].insert(kind);
+    }
+    if (pixel_pretrain && !a.human.empty() && a.human != "relabel") needs[a.human].insert(cached_kind("pixel"));
+  }
+  if (pixel_pretrain) needs[""].insert(cached_kind("pixel"));
+  return needs;
 }
 
 }  // namespace egowam::pipeline::study

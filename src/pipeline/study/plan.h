@@ -3,6 +3,8 @@
 // need) read once, with one default each, and the folder layout of a study. Private to
 // src/pipeline/study/.
 #include <cstdint>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -55,5 +57,16 @@ Plan make_plan(const StudyOptions& options);
 
 /// Every arm the study knows, in report order.
 const std::vector<StudyArm>& all_arms();
+
+/// The cached world-target kind a head trains on ("" for none, and for kinds the loader
+/// computes from point tracks, like flow3d): the head's registry entry names it.
+std::string cached_kind(const std::string& head);
+
+/// The cached target kinds each training dataset of `arms` needs, by regime ("" = the robot's
+/// data, else a second-embodiment regime; a regime that needs none is absent): every arm's kind
+/// on its own regime and on the robot's data, and with a Pixel-PT arm pixel on every dataset its
+/// pretraining reads, the robot's and the human regimes' (never the relabel control's, which
+/// trains no encoder targets and has no horizon of its own in the presets).
+std::map<std::string, std::set<std::string>> target_needs(const std::vector<StudyArm>& arms);
 
 }  // namespace egowam::pipeline::study

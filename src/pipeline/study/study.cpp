@@ -56,12 +56,7 @@ struct Context {
   bool pixel_pretrain = false, any_head = false;
 };
 
-// The cached target kind an arm trains on ("" for none, and for kinds the loader computes
-// from point tracks, like flow3d): the head's registry entry names it.
-std::string cached_kind(const std::string& head) {
-  const std::string& kind = model::world_head(head).target;
-  return !kind.empty() && !targets::target_kind(kind).cache_array.empty() ? kind : std::string();
-}
+using study::cached_kind;
 
 Context make_context(const StudyOptions& options) {
   Context c;
@@ -127,22 +122,14 @@ void prepare_world(const Context& c) {
   Config target_config = p.config;
   target_config.set("targets.pixel.weights", p.encoder("vae"));
   target_config.set("targets.dino.weights", p.encoder("dino"));
-  // Encoder targets only where an arm trains on them: the robot's data with every head, a
-  // human regime's with its arms' heads (the Pixel-PT pretraining reads pixel on all of them).
-  auto needs = [&](const std::string& kind, const std::string& human) {
-    if (kind == "pixel" && c.pixel_pretrain) return true;
-    return std::any_of(arms.begin(), arms.end(), [&](const StudyArm& a) {
-      return cached_kind(a.head) == kind && (human.empty() || a.human == human);
-    });
-  };
+  // Encoder targets only where an arm trains on them, and on the held-out frames every kind.
+  const auto needs = study::target_needs(arms);
   std::vector<std::string> regimes{""};  // "" = the robot's data
   regimes.insert(regimes.end(), humans.begin(), humans.end());
   if (c.any_head) regimes.push_back("heldout");
   for (const auto& human : regimes) {
-    std::vector<std::string> kinds;
-    for (const auto& kind : kinds_used)
-      if (human == "heldout" || needs(kind, human)) kinds.push_back(kind);
     if (human == "heldout") {
+      const std::vector<std::string> kinds(kinds_used.begin(), kinds_used.end());
       for (const char* name : {"heldout_robot", "heldout_human_wild"}) {
         if (kinds.empty() || !fs::exists(fs::join(p.dataset(name), io::kManifestName))) continue;
         const auto t0 = std::chrono::steady_clock::now();
@@ -151,9 +138,10 @@ void prepare_world(const Context& c) {
       }
       continue;
     }
+    if (!needs.count(human)) continue;
+    const std::vector<std::string> kinds(needs.at(human).begin(), needs.at(human).end());
     const std::string dir = human.empty() ? p.dataset("robot") : p.regime_dataset(human);
     const std::string name = std::filesystem::path(dir).filename().string();
-    if (kinds.empty()) continue;
     const auto t0 = std::chrono::steady_clock::now();
     auto prepared = targets::prepare_targets(target_config, dir, kinds);  // skips up-to-date files
     if (prepared.computed + prepared.stale > 0) record_stage(p, "prepare " + name, study::seconds_since(t0));
