@@ -125,7 +125,7 @@ egowam_add_test(pipeline TORCH LIBS egowam_pipeline
 target_include_directories(egowam_test_pipeline PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
 egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline
   SOURCES tests/pipeline/study_test.cpp tests/eval/policy_learning_test.cpp tests/io/import/cotrain_test.cpp
-          tests/io/import/synthetic_aria.cpp)
+          tests/io/import/synthetic_aria.cpp tests/cli/config_verb_test.cpp)
 target_compile_definitions(egowam_test_integration PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
 target_include_directories(egowam_test_integration PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
 add_dependencies(egowam_test_integration egowam_cli)

@@ -87,14 +87,22 @@ std::string config_dir() {
 
 Config::Config() : root_(YAML::NodeType::Map), source_("<config>") {}
 
-Config::Config(const Config& other) : root_(YAML::Clone(other.root_)), source_(other.source_) {}
+Config::Config(const Config& other)
+    : root_(YAML::Clone(other.root_)), source_(other.source_), overrides_(other.overrides_) {}
 
 Config& Config::operator=(const Config& other) {
   if (this != &other) {
     root_ = YAML::Clone(other.root_);
     source_ = other.source_;
+    overrides_ = other.overrides_;
   }
   return *this;
+}
+
+std::string Config::source() const {
+  std::string out = source_;
+  for (size_t i = 0; i < overrides_.size(); ++i) out += (i == 0 ? " with " : ", ") + overrides_[i];
+  return out;
 }
 
 Config Config::load(const std::string& preset_or_path) {
@@ -151,6 +159,7 @@ void Config::apply_override(const std::string& assignment) {
     log_warn("override ", key, "=", text, ": unknown config key", hint, "; nothing reads it (--allow-unknown)");
   }
   set_node(key, value);
+  overrides_.push_back(key + "=" + text);
 }
 
 void Config::apply_overrides(const std::vector<std::string>& assignments) {
@@ -189,6 +198,7 @@ void Config::set_node(const std::string& key, const YAML::Node& value) {
 Config Config::sub(const std::string& key) const {
   Config out;
   out.source_ = source_ + ":" + key;
+  out.overrides_ = overrides_;
   YAML::Node node = find(key);
   if (node && node.IsMap()) out.root_ = YAML::Clone(node);
   return out;

@@ -9,22 +9,29 @@
 
 namespace egowam {
 
-torch::Device parse_device(const std::string& spec, const std::string& what, int default_index) {
-  if (spec == "cpu") return torch::Device(torch::kCPU);
-  int index = default_index;
+int cuda_device_index(const std::string& spec, const std::string& what, int local_rank, int count) {
   if (spec.rfind("cuda:", 0) == 0) {
     const std::string digits = spec.substr(5);
     char* end = nullptr;
     const long v = std::strtol(digits.c_str(), &end, 10);
     check(!digits.empty() && *end == '\0' && v >= 0 && v < 1024, what, " = '", spec,
           "': not a device (cpu | cuda | cuda:N)");
-    index = static_cast<int>(v);
-  } else {
-    check(spec == "cuda", what, " = '", spec, "': not a device (cpu | cuda | cuda:N)");
+    check(v < count, what, " = '", spec, "': device ", v, " of ", count, " CUDA device(s)");
+    return static_cast<int>(v);
   }
+  check(spec == "cuda", what, " = '", spec, "': not a device (cpu | cuda | cuda:N)");
+  if (count == 1) return 0;  // one GPU in sight: every rank's own (CUDA_VISIBLE_DEVICES or srun's binding)
+  check(local_rank < count, what, " = 'cuda': local rank ", local_rank, " has no GPU of its own: this process sees ",
+        count, " CUDA device(s); start at most ", count,
+        " ranks on this node, or give each rank one GPU (CUDA_VISIBLE_DEVICES)");
+  return local_rank;
+}
+
+torch::Device parse_device(const std::string& spec, const std::string& what, int local_rank) {
+  if (spec == "cpu") return torch::Device(torch::kCPU);
+  cuda_device_index(spec, what, 0, 1024);  // the spec's own errors first, on any machine
   check(torch::cuda::is_available(), what, " = '", spec, "', but this LibTorch has no CUDA device (CPU build, or no GPU visible)");
-  const int count = static_cast<int>(torch::cuda::device_count());
-  check(index < count, what, " = '", spec, "': device ", index, " of ", count, " CUDA device(s)");
+  const int index = cuda_device_index(spec, what, local_rank, static_cast<int>(torch::cuda::device_count()));
   return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(index));
 }
 

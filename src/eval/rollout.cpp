@@ -16,6 +16,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
+#include "egowam/model/checkpoint.h"
 #include "egowam/core/runtime.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/policy/policy.h"
@@ -86,10 +87,10 @@ class VideoFile {
 
 std::string results_csv(const EvalSummary& s) {
   std::ostringstream out;
-  out << "seed,success,stage,score,duration_s,chunks\n";
+  out << "seed,success,stage,score,duration_s,chunks,unstable\n";
   for (const auto& e : s.episodes) {
     out << e.seed << "," << (e.success ? 1 : 0) << "," << e.stage << "," << e.score << "," << e.duration_s << ","
-        << e.chunks << "\n";
+        << e.chunks << "," << (e.unstable ? 1 : 0) << "\n";
   }
   return out.str();
 }
@@ -105,6 +106,7 @@ nlohmann::json summary_json(const EvalSummary& s) {
           {"weights", s.weights},
           {"episodes", s.episodes.size()},
           {"successes", s.successes},
+          {"unstable_episodes", s.unstable},
           {"success_rate", s.success_rate},
           {"success_lower_uma95", s.uma_lower},
           {"uma_u", s.uma_u},
@@ -228,6 +230,7 @@ EvalSummary summarise(std::vector<EpisodeResult> episodes, uint64_t bound_seed) 
   std::vector<double> scores;
   for (const auto& e : s.episodes) {
     s.successes += e.success;
+    s.unstable += e.unstable;
     scores.push_back(e.score);
   }
   const int64_t n = static_cast<int64_t>(s.episodes.size());
@@ -248,6 +251,7 @@ std::string format_summary(const EvalSummary& s) {
       << "], CP " << s.cp_lower << "; CP 95% [" << s.cp_interval.lower << ", " << s.cp_interval.upper
       << "]), score " << s.score.mean << " [" << s.score.interval.lower << ", " << s.score.interval.upper << "]"
       << " (seeds " << (s.seeds.empty() ? "fixed" : s.seeds) << ")";
+  if (s.unstable > 0) out << "; " << s.unstable << " episode(s) ended by unstable physics, counted as failures";
   return out.str();
 }
 
@@ -284,7 +288,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   policy_options.weights = options.weights;
   policy_options.device = options.device;
   if (options.server.empty()) {
-    Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
+    Config config = model::load_checkpoint_config(checkpoint_dir);
     trained_renderers = training_renderers(config);
     horizon_s = config.get<double>("data.horizon_s.robot", 1.5);
     // The simulator executes 14-D ypr steps; a rot6d policy's chunks are converted.
@@ -380,6 +384,10 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     r.stage = env.stage();
     r.score = env.score();
     r.duration_s = obs.t_s;
+    r.unstable = env.unstable();
+    if (r.unstable)
+      log_warn("eval: ", options.split, " seed ", seed, ": the simulation went unstable after ", r.duration_s,
+               " s (MuJoCo reset its state); the episode ends there, a failure at stage ", r.stage);
     results[index] = r;
     std::lock_guard<std::mutex> lock(progress_mutex);
     ++finished;

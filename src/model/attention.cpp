@@ -179,8 +179,9 @@ torch::Tensor AttentionImpl::attend(const torch::Tensor& q, const torch::Tensor&
       q.stride(3) == 1 && k.stride(3) == 1 && v.stride(3) == 1)
     return out_->forward(HeadsAttention::apply(q, k, v, scale));
   // LibTorch's own ops: CPU bmm (without MKL) runs one small GEMM per batch*head, with three
-  // tensor selects each; below a size bound the products are broadcast multiplies and sums.
-  const bool broadcast = n * m * dh <= options.broadcast_limit();
+  // tensor selects each; below a size bound the products are broadcast multiplies and sums. Not
+  // on a GPU: one batched GEMM there, which also sums bf16 products in fp32 under autocast.
+  const bool broadcast = q.device().is_cpu() && n * m * dh <= options.broadcast_limit();
   auto scores = broadcast ? (q.unsqueeze(3) * k.unsqueeze(2)).sum(-1) * scale      // [B, h, N, M]
                           : torch::matmul(q, k.transpose(-2, -1)) * scale;
   auto weights = torch::softmax(scores, -1);

@@ -192,6 +192,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
         " with --precision bf16: autocast is per thread, so a bf16 step runs whole (--shards 1)");
   check(opt.draws == "per-sample" || opt.draws == "generator", "bench model: --draws '", opt.draws,
         "' (per-sample | generator)");
+  check(device.is_cpu() || opt.shards <= 1, "bench model: --shards ", opt.shards, " on ", device.str(),
+        ": shards are slices of the step side by side on the CPU's threads (--shards 0 or 1)");
   check(opt.draws == "per-sample" || opt.shards <= 1, "bench model: --shards ", opt.shards,
         " with --draws generator: shards need per-sample draws (model/draws.h)");
   r.draws = opt.draws;
@@ -259,7 +261,9 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
     return terms;
   };
   std::vector<double> step_s, step_cpu_s;
-  Progress progress("bench model: co-training steps", opt.warmup_steps + opt.train_steps, "step");
+  Progress progress("bench model: co-training steps (" + std::to_string(opt.warmup_steps) + " warm-up + " +
+                        std::to_string(opt.train_steps) + " timed)",
+                    opt.warmup_steps + opt.train_steps, "step");
   for (int i = 0; i < opt.warmup_steps + opt.train_steps; ++i) {
     auto start = Clock::now();
     const double cpu_start = process_cpu_s();

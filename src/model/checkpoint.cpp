@@ -17,7 +17,7 @@ namespace {
 std::map<std::string, torch::Tensor> read_version1_weights(const std::string& path) {
   torch::serialize::InputArchive archive;
   try {
-    archive.load_from(path);
+    archive.load_from(path, torch::kCPU);  // tensors saved from a GPU load on a CPU-only build too
   } catch (const c10::Error& e) {
     fail(path, ": cannot read checkpoint weights: ", e.msg());
   }
@@ -108,8 +108,12 @@ bool load_inference_weights(const std::string& dir, torch::nn::Module& module, I
 }
 
 Config load_checkpoint_config(const std::string& dir) {
+  check(fs::is_directory(dir), dir, ": no such checkpoint folder");
   const std::string path = fs::join(dir, "config.yaml");
   check(fs::exists(path), dir, ": not a checkpoint folder (no config.yaml)");
+  // A run folder whose training stopped before its first checkpoint has a config.yaml too.
+  check(fs::exists(fs::join(dir, kWeightsFile)) || fs::exists(fs::join(dir, "weights.pt")), dir,
+        ": a run folder without a checkpoint (its training stopped before the first one; --resume it)");
   return Config::load(path);
 }
 

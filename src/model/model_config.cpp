@@ -75,7 +75,7 @@ ModelConfig ModelConfig::from_config(const Config& config) {
   read(config, "model.vision.freeze", m.vision.freeze);
   if (!m.vision.dino_weights.empty() && m.vision.dino_weights.front() != '/') {
     const std::string beside =
-        fs::join(std::filesystem::path(config.source()).parent_path().string(), m.vision.dino_weights);
+        fs::join(std::filesystem::path(config.file()).parent_path().string(), m.vision.dino_weights);
     if (fs::exists(beside)) m.vision.dino_weights = beside;
   }
   read(config, "model.proprio.tokens", m.proprio.tokens);

@@ -72,7 +72,8 @@ CollectSummary collect(const CollectOptions& o) {
     // Failed demonstrations are counted and never written.
     if (!result.success) {
       ++summary.failures;
-      log_debug("collect: seed ", o.seed + attempt, " failed at stage ", result.stage);
+      log_debug("collect: seed ", o.seed + attempt, " failed at stage ", result.stage,
+                result.unstable ? " (the simulation went unstable)" : "");
       progress.set_status("ok " + std::to_string(summary.successes) + " failed " + std::to_string(summary.failures));
       continue;
     }

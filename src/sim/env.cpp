@@ -126,9 +126,10 @@ Observation SimEnv::step(const std::vector<float>& chunk, int k, double horizon_
 
 int SimEnv::stage() const { return sim_ ? sim_->task().stage() : 0; }
 double SimEnv::score() const { return sim_ ? sim_->task().score() : 0.0; }
-bool SimEnv::success() const { return sim_ && sim_->task().success(sim_->world()) && sim_->task().stage() == static_cast<int>(sim_->task().stage_names().size()); }
+bool SimEnv::success() const { return sim_ && sim_->success(); }
+bool SimEnv::unstable() const { return sim_ && sim_->unstable(); }
 bool SimEnv::done() const {
-  return !sim_ || success() || sim_->frame() / sim_->fps() >= options_.max_duration_s;
+  return !sim_ || success() || unstable() || sim_->frame() / sim_->fps() >= options_.max_duration_s;
 }
 std::vector<std::string> SimEnv::stage_names() const { return sim_ ? sim_->task().stage_names() : std::vector<std::string>{}; }
 

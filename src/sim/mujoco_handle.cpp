@@ -4,13 +4,21 @@
 #include <mutex>
 
 #include "egowam/core/error.h"
+#include "egowam/core/log.h"
 
 namespace egowam::sim {
+
+namespace {
+// MuJoCo's warnings as our log's lines. Its default printed them to stdout and appended them
+// to MUJOCO_LOG.TXT in whatever folder the process ran in.
+void log_mujoco_warning(const char* message) { log_warn("mujoco: ", message); }
+}  // namespace
 
 ModelPtr load_model_from_xml(const std::string& xml, const std::string& label) {
   // One compile at a time: MuJoCo 2.2 does not document mj_loadXML as thread-safe.
   static std::mutex compile_mutex;
   std::lock_guard<std::mutex> lock(compile_mutex);
+  mju_user_warning = log_mujoco_warning;  // every model comes through here, before its first step
   // mjVFS holds fixed-size name tables (megabytes): keep it on the heap.
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());

@@ -88,7 +88,8 @@ DemoResult record_demonstration(const EpisodeSpec& spec, const RecordOptions& op
     if (f + 1 < frames) sim.advance();
   }
   sim.world().forward();
-  result.success = sim.task().success(sim.world()) && sim.task().stage() == static_cast<int>(sim.task().stage_names().size());
+  result.success = sim.success();  // an unstable demonstration is a failed one, never written
+  result.unstable = sim.unstable();
   result.stage = sim.task().stage();
   result.score = sim.task().score();
   ep.meta.success = result.success ? 1 : 0;

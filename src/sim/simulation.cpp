@@ -78,8 +78,12 @@ void Simulation::advance() {
   world_->step(substeps_);
   // Keep derived quantities (cameras, sites, contacts) in sync with the new state.
   mj_forward(world_->model(), world_->data());
-  task_->update(*world_);
+  if (!world_->unstable()) task_->update(*world_);
   ++frame_;
+}
+
+bool Simulation::success() const {
+  return !unstable() && task_->success(*world_) && task_->stage() == static_cast<int>(task_->stage_names().size());
 }
 
 std::array<Eigen::Matrix4d, 2> Simulation::ee_poses() const {

@@ -101,7 +101,7 @@ void World::set_mocap(int body, const Eigen::Matrix4d& T) {
 void World::forward() { mj_forward(model_.get(), data_.get()); }
 
 void World::step(int n) {
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n && !unstable(); ++i) {
     mj_step1(model_.get(), data_.get());
     for (int dof : compensated_dofs_) data_->qfrc_applied[dof] = data_->qfrc_bias[dof];
     mj_step2(model_.get(), data_.get());

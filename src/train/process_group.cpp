@@ -18,6 +18,7 @@
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #include <torch/csrc/autograd/function.h>
 #include <torch/csrc/autograd/variable.h>
+#include <torch/version.h>
 
 #include <signal.h>
 #include <unistd.h>
@@ -152,7 +153,13 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
     if (nccl) {
       // A blocking wait() throws after the timeout, so a dead peer gives this class's one line
       // (collective_failed) instead of the watchdog's abort. A launcher's own setting wins.
+      // LibTorch reads TORCH_NCCL_BLOCKING_WAIT from 2.2 on, NCCL_BLOCKING_WAIT before (and
+      // warns, deprecated, after).
+#if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 2)
       ::setenv("TORCH_NCCL_BLOCKING_WAIT", "1", /*overwrite=*/0);
+#else
+      ::setenv("NCCL_BLOCKING_WAIT", "1", /*overwrite=*/0);
+#endif
       auto nccl_options = c10d::ProcessGroupNCCL::Options::create();
       nccl_options->timeout = timeout_;
       auto nccl_store = c10::make_intrusive<c10d::PrefixStore>("egowam/nccl", impl_->store);
@@ -168,7 +175,19 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
            nccl ? "NCCL for CUDA tensors, Gloo for the rest" : "Gloo", ")");
 }
 
-ProcessGroup::~ProcessGroup() = default;
+ProcessGroup::~ProcessGroup() {
+#if defined(EGOWAM_WITH_NCCL) && (TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 6))
+  // A normal exit (LibTorch 2.6 on warns at a ProcessGroupNCCL destroyed without it).
+  if (impl_ && impl_->nccl) {
+    try {
+      impl_->nccl->shutdown();
+    } catch (const std::exception& e) {
+      const std::string what = e.what();
+      log_warn("train: NCCL shutdown: ", what.substr(0, what.find('\n')));
+    }
+  }
+#endif
+}
 
 std::string ProcessGroup::peers_status() const {
   // A killed peer closes its sockets before it becomes a zombie: look again for up to a second.

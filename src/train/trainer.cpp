@@ -1,5 +1,7 @@
 #include "egowam/train/trainer.h"
 
+#include <c10/core/impl/DeviceGuardImplInterface.h>
+
 #include <array>
 #include <filesystem>
 #include <iomanip>
@@ -212,7 +214,14 @@ class Run {
     auto model_config = model::ModelConfig::from_config(config_);
     // A data-parallel rank's bare "cuda" is its local rank's GPU (cuda:LOCAL_RANK).
     device_ = parse_device(options_.device, config_.source() + ": train.device", group_ ? group_->local_rank() : 0);
-    if (device_.is_cuda()) allow_tf32(options_.tf32);
+    check(device_.is_cpu() || options_.shards <= 1, config_.source(), ": train.shards = ", options_.shards, " on ",
+          device_.str(), ": shards are slices of a step side by side on the CPU's threads (0: auto, or 1)");
+    if (device_.is_cuda()) {
+      allow_tf32(options_.tf32);
+      // The rank's GPU current for this thread too (as DDP recipes set it): anything that takes
+      // the current device, a library context or a stray allocation, lands on it, not on GPU 0.
+      c10::impl::getDeviceGuardImpl(device_.type())->setDevice(device_);
+    }
     guard_convolution_gradients();  // before the first convolution this process trains
     seed_torch(config_.get<uint64_t>("seed", 0));
     wam_ = model::Wam(model_config, /*with_world_head=*/true);
@@ -233,7 +242,8 @@ class Run {
         return t.item<double>() / group->size();
       });
       // Each rank its own stream for whatever the model draws itself from the global generator
-      // (dropout on CUDA; on the CPU it draws from each sample's seed, model/draws.h).
+      // (nothing in the presets: dropout and drop-path come from each sample's seed on either
+      // device, model/draws.h; the flow-matching and world draws come from the loader).
       seed_rank_stream("");
     }
     optimizer_ = std::make_unique<torch::optim::AdamW>(wam_->parameters(), adam);

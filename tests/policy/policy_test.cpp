@@ -86,6 +86,27 @@ TEST_F(PolicyTest, CheckpointFolderIsComplete) {
   }
 }
 
+// What a folder that is not a checkpoint lacks, in one line: the folder, its config, its weights
+// (a run folder whose training stopped before the first checkpoint).
+TEST_F(PolicyTest, AFolderThatIsNoCheckpointSaysWhatItLacks) {
+  const auto error = [](const std::string& dir) {
+    try {
+      Policy::load(dir);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string missing = dir_ + "_missing";
+  EXPECT_EQ(error(missing), missing + ": no such checkpoint folder");
+  const std::string empty = dir_ + "_empty";
+  fs::ensure_dir(empty);
+  EXPECT_EQ(error(empty), empty + ": not a checkpoint folder (no config.yaml)");
+  stdfs::copy_file(fs::join(dir_, "config.yaml"), fs::join(empty, "config.yaml"));
+  EXPECT_NE(error(empty).find(empty + ": a run folder without a checkpoint"), std::string::npos) << error(empty);
+  stdfs::remove_all(empty);
+}
+
 TEST_F(PolicyTest, PolicyHasNoWorldHeadParameters) {
   auto policy = Policy::load(dir_);
   const int64_t head = model::parameter_count(*wam_, "world_head.");

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
 #include <iostream>
 
 #include "egowam/core/error.h"
@@ -149,6 +151,40 @@ TEST(SimEnv, RejectsMalformedChunks) {
   EXPECT_THROW(env.step(std::vector<float>(13, 0.f), 1, 0.5), Error);
   EXPECT_THROW(env.reset("no-such-task", "id", 1), Error);
   EXPECT_THROW(env.reset("cup-on-saucer", "train", 1), Error);
+}
+
+// Physics that blows up (here a NaN velocity; in the wild, a flailing untrained policy) ends
+// the episode as a failure: MuJoCo resets the state to the model's defaults itself, so the
+// stage stays where the episode's own physics left it. MuJoCo's warning is one line of our log,
+// not its own print to stdout and MUJOCO_LOG.TXT in the working folder.
+TEST(SimEnv, UnstablePhysicsEndsTheEpisodeAsAFailure) {
+  EnvOptions options;
+  options.image_size = 16;
+  options.wrist = false;
+  SimEnv env(options);
+  Observation obs = env.reset("cup-on-saucer", "id", 1);
+  const auto p = obs.proprio();
+  std::vector<float> hold;
+  for (int i = 0; i < 10; ++i) hold.insert(hold.end(), p.begin(), p.end());
+  env.step(hold, 10, 1.0);
+  EXPECT_FALSE(env.unstable());
+  EXPECT_FALSE(env.done());
+  const int stage = env.stage();
+  env.simulation().world().data()->qvel[0] = std::nan("");
+  std::filesystem::remove("MUJOCO_LOG.TXT");  // MuJoCo's own warning would append to it
+  ::testing::internal::CaptureStdout();
+  ::testing::internal::CaptureStderr();
+  env.step(hold, 10, 1.0);
+  const std::string out = ::testing::internal::GetCapturedStdout(), err = ::testing::internal::GetCapturedStderr();
+  EXPECT_TRUE(env.unstable());
+  EXPECT_TRUE(env.done());
+  EXPECT_FALSE(env.success());
+  EXPECT_EQ(env.stage(), stage);
+  EXPECT_NE(err.find("mujoco: Nan, Inf or huge value in Q"), std::string::npos) << err;
+  EXPECT_EQ(out.find("WARNING"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists("MUJOCO_LOG.TXT"));
+  env.reset("cup-on-saucer", "id", 1);  // the next episode is stable again
+  EXPECT_FALSE(env.unstable());
 }
 
 TEST(SimEnv, ProprioRoundTripsThroughTheActionLayout) {

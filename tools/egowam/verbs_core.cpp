@@ -2,6 +2,8 @@
 #include <iostream>
 
 #include "egowam/core/config.h"
+#include "egowam/model/model_config.h"
+#include "egowam/train/trainer.h"
 #include "egowam/pipeline/info.h"
 #include "verbs.h"
 
@@ -17,6 +19,10 @@ VerbRegistrar config_verb("config", "print a preset or YAML file fully resolved,
   app.callback([=] {
     Config config = Config::load(*preset);
     config.apply_overrides(*overrides);
+    // The values the trainer and the model would refuse, refused here too (a file holding
+    // other sections only, like configs/model/smoke.yaml, prints as it is).
+    if (config.has("train")) train::TrainerOptions::from_config(config);
+    if (config.has("model") && config.has("data")) model::ModelConfig::from_config(config);
     std::cout << config.dump();
   });
 });

@@ -38,11 +38,11 @@ class Config {
   template <typename T>
   T get(const std::string& key) const {
     YAML::Node node = find(key);
-    if (!node) fail(source_, ": missing config key '", key, "'");
+    if (!node) fail(source(), ": missing config key '", key, "'");
     try {
       return node.as<T>();
     } catch (const YAML::Exception&) {
-      fail(source_, ": config key '", key, "' = '", YAML::Dump(node), "' has the wrong type");
+      fail(source(), ": config key '", key, "' = '", YAML::Dump(node), "' has the wrong type");
     }
   }
   /// As get(), with a default when the key is absent.
@@ -61,7 +61,12 @@ class Config {
   /// The sub-tree at `key` as its own Config (empty map when missing).
   Config sub(const std::string& key) const;
   const YAML::Node& root() const { return root_; }
-  const std::string& source() const { return source_; }
+  /// What error messages name: the file (or text) and the overrides applied to it, e.g.
+  /// "configs/sim-small.yaml with train.steps=-1", so that a bad value given on the command
+  /// line is not blamed on the preset.
+  std::string source() const;
+  /// The file (or text) alone: for paths relative to it.
+  const std::string& file() const { return source_; }
   std::string dump() const;
   /// Writes the resolved config to `path` atomically.
   void save(const std::string& path) const;
@@ -70,6 +75,7 @@ class Config {
   YAML::Node find(const std::string& key) const;
   YAML::Node root_;
   std::string source_;
+  std::vector<std::string> overrides_;  // "key=value", as applied
 };
 
 }  // namespace egowam

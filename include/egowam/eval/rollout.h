@@ -63,6 +63,7 @@ struct EpisodeResult {
   double score = 0;      ///< normalised sub-task score in [0, 1]
   double duration_s = 0;
   int chunks = 0;
+  bool unstable = false;  ///< the physics went unstable and ended the episode (World::unstable)
 };
 
 struct EvalSummary {
@@ -75,6 +76,7 @@ struct EvalSummary {
   std::string weights;  ///< "ema" or "raw": the weights the policy ran with
   std::vector<EpisodeResult> episodes;
   int successes = 0;
+  int unstable = 0;  ///< episodes the physics ended (failures)
   double success_rate = 0;
   double uma_lower = 0, uma_u = 0;  ///< one-sided 95 % lower bound and its uniform draw
   double cp_lower = 0;              ///< one-sided 95 % Clopper-Pearson lower bound

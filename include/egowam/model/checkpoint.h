@@ -48,6 +48,6 @@ bool load_inference_weights(const std::string& dir, torch::nn::Module& module,
                             InferenceWeights weights = InferenceWeights::kAuto);
 
 /// The checkpoint's resolved config (dir/config.yaml).
-Config load_checkpoint_config(const std::string& dir);
+Config load_checkpoint_config(const std::string& dir);  // one-line errors: no folder, no config, no weights
 
 }  // namespace egowam::model

@@ -68,7 +68,9 @@ class SimEnv {
   int stage() const;
   double score() const;
   bool success() const;
-  /// Task completed or time limit reached.
+  /// The physics went unstable (World::unstable): the episode is over, a failure.
+  bool unstable() const;
+  /// Task completed, physics unstable, or time limit reached.
   bool done() const;
   std::vector<std::string> stage_names() const;
   Simulation& simulation();

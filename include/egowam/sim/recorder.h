@@ -44,6 +44,7 @@ void record_frame(Simulation& sim, const RecordOptions& options, Episode& episod
 struct DemoResult {
   Episode episode;
   bool success = false;
+  bool unstable = false;  ///< the physics went unstable (World::unstable)
   int stage = 0;
   double score = 0;
 };

@@ -53,8 +53,13 @@ class Simulation {
 
   /// Sends a command to the embodiment (robot: IK onto servos; human: mocap and fingers).
   void apply(const Command& command);
-  /// Advances one control step (1/fps) and updates the task's stages.
+  /// Advances one control step (1/fps) and updates the task's stages (not once the physics
+  /// went unstable: the stages stay where the episode's own physics left them).
   void advance();
+  /// Whether MuJoCo's physics went unstable in this episode (World::unstable).
+  bool unstable() const { return world_->unstable(); }
+  /// Every stage done and the task's success predicate true now, on physics that stayed stable.
+  bool success() const;
 
   /// Readouts of the current state: T_world_ee for each arm, the grasp frame of every
   /// embodiment (robot: FK of the measured joints, eef_link between the jaw pads; human: the

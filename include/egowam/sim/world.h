@@ -44,8 +44,17 @@ class World {
   /// Recomputes derived quantities (kinematics, contacts) for the current state.
   void forward();
   /// Advances physics by `n` steps. Robot degrees of freedom get their bias forces
-  /// (gravity, Coriolis) fed forward each step, as a gravity-compensated arm does.
+  /// (gravity, Coriolis) fed forward each step, as a gravity-compensated arm does. Stops once
+  /// the physics is unstable.
   void step(int n);
+  /// Whether MuJoCo met a NaN, infinite or huge position, velocity or acceleration since this
+  /// world was made. It then resets the state to the model's defaults itself (and warns, one
+  /// line of our log), so nothing after it is this episode's physics: an episode ends there,
+  /// as a failure.
+  bool unstable() const {
+    return data_->warning[mjWARN_BADQACC].number + data_->warning[mjWARN_BADQVEL].number +
+               data_->warning[mjWARN_BADQPOS].number > 0;
+  }
   double time() const { return data_->time; }
   /// Physics steps per 30 Hz control step.
   int substeps_per_frame(double fps) const;

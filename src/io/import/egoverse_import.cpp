@@ -375,6 +375,12 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
   ep.meta.scene = src.text_attribute("task_description");
   ep.meta.fps = src.fps();
   ep.meta.source = "egoverse";
+  // What export-egoverse kept of an egowam episode that EgoVerse has no key for.
+  const auto own = src.group().attributes().find("egowam");
+  if (own != src.group().attributes().end() && own->is_object()) {
+    if (own->contains("success") && (*own)["success"].is_number_integer()) ep.meta.success = (*own)["success"].get<int>();
+    if (own->contains("seed") && (*own)["seed"].is_number_integer()) ep.meta.seed = (*own)["seed"].get<int64_t>();
+  }
   // Time.
   if (src.group().contains("obs_rgb_timestamps_ns")) {
     ep.t_ns = src.int_rows("obs_rgb_timestamps_ns");

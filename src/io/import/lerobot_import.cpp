@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <regex>
+#include <set>
 
 #include "egoverse_common.h"
 #include "egowam/core/error.h"
@@ -411,6 +412,7 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   wo.compression = o.compression;
   DatasetWriter writer(o.out, wo);
   LerobotSummary summary;
+  std::set<std::string> video_files;  // v3.0 keeps many episodes in one file
   Progress progress("import-lerobot", static_cast<int64_t>(episodes.size()), "episodes");
   std::string open_path;
   std::optional<parquet::File> data;
@@ -553,7 +555,8 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
         cam.height = reader.height();
         cam.width = reader.width();
         for (const auto& fr : frames) cam.rgb.insert(cam.rgb.end(), fr.rgb.begin(), fr.rgb.end());
-        ++summary.videos;
+        video_files.insert(path);
+        summary.videos = static_cast<int64_t>(video_files.size());
       } else if (dtype == "image") {
         auto it = image_columns.find(name);
         if (it == image_columns.end()) it = image_columns.emplace(name, f.strings(name + ".bytes")).first;

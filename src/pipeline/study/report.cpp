@@ -235,7 +235,7 @@ std::string trained_steps(const Plan& p, const std::vector<ArmResult>& results) 
 
 std::string write_report(const Plan& p, const std::vector<ArmResult>& results, double seconds) {
   std::ostringstream md;
-  md << "# Study: " << p.task << " (configs/" << std::filesystem::path(p.config.source()).filename().string() << ")\n\n"
+  md << "# Study: " << p.task << " (configs/" << std::filesystem::path(p.config.file()).filename().string() << ")\n\n"
      << "Robot lab demos: " << p.robot_episodes << "; human in-the-wild: " << p.wild_episodes
      << "; human unaligned: " << p.unaligned_episodes << "; in-domain human: " << p.indomain_episodes
      << ". Object placement ranges: " << fmt(p.placement) << " of the task's (study.placement), for every dataset and split"

@@ -266,6 +266,13 @@ TEST_F(Egoverse, RerunKeepsUnchangedEpisodesAndChangedOptionsRedoThem) {
 TEST_F(Egoverse, ExportRoundTripsAndTheIndependentReaderAgrees) {
   const std::string first = path("first");
   import_egoverse(options({root_}, first));
+  {  // a recorded outcome and seed, as a simulated episode has: EgoVerse has no key for them
+    const std::string eva = fs::join(first, "episodes/eva_ep.h5");
+    Episode ep = read_episode(eva);
+    ep.meta.success = 1;
+    ep.meta.seed = 4242;
+    write_episode(eva, ep);
+  }
   EgoverseExportOptions ex;
   ex.dataset = first;
   ex.out = path("exported");
@@ -303,6 +310,8 @@ TEST_F(Egoverse, ExportRoundTripsAndTheIndependentReaderAgrees) {
     EXPECT_EQ(a.tracked, b.tracked);
     EXPECT_EQ(a.meta.embodiment, b.meta.embodiment);
     EXPECT_EQ(a.meta.task, b.meta.task);
+    EXPECT_EQ(a.meta.success, b.meta.success) << name;
+    EXPECT_EQ(a.meta.seed, b.meta.seed) << name;
     EXPECT_EQ(a.num_joints, b.num_joints);
     EXPECT_EQ(a.joints_q, b.joints_q);
     EXPECT_EQ(a.cameras.size(), b.cameras.size());

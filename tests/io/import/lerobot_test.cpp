@@ -182,6 +182,7 @@ TEST_P(RoundTrip, ExportThenImportGivesBackTheEpisodes) {
     io_.embodiment = robot ? "robot" : "human";
     const LerobotSummary imported = import_lerobot(io_);
     EXPECT_EQ(imported.episodes, 3);
+    EXPECT_EQ(imported.videos, exported.videos);  // the files, counted alike both ways
     const Dataset a = Dataset::open(source), b = Dataset::open(io_.out);
     ASSERT_EQ(b.episodes().size(), 3u);
     for (size_t e = 0; e < 3; ++e) {

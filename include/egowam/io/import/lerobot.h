@@ -45,7 +45,7 @@ struct LerobotImportOptions {
 };
 
 struct LerobotSummary {
-  int64_t episodes = 0, frames = 0, videos = 0;
+  int64_t episodes = 0, frames = 0, videos = 0;  ///< videos: MP4 files written or read
   double seconds = 0;
   std::string to_string(const std::string& verb) const;
 };

@@ -1,0 +1,41 @@
+// The `config` verb through the binary: a resolved preset is printed; a value the trainer or
+// the model would refuse is refused here too, in one line that names the override rather than
+// blaming the preset file; an unknown key is a usage error (exit 2).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "shell.h"
+
+namespace egowam {
+namespace {
+
+std::pair<int, std::string> egowam_config(const std::string& args) {
+  return testing::run_command(std::string(EGOWAM_BINARY) + " config " + args);
+}
+
+TEST(ConfigVerb, PrintsAResolvedPresetAndRefusesWhatTrainingWould) {
+  auto [rc, out] = egowam_config("sim-small train.steps=7");
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("steps: 7"), std::string::npos) << out;
+
+  std::tie(rc, out) = egowam_config("sim-small train.steps=-1");
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("sim-small.yaml with train.steps=-1: train.steps = -1 must be positive"), std::string::npos) << out;
+  EXPECT_EQ(out.find('\n'), out.size() - 1) << out;  // one line
+
+  std::tie(rc, out) = egowam_config("sim-small model.loss_weighting=bogus");
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("with model.loss_weighting=bogus: config key 'model.loss_weighting' = 'bogus'"), std::string::npos)
+      << out;
+
+  std::tie(rc, out) = egowam_config("sim-small train.stepz=3");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("did you mean 'train.steps'?"), std::string::npos) << out;
+
+  std::tie(rc, out) = egowam_config("model/smoke");  // a section file alone prints as it is
+  EXPECT_EQ(rc, 0) << out;
+}
+
+}  // namespace
+}  // namespace egowam
