@@ -178,8 +178,8 @@ else()
   # `egowam info` too: its torch part (src/pipeline/info.cpp without what the subset leaves out).
   add_executable(egowam_cli tools/egowam/main.cpp tools/egowam/verbs_core.cpp tools/egowam/verbs_model.cpp
                  src/pipeline/info.cpp)
-  set_source_files_properties(src/pipeline/info.cpp PROPERTIES COMPILE_DEFINITIONS EGOWAM_MODEL_SUBSET=1
-                              SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(src/pipeline/info.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  target_compile_definitions(egowam_cli PRIVATE EGOWAM_MODEL_SUBSET=1)  # info.cpp, verbs_core.cpp: no trainer
   target_link_libraries(egowam_cli PRIVATE egowam_model CLI11::CLI11)
 endif()
 set_target_properties(egowam_cli PROPERTIES OUTPUT_NAME egowam RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

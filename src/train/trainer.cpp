@@ -212,7 +212,7 @@ class Run {
       stats_ = compute_training_stats(config_, episodes, specs_);
     }
     auto model_config = model::ModelConfig::from_config(config_);
-    // A data-parallel rank's bare "cuda" is its local rank's GPU (cuda:LOCAL_RANK).
+    // A data-parallel rank's bare "cuda" is its local rank's GPU (core/device.h).
     device_ = parse_device(options_.device, config_.source() + ": train.device", group_ ? group_->local_rank() : 0);
     check(device_.is_cpu() || options_.shards <= 1, config_.source(), ": train.shards = ", options_.shards, " on ",
           device_.str(), ": shards are slices of a step side by side on the CPU's threads (0: auto, or 1)");

@@ -3,7 +3,9 @@
 
 #include "egowam/core/config.h"
 #include "egowam/model/model_config.h"
+#ifndef EGOWAM_MODEL_SUBSET
 #include "egowam/train/trainer.h"
+#endif
 #include "egowam/pipeline/info.h"
 #include "verbs.h"
 
@@ -21,7 +23,9 @@ VerbRegistrar config_verb("config", "print a preset or YAML file fully resolved,
     config.apply_overrides(*overrides);
     // The values the trainer and the model would refuse, refused here too (a file holding
     // other sections only, like configs/model/smoke.yaml, prints as it is).
+#ifndef EGOWAM_MODEL_SUBSET
     if (config.has("train")) train::TrainerOptions::from_config(config);
+#endif
     if (config.has("model") && config.has("data")) model::ModelConfig::from_config(config);
     std::cout << config.dump();
   });
