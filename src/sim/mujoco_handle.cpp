@@ -18,7 +18,8 @@ ModelPtr load_model_from_xml(const std::string& xml, const std::string& label) {
   // One compile at a time: MuJoCo 2.2 does not document mj_loadXML as thread-safe.
   static std::mutex compile_mutex;
   std::lock_guard<std::mutex> lock(compile_mutex);
-  mju_user_warning = log_mujoco_warning;  // every model comes through here, before its first step
+  static std::once_flag route_warnings;  // every model comes through here, before its first step
+  std::call_once(route_warnings, [] { mju_user_warning = log_mujoco_warning; });
   // mjVFS holds fixed-size name tables (megabytes): keep it on the heap.
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());

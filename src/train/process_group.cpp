@@ -25,6 +25,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <exception>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -177,8 +178,9 @@ ProcessGroup::ProcessGroup(const WorldInfo& world, std::chrono::milliseconds tim
 
 ProcessGroup::~ProcessGroup() {
 #if defined(EGOWAM_WITH_NCCL) && (TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 6))
-  // A normal exit (LibTorch 2.6 on warns at a ProcessGroupNCCL destroyed without it).
-  if (impl_ && impl_->nccl) {
+  // A normal exit (LibTorch 2.6 on warns at a ProcessGroupNCCL destroyed without it). Not while
+  // an error unwinds: shutdown() waits for every rank, and a dead one never comes.
+  if (impl_ && impl_->nccl && std::uncaught_exceptions() == 0) {
     try {
       impl_->nccl->shutdown();
     } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 
 #include <c10/core/impl/DeviceGuardImplInterface.h>
 
+#include <algorithm>
 #include <array>
 #include <filesystem>
 #include <iomanip>
@@ -718,8 +719,9 @@ TrainResult train(const Config& config, const std::string& run_dir) {
   const TrainerOptions options = TrainerOptions::from_config(config);  // bad values fail before anything is written
   auto group = join_world(options);
   const bool writer = !group || group->rank() == 0;
-  // Removes the folder this call made if the start fails (declared before the lock, so that
-  // the lock is released first).
+  // Removes the folder this call made if the start fails: armed once this call holds the lock
+  // of a folder that was not there (no other writer's, nothing a link or a ".." reaches), and
+  // declared before the lock so that the lock is released first.
   struct RemoveIfTheStartFails {
     std::string dir;
     bool armed = false;
@@ -727,13 +729,17 @@ TrainResult train(const Config& config, const std::string& run_dir) {
       std::error_code ignored;
       if (armed) std::filesystem::remove_all(dir, ignored);
     }
-  } undo{run_dir, writer && !fs::exists(run_dir)};
+  } undo{run_dir};
+  const std::filesystem::path out_path(run_dir);
+  const bool new_folder = writer && !fs::exists(run_dir) && !std::filesystem::is_symlink(out_path) &&
+                          std::none_of(out_path.begin(), out_path.end(), [](const auto& part) { return part == ".."; });
   std::optional<RunLock> lock;
   on_every_rank(group.get(), "the check of the run folder", [&] {
     if (!writer) return;
     check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
           ": already holds a run (use --resume to continue it, or another --out)");
     lock.emplace(run_dir);
+    undo.armed = new_folder;
     check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
           ": already holds a run (use --resume to continue it, or another --out)");
     if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);

@@ -70,14 +70,19 @@ TEST(ParseDevice, NamesTheSpecAndWhatIsWrong) {
 
 // Which GPU a rank takes, for any count of visible devices (no GPU needed).
 TEST(ParseDevice, EachLocalRankTakesItsOwnGpu) {
-  EXPECT_EQ(cuda_device_index("cuda", "train.device", 0, 4), 0);
-  EXPECT_EQ(cuda_device_index("cuda", "train.device", 3, 4), 3);
-  EXPECT_EQ(cuda_device_index("cuda", "train.device", 5, 1), 0);  // each rank sees only its own GPU
-  EXPECT_EQ(cuda_device_index("cuda:2", "train.device", 0, 4), 2);
-  EXPECT_EQ(cuda_device_index("cuda:2", "train.device", 3, 4), 2);  // named: every rank on it
+  EXPECT_EQ(cuda_device_index("cuda", "train.device", 0, 4, false), 0);
+  EXPECT_EQ(cuda_device_index("cuda", "train.device", 3, 4, false), 3);
+  EXPECT_EQ(cuda_device_index("cuda", "train.device", 0, 1, false), 0);
+  EXPECT_EQ(cuda_device_index("cuda", "train.device", 5, 1, true), 0);  // each rank sees only its own GPU
+  EXPECT_EQ(cuda_device_index("cuda:2", "train.device", 0, 4, false), 2);
+  EXPECT_EQ(cuda_device_index("cuda:2", "train.device", 3, 4, false), 2);  // named: every rank on it
   const auto error = [](int local_rank, int count, const std::string& spec = "cuda") {
-    return testing::error_of([&] { cuda_device_index(spec, "train.device", local_rank, count); });
+    return testing::error_of([&] { cuda_device_index(spec, "train.device", local_rank, count, false); });
   };
+  // Two ranks and one GPU that no launcher bound: they would share it (NCCL refuses at the
+  // parameter broadcast), so the second one stops at its start.
+  EXPECT_NE(error(1, 1).find("local rank 1 has no GPU of its own: this process sees 1 CUDA device(s)"), std::string::npos)
+      << error(1, 1);
   EXPECT_NE(error(2, 2).find("train.device = 'cuda': local rank 2 has no GPU of its own: this process sees 2 CUDA "
                              "device(s); start at most 2 ranks on this node"),
             std::string::npos)

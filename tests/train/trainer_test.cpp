@@ -115,6 +115,19 @@ TEST_F(TrainerTest, AFailedStartLeavesTheRunFolderReusable) {
   EXPECT_THROW(train(bad, dir), Error);
   EXPECT_FALSE(fs::exists(fs::join(dir, "config.yaml")));
   EXPECT_EQ(fs::read_text(fs::join(dir, "notes.txt")), "mine");
+  // Through a ".." from a folder that is not there (the path does not exist until the lock makes
+  // its first part), and through a link: the folder reached is not this call's to remove.
+  EXPECT_THROW(train(bad, fs::join(root_, "absent/../" + stdfs::path(dir).filename().string())), Error);
+  EXPECT_EQ(fs::read_text(fs::join(dir, "notes.txt")), "mine");
+  const std::string link = run_dir("link_to_failed_start");
+  stdfs::create_directory_symlink(dir, link);
+  EXPECT_THROW(train(bad, link), Error);
+  EXPECT_EQ(fs::read_text(fs::join(dir, "notes.txt")), "mine");
+  stdfs::remove(link);
+  stdfs::create_directory_symlink(fs::join(root_, "nowhere"), link);  // dangling
+  EXPECT_THROW(train(bad, link), Error);
+  EXPECT_TRUE(stdfs::is_symlink(link));
+  stdfs::remove(link);
   Config short_run = config("none");
   short_run.apply_override("train.steps=3");
   TrainResult ok = train(short_run, dir);

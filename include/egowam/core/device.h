@@ -13,10 +13,10 @@ torch::Device parse_device(const std::string& spec, const std::string& what, int
 
 /// The CUDA device `spec` ("cuda" or "cuda:N") names for local rank `local_rank` on a machine
 /// that shows this process `count` CUDA devices: cuda:N is N; a bare "cuda" is the local rank's
-/// GPU, or device 0 where the process sees one GPU only (a launcher gave each rank its own:
-/// per-rank CUDA_VISIBLE_DEVICES, `srun --gpus-per-task=1`). More local ranks than GPUs, or an N
-/// past the last device, is a one-line error naming `what`.
-int cuda_device_index(const std::string& spec, const std::string& what, int local_rank, int count);
+/// GPU, or device 0 where the process sees one GPU only and `bound` (CUDA_VISIBLE_DEVICES is set:
+/// a launcher gave each rank its own, as `srun --gpus-per-task=1` does). More local ranks than
+/// GPUs, or an N past the last device, is a one-line error naming `what`.
+int cuda_device_index(const std::string& spec, const std::string& what, int local_rank, int count, bool bound);
 
 /// Lets CUDA's fp32 matmuls (cuBLAS) and convolutions (cuDNN) run in TF32, or not; process-wide.
 /// No effect on the CPU.

@@ -617,7 +617,10 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
   remove_stale_temporaries(fs::join(out, "episodes"));
 
   const json options_now = options_record(options);
-  json record = {{"format", "egowam-egoverse-import"}, {"version", 1}, {"options", options_now}, {"episodes", json::object()}};
+  // Version 2: episodes carry the success and seed export-egoverse keeps (attributes.egowam).
+  constexpr int kRecordVersion = 2;
+  json record = {{"format", "egowam-egoverse-import"}, {"version", kRecordVersion}, {"options", options_now},
+                 {"episodes", json::object()}};
   if (fs::exists(record_path)) {
     json old;
     try {
@@ -627,7 +630,10 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
     }
     if (!old.is_object() || !old.contains("episodes") || !old["episodes"].is_object())
       fail(record_path, ": not an import record (remove it, or pass --overwrite)");
-    if (old.value("options", json()) != options_now) {
+    if (old.value("version", 0) != kRecordVersion) {
+      log_info(out, ": imported by an older import-egoverse (record version ", old.value("version", 0), ", now ",
+               kRecordVersion, "): every episode is imported again");
+    } else if (old.value("options", json()) != options_now) {
       log_info(out, ": import options changed since the previous run (", old.value("options", json()).dump(), " -> ",
                options_now.dump(), "): every episode is imported again");
     } else {
