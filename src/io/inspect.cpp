@@ -303,6 +303,39 @@ void export_frame_png(const std::string& episode_path, const std::string& camera
   fs::write_text_atomic(png_path, std::string(png.begin(), png.end()));
 }
 
+std::string verify(const std::string& path) {
+  std::vector<std::string> files;
+  if (fs::is_directory(path)) {
+    const Dataset dataset = Dataset::open(path);
+    for (const auto& e : dataset.episodes()) files.push_back(e.path);
+  } else {
+    check(fs::exists(path), path, ": no such file or dataset folder");
+    files.push_back(path);
+  }
+  Progress progress("verify " + path, static_cast<int64_t>(files.size()), "episodes");
+  std::vector<std::string> bad;
+  int64_t frames = 0;
+  for (const auto& file : files) {
+    try {
+      frames += read_episode(file).length();
+    } catch (const Error& e) {
+      log_warn(e.what());
+      bad.push_back(std::filesystem::path(file).filename().string());
+    }
+    progress.tick(1, bad.empty() ? "" : std::to_string(bad.size()) + " unreadable");
+  }
+  progress.finish();
+  if (!bad.empty()) {
+    const size_t shown = std::min<size_t>(bad.size(), 5);
+    std::string names;
+    for (size_t i = 0; i < shown; ++i) names += (i ? ", " : "") + bad[i];
+    fail(path, ": ", bad.size(), " of ", files.size(), " episode(s) cannot be read: ", names,
+         bad.size() > shown ? ", ..." : "", " (the lines above name the key that failed in each)");
+  }
+  return "verified: " + std::to_string(files.size()) + " episode(s), " + std::to_string(frames) +
+         " frames, every image read\n";
+}
+
 std::string inspect(const std::string& path, const InspectOptions& options) {
   if (fs::is_directory(path)) return inspect_dataset(path, options);
   if (!fs::exists(path)) fail(path, ": no such file or dataset folder");

@@ -1,10 +1,12 @@
 #include "egowam/io/inspect.h"
 
 #include <Eigen/Dense>
+#include <H5Cpp.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "egowam/core/error.h"
@@ -38,6 +40,41 @@ class InspectTest : public ::testing::Test {
 };
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// The summaries read no image, so a copy whose image chunks were overwritten passes them;
+// --verify reads every frame and names the episode, for a dataset and for one file.
+TEST_F(InspectTest, VerifyReadsEveryFrameAndNamesTheUnreadableEpisodes) {
+  const auto entries = data::write_synthetic_dataset(path("ds"), 2, 1, 11, tiny());
+  EXPECT_EQ(verify(path("ds")), "verified: 3 episode(s), 120 frames, every image read\n");
+  const std::string victim = entries.at(1).path;
+  haddr_t chunk = 0;  // where frame 20's ego image chunk lies in the file
+  hsize_t chunk_bytes = 0;
+  {
+    H5::H5File file(victim, H5F_ACC_RDONLY);
+    H5::DataSet rgb = file.openDataSet("camera/ego/rgb");
+    unsigned filter_mask = 0;
+    ASSERT_GE(H5Dget_chunk_info(rgb.getId(), rgb.getSpace().getId(), 20, nullptr, &filter_mask, &chunk, &chunk_bytes), 0);
+  }
+  ASSERT_GT(chunk_bytes, 8u);
+  {
+    std::fstream file(victim, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(static_cast<std::streamoff>(chunk));
+    const std::string junk(chunk_bytes, '\xAB');
+    file.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  EXPECT_NO_THROW(inspect(path("ds")));
+  const std::string name = stdfs::path(victim).filename().string();
+  for (const std::string& target : {path("ds"), victim}) {
+    try {
+      verify(target);
+      ADD_FAILURE() << target << ": no error";
+    } catch (const Error& e) {
+      const std::string message = e.what();
+      EXPECT_TRUE(contains(message, target + ": 1 of ")) << message;
+      EXPECT_TRUE(contains(message, "episode(s) cannot be read: " + name)) << message;
+    }
+  }
+}
 
 TEST_F(InspectTest, EpisodeSummaryNamesWhatTheFileHolds) {
   data::SyntheticOptions options = tiny();

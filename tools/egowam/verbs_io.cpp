@@ -23,9 +23,14 @@ VerbRegistrar inspect_verb("inspect", "summarise an episode file (.h5) or a data
   app.add_option("--png", *png, "episode: also write one frame as PNG to this file");
   app.add_option("--camera", *camera, "camera of --png");
   app.add_option("--frame", *frame, "frame index of --png");
+  auto verify = std::make_shared<bool>(false);
+  app.add_flag("--verify", *verify,
+               "also read every image frame of every episode (the summary reads none): exit 1 naming "
+               "the episodes that cannot be read");
   app.callback([=] {
     std::cout << io::inspect(*path, *options);
     if (!png->empty()) io::export_frame_png(*path, *camera, *frame, *png);
+    if (*verify) std::cout << io::verify(*path);
   });
 });
 

@@ -29,4 +29,11 @@ void export_frame_png(const std::string& episode_path, const std::string& camera
 /// inspect_dataset for a folder with manifest.json, else inspect_episode.
 std::string inspect(const std::string& path, const InspectOptions& options = {});
 
+/// Reads every frame of every image array (rgb, depth, segmentation) of an episode file, or of
+/// each episode of a dataset folder, as training and export would, and returns one line
+/// ("verified: ..."). The summaries above read no image, so a copy whose image chunks are damaged
+/// passes them; this does not. Throws one line naming the unreadable episodes (each one is also
+/// logged with the key and frame that failed).
+std::string verify(const std::string& path);
+
 }  // namespace egowam::io
