@@ -556,7 +556,6 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
         cam.width = reader.width();
         for (const auto& fr : frames) cam.rgb.insert(cam.rgb.end(), fr.rgb.begin(), fr.rgb.end());
         video_files.insert(path);
-        summary.videos = static_cast<int64_t>(video_files.size());
       } else if (dtype == "image") {
         auto it = image_columns.find(name);
         if (it == image_columns.end()) it = image_columns.emplace(name, f.strings(name + ".bytes")).first;
@@ -600,6 +599,7 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   }
   progress.finish();
   writer.finish();
+  summary.videos = static_cast<int64_t>(video_files.size());
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }

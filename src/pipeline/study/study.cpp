@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -10,9 +11,7 @@
 #include "egowam/core/runtime.h"
 #include "egowam/io/dataset.h"
 #include "egowam/pipeline/pretrain.h"
-#include "egowam/model/world_heads/registry.h"
 #include "egowam/targets/cache.h"
-#include "egowam/targets/target_kind.h"
 #include "pipeline/study/jobs.h"
 #include "pipeline/study/report.h"
 #include "pipeline/study/stages.h"
@@ -52,7 +51,9 @@ namespace {
 struct Context {
   study::Plan p;
   std::vector<StudyArm> arms;
-  std::set<std::string> humans, kinds_used;
+  std::set<std::string> humans;
+  std::map<std::string, std::set<std::string>> target_needs;  // study::target_needs(arms)
+  std::set<std::string> kinds_used;  // every kind any dataset needs: the robot's data needs them all
   bool pixel_pretrain = false, any_head = false;
 };
 
@@ -63,11 +64,10 @@ Context make_context(const StudyOptions& options) {
   c.arms = study_arms(options.arms);
   c.p = study::make_plan(options);
   c.pixel_pretrain = std::any_of(c.arms.begin(), c.arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
-  for (const auto& a : c.arms) {
+  for (const auto& a : c.arms)
     if (!a.human.empty()) c.humans.insert(a.human);
-    if (!cached_kind(a.head).empty()) c.kinds_used.insert(cached_kind(a.head));
-  }
-  if (c.pixel_pretrain) c.kinds_used.insert(cached_kind("pixel"));
+  c.target_needs = study::target_needs(c.arms);
+  if (c.target_needs.count("")) c.kinds_used = c.target_needs.at("");
   c.any_head = std::any_of(c.arms.begin(), c.arms.end(), [](const StudyArm& a) { return a.head != "none"; });
   return c;
 }
@@ -99,7 +99,6 @@ bool needs_encoders(const StudyArm& arm) { return arm.pretrained_head || !cached
 // 2. Encoders (trained on all frames of the study's data) and their target caches.
 void prepare_world(const Context& c) {
   const study::Plan& p = c.p;
-  const auto& arms = c.arms;
   const auto& humans = c.humans;
   const auto& kinds_used = c.kinds_used;
   std::vector<std::string> datasets{p.dataset("robot")};
@@ -123,7 +122,7 @@ void prepare_world(const Context& c) {
   target_config.set("targets.pixel.weights", p.encoder("vae"));
   target_config.set("targets.dino.weights", p.encoder("dino"));
   // Encoder targets only where an arm trains on them, and on the held-out frames every kind.
-  const auto needs = study::target_needs(arms);
+  const auto& needs = c.target_needs;
   std::vector<std::string> regimes{""};  // "" = the robot's data
   regimes.insert(regimes.end(), humans.begin(), humans.end());
   if (c.any_head) regimes.push_back("heldout");
