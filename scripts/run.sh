@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Installs, builds and runs the main job on its embedded default: the simulator study at the
-# `sim-small` preset (collect robot + human demos in MuJoCo, pretrain the VAE and DINO
-# encoders, prepare world targets, train the eleven core BC and WAM arms, evaluate each on the
-# id, wild and ood splits, write study/sim-small-cup-on-saucer/report.md; 58m measured from nothing
-# on an idle 2-core CPU, session 14). Resumable: a rerun skips finished stages. Extra arguments go to `egowam study`
-# (e.g. --preset smoke for a 2-minute pipeline check, --arms all).
+# `sim-small` preset (collect robot + human demos in MuJoCo, train the core arms -- robot-only BC,
+# BC + wild human, WAM-3D-Flow + wild human on 8 training seeds each and the one-factor controls on
+# 4 -- evaluate every arm x seed on 100 episodes of the id and wide splits, the blind baseline, and
+# write study/sim-small-cup-on-saucer/report.md with paired effects over seeds). Several hours on a
+# 2-core CPU (bench/RESULTS.md has the measured costs); `--pilot` first measures the variances that
+# size it. Resumable: a rerun skips finished stages. Extra arguments go to `egowam study`
+# (e.g. --preset smoke for a 2-minute pipeline check, --pilot, --arms heads|ablation|all).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/build.sh"

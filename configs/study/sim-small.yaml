@@ -5,14 +5,27 @@
 # (seeds 8000000:100), at 0.35 41/100 and 51/100 with two training seeds (bench/RESULTS.md,
 # session 12); the full range gave 10 %. Measured: 58m04s for the core arms from nothing (--jobs 2,
 # session 14, with the max-pool, last-stride-1 stem of configs/model/sim-small.yaml).
+#
+# Seeds are the unit of analysis (issue 43): every arm trains on study.seeds seeds, the one-factor
+# controls on study.control_seeds, all evaluated on the same episode seeds. The robot data stays at
+# placement 0.35; the human data covers the task's full range, which the `wide` split tests.
 study:
   robot_episodes: 100
   human_indomain_episodes: 100
   human_wild_episodes: 200
   human_unaligned_episodes: 200
-  placement: 0.35        # object placement range scale for every dataset and every eval split
-  eval_episodes: 50      # 20 could not tell a 12 % policy from 0 % (bench/RESULTS.md, session 4)
-  splits: [id, wild, ood]  # id: the robot's lab; wild: the wild human data's scenes and cups; ood: fully novel
+  placement: 0.35        # object placement range scale of the robot data and the id split
+  human_placement: 1.0   # the human data's: the task's full range
+  wide_placement: 1.0    # the wide split's: spatial generalisation that only the human data covers
+  eval_episodes: 100     # per split, the same for every arm x seed
+  splits: [id, wide]     # id: the robot's lab; wide: the lab over the full placement range
+  seeds: 8
+  control_seeds: 4
+  primary: {a: wam_flow3d_wild, b: bc_wild, split: id}  # tested alone at 5 %, named before the run
+  paper_effect: 0.08     # the paper's +20-30 % relative in-distribution gain, in absolute success here
+  blind_arms: [bc_robot, wam_flow3d_wild]
+  blind_seeds: 2
+  pilot: {seeds: 6, episodes: 100}  # study --pilot: calibration seeds (split calib), never an evaluation split
   heldout_episodes: 10   # per embodiment, never trained on: the world heads' held-out variance explained
   heldout_samples: 64
   eval_videos: 2

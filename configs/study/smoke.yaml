@@ -5,7 +5,17 @@ study:
   human_wild_episodes: 3
   human_unaligned_episodes: 3
   eval_episodes: 1
-  splits: [id, wild, ood]  # id: the robot's lab; wild: the wild human data's scenes and cups; ood: fully novel
+  splits: [id, wide]     # id: the robot's lab; wide: the lab over the wide placement range
+  seeds: 2               # training seeds of every arm: two, so the paired path over seeds runs
+  control_seeds: 1
+  placement: 1.0
+  human_placement: 1.0
+  wide_placement: 1.0
+  primary: {a: wam_flow3d_wild, b: bc_wild, split: id}
+  paper_effect: 0.08
+  blind_arms: [bc_robot, wam_flow3d_wild]
+  blind_seeds: 1
+  pilot: {seeds: 2, episodes: 2}
   heldout_episodes: 2   # per embodiment, never trained on: the world heads' held-out variance explained
   heldout_samples: 8
   eval_videos: 1

@@ -214,12 +214,14 @@ void warn_of_other_renderers(const std::string& checkpoint, const std::map<std::
 }  // namespace
 
 nlohmann::json options_record(const EvalOptions& o) {
-  return {{"task", o.task},           {"split", o.split},         {"episodes", o.episodes},
-          {"first_seed", o.first_seed}, {"execute_s", o.execute_s}, {"image_size", o.image_size},
-          {"max_duration_s", o.max_duration_s}, {"placement", o.placement}, {"policy_seed", o.policy_seed},
-          {"weights", o.weights},
-          // What draws the policy's images: another GL renderer is another input distribution.
-          {"renderer", sim::render_platform()}};
+  nlohmann::json j = {{"task", o.task},           {"split", o.split},         {"episodes", o.episodes},
+                      {"first_seed", o.first_seed}, {"execute_s", o.execute_s}, {"image_size", o.image_size},
+                      {"max_duration_s", o.max_duration_s}, {"placement", o.placement}, {"policy_seed", o.policy_seed},
+                      {"weights", o.weights},
+                      // What draws the policy's images: another GL renderer is another input distribution.
+                      {"renderer", sim::render_platform()}};
+  if (o.blind) j["blind"] = true;  // recorded only when on: a sighted record is what it always was
+  return j;
 }
 
 
@@ -257,8 +259,7 @@ std::string format_summary(const EvalSummary& s) {
 
 EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& options, const std::string& out_dir) {
   check(options.episodes > 0, "eval: --episodes must be positive, got ", options.episodes);
-  check(options.split == "id" || options.split == "ood" || options.split == "wild",
-        "eval: --split must be id, wild or ood, got '", options.split, "'");
+  check(sim::is_split(options.split), "eval: --split must be ", sim::kSplitNames, ", got '", options.split, "'");
   check(options.workers >= 0, "eval: --workers must be 0 (every core) or more, got ", options.workers);
   auto start = std::chrono::steady_clock::now();
   std::vector<uint64_t> seeds;
@@ -369,6 +370,10 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     while (!env.done()) {
       policy::Observation p;
       p.embodiment = "robot";
+      if (options.blind) {  // every camera black: what the policy does from proprioception alone
+        for (auto* image : {&obs.ego_rgb, &obs.wrist_left_rgb, &obs.wrist_right_rgb})
+          std::fill(image->begin(), image->end(), 0);
+      }
       p.ego = {obs.ego_rgb.data(), obs.height, obs.width};
       if (wrist) {
         p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};

@@ -7,17 +7,23 @@
 
 namespace egowam::sim {
 
+bool is_split(const std::string& name) {
+  return name == "id" || name == "wild" || name == "ood" || name == "wide" || name == "calib";
+}
+
 EpisodeSpec split_episode(const std::string& task, const std::string& split, uint64_t seed) {
   EpisodeSpec spec;
   spec.task = task;
   spec.embodiment = "robot";
   spec.seed = seed;
-  if (split == "id") return spec;
+  // wide: the lab at the placement range the evaluation asks for (the study: the task's full
+  // range); calib: the lab on seeds no split uses (calibration and the study's pilot).
+  if (split == "id" || split == "wide" || split == "calib") return spec;
   if (split == "wild") {
     spec.scenes = "wild";
     return spec;
   }
-  check(split == "ood", "sim: split must be id, wild or ood, got '", split, "'");
+  check(split == "ood", "sim: split must be ", kSplitNames, ", got '", split, "'");
   if (seed % 2 == 0) {
     spec.novel_objects = true;
   } else {
@@ -28,8 +34,12 @@ EpisodeSpec split_episode(const std::string& task, const std::string& split, uin
 }
 
 std::vector<uint64_t> split_seeds(const std::string& split, int count) {
-  check(split == "id" || split == "ood" || split == "wild", "sim: split must be id, wild or ood, got '", split, "'");
-  const uint64_t base = split == "id" ? 1'000'000 : split == "ood" ? 2'000'000 : 3'000'000;
+  check(is_split(split), "sim: split must be ", kSplitNames, ", got '", split, "'");
+  const uint64_t base = split == "id"     ? 1'000'000
+                        : split == "ood"  ? 2'000'000
+                        : split == "wild" ? 3'000'000
+                        : split == "wide" ? 4'000'000
+                                          : 8'000'000;  // calib: the seeds earlier calibrations used
   std::vector<uint64_t> seeds;
   for (int i = 0; i < count; ++i) seeds.push_back(base + static_cast<uint64_t>(i));
   return seeds;

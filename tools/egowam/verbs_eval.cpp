@@ -19,13 +19,16 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
                  "ws://HOST:PORT of `egowam serve`: the rollouts query it instead of loading the policy");
   app.add_option("--api-key", o->api_key, "the server's api key (serve --api-key)");
   app.add_option("--task", o->task, "simulator task");
-  app.add_option("--split", o->split, "id | wild (the wild human data's scenes and cups) | ood (fully novel)")
-      ->check(CLI::IsMember({"id", "wild", "ood"}));
+  app.add_option("--split", o->split,
+                 "id | wild (the wild human data's scenes and cups) | ood (fully novel) | wide (the lab on its own "
+                 "seeds, for another --placement) | calib (the lab on seeds no split uses)")
+      ->check(CLI::IsMember({"id", "wild", "ood", "wide", "calib"}));
+  app.add_flag("--blind", o->blind, "black camera images: what the policy does without vision");
   app.add_option("--episodes", o->episodes, "episodes (the split's first N fixed seeds)");
   auto seeds = std::make_shared<std::string>();
   app.add_option("--seeds", *seeds,
                  "FIRST:COUNT: evaluate seeds FIRST .. FIRST+COUNT-1 instead of the split's fixed list (same scene "
-                 "and placement distributions; the fixed lists start at 1000000 id, 2000000 ood, 3000000 wild)");
+                 "and placement distributions; the fixed lists start at 1000000 id, 2000000 ood, 3000000 wild, 4000000 wide, 8000000 calib)");
   app.add_option("--execute-s", o->execute_s, "seconds of each chunk executed before re-planning (0: half the horizon)");
   app.add_option("--videos", o->videos, "rollout videos for the first N episodes");
   o->workers = 0;

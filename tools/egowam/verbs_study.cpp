@@ -14,7 +14,12 @@ VerbRegistrar study_verb("study", "run (or resume) the BC vs WAM study on the si
   o->jobs = 0;  // one stage per core
   app.add_option("--preset", o->preset, "smoke | sim-small | paper, or a YAML path");
   app.add_option("--task", o->task, "simulator task");
-  app.add_option("--arms", o->arms, "core | all | comma list of arm names");
+  app.add_option("--arms", o->arms,
+                 "core (robot-only BC, BC + wild, WAM-3D-Flow + wild and the one-factor controls) | heads (core with "
+                 "the pixel and DINO heads) | ablation (the unaligned-human ablation) | all | comma list of arm names");
+  app.add_flag("--pilot", o->pilot,
+               "the pilot that sizes the study: the primary comparison's arms on study.pilot.seeds training seeds "
+               "and study.pilot.episodes calibration episodes; writes pilot.md (variance components, seeds needed)");
   app.add_option("--out", o->out, "study folder (default: study/<preset>-<task>)");
   app.add_option("--jobs", o->jobs,
                  "stages at once after data collection, each a process with its share of the cores (0: one per core)");
@@ -28,7 +33,8 @@ VerbRegistrar study_verb("study", "run (or resume) the BC vs WAM study on the si
       return;
     }
     auto result = pipeline::run_study(*o);
-    std::cout << fs::read_text(result.report) << "\nreport: " << result.report << "\n";
+    std::cout << fs::read_text(result.report) << "\n" << (o->pilot ? "pilot" : "report") << ": " << result.report
+              << "\n";
   });
 });
 

@@ -20,7 +20,7 @@ namespace egowam::eval {
 
 struct EvalOptions {
   std::string task = "cup-on-saucer";
-  std::string split = "id";  ///< id | wild | ood (sim::split_episode)
+  std::string split = "id";  ///< id | wild | ood | wide | calib (sim::split_episode)
   int episodes = 20;
   /// Episode seeds first_seed, first_seed + 1, ... (same scene and placement distributions as
   /// the split); < 0: the split's fixed list (sim::split_seeds), which studies report.
@@ -36,6 +36,9 @@ struct EvalOptions {
   /// Object placement range scale of the split's episodes (sim EpisodeSpec::placement).
   double placement = 1.0;
   uint64_t policy_seed = 0;
+  /// Every camera image black before the policy sees it (the videos too): how much the policy
+  /// owes to vision (the study's blind baseline).
+  bool blind = false;
   /// auto | raw | ema (policy::PolicyOptions::weights).
   std::string weights = "auto";
   /// The policy's device (policy::PolicyOptions::device): cpu | cuda | cuda:N. Not part of the

@@ -22,14 +22,43 @@ struct StudyArm {
   /// Pixel-PT: the world head starts from runs/pixel_pretrain, a world-loss-only
   /// (model.action_weight = 0) pixel run on every frame of the study's data.
   bool pretrained_head = false;
-  /// Added to the config's seed for training (a second training seed of an arm; same data).
+  /// Added to the config's seed for training: the arm's training seed k of study.seeds (its
+  /// instance "<name>_s<k>"; k = 0 is the arm's own name). Same data for every k.
   int train_seed = 0;
-  /// The arm this one repeats with another training seed ("" for a first seed).
+  /// The arm this instance repeats with another training seed ("" for seed 0).
   std::string repeats;
+  /// A one-factor control (study.control_seeds seeds instead of study.seeds).
+  bool control = false;
+  /// Robot-only at the co-trained arms' batch: train.batch.robot = robot + human batch.
+  bool cotrain_batch = false;
+  /// The human's action loss weight (model.embodiments.human.action_loss_weight): 0 lets the
+  /// human data train the world head only (the world channel alone).
+  double human_action_weight = 1.0;
 };
 
-/// The arms of `selection`: "core", "all", or a comma list of arm names.
+/// The arms of `selection` (seed 0 of each): "core", "heads", "ablation", "all", or a comma
+/// list of arm names. core: robot-only BC, BC + wild, WAM-3D-Flow + wild and the one-factor
+/// controls; heads: core with the pixel and DINO heads (wild and robot-only); ablation: the
+/// unaligned-human ablation (robot-only, BC + aligned wild, BC + unaligned, WAM-3D-Flow +
+/// unaligned).
 std::vector<StudyArm> study_arms(const std::string& selection);
+
+/// Each arm's training seeds as instances: seeds 0 .. n-1 with n = `seeds` (controls:
+/// `control_seeds`), named "<arm>" for seed 0 and "<arm>_s<k>" after.
+std::vector<StudyArm> seed_instances(const std::vector<StudyArm>& arms, int seeds, int control_seeds);
+
+/// One comparison the report makes: arm a against arm b, which differ in `factor` only.
+struct StudyComparison {
+  std::string a, b, factor;
+  /// The paper's claim, when this comparison tests one: the sign it predicts (+1: a above b,
+  /// -1: below) and its claim text; 0 for a comparison no claim is about.
+  int claim_sign = 0;
+  std::string claim;
+};
+
+/// The comparisons among `arms` (by base name) the report tests, in report order; both arms of
+/// each are present.
+std::vector<StudyComparison> study_comparisons(const std::vector<StudyArm>& arms);
 
 struct StudyOptions {
   std::string preset = "smoke";  ///< smoke | sim-small | paper (or a YAML path)
@@ -49,10 +78,15 @@ struct StudyOptions {
   /// options it gets before the verb (e.g. --allow-unknown).
   std::string program;
   std::vector<std::string> program_args;
+  /// The pilot that sizes a study: the primary comparison's two arms on study.pilot.seeds
+  /// training seeds, evaluated on study.pilot.episodes calibration episodes (split calib, seeds
+  /// no split uses); writes pilot.md and pilot.json (variance components and the seeds x
+  /// episodes a given effect needs) instead of the report. Its runs are the study's own.
+  bool pilot = false;
 };
 
 struct StudyResult {
-  std::string dir, report;
+  std::string dir, report;  ///< report: report.md, or pilot.md for a pilot
   double seconds = 0;
 };
 

@@ -1,32 +1,62 @@
 #pragma once
-// The paper's findings judged on a study's evaluation summaries: a claim "A beats B" holds
-// when A's 95 % score interval lies above B's, is contradicted when it lies below, and cannot
-// be separated when they overlap. Works on any summaries (hand-made ones in tests), not only
-// on a study folder. Torch-free.
+// The study's findings with the training seed as the unit (issue 43): every comparison of two
+// arms that differ in one factor is an effect (arm a minus arm b, in success and in score) with
+// a 95 % interval over training seeds of the per-seed paired differences (eval/effects.h), a
+// p-value, and Holm's adjustment across the secondary comparisons. One primary comparison,
+// named in the preset before the run (study.primary), is tested alone at 5 %. A comparison that
+// tests a claim of the paper gets a verdict. Works on any outcomes (simulated ones in tests),
+// not only on a study folder. Torch-free.
 #include <nlohmann/json.hpp>
 
 #include <map>
 #include <string>
 #include <vector>
 
+#include "egowam/eval/effects.h"
 #include "egowam/pipeline/study.h"
 
 namespace egowam::pipeline {
 
-/// One arm's evaluation summaries by split (eval summary.json objects; the findings read
-/// `score_ci95`).
+/// One arm's evaluation summaries by split (eval summary.json objects).
 struct ArmSummaries {
   StudyArm arm;
   std::map<std::string, nlohmann::json> split;
 };
 
-/// "supports" when a's score interval lies above b's, "contradicts" when below, else
-/// "cannot separate".
-std::string compare_intervals(const nlohmann::json& a, const nlohmann::json& b);
+/// One arm's outcomes on each split, its training seeds (0 .. n-1) as rows, the split's episode
+/// seeds (the same list for every arm and seed) as columns.
+struct ArmOutcomes {
+  StudyArm arm;  ///< the arm (seed 0's name)
+  std::map<std::string, eval::SeedOutcomes> success, score;
+};
 
-/// One line per finding (no list marker), for the arms present: WAM vs BC with wild human
-/// data, unaligned data vs robot-only, which head is strongest where, the relabel control,
-/// and which wild co-trained arms sit above or below robot-only BC.
-std::vector<std::string> study_findings(const std::vector<ArmSummaries>& arms, const std::vector<std::string>& splits);
+/// The comparison the preset names as primary.
+struct PrimaryComparison {
+  std::string a, b, split;
+  double paper_effect = 0.08;  ///< the paper's smallest effect, absolute success (study.paper_effect)
+  double alpha = 0.05;
+};
+
+struct ComparisonRow {
+  StudyComparison comparison;
+  std::string split;
+  eval::Effect success, score;
+  bool primary = false;
+  /// The p-value the verdict uses: the primary's own; Holm-adjusted across every secondary row.
+  double adjusted_p = 1;
+  /// Claim rows: "reproduced", "contradicted", "below the paper's effect" (the interval excludes
+  /// it but no significant effect either way) or "not testable at this power"; other rows:
+  /// "effect" or "no effect detected".
+  std::string verdict;
+};
+
+/// Every comparison on every split where both arms have outcomes (the primary first, added when
+/// `comparisons` lacks it), with the adjusted p-values and verdicts.
+std::vector<ComparisonRow> compare_arms(const std::vector<ArmOutcomes>& arms,
+                                        const std::vector<StudyComparison>& comparisons,
+                                        const std::vector<std::string>& splits, const PrimaryComparison& primary);
+
+/// The verdict of one row (see ComparisonRow::verdict).
+std::string verdict(const ComparisonRow& row, double paper_effect, double alpha);
 
 }  // namespace egowam::pipeline

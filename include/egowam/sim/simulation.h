@@ -33,8 +33,14 @@ struct EpisodeSpec {
 /// scene, randomised poses), "wild" (the in-the-wild scenes and cups of the wild human data:
 /// out of the robot data's distribution but inside the human data's, the paper's situation
 /// with EgoVerse) or "ood" (fully novel: even seeds unseen objects in the lab; odd seeds seen
-/// objects in novel scenes and table heights, outside the human data too). Always the robot.
+/// objects in novel scenes and table heights, outside the human data too), "wide" (the id
+/// scenes on their own seeds, evaluated at another placement range: the study's spatial
+/// generalisation split at the task's full range) or "calib" (the id scenes on seeds no other
+/// split uses, from 8000000: calibration and the study's pilot). Always the robot.
 EpisodeSpec split_episode(const std::string& task, const std::string& split, uint64_t seed);
+/// The split names, for messages, and whether `name` is one.
+inline constexpr const char* kSplitNames = "id, wild, ood, wide or calib";
+bool is_split(const std::string& name);
 /// The fixed seed list of a split: the first `count` seeds every method meets.
 std::vector<uint64_t> split_seeds(const std::string& split, int count);
 

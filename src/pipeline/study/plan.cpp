@@ -13,25 +13,32 @@
 namespace egowam::pipeline::study {
 
 const std::vector<StudyArm>& all_arms() {
+  // name, label, head, human data, Pixel-PT, train seed, repeats, control, co-trained batch,
+  // human action weight.
   static const std::vector<StudyArm> arms = {
-      {"bc_robot", "BC (robot only)", "none", "", false, 0, ""},
-      {"bc_robot_s1", "BC (robot only), seed 2", "none", "", false, 1, "bc_robot"},
-      {"bc_relabel", "BC + relabelled robot (control)", "none", "relabel", false, 0, ""},
-      {"bc_wild", "BC + wild human", "none", "wild", false, 0, ""},
-      {"bc_wild_s1", "BC + wild human, seed 2", "none", "wild", false, 1, "bc_wild"},
-      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false, 0, ""},
-      {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true, 0, ""},
-      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false, 0, ""},
-      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false, 0, ""},
-      {"wam_flow3d_wild_s1", "WAM-3D-Flow + wild human, seed 2", "flow3d", "wild", false, 1, "wam_flow3d_wild"},
-      {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, ""},
-      {"bc_unaligned_s1", "BC + unaligned human, seed 2", "none", "unaligned", false, 1, "bc_unaligned"},
-      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false, 0, ""},
-      {"bc_steady", "BC + steady-head wild human", "none", "steady", false, 0, ""},
-      {"bc_indomain", "BC + in-domain human", "none", "indomain", false, 0, ""},
-      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false, 0, ""},
-      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false, 0, ""},
-      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false, 0, ""},
+      {"bc_robot", "BC (robot only)", "none", "", false, 0, "", false, false, 1.0},
+      {"bc_robot_b48", "BC (robot only), co-trained batch", "none", "", false, 0, "", true, true, 1.0},
+      {"wam_flow3d_robot", "WAM-3D-Flow (robot only)", "flow3d", "", false, 0, "", true, false, 1.0},
+      {"wam_pixel_robot", "WAM-Pixel (robot only)", "pixel", "", false, 0, "", true, false, 1.0},
+      {"wam_dino_robot", "WAM-DINO (robot only)", "dino", "", false, 0, "", true, false, 1.0},
+      // Not the machinery at zero gap: a second, fresh set of robot demos relabelled as another
+      // embodiment, i.e. perfectly aligned extra data, the ceiling for what human data can add.
+      {"bc_relabel", "BC + more robot demos as a 2nd embodiment (aligned-data ceiling)", "none", "relabel", false, 0,
+       "", true, false, 1.0},
+      {"bc_wild", "BC + wild human", "none", "wild", false, 0, "", false, false, 1.0},
+      {"wam_pixel_wild", "WAM-Pixel + wild human", "pixel", "wild", false, 0, "", false, false, 1.0},
+      {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true, 0, "", false, false, 1.0},
+      {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false, 0, "", false, false, 1.0},
+      {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false, 0, "", false, false, 1.0},
+      {"wam_flow3d_wild_world", "WAM-3D-Flow + wild human, world channel only", "flow3d", "wild", false, 0, "", true,
+       false, 0.0},
+      {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, "", false, false, 1.0},
+      {"wam_flow3d_unaligned", "WAM-3D-Flow + unaligned human", "flow3d", "unaligned", false, 0, "", false, false, 1.0},
+      {"bc_steady", "BC + steady-head wild human", "none", "steady", false, 0, "", false, false, 1.0},
+      {"bc_indomain", "BC + in-domain human", "none", "indomain", false, 0, "", false, false, 1.0},
+      {"wam_pixel_indomain", "WAM-Pixel + in-domain human", "pixel", "indomain", false, 0, "", false, false, 1.0},
+      {"wam_dino_indomain", "WAM-DINO + in-domain human", "dino", "indomain", false, 0, "", false, false, 1.0},
+      {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false, 0, "", false, false, 1.0},
   };
   return arms;
 }
@@ -51,7 +58,8 @@ Plan make_plan(const StudyOptions& options) {
   p.eval_episodes = c.get<int>("study.eval_episodes", 20);
   if (c.has("study.splits")) p.splits = c.get<std::vector<std::string>>("study.splits");
   for (const auto& s : p.splits)
-    check(s == "id" || s == "wild" || s == "ood", c.source(), ": study.splits has '", s, "' (id | wild | ood)");
+    check(s == "id" || s == "wild" || s == "ood" || s == "wide", c.source(), ": study.splits has '", s,
+          "' (id | wild | ood | wide)");
   check(!p.splits.empty() && p.splits.front() == "id", c.source(), ": study.splits must start with id");
   p.eval_videos = c.get<int>("study.eval_videos", 1);
   p.eval_max_duration_s = c.get<double>("study.eval_max_duration_s", 0.0);  // <= 0: the task's limit
@@ -59,6 +67,33 @@ Plan make_plan(const StudyOptions& options) {
   p.tracks = c.get<int>("study.tracks", 256);
   p.placement = c.get<double>("study.placement", 1.0);
   check(p.placement >= 0 && p.placement <= 1, c.source(), ": study.placement = ", p.placement, " must be in [0, 1]");
+  p.human_placement = c.get<double>("study.human_placement", p.placement);
+  check(p.human_placement >= 0 && p.human_placement <= 1, c.source(), ": study.human_placement = ", p.human_placement,
+        " must be in [0, 1]");
+  p.wide_placement = c.get<double>("study.wide_placement", 1.0);
+  check(p.wide_placement >= 0 && p.wide_placement <= 1, c.source(), ": study.wide_placement = ", p.wide_placement,
+        " must be in [0, 1]");
+  p.seeds = c.get<int>("study.seeds", p.seeds);
+  check(p.seeds >= 1, c.source(), ": study.seeds = ", p.seeds, " must be at least 1");
+  p.control_seeds = c.get<int>("study.control_seeds", p.seeds);
+  check(p.control_seeds >= 1 && p.control_seeds <= p.seeds, c.source(), ": study.control_seeds = ", p.control_seeds,
+        " must be in [1, study.seeds = ", p.seeds, "]");
+  p.primary_a = c.get<std::string>("study.primary.a", p.primary_a);
+  p.primary_b = c.get<std::string>("study.primary.b", p.primary_b);
+  p.primary_split = c.get<std::string>("study.primary.split", p.primary_split);
+  check(std::find(p.splits.begin(), p.splits.end(), p.primary_split) != p.splits.end(), c.source(),
+        ": study.primary.split = '", p.primary_split, "' is not among study.splits");
+  for (const auto& name : {p.primary_a, p.primary_b})
+    check(std::any_of(all_arms().begin(), all_arms().end(), [&](const StudyArm& a) { return a.name == name; }),
+          c.source(), ": study.primary names arm '", name, "', which the study does not have");
+  p.paper_effect = c.get<double>("study.paper_effect", p.paper_effect);
+  if (c.has("study.blind_arms")) p.blind_arms = c.get<std::vector<std::string>>("study.blind_arms");
+  p.blind_seeds = c.get<int>("study.blind_seeds", p.blind_seeds);
+  check(p.blind_seeds >= 0, c.source(), ": study.blind_seeds = ", p.blind_seeds, " must be >= 0");
+  p.pilot_seeds = c.get<int>("study.pilot.seeds", p.pilot_seeds);
+  p.pilot_episodes = c.get<int>("study.pilot.episodes", p.pilot_episodes);
+  check(p.pilot_seeds >= 2, c.source(), ": study.pilot.seeds = ", p.pilot_seeds, " must be at least 2");
+  check(p.pilot_episodes >= 2, c.source(), ": study.pilot.episodes = ", p.pilot_episodes, " must be at least 2");
   p.seed = c.get<uint64_t>("seed", 0);
   check(p.robot_episodes > 0, c.source(), ": study.robot_episodes = ", p.robot_episodes, " must be positive");
   check(p.eval_episodes > 0, c.source(), ": study.eval_episodes = ", p.eval_episodes, " must be positive");

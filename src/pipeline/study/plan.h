@@ -21,9 +21,20 @@ struct Plan {
   int robot_episodes = 0, indomain_episodes = 0, wild_episodes = 0, unaligned_episodes = 0;
   int eval_episodes = 0, eval_videos = 0, image_size = 0, tracks = 0;
   double eval_max_duration_s = 0;
-  double placement = 1.0;  // study.placement: object placement range scale for data and evaluation
+  double placement = 1.0;  // study.placement: object placement range scale of the robot data and the splits
+  double human_placement = 1.0;  // study.human_placement (default: placement): the human data's
+  double wide_placement = 1.0;   // study.wide_placement: the wide split's (spatial generalisation)
   uint64_t seed = 0;
   std::vector<std::string> splits{"id", "wild", "ood"};  // study.splits
+  int seeds = 1;          // study.seeds: training seeds of every arm (the unit of analysis)
+  int control_seeds = 1;  // study.control_seeds (default: seeds): of the one-factor controls
+  // study.primary: the one comparison tested alone at 5 %, named before the run.
+  std::string primary_a = "wam_flow3d_wild", primary_b = "bc_wild", primary_split = "id";
+  double paper_effect = 0.08;  // study.paper_effect: the paper's smallest effect, absolute success
+  std::vector<std::string> blind_arms{"bc_robot", "wam_flow3d_wild"};  // study.blind_arms
+  int blind_seeds = 1;    // study.blind_seeds: training seeds of each blind arm evaluated blind
+  int pilot_seeds = 6;    // study.pilot.seeds
+  int pilot_episodes = 100;  // study.pilot.episodes (split calib)
   int heldout_episodes = 10;     // study.heldout_episodes: frames no arm trains on (world fit)
   int heldout_samples = 64;      // study.heldout_samples
   int64_t embed_points = 200;    // study.embed_points
@@ -47,9 +58,11 @@ struct Plan {
   /// The encoder whose outputs a cached world-target kind is: pixel -> the VAE, dino -> DINO.
   std::string target_encoder(const std::string& kind) const { return encoder(kind == "pixel" ? "vae" : kind); }
   std::string run(const std::string& arm) const { return fs::join(fs::join(dir, "runs"), arm); }
-  std::string eval(const std::string& arm, const std::string& split) const {
-    return fs::join(fs::join(dir, "eval"), arm + "_" + split);
+  std::string eval(const std::string& arm, const std::string& split, bool blind = false) const {
+    return fs::join(fs::join(dir, "eval"), arm + "_" + split + (blind ? "_blind" : ""));
   }
+  /// The placement range of a split's episodes: wide_placement for wide, else placement.
+  double split_placement(const std::string& split) const { return split == "wide" ? wide_placement : placement; }
 };
 
 /// Reads and validates the preset plus overrides; errors name the file, key and value.

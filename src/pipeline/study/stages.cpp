@@ -49,7 +49,7 @@ sim::CollectOptions collect_options(const Plan& p, const std::string& dir, const
   o.record.image_size = p.image_size;
   o.record.wrist = embodiment == "robot";
   o.record.tracks.num_points = p.tracks;
-  o.placement = p.placement;
+  o.placement = embodiment == "human" ? p.human_placement : p.placement;
   return o;
 }
 
@@ -205,7 +205,11 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
     YAML::Node robot_only(YAML::NodeType::Map);
     robot_only["robot"] = YAML::Clone(p.config.root()["model"]["embodiments"]["robot"]);
     c.set_node("model.embodiments", robot_only);
+    // The control for batch size: as many samples a step as a co-trained arm, all robot.
+    if (arm.cotrain_batch) c.set("train.batch.robot", p.robot_batch + p.human_batch);
   }
+  // The world channel alone: human frames train the world head, their actions nothing.
+  if (arm.human_action_weight != 1.0) c.set("model.embodiments.human.action_loss_weight", arm.human_action_weight);
   c.set("model.world.head", arm.head);
   // Held-out validation losses (frames no arm trains on); they change nothing in training.
   c.set("train.val.data.robot", p.dataset("heldout_robot"));
@@ -273,7 +277,7 @@ void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
 
 namespace {
 
-eval::EvalOptions eval_options(const Plan& p, const StudyArm& arm, const std::string& split) {
+eval::EvalOptions eval_options(const Plan& p, const StudyArm& arm, const std::string& split, bool blind) {
   eval::EvalOptions o;
   o.task = p.task;
   o.split = split;
@@ -281,8 +285,9 @@ eval::EvalOptions eval_options(const Plan& p, const StudyArm& arm, const std::st
   o.videos = p.eval_videos;
   o.image_size = p.image_size;
   o.max_duration_s = p.eval_max_duration_s;
-  o.placement = p.placement;
-  o.bound_seed = derive_seed(p.seed, arm.name + "/" + split);
+  o.placement = p.split_placement(split);
+  o.blind = blind;
+  o.bound_seed = derive_seed(p.seed, arm.name + "/" + split + (blind ? "/blind" : ""));
   // 0: every core (the rollouts are single-threaded simulation plus batch-1 inference); a
   // stage process running beside others gets its share. Results do not depend on it.
   o.workers = p.eval_workers;
@@ -291,14 +296,14 @@ eval::EvalOptions eval_options(const Plan& p, const StudyArm& arm, const std::st
 
 // How eval/<arm>_<split>/summary.json differs from an evaluation of the checkpoint there now
 // with the plan's options; {"no summary"} when there is none, empty when it is complete.
-std::vector<std::string> eval_changes(const Plan& p, const StudyArm& arm, const std::string& split,
+std::vector<std::string> eval_changes(const Plan& p, const StudyArm& arm, const std::string& split, bool blind,
                                       nlohmann::json* summary_out = nullptr) {
-  const std::string summary = fs::join(p.eval(arm.name, split), "summary.json");
+  const std::string summary = fs::join(p.eval(arm.name, split, blind), "summary.json");
   if (!fs::exists(summary)) return {"no summary"};
   auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
   const std::string checkpoint = train::latest_checkpoint(p.run(arm.name));
   const nlohmann::json want = {{"checkpoint_fingerprint", eval::checkpoint_fingerprint(checkpoint)},
-                               {"options", eval::options_record(eval_options(p, arm, split))}};
+                               {"options", eval::options_record(eval_options(p, arm, split, blind))}};
   nlohmann::json had = nlohmann::json::object();
   if (j.is_object())
     for (const char* key : {"checkpoint_fingerprint", "options"}) had[key] = j.value(key, nlohmann::json());
@@ -308,25 +313,27 @@ std::vector<std::string> eval_changes(const Plan& p, const StudyArm& arm, const 
 
 }  // namespace
 
-bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split) {
-  return fs::exists(fs::join(train::checkpoints_dir(p.run(arm.name)), "latest")) && eval_changes(p, arm, split).empty();
+bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split, bool blind) {
+  return fs::exists(fs::join(train::checkpoints_dir(p.run(arm.name)), "latest")) &&
+         eval_changes(p, arm, split, blind).empty();
 }
 
-nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split) {
-  const std::string out = p.eval(arm.name, split);
-  const eval::EvalOptions o = eval_options(p, arm, split);
+nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split, bool blind) {
+  const std::string out = p.eval(arm.name, split, blind);
+  const eval::EvalOptions o = eval_options(p, arm, split, blind);
+  const std::string stage = arm.name + "/" + split + (blind ? "/blind" : "");
   // Complete means evaluated with these options on the checkpoint there now.
   nlohmann::json had;
-  const auto changes = eval_changes(p, arm, split, &had);
+  const auto changes = eval_changes(p, arm, split, blind, &had);
   if (changes.empty()) {
-    log_info("study: eval ", arm.name, "/", split, " complete, skipped");
+    log_info("study: eval ", stage, " complete, skipped");
     return had;
   }
   if (changes.front() != "no summary")
-    log_warn("study: eval ", arm.name, "/", split, " was made under other settings (", train::join_differences(changes),
+    log_warn("study: eval ", stage, " was made under other settings (", train::join_differences(changes),
              "): evaluating anew");
   auto s = eval::evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
-  record_stage(p, "eval " + arm.name + "/" + split, s.seconds);
+  record_stage(p, "eval " + stage, s.seconds);
   log_info("study: ", arm.name, " ", eval::format_summary(s));
   return nlohmann::json::parse(fs::read_text(fs::join(out, "summary.json")));
 }

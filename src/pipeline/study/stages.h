@@ -56,14 +56,17 @@ bool run_current(const Plan& p, const std::string& run, int64_t steps, const Con
 /// Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
 /// on the world loss alone over the robot data and every human regime of the study.
 void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans);
-/// Evaluates one arm on one split unless eval/<arm>_<split>/summary.json holds as many
-/// episodes as the plan asks for; returns the summary.
-nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split);
+/// Evaluates one arm on one split (blind: with black images, into eval/<arm>_<split>_blind)
+/// unless eval/<arm>_<split>/summary.json holds as many episodes as the plan asks for under the
+/// options it would use now; returns the summary.
+nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string& split, bool blind = false);
 /// Whether the arm has a checkpoint and ensure_eval would skip this split.
-bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split);
+bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split, bool blind = false);
 
-/// An arm's summaries (split -> summary.json) and analysis/<arm>.json (embedding, world samples).
+/// An arm x seed's summaries (split -> summary.json; blind: its blind evaluations) and
+/// analysis/<arm>.json (embedding, world samples; first seeds only).
 struct ArmResult : ArmSummaries {
+  std::map<std::string, nlohmann::json> blind;
   nlohmann::json analysis;
 };
 

@@ -19,50 +19,137 @@
 namespace egowam::pipeline {
 
 std::vector<StudyArm> study_arms(const std::string& selection) {
-  static const std::vector<std::string> core = {"bc_robot",        "bc_robot_s1",     "bc_relabel",
-                                                "bc_wild",         "bc_wild_s1",      "wam_pixel_wild",
-                                                "wam_dino_wild",   "wam_flow3d_wild", "bc_unaligned",
-                                                "bc_unaligned_s1", "wam_flow3d_unaligned"};
-  std::vector<StudyArm> out;
+  static const std::map<std::string, std::vector<std::string>> named = {
+      {"core",
+       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_b48", "wam_flow3d_robot", "wam_flow3d_wild_world",
+        "bc_relabel"}},
+      {"heads",
+       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_b48", "wam_flow3d_robot", "wam_flow3d_wild_world",
+        "bc_relabel", "wam_pixel_wild", "wam_dino_wild", "wam_pixel_robot", "wam_dino_robot"}},
+      {"ablation", {"bc_robot", "bc_wild", "bc_unaligned", "wam_flow3d_unaligned"}},
+  };
   if (selection == "all") return study::all_arms();
   std::vector<std::string> names;
-  if (selection == "core") {
-    names = core;
+  if (named.count(selection)) {
+    names = named.at(selection);
   } else {
     std::stringstream in(selection);
     for (std::string name; std::getline(in, name, ',');) names.push_back(name);
   }
+  std::vector<StudyArm> out;
   for (const auto& name : names) {
     auto it = std::find_if(study::all_arms().begin(), study::all_arms().end(), [&](const StudyArm& a) { return a.name == name; });
     if (it == study::all_arms().end()) {
       std::string known;
       for (const auto& a : study::all_arms()) known += " " + a.name;
-      fail("study: unknown arm '", name, "'; arms: core, all,", known);
+      fail("study: unknown arm '", name, "'; arms: core, heads, ablation, all,", known,
+           " (training seeds come from study.seeds, not from arm names)");
     }
-    out.push_back(*it);
+    if (std::none_of(out.begin(), out.end(), [&](const StudyArm& a) { return a.name == name; })) out.push_back(*it);
   }
   check(!out.empty(), "study: --arms selects no arm");
   return out;
 }
 
+std::vector<StudyArm> seed_instances(const std::vector<StudyArm>& arms, int seeds, int control_seeds) {
+  std::vector<StudyArm> out;
+  for (const auto& arm : arms) {
+    const int n = arm.control ? control_seeds : seeds;
+    for (int k = 0; k < n; ++k) {
+      StudyArm instance = arm;
+      instance.train_seed = k;
+      if (k > 0) {
+        instance.name = arm.name + "_s" + std::to_string(k);
+        instance.label = arm.label + ", seed " + std::to_string(k);
+        instance.repeats = arm.name;
+      }
+      out.push_back(instance);
+    }
+  }
+  return out;
+}
+
+std::vector<StudyComparison> study_comparisons(const std::vector<StudyArm>& arms) {
+  // a, b, the one factor they differ in, the paper's predicted sign (0: no claim) and claim.
+  static const std::vector<StudyComparison> all = {
+      {"wam_flow3d_wild", "bc_wild", "world head (3D flow, with its future tokens)", +1,
+       "WAM-3D-Flow co-trained with wild human data beats BC co-trained with it"},
+      {"wam_dino_wild", "bc_wild", "world head (DINO, with its future tokens)", +1,
+       "WAM-DINO co-trained with wild human data beats BC co-trained with it"},
+      {"wam_pixel_wild", "bc_wild", "world head (pixel VAE latents, with its future tokens)", 0, ""},
+      {"wam_pixelpt_wild", "wam_pixel_wild", "the pixel head's video-prediction pretraining", 0, ""},
+      {"wam_flow3d_wild", "wam_flow3d_robot", "wild human data added to the 3D-flow WAM", +1,
+       "wild human data helps a WAM (3D flow) over the same WAM on robot data alone"},
+      {"wam_dino_wild", "wam_dino_robot", "wild human data added to the DINO WAM", 0, ""},
+      {"wam_pixel_wild", "wam_pixel_robot", "wild human data added to the pixel WAM", 0, ""},
+      {"wam_flow3d_wild_world", "wam_flow3d_robot", "wild human data through the world head only (human action weight 0)",
+       +1, "the world channel alone carries transfer from wild human data"},
+      {"wam_flow3d_wild", "wam_flow3d_wild_world", "the human's action loss (weight 1 vs 0)", 0, ""},
+      {"bc_wild", "bc_robot_b48", "16 of the 48 samples a step from wild humans instead of the robot", 0, ""},
+      {"bc_wild", "bc_robot", "wild human data added to BC (batch 32 robot -> 32 robot + 16 human)", 0, ""},
+      {"bc_robot_b48", "bc_robot", "robot batch 48 instead of 32", 0, ""},
+      {"wam_flow3d_robot", "bc_robot", "world head (3D flow) on robot data alone", 0, ""},
+      {"wam_dino_robot", "bc_robot", "world head (DINO) on robot data alone", 0, ""},
+      {"wam_pixel_robot", "bc_robot", "world head (pixel) on robot data alone", 0, ""},
+      {"bc_relabel", "bc_robot", "as many more robot demos, as a 2nd embodiment (aligned-data ceiling)", 0, ""},
+      {"bc_unaligned", "bc_robot", "unaligned human data added to BC", -1,
+       "unaligned human data drags BC below robot-only BC"},
+      {"bc_unaligned", "bc_wild", "unaligned instead of aligned human behaviour", 0, ""},
+      {"wam_flow3d_unaligned", "bc_unaligned", "world head (3D flow) with unaligned human data", +1,
+       "a WAM (3D flow) withstands unaligned human data better than BC"},
+      {"bc_steady", "bc_wild", "the wearer's head kept on the task", 0, ""},
+      {"bc_indomain", "bc_robot", "in-domain human data added to BC", 0, ""},
+      {"wam_flow3d_indomain", "bc_indomain", "world head (3D flow) with in-domain human data", 0, ""},
+      {"wam_dino_indomain", "bc_indomain", "world head (DINO) with in-domain human data", 0, ""},
+      {"wam_pixel_indomain", "bc_indomain", "world head (pixel) with in-domain human data", 0, ""},
+  };
+  auto has = [&](const std::string& name) {
+    return std::any_of(arms.begin(), arms.end(), [&](const StudyArm& a) { return a.name == name; });
+  };
+  std::vector<StudyComparison> out;
+  for (const auto& c : all)
+    if (has(c.a) && has(c.b)) out.push_back(c);
+  return out;
+}
+
 namespace {
 
-// What every stage of one study needs: the plan, the arms and what they share.
+// What every stage of one study needs: the plan, the arms (one instance per training seed) and
+// what they share.
 struct Context {
   study::Plan p;
-  std::vector<StudyArm> arms;
+  std::vector<StudyArm> bases;  // the arms as selected (seed 0 of each)
+  std::vector<StudyArm> arms;   // every arm x training seed
+  std::set<std::string> blind;  // instances also evaluated with black images
   std::set<std::string> humans;
   std::map<std::string, std::set<std::string>> target_needs;  // study::target_needs(arms)
   std::set<std::string> kinds_used;  // every kind any dataset needs: the robot's data needs them all
-  bool pixel_pretrain = false, any_head = false;
+  bool pixel_pretrain = false, any_head = false, pilot = false;
 };
 
 using study::cached_kind;
 
 Context make_context(const StudyOptions& options) {
   Context c;
-  c.arms = study_arms(options.arms);
   c.p = study::make_plan(options);
+  c.pilot = options.pilot;
+  if (options.pilot) {
+    // The primary comparison's arms on the pilot's seeds, on calibration episodes only: the
+    // same runs the study trains (same configs), evaluated where no split looks.
+    c.bases = study_arms(c.p.primary_a + "," + c.p.primary_b);
+    c.p.seeds = c.p.control_seeds = c.p.pilot_seeds;
+    c.p.splits = {"calib"};
+    c.p.eval_episodes = c.p.pilot_episodes;
+    c.p.blind_arms.clear();
+  } else {
+    c.bases = study_arms(options.arms);
+  }
+  c.arms = seed_instances(c.bases, c.p.seeds, c.p.control_seeds);
+  for (const auto& a : c.arms) {
+    const std::string base = a.repeats.empty() ? a.name : a.repeats;
+    if (a.train_seed < c.p.blind_seeds && std::count(c.p.blind_arms.begin(), c.p.blind_arms.end(), base))
+      c.blind.insert(a.name);
+  }
   c.pixel_pretrain = std::any_of(c.arms.begin(), c.arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
   for (const auto& a : c.arms)
     if (!a.human.empty()) c.humans.insert(a.human);
@@ -159,7 +246,8 @@ const StudyArm& find_arm(const Context& c, const std::string& name, const std::s
   fail("study --stage '", stage, "': arm '", name, "' is not among --arms ", "(", c.arms.size(), " arms)");
 }
 
-// One stage in this process: "prepare", "train <arm>", "train pixel_pretrain", "eval <arm>/<split>".
+// One stage in this process: "prepare", "train <arm>", "train pixel_pretrain", "eval <arm>/<split>",
+// "eval <arm>/<split>/blind".
 void run_stage(const Context& c, const std::string& stage) {
   const size_t space = stage.find(' ');
   const std::string verb = stage.substr(0, space);
@@ -171,12 +259,17 @@ void run_stage(const Context& c, const std::string& stage) {
   } else if (verb == "train" && !what.empty()) {
     train_arm(c, find_arm(c, what, stage));
   } else if (verb == "eval" && what.find('/') != std::string::npos) {
-    const std::string split = what.substr(what.find('/') + 1);
+    std::string split = what.substr(what.find('/') + 1);
+    const bool blind = split.size() > 6 && split.compare(split.size() - 6, 6, "/blind") == 0;
+    if (blind) split.resize(split.size() - 6);
     check(std::find(c.p.splits.begin(), c.p.splits.end(), split) != c.p.splits.end(), "study --stage '", stage,
           "': split '", split, "' is not among study.splits");
-    ensure_eval(c.p, find_arm(c, what.substr(0, what.find('/')), stage), split);
+    const StudyArm& arm = find_arm(c, what.substr(0, what.find('/')), stage);
+    check(!blind || c.blind.count(arm.name), "study --stage '", stage, "': arm '", arm.name,
+          "' is not evaluated blind (study.blind_arms, study.blind_seeds)");
+    ensure_eval(c.p, arm, split, blind);
   } else {
-    fail("study --stage '", stage, "': not a stage (prepare | train <arm> | eval <arm>/<split>)");
+    fail("study --stage '", stage, "': not a stage (prepare | train <arm> | eval <arm>/<split>[/blind])");
   }
 }
 
@@ -205,8 +298,12 @@ std::vector<study::Job> pending_jobs(const Context& c) {
     const bool current = checkable && run_current(p, arm.name, p.train_steps, arm_config(p, arm));
     if (!current) jobs.push_back({train, after, 10 - cost});
     for (const auto& split : p.splits) {
-      if (current && eval_current(p, arm, split)) continue;
-      jobs.push_back({"eval " + arm.name + "/" + split, listed(train) ? std::vector<std::string>{train} : after, 20});
+      for (const bool blind : {false, true}) {
+        if (blind && !c.blind.count(arm.name)) continue;
+        if (current && eval_current(p, arm, split, blind)) continue;
+        jobs.push_back({"eval " + arm.name + "/" + split + (blind ? "/blind" : ""),
+                        listed(train) ? std::vector<std::string>{train} : after, 20});
+      }
     }
   }
   return jobs;
@@ -218,14 +315,19 @@ StudyResult finish(const Context& c, std::chrono::steady_clock::time_point start
     train_arm(c, arm);  // complete: skipped
     study::ArmResult r;
     r.arm = arm;
-    for (const auto& split : c.p.splits) r.split[split] = ensure_eval(c.p, arm, split);
-    r.analysis = analyse_arm(c.p, arm);
+    for (const auto& split : c.p.splits) {
+      r.split[split] = ensure_eval(c.p, arm, split);
+      if (c.blind.count(arm.name)) r.blind[split] = ensure_eval(c.p, arm, split, true);
+    }
+    // The inside of the models (embeddings, world samples) on each arm's first seed.
+    if (arm.train_seed == 0 && !c.pilot) r.analysis = analyse_arm(c.p, arm);
     results.push_back(r);
   }
   const double seconds = study::seconds_since(start);
   StudyResult result;
   result.dir = c.p.dir;
-  result.report = write_report(c.p, results, seconds);
+  result.report = c.pilot ? study::write_pilot_report(c.p, c.bases, results, seconds)
+                          : study::write_report(c.p, c.bases, results, seconds);
   result.seconds = seconds;
   return result;
 }
@@ -266,6 +368,7 @@ StudyResult run_study(const StudyOptions& options) {
     runner.args = options.program_args;
     runner.args.insert(runner.args.end(), {"study", "--preset", options.preset, "--task", options.task, "--arms",
                                            options.arms, "--out", c.p.dir});
+    if (options.pilot) runner.args.push_back("--pilot");
     runner.overrides = options.overrides;
     runner.run(pending);
   } else {
