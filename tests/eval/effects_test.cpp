@@ -197,10 +197,21 @@ TEST(PairedEffect, ThrowsWhenNothingPairs) {
   EXPECT_THROW(paired_effect({}, {}), Error);
   EXPECT_THROW(paired_effect({{1, 0}}, {}), Error);
   EXPECT_THROW(paired_effect({{}, {}}, {{1}, {0}}), Error);  // no common episode
-  EXPECT_THROW(paired_effect({{1}}, {{0}}), Error);          // one seed, one episode: no spread
   EXPECT_THROW(paired_effect({{1, 0}}, {{0, 1}}, 0.0), Error);
   // Two seeds of one episode each do pair.
   EXPECT_NO_THROW(paired_effect({{1}, {0}}, {{0}, {0}}));
+}
+
+TEST(PairedEffect, SinglePairIsTheWholeRange) {
+  // One seed, one episode: no spread to test against, so the interval is [-1, 1] and p 1.
+  Effect effect = paired_effect({{1, 1}}, {{0}});
+  EXPECT_EQ(effect.seeds, 1);
+  EXPECT_EQ(effect.episodes, 1);
+  EXPECT_EQ(effect.unit, "episodes");
+  EXPECT_DOUBLE_EQ(effect.estimate, 1.0);
+  EXPECT_DOUBLE_EQ(effect.ci.lower, -1.0);
+  EXPECT_DOUBLE_EQ(effect.ci.upper, 1.0);
+  EXPECT_DOUBLE_EQ(effect.p_value, 1.0);
 }
 
 // The sd of d_s implied by the simulated design: Var(pA) + Var(pB) between seeds, plus the
@@ -283,7 +294,12 @@ TEST(VarianceComponents, HandComputed) {
   EXPECT_EQ(one.sigma_seed_upper, 0.0);
   EXPECT_NEAR(one.sigma_episode, 0.5, 1e-12);
   EXPECT_THROW(variance_components({}), Error);
-  EXPECT_THROW(variance_components({{1}, {0}}), Error);  // one episode: nothing separates the parts
+  // One episode per seed: nothing separates the parts, the seed sd holds the episode noise.
+  Components single = variance_components({{1}, {0}, {1}, {1}});
+  EXPECT_EQ(single.episodes, 1);
+  EXPECT_EQ(single.sigma_episode, 0.0);
+  EXPECT_NEAR(single.sigma_seed, std::sqrt(0.25), 1e-12);  // sample sd of 1, 0, 1, 1
+  EXPECT_GT(single.sigma_seed_upper, single.sigma_seed);
 }
 
 TEST(VarianceComponents, RecoversSimulatedComponents) {
