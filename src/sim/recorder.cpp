@@ -90,6 +90,8 @@ DemoResult record_demonstration(const EpisodeSpec& spec, const RecordOptions& op
   sim.world().forward();
   result.success = sim.success();  // an unstable demonstration is a failed one, never written
   result.unstable = sim.unstable();
+  result.max_constraints = sim.world().max_constraints_used();
+  result.max_stack = sim.world().max_stack_used();
   result.stage = sim.task().stage();
   result.score = sim.task().score();
   ep.meta.success = result.success ? 1 : 0;

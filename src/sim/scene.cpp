@@ -158,7 +158,13 @@ std::string build_mjcf(const SceneSpec& spec) {
   x << "<mujoco model='egowam-" << spec.name << "'>\n"
     << "<compiler angle='radian'/>\n"
     << "<option timestep='" << spec.timestep << "' cone='elliptic' impratio='5'/>\n"
-    << "<size njmax='3000' nconmax='600'/>\n"
+    // MuJoCo 2.2 sizes mjData from njmax (the dense constraint matrix: njmax^2 values, 72 MB at
+    // 3000) and the stack from njmax^2 too (45.8 M values, 367 MB), and zeroes both twice per
+    // scene (the compiler's test data and ours): 40 % of an evaluation episode went there.
+    // Episodes of both tasks and embodiments peak at 88 constraints and 8 k stack values; a full
+    // buffer ends the episode as unstable (World::unstable), never as silently other physics.
+    // Neither size enters the physics.
+    << "<size njmax='" << kSceneConstraints << "' nconmax='600' nstack='" << kSceneStack << "'/>\n"
     << "<visual>\n <global offwidth='" << spec.image_max << "' offheight='" << spec.image_max << "'/>\n"
     << " <quality shadowsize='0' offsamples='0'/>\n"
     << " <headlight ambient='" << spec.ambient << " " << spec.ambient << " " << spec.ambient

@@ -3,6 +3,7 @@
 #include <cstdlib>
 
 #include "egowam/sim/recorder.h"
+#include "egowam/sim/scene.h"
 
 namespace egowam::sim {
 namespace {
@@ -27,6 +28,10 @@ int successes(const std::string& embodiment, const std::string& style, const std
     spec.image_max = 16;
     DemoResult r = record_demonstration(spec, fast_options());
     ok += r.success;
+    // The scenes' constraint and stack reserves (sim/scene.h) hold every demonstration with room
+    // to spare: a full buffer would end the episode as unstable.
+    EXPECT_LT(r.max_constraints, kSceneConstraints / 4) << task << " " << embodiment << " seed " << spec.seed;
+    EXPECT_LT(r.max_stack, kSceneStack / 20) << task << " " << embodiment << " seed " << spec.seed;
     if (!r.success) std::cerr << task << " " << embodiment << "/" << style << " seed " << spec.seed << " stage " << r.stage << "\n";
   }
   return ok;

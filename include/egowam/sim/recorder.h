@@ -45,6 +45,8 @@ struct DemoResult {
   Episode episode;
   bool success = false;
   bool unstable = false;  ///< the physics went unstable (World::unstable)
+  /// The most constraints and MuJoCo stack values a step needed (World::max_*_used).
+  int max_constraints = 0, max_stack = 0;
   int stage = 0;
   double score = 0;
 };

@@ -60,6 +60,12 @@ SceneSpec sample_scene(const std::string& embodiment, const std::string& scenes,
 /// The MJCF document for a scene.
 std::string build_mjcf(const SceneSpec& spec);
 
+/// The constraints (`<size njmax>`) and MuJoCo stack (`<size nstack>`, mjtNum values) every scene
+/// reserves: far above what an episode uses (mjData::maxuse_efc and maxuse_stack, checked by the
+/// SceneMemory test), far below the 3000 and ~5 njmax^2 whose zeroing cost 40 % of an evaluation.
+inline constexpr int kSceneConstraints = 1000;
+inline constexpr int kSceneStack = 2'000'000;
+
 /// Uniform draw in [lo, hi).
 double uniform(std::mt19937_64& rng, double lo, double hi);
 

@@ -48,13 +48,19 @@ class World {
   /// the physics is unstable.
   void step(int n);
   /// Whether MuJoCo met a NaN, infinite or huge position, velocity or acceleration since this
-  /// world was made. It then resets the state to the model's defaults itself (and warns, one
-  /// line of our log), so nothing after it is this episode's physics: an episode ends there,
-  /// as a failure.
+  /// world was made, or ran out of constraint or contact slots (kSceneConstraints). It then
+  /// resets the state to the model's defaults itself, or drops constraints (and warns, one line
+  /// of our log), so nothing after it is this episode's physics: an episode ends there, as a
+  /// failure.
   bool unstable() const {
+    // A full constraint or contact buffer drops constraints: other physics, ended like a reset.
     return data_->warning[mjWARN_BADQACC].number + data_->warning[mjWARN_BADQVEL].number +
-               data_->warning[mjWARN_BADQPOS].number > 0;
+               data_->warning[mjWARN_BADQPOS].number + data_->warning[mjWARN_CNSTRFULL].number +
+               data_->warning[mjWARN_CONTACTFULL].number > 0;
   }
+  /// The most constraints and stack values any step so far needed (mjData::maxuse_*).
+  int max_constraints_used() const { return data_->maxuse_efc; }
+  int max_stack_used() const { return data_->maxuse_stack; }
   double time() const { return data_->time; }
   /// Physics steps per 30 Hz control step.
   int substeps_per_frame(double fps) const;
