@@ -115,8 +115,8 @@ egowam_add_test(serve LIBS egowam_serve SOURCES tests/serve/msgpack_test.cpp tes
 egowam_add_test(serve_server TORCH LIBS egowam_serve SOURCES tests/serve/server_test.cpp tests/serve/fuzz_test.cpp)
 target_compile_definitions(egowam_test_serve_server PRIVATE EGOWAM_CLI="$<TARGET_FILE:egowam_cli>")
 add_dependencies(egowam_test_serve_server egowam_cli)
-egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp tests/eval/effects_test.cpp
-          tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp tests/eval/llvm_binding_test.cpp)
+egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
+          tests/eval/effects_test.cpp tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp tests/eval/llvm_binding_test.cpp)
 target_compile_definitions(egowam_test_eval PRIVATE EGOWAM_GL_PROBE="$<TARGET_FILE:egowam_gl_probe>")
 add_dependencies(egowam_test_eval egowam_gl_probe)
 egowam_add_test(pipeline TORCH LIBS egowam_pipeline

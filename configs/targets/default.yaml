@@ -4,6 +4,7 @@ targets:
   flow3d:
     num_queries: 256      # M query points per timestep
     seed: 0
+    points: all           # all | scene: never query the agent's own arm, gripper or hand (tracks/part)
   dino:
     weights: ""           # HF-named DINOv2 safetensors (egowam pretrain-dino writes one)
     heads: 6              # used when the file's metadata lacks num_attention_heads

@@ -16,4 +16,4 @@ train:
   precision: auto  # bf16 autocast on CUDA, fp32 on the CPU
   batch: {robot: 64, human: 64}
   loader: {workers: 8, depth: 16}
-  augment: {enabled: true, shift_px: 8, jitter: 0.1}
+  augment: {enabled: true, shift_px: 8, jitter: 0.1, shift_cached_targets: false}  # the shift moves flow3d queries with the image; cached latents and features cannot move

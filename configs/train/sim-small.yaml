@@ -16,4 +16,4 @@ train:
   device: cpu
   batch: {robot: 32, human: 16}
   loader: {workers: 2, depth: 4}
-  augment: {enabled: true, shift_px: 4, jitter: 0.1}
+  augment: {enabled: true, shift_px: 4, jitter: 0.1, shift_cached_targets: false}  # the shift moves flow3d queries with the image; cached latents and features cannot move

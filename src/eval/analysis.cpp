@@ -14,6 +14,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/data/stats.h"
+#include "egowam/eval/bounds.h"
 #include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/model/checkpoint.h"
@@ -250,9 +251,20 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
     auto batch = run.loader->source(embodiment).make_batch(run.spread(embodiment, samples), seed);
     if (!batch.world.target.defined()) continue;
     const auto target = batch.world.target;  // [B, ...]
-    torch::Tensor mean = torch::zeros_like(target);
-    for (int d = 0; d < draws; ++d) mean += run.wam->sample_world(batch, torch::randn_like(target), steps);
+    const int64_t B = target.size(0);
+    // The trunk once; the head from the true tokens and from the next sample's (a derangement
+    // for B > 1), with the same noise draws.
+    const auto encoded = run.wam->encode(batch);
+    const auto shuffled_future = encoded.future.roll(1, 0);
+    const std::vector<int64_t> image_size{batch.ego.size(2), batch.ego.size(3)};
+    torch::Tensor mean = torch::zeros_like(target), mean_shuffled = torch::zeros_like(target);
+    for (int d = 0; d < draws; ++d) {
+      const auto noise = torch::randn_like(target);
+      mean += run.wam->world_head()->sample(encoded.future, batch.world, noise, steps, image_size);
+      mean_shuffled += run.wam->world_head()->sample(shuffled_future, batch.world, noise, steps, image_size);
+    }
     mean /= static_cast<double>(draws);
+    mean_shuffled /= static_cast<double>(draws);
     // Weights [B, ...] of the elements that count: valid samples, known flow points.
     auto weight = torch::ones_like(target);
     if (batch.world.valid.defined()) {
@@ -272,6 +284,27 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
     f.mse = ((mean - target).pow(2) * weight).sum().item<double>() / n;
     f.variance = ((target - target_mean).pow(2) * weight).sum().item<double>() / n;
     f.explained = f.variance > 0 ? 1.0 - f.mse / f.variance : 0.0;
+    f.mse_shuffled = ((mean_shuffled - target).pow(2) * weight).sum().item<double>() / n;
+    // Per sample: its squared-error difference over its counted elements, in units of variance.
+    const auto per_weight = weight.flatten(1).sum(1);                                    // [B]
+    const auto per_gap = (((mean_shuffled - target).pow(2) - (mean - target).pow(2)) * weight).flatten(1).sum(1);
+    std::vector<double> gaps;
+    for (int64_t b = 0; b < B && f.variance > 0; ++b) {
+      const double w = per_weight[b].item<double>();
+      if (w > 0) gaps.push_back(per_gap[b].item<double>() / w / f.variance);
+    }
+    if (!gaps.empty()) {
+      double m = 0, ss = 0;
+      for (double g : gaps) m += g;
+      m /= gaps.size();
+      for (double g : gaps) ss += (g - m) * (g - m);
+      f.gap = f.gap_lower = f.gap_upper = m;
+      if (gaps.size() > 1) {
+        const double half = student_t_quantile(0.975, gaps.size() - 1.0) * std::sqrt(ss / (gaps.size() - 1) / gaps.size());
+        f.gap_lower = m - half;
+        f.gap_upper = m + half;
+      }
+    }
     out[embodiment] = f;
   }
   return out;

@@ -108,6 +108,7 @@ void validate_for_write(const Episode& ep, const std::string& file) {
     check_size(tr.xyz_world.size(), T * N * 3, file, "tracks/xyz_world", "[T,N,3] with " + shape);
     check_size(tr.visible.size(), T * N, file, "tracks/visible", "[T,N] with " + shape);
     check_size(tr.query_t.size(), N, file, "tracks/query_t", "[N] with " + shape);
+    if (!tr.part.empty()) check_size(tr.part.size(), N, file, "tracks/part", "[N] with " + shape);
   }
 }
 
@@ -244,6 +245,11 @@ void write_episode(const std::string& path, const Episode& ep, const WriteOption
         key = "tracks/query_t";
         h5::write(file, key, {N}, ep.tracks->query_t.data());
         done(key);
+        if (!ep.tracks->part.empty()) {
+          key = "tracks/part";
+          h5::write(file, key, {N}, ep.tracks->part.data());
+          done(key);
+        }
       }
       key = "file image";
       file_holder->save(path);
@@ -423,6 +429,14 @@ void EpisodeReader::Impl::open(bool read_tracks) {
         for (size_t n = 0; n < tracks.query_t.size(); ++n)
           if (tracks.query_t[n] < 0 || tracks.query_t[n] >= T)
             fail(path, ": key 'tracks/query_t' point ", n, " has frame ", tracks.query_t[n], ", expected 0..", T - 1);
+        if (h5::exists(file, "tracks/part")) {
+          H5::DataSet part_ds = h5::open_checked(file, path, "tracks/part", DType::kU8, {N});
+          tracks.part = h5::read_all<uint8_t>(part_ds, path, "tracks/part");
+          for (size_t n = 0; n < tracks.part.size(); ++n)
+            if (tracks.part[n] > static_cast<uint8_t>(TrackPart::kAgent))
+              fail(path, ": key 'tracks/part' point ", n, " has part ", int(tracks.part[n]),
+                   ", expected 0 (static), 1 (object) or 2 (agent)");
+        }
         ep.tracks = std::move(tracks);
       }
     } else {

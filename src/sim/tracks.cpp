@@ -36,6 +36,18 @@ double cast(const World& world, const Eigen::Vector3d& origin, const Eigen::Vect
 
 }  // namespace
 
+TrackPart track_part(const World& world, int body) {
+  const mjModel* m = world.model();
+  const char* name = mj_id2name(m, mjOBJ_BODY, body);
+  const std::string n = name ? name : "";
+  // The agent: the robot's arms and jaws (left_*, right_*), the human's hands (hand_*).
+  if (n.rfind("left_", 0) == 0 || n.rfind("right_", 0) == 0 || n.rfind("hand_", 0) == 0) return TrackPart::kAgent;
+  // A body that moves on a joint of its own or of a body above it: a task object.
+  for (int b = body; b > 0; b = m->body_parentid[b])
+    if (m->body_dofnum[b] > 0) return TrackPart::kObject;
+  return TrackPart::kStatic;
+}
+
 Tracks ground_truth_tracks(World& world, const std::vector<SimState>& states, int camera, int width, int height,
                            const TrackOptions& options, uint64_t seed, std::vector<int>* body_ids) {
   check(options.num_points > 0 && options.query_every > 0, "sim: tracks need num_points > 0 and query_every > 0, got ",
@@ -99,6 +111,8 @@ Tracks ground_truth_tracks(World& world, const std::vector<SimState>& states, in
       tracks.visible[k] = (geom >= 0 && hit > range - 0.01) ? 1 : 0;
     }
   }
+  tracks.part.resize(N);
+  for (int i = 0; i < N; ++i) tracks.part[i] = static_cast<uint8_t>(track_part(world, body[i]));
   if (body_ids) *body_ids = body;
   return tracks;
 }

@@ -4,6 +4,7 @@
 #include <limits>
 #include <random>
 
+#include "egowam/core/config.h"
 #include "egowam/core/error.h"
 #include "egowam/core/runtime.h"
 #include "egowam/geometry/se3.h"
@@ -26,6 +27,13 @@ bool project(const Eigen::Matrix3d& K, int width, int height, const Eigen::Vecto
   return true;
 }
 
+bool flow3d_scene_only(const Config& config) {
+  const std::string points = config.get<std::string>("targets.flow3d.points", "all");
+  check(points == "all" || points == "scene", config.source(), ": targets.flow3d.points = '", points,
+        "' (all | scene)");
+  return points == "scene";
+}
+
 Flow3dTarget compute_flow3d(const io::import::PointTracks& tracks, int64_t t, int64_t t_future, const Flow3dOptions& options) {
   check(t >= 0 && t < tracks.num_frames && t_future >= t && t_future < tracks.num_frames, tracks.source,
         ": flow3d frames t=", t, ", t_future=", t_future, " outside the ", tracks.num_frames, " tracked frames");
@@ -36,8 +44,12 @@ Flow3dTarget compute_flow3d(const io::import::PointTracks& tracks, int64_t t, in
   // Candidates: points visible at t that project into the ego image at t.
   std::vector<int64_t> candidates;
   std::vector<Eigen::Vector2d> candidate_uv;
+  check(!options.scene_only || static_cast<int64_t>(tracks.part.size()) == tracks.num_points, tracks.source,
+        ": targets.flow3d.points = scene needs tracks that record what each point lies on (tracks/part); these have "
+        "none (collected before it was recorded, or imported): collect them anew, or use points: all");
   for (int64_t i = 0; i < tracks.num_points; ++i) {
     if (!tracks.usable(t, i)) continue;
+    if (options.scene_only && tracks.part[i] == static_cast<uint8_t>(TrackPart::kAgent)) continue;
     Eigen::Vector2d uv;
     const Eigen::Vector3d p_cam = tracks.frame == io::import::TrackFrame::kCamera ? tracks.point(t, i)
                                                                       : transform(T_cam_t_world, tracks.point(t, i));

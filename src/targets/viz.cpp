@@ -68,6 +68,7 @@ std::vector<std::string> viz_targets(const Config& config, const std::string& ep
     io::import::PointTracks tracks = io::import::tracks_from_episode(episode, episode_path);
     Flow3dOptions opt;
     opt.num_queries = config.get<int>("targets.flow3d.num_queries", 256);
+    opt.scene_only = flow3d_scene_only(config);
     Flow3dTarget stabilised = compute_flow3d(tracks, t, t_future, opt);
     opt.stabilise = false;
     Flow3dTarget raw = compute_flow3d(tracks, t, t_future, opt);

@@ -305,7 +305,12 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
       a.brightness = static_cast<float>(jitter_draw(rng));
       a.contrast = static_cast<float>(jitter_draw(rng));
     }
-    augmented_image(ep.reader.rgb("ego", t), H, W, a, ego.data_ptr<float>() + b * 3 * H * W);
+    Augment ego_a = a;  // the draws stay the same either way: other samples draw what they did
+    if (cached && !options_.shift_cached_targets) {
+      ego_a.shift = 0;
+      ego_a.dx = ego_a.dy = 0;
+    }
+    augmented_image(ep.reader.rgb("ego", t), H, W, ego_a, ego.data_ptr<float>() + b * 3 * H * W);
     if (wrist) {
       const char* names[2] = {"wrist_left", "wrist_right"};
       for (int64_t c = 0; c < 2; ++c) {
@@ -330,6 +335,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
       targets::Flow3dOptions fo;
       fo.num_queries = static_cast<int>(M);
       fo.seed = rng();
+      fo.scene_only = options_.flow_scene_only;
       auto target = targets::compute_flow3d(*ep.tracks, t, future_frame(refs[b].episode, t), fo);
       // The image was shifted by (shift - dx, shift - dy): move the query pixels with it.
       const float du = static_cast<float>(a.shift - a.dx), dv = static_cast<float>(a.shift - a.dy);

@@ -3,6 +3,7 @@
 #include "egowam/core/error.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/world_heads/registry.h"
+#include "egowam/targets/flow3d.h"
 
 namespace egowam::train {
 
@@ -14,11 +15,13 @@ LoaderOptions LoaderOptions::from_config(const Config& config, const std::vector
   o.augment = config.get<bool>("train.augment.enabled", o.augment);
   o.shift_px = config.get<int>("train.augment.shift_px", o.shift_px);
   o.jitter = config.get<double>("train.augment.jitter", o.jitter);
+  o.shift_cached_targets = config.get<bool>("train.augment.shift_cached_targets", o.shift_cached_targets);
   o.seed = config.get<uint64_t>("seed", 0);
   const model::ModelConfig model = model::ModelConfig::from_config(config);
   const model::WorldHeadEntry& head = model::world_head(model.world.head);
   o.world_target = head.target;
   o.world_queries = head.queries(model.world);
+  o.flow_scene_only = targets::flow3d_scene_only(config);
   for (const auto& [e, b] : o.batch_size) {
     check(b > 0, config.source(), ": train.batch.", e, " = ", b, " must be positive");
   }

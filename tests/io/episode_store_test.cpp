@@ -76,6 +76,7 @@ Episode make_episode(int T = 6, int H = 8, int W = 10, bool optional = true) {
     for (int i = 0; i < T * 4 * 3; ++i) tracks.xyz_world.push_back(0.25f * static_cast<float>(i));
     for (int i = 0; i < T * 4; ++i) tracks.visible.push_back(static_cast<uint8_t>(i % 2));
     tracks.query_t = {0, 1, 2, T - 1};
+    tracks.part = {0, 1, 2, 1};
     ep.tracks = tracks;
   }
   return ep;
@@ -159,6 +160,7 @@ TEST_F(EpisodeStoreTest, RoundTripKeepsEveryKey) {
   EXPECT_EQ(back.tracks->xyz_world, ep.tracks->xyz_world);
   EXPECT_EQ(back.tracks->visible, ep.tracks->visible);
   EXPECT_EQ(back.tracks->query_t, ep.tracks->query_t);
+  EXPECT_EQ(back.tracks->part, ep.tracks->part);
 }
 
 TEST_F(EpisodeStoreTest, PosesAreStoredRowMajorAndImagesChunkedPerFrame) {

@@ -109,6 +109,10 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
       cv::Mat image = cv::imread(fs::join(dir, "figures/world_" + arm.name + ".png"));
       EXPECT_FALSE(image.empty()) << arm.name;
       EXPECT_GE(image.cols, 64 * 3) << arm.name;
+      // Each head's shuffled-token gap on held-out frames, with its interval.
+      std::regex gap("- " + escaped(arm.label) + ": MSE [-0-9.e]+; held-out variance explained (human|robot) -?[0-9.]+ \\([0-9]+ "
+                     "frames; shuffled-token gap [-+][0-9.]+ \\[[-+][0-9.]+, [-+][0-9.]+\\]\\)");
+      EXPECT_TRUE(std::regex_search(report, gap)) << arm.label << "\n" << report;
     }
   }
 

@@ -59,6 +59,24 @@ TEST(Tracks, StaticPointsStayFixedAndObjectPointsFollowTheObject) {
   }
   EXPECT_GT(on_static, 10);
   EXPECT_GT(on_cup, 0);
+  // What each point lies on: the world body static, the cup an object, the hands the agent.
+  ASSERT_EQ(tracks.part.size(), static_cast<size_t>(N));
+  int on_hand = 0;
+  for (int i = 0; i < N; ++i) {
+    const std::string name = mj_id2name(world.model(), mjOBJ_BODY, body[i]) ? mj_id2name(world.model(), mjOBJ_BODY, body[i]) : "";
+    const auto part = static_cast<TrackPart>(tracks.part[i]);
+    if (body[i] == 0) {
+      EXPECT_EQ(part, TrackPart::kStatic) << i;
+    }
+    if (body[i] == cup) {
+      EXPECT_EQ(part, TrackPart::kObject) << i;
+    }
+    if (name.rfind("hand_", 0) == 0) {
+      EXPECT_EQ(part, TrackPart::kAgent) << name;
+      ++on_hand;
+    }
+  }
+  EXPECT_GT(on_hand, 0);  // the hands are in view as they carry the cup
   // The head moved during the episode.
   restore_kinematics(world, states[0]);
   const Eigen::Matrix4d cam0 = world.camera_pose(world.camera("ego"));

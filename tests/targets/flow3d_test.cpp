@@ -84,6 +84,24 @@ int valid(const Flow3dTarget& f) {
   return n;
 }
 
+// points: scene never queries the agent's own body; without recorded parts it is an error.
+TEST(Flow3d, SceneOnlyQueriesNeverLieOnTheAgent) {
+  io::import::PointTracks tracks = make_scene(10, [](int) { return Pose::Identity(); });
+  Flow3dOptions scene;
+  scene.scene_only = true;
+  EXPECT_THROW(compute_flow3d(tracks, 1, 8, scene), Error);  // no parts recorded
+  tracks.part.resize(tracks.num_points);
+  for (int64_t i = 0; i < tracks.num_points; ++i)  // every third point the agent's
+    tracks.part[i] = static_cast<uint8_t>(i % 3 == 0 ? TrackPart::kAgent : TrackPart::kStatic);
+  const Flow3dTarget all = compute_flow3d(tracks, 1, 8, {});
+  const Flow3dTarget only = compute_flow3d(tracks, 1, 8, scene);
+  int agent_all = 0;
+  for (int32_t i : all.point_index) agent_all += i >= 0 && i % 3 == 0;
+  EXPECT_GT(agent_all, 30);  // uniform over the image: about a third
+  EXPECT_EQ(valid(only), 256);
+  for (int32_t i : only.point_index) EXPECT_NE(i % 3, 0) << i;
+}
+
 TEST(Flow3d, StaticSceneSeenByAMovingCameraHasNearZeroFlow) {
   // Walking head: translation and rotation that change every frame.
   auto camera = [](int t) { return pose(yaw(0.02 * t) * roll(0.01 * t), Eigen::Vector3d(0.03 * t, 0.01 * t, 0.02 * t)); };

@@ -684,6 +684,26 @@ TEST_F(TrainerTest, CachedTargetsAreTheRowsOfEachSamplesEpisodeAndFrame) {
     EXPECT_FLOAT_EQ(batch.world.target[b][2][1].item<float>(), float(100 * refs[b].episode + refs[b].t));
     EXPECT_EQ(batch.world.valid[b].item<float>(), 1.0f);
   }
+  // The cached target is the unshifted frame's: the augmentation's shift leaves the ego image
+  // alone (train.augment.shift_cached_targets: false), unless asked to shift it.
+  LoaderOptions shifting = options;
+  shifting.augment = true;
+  shifting.shift_px = 4;
+  shifting.jitter = 0.0;
+  auto unshifted = EmbodimentSource("robot", entries, specs.at("robot"), stats, shifting).make_batch(refs, 3);
+  shifting.shift_cached_targets = true;
+  auto shifted = EmbodimentSource("robot", entries, specs.at("robot"), stats, shifting).make_batch(refs, 3);
+  int moved = 0;
+  for (size_t b = 0; b < refs.size(); ++b) {
+    const std::vector<uint8_t> frame = io::EpisodeReader(entries[refs[b].episode].path).rgb("ego", refs[b].t);
+    const auto own = torch::from_blob(const_cast<uint8_t*>(frame.data()), {unshifted.ego.size(2), unshifted.ego.size(3), 3},
+                                      torch::kUInt8)
+                         .permute({2, 0, 1})
+                         .to(torch::kFloat) / 255.0;
+    EXPECT_LT((unshifted.ego[b] - own).abs().max().item<float>(), 1e-6) << "sample " << b;
+    moved += (shifted.ego[b] - own).abs().max().item<float>() > 1e-6;
+  }
+  EXPECT_GE(moved, 1);
   // A cache made for another horizon is refused.
   Config other = c;
   other.apply_override("data.horizon_s.robot=1.2");

@@ -65,13 +65,20 @@ struct WorldFit {
   double mse = 0;        ///< of the mean of `draws` samples against the target
   double variance = 0;   ///< of the target about its mean over the samples (per element position)
   double explained = 0;  ///< 1 - mse / variance: 0 = no better than the mean target, 1 = exact
+  /// The same head given another sample's trunk tokens (sample i predicts from sample i+1's
+  /// future tokens, its own queries; same noise): a head that reads the observation does worse
+  /// with them. gap = (mse_shuffled - mse) / variance, mean over samples of the per-sample
+  /// difference with a 95 % t-interval over samples; a head that ignores its input has gap 0.
+  double mse_shuffled = 0;
+  double gap = 0, gap_lower = 0, gap_upper = 0;
 };
 
 /// For each embodiment of `heldout` (embodiment -> dataset folders the run did not train on,
 /// with the target caches its head needs): `samples` frames spread over the folders' train
 /// split, the head's conditional mean estimated by averaging `draws` samples, and the
-/// fraction of the target's variance it explains (flow3d: over known points only). A head
-/// that learned nothing scores <= 0; one predicting only static points scores ~0 on flow.
+/// fraction of the target's variance it explains (flow3d: over known points only), and the
+/// same with the trunk tokens shuffled across samples. A head that learned nothing scores <= 0
+/// and has no gap; one predicting only static points scores ~0 on flow.
 std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
                                           const std::map<std::string, std::vector<std::string>>& heldout,
                                           int samples = 64, int draws = 4, uint64_t seed = 0);

@@ -55,7 +55,14 @@ struct Tracks {
   std::vector<float> xyz_world;   // [T, N, 3]
   std::vector<uint8_t> visible;   // [T, N]
   std::vector<int32_t> query_t;   // [N] frame at which each point was queried
+  /// [N] what each point lies on (TrackPart), or empty where not recorded (imported tracks,
+  /// episodes collected before it was).
+  std::vector<uint8_t> part;
 };
+
+/// What a track point lies on: the static scene (table, floor), a task object that moves on
+/// its own joints (cup, saucer, items, bag), or the agent's own body (arms, grippers, hands).
+enum class TrackPart : uint8_t { kStatic = 0, kObject = 1, kAgent = 2 };
 
 struct Episode {
   EpisodeMeta meta;

@@ -14,6 +14,7 @@
 //   pose/tracked                      [T,2] uint8 0/1 (optional; absent = all tracked)
 //   joints/q                          [T,J] float64 (optional; robot)
 //   tracks/{xyz_world,visible,query_t} [T,N,3] float32, [T,N] uint8, [N] int32 (optional)
+//   tracks/part             [N] uint8 (optional): 0 static scene, 1 task object, 2 the agent
 //
 // Every problem with a file is reported as one-line egowam::Error naming the file, the key
 // and the offending value; HDF5's own error printing is switched off. A file is assembled in

@@ -24,8 +24,13 @@ struct TrackOptions {
   int query_every = 30;
 };
 
+/// What body `body` of `world` is (Tracks::part): the agent's (robot arm and jaw bodies, human
+/// hands, by name), a task object (it or a body above it has a joint), else the static scene.
+TrackPart track_part(const World& world, int body);
+
 /// Tracks over `states` (one per frame) seen from `camera` at width x height (intrinsics as
-/// World::intrinsics). `body_ids` (optional) receives the body each point is attached to.
+/// World::intrinsics). `body_ids` (optional) receives the body each point is attached to, and
+/// Tracks::part what that body is (track_part).
 /// A point is visible at a frame when it projects inside the image and the first surface
 /// on the ray from the camera lies within 1 cm of it.
 Tracks ground_truth_tracks(World& world, const std::vector<SimState>& states, int camera, int width, int height,

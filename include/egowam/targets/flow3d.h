@@ -15,6 +15,10 @@
 
 #include "egowam/io/import/point_tracks.h"
 
+namespace egowam {
+class Config;
+}
+
 namespace egowam::targets {
 
 /// How flow targets are sampled.
@@ -26,7 +30,15 @@ struct Flow3dOptions {
   bool stabilise = true;
   /// Base seed of the query sampling; the sample at frame t uses derive_seed(seed, t).
   uint64_t seed = 0;
+  /// Queries on the scene only (targets.flow3d.points: scene): the agent's own arm, gripper or
+  /// hand points (PointTracks::part) are never sampled, so the target is how the world moves,
+  /// not how the agent does. Needs tracks that record their parts. false: every point (all).
+  bool scene_only = false;
 };
+
+/// targets.flow3d.points: false for "all", true for "scene"; anything else is an error naming the
+/// config and the value.
+bool flow3d_scene_only(const Config& config);
 
 /// One flow target: M query points at frame t and their displacement to t_future.
 struct Flow3dTarget {

@@ -20,6 +20,11 @@ struct LoaderOptions {
   /// Colour jitter: brightness and contrast factors in [1 - j, 1 + j] (train.augment.jitter).
   double jitter = 0.1;
   bool augment = true;
+  /// Whether the shift applies to the ego image of a sample whose world target is cached
+  /// (pixel latents, DINO features of the frame at t + T, computed unshifted): off, the head
+  /// would have to predict the future in a frame a few pixels off its input
+  /// (train.augment.shift_cached_targets). Flow3d's query pixels move with the shift either way.
+  bool shift_cached_targets = false;
   uint64_t seed = 0;
   /// Data-parallel training: this process's rank among world_size; batch_size is per rank
   /// (set by the trainer from train/distributed.h, not from the config).
@@ -32,6 +37,8 @@ struct LoaderOptions {
   bool pin_memory = false;
   /// Query points per sample of a point-query kind (the head's entry's `queries`).
   int64_t world_queries = 0;
+  /// flow3d queries on the scene only, never on the agent's body (targets.flow3d.points: scene).
+  bool flow_scene_only = false;
   /// Embodiment -> the version record a cached kind's files must carry (the target
   /// computer's, targets/target_kind.h: encoder weights hash, horizon, code version), set by
   /// expect_current_caches (train/loader.h). A cache with another record is stale: an error.

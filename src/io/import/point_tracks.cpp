@@ -83,6 +83,7 @@ PointTracks tracks_from_episode(const Episode& episode, const std::string& sourc
   tracks.num_points = episode.tracks->num_points;
   tracks.xyz = episode.tracks->xyz_world;
   tracks.visible = episode.tracks->visible;
+  tracks.part = episode.tracks->part;
   tracks.T_world_cam = cam->second.T_world_cam;
   tracks.K = cam->second.K;
   tracks.width = cam->second.width;

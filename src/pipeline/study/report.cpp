@@ -535,7 +535,10 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
   md << "\n## World-head samples\n\nTraining seed 0 of each WAM arm. Held-out variance explained: 1 - MSE / variance of the target, with the "
      << "mean of 4 samples as the prediction, over frames of study.heldout_episodes episodes no arm trained on "
      << "(" << p.heldout_episodes << " per embodiment; robot: lab; human: wild default style, also for the unaligned arms; flow3d: known points only); 0 = no "
-     << "better than predicting the mean target. Training samples of each embodiment, the head's sample (" 
+     << "better than predicting the mean target. Shuffled-token gap: the same frames with each sample's head given "
+     << "the next sample's trunk tokens (its own queries and noise), (MSE shuffled - MSE) / variance with a 95 % "
+     << "interval over frames: a head that reads the observation has a gap above 0, one that ignores it none. "
+     << "Training samples of each embodiment, the head's sample (" 
      << p.world_sampler_steps << " integration steps) next to its target; "
      << "MSE in the target's units.\n\n";
   for (const auto& r : results) {
@@ -543,8 +546,13 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
     md << "- " << r.arm.label << ": MSE " << fmt_sig(r.analysis["world"]["mse"].get<double>());
     if (r.analysis["world"].contains("heldout")) {
       md << "; held-out variance explained";
-      for (const auto& [e, f] : r.analysis["world"]["heldout"].items())
-        md << " " << e << " " << fmt(f["explained"].get<double>(), 3) << " (" << f["samples"].get<int>() << " frames)";
+      for (const auto& [e, f] : r.analysis["world"]["heldout"].items()) {
+        md << " " << e << " " << fmt(f["explained"].get<double>(), 3) << " (" << f["samples"].get<int>() << " frames";
+        if (f.contains("gap"))
+          md << "; shuffled-token gap " << signed_fmt(f["gap"].get<double>(), 3) << " [" << signed_fmt(f["gap_ci95"][0].get<double>(), 3)
+             << ", " << signed_fmt(f["gap_ci95"][1].get<double>(), 3) << "]";
+        md << ")";
+      }
     }
     md << "\n\n  !["
        << r.arm.name << " world samples](" << r.analysis["world"]["figure"].get<std::string>() << ")\n";

@@ -341,10 +341,14 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
 nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
   const std::string fingerprint = eval::checkpoint_fingerprint(train::latest_checkpoint(p.run(arm.name)));
+  // Version 2: the world heads' shuffled-token gap.
+  constexpr int kAnalysisVersion = 2;
   if (fs::exists(path)) {
     auto j = nlohmann::json::parse(fs::read_text(path), nullptr, false);
-    if (j.is_object() && j.value("checkpoint_fingerprint", "") == fingerprint) return j;
-    log_warn("study: analysis of ", arm.name, " is of another checkpoint: analysing anew");
+    const bool same_checkpoint = j.is_object() && j.value("checkpoint_fingerprint", "") == fingerprint;
+    if (same_checkpoint && j.value("analysis_version", 1) == kAnalysisVersion) return j;
+    log_warn("study: analysis of ", arm.name, same_checkpoint ? " predates the shuffled-token gap" : " is of another checkpoint",
+             ": analysing anew");
   }
   const auto start = std::chrono::steady_clock::now();
   const std::string figures = fs::join(p.dir, "figures");
@@ -369,10 +373,16 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
     if (!arm.human.empty() && arm.human != "relabel") heldout["human"] = {p.dataset("heldout_human_wild")};
     const auto fit = eval::world_fit(p.run(arm.name), heldout, p.heldout_samples, 4, p.seed);
     for (const auto& [embodiment, f] : fit)
-      j["world"]["heldout"][embodiment] = {{"explained", f.explained}, {"mse", f.mse}, {"variance", f.variance},
-                                           {"samples", f.samples}};
+      j["world"]["heldout"][embodiment] = {{"explained", f.explained},
+                                           {"mse", f.mse},
+                                           {"variance", f.variance},
+                                           {"samples", f.samples},
+                                           {"mse_shuffled", f.mse_shuffled},
+                                           {"gap", f.gap},
+                                           {"gap_ci95", {f.gap_lower, f.gap_upper}}};
   }
   j["checkpoint_fingerprint"] = fingerprint;
+  j["analysis_version"] = kAnalysisVersion;
   fs::write_text_atomic(path, j.dump(2) + "\n");
   record_stage(p, "analyse " + arm.name, seconds_since(start));
   return j;

@@ -20,12 +20,15 @@ class Flow3dComputer : public ComputerBase {
   explicit Flow3dComputer(const Config& config) : ComputerBase(config) {
     options_.num_queries = config.get<int>("targets.flow3d.num_queries", 256);
     options_.seed = config.get<uint64_t>("targets.flow3d.seed", 0);
+    options_.scene_only = flow3d_scene_only(config);
     check(options_.num_queries > 0, config.source(), ": targets.flow3d.num_queries = ", options_.num_queries,
           " must be positive");
   }
   std::string kind() const override { return "flow3d"; }
   json version_fields() const override {
-    return {{"num_queries", options_.num_queries}, {"seed", options_.seed}, {"encoder_hash", "tracks"}};
+    json v = {{"num_queries", options_.num_queries}, {"seed", options_.seed}, {"encoder_hash", "tracks"}};
+    if (options_.scene_only) v["points"] = "scene";  // recorded only when on: older caches stay current
+    return v;
   }
   EpisodeTargets compute(const Episode& episode, const std::string& source) override {
     EpisodeTargets out;

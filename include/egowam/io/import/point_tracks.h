@@ -29,6 +29,7 @@ struct PointTracks {
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  // pinhole intrinsics of the ego image
   int width = 0, height = 0;      // ego image size in pixels
   std::string source;             // where they came from, for error messages
+  std::vector<uint8_t> part;      // [N] TrackPart (io/episode.h) of each point; empty: unknown
 
   /// Throws egowam::Error naming `source` when sizes disagree.
   void validate() const;
