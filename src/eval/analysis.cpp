@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -256,7 +257,7 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
     // for B > 1), with the same noise draws.
     const auto encoded = run.wam->encode(batch);
     const auto shuffled_future = encoded.future.roll(1, 0);
-    const std::vector<int64_t> image_size{batch.ego.size(2), batch.ego.size(3)};
+    const std::array<int64_t, 2> image_size{batch.ego.size(2), batch.ego.size(3)};
     torch::Tensor mean = torch::zeros_like(target), mean_shuffled = torch::zeros_like(target);
     for (int d = 0; d < draws; ++d) {
       const auto noise = torch::randn_like(target);

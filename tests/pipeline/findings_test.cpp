@@ -66,7 +66,9 @@ TEST(StudyFindings, ThePrimaryComesFirstAndIsTestedAloneTheRestAreHolmAdjusted) 
   EXPECT_EQ(same.comparison.factor, "wild human data added to BC (batch 32 robot -> 32 robot + 16 human)");
   // Holm over the secondary rows: each adjusted p at least its raw p.
   for (const auto& r : rows) {
-    if (!r.primary) EXPECT_GE(r.adjusted_p, r.success.p_value);
+    if (!r.primary) {
+      EXPECT_GE(r.adjusted_p, r.success.p_value);
+    }
   }
 }
 
