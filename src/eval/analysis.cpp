@@ -253,10 +253,11 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
     if (!batch.world.target.defined()) continue;
     const auto target = batch.world.target;  // [B, ...]
     const int64_t B = target.size(0);
-    // The trunk once; the head from the true tokens and from the next sample's (a derangement
-    // for B > 1), with the same noise draws.
+    // The trunk once; the head from the true tokens and from those of the sample half the batch
+    // away (a derangement for B > 1; the samples are spread over the frames in order, so that
+    // one is of another episode, not a neighbouring frame), with the same noise draws.
     const auto encoded = run.wam->encode(batch);
-    const auto shuffled_future = encoded.future.roll(1, 0);
+    const auto shuffled_future = encoded.future.roll(std::max<int64_t>(1, B / 2), 0);
     const std::array<int64_t, 2> image_size{batch.ego.size(2), batch.ego.size(3)};
     torch::Tensor mean = torch::zeros_like(target), mean_shuffled = torch::zeros_like(target);
     for (int d = 0; d < draws; ++d) {

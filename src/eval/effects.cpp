@@ -63,9 +63,11 @@ Effect t_effect(const std::vector<double>& d, double alpha) {
   out.dof = n - 1;
   out.se = std::sqrt(sample_variance(d) / n);
   if (out.se == 0) {
-    // Every difference equal: no spread to test against, the sign alone decides.
-    out.p_value = out.estimate == 0 ? 1.0 : 0.0;
-    out.ci = {out.estimate, out.estimate};
+    // Every difference equal: no spread to test against. Nothing differs (identical arms) is no
+    // effect; a constant nonzero difference (a few seeds of a few 0/1 episodes) is untestable,
+    // not certain: the whole range and p 1.
+    out.p_value = 1.0;
+    out.ci = out.estimate == 0 ? Interval{0.0, 0.0} : Interval{-1.0, 1.0};
     return out;
   }
   double t = out.estimate / out.se;

@@ -359,7 +359,13 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     EpisodeResult r;
     r.seed = seed;
     source.reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
+    // Blind: every camera black from the first frame on (the videos show what the policy saw).
+    auto blank = [&](sim::Observation& o) {
+      if (options.blind)
+        for (auto* image : {&o.ego_rgb, &o.wrist_left_rgb, &o.wrist_right_rgb}) std::fill(image->begin(), image->end(), 0);
+    };
     sim::Observation obs = env.reset(options.task, options.split, seed);
+    blank(obs);
     std::unique_ptr<VideoFile> video;
     if (!out_dir.empty() && static_cast<int>(index) < options.videos) {
       std::ostringstream name;
@@ -370,10 +376,6 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     while (!env.done()) {
       policy::Observation p;
       p.embodiment = "robot";
-      if (options.blind) {  // every camera black: what the policy does from proprioception alone
-        for (auto* image : {&obs.ego_rgb, &obs.wrist_left_rgb, &obs.wrist_right_rgb})
-          std::fill(image->begin(), image->end(), 0);
-      }
       p.ego = {obs.ego_rgb.data(), obs.height, obs.width};
       if (wrist) {
         p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};
@@ -381,6 +383,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
       p.proprio = policy_proprio(obs, rotation);
       policy::ActionChunk chunk = source.act(p);
       obs = env.step(simulator_chunk(chunk, rotation), static_cast<int>(chunk.steps), horizon_s, execute_s);
+      blank(obs);
       ++r.chunks;
       if (video) video->add(video_frame(obs));
     }

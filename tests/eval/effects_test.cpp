@@ -184,13 +184,14 @@ TEST(PairedEffect, IdenticalArmsAreNoEffect) {
   EXPECT_EQ(one.estimate, 0.0);
 }
 
-TEST(PairedEffect, ConstantNonzeroDifferenceIsCertain) {
-  // Every seed differs by exactly 0.5: no spread, p 0, a point interval.
+TEST(PairedEffect, ConstantNonzeroDifferenceIsUntestable) {
+  // Every seed differs by exactly 0.5: no spread to test against, so not certain either: p 1 and
+  // the whole range (two seeds of a couple of 0/1 episodes agree by chance often).
   Effect effect = paired_effect({{1, 1}, {1, 0}, {1, 1}}, {{0, 1}, {0, 0}, {1, 0}});
   EXPECT_DOUBLE_EQ(effect.estimate, 0.5);
-  EXPECT_EQ(effect.p_value, 0.0);
-  EXPECT_DOUBLE_EQ(effect.ci.lower, 0.5);
-  EXPECT_DOUBLE_EQ(effect.ci.upper, 0.5);
+  EXPECT_EQ(effect.p_value, 1.0);
+  EXPECT_DOUBLE_EQ(effect.ci.lower, -1.0);
+  EXPECT_DOUBLE_EQ(effect.ci.upper, 1.0);
 }
 
 TEST(PairedEffect, ThrowsWhenNothingPairs) {

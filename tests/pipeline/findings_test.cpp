@@ -63,7 +63,7 @@ TEST(StudyFindings, ThePrimaryComesFirstAndIsTestedAloneTheRestAreHolmAdjusted) 
   EXPECT_DOUBLE_EQ(same.success.estimate, 0.0);
   EXPECT_DOUBLE_EQ(same.success.p_value, 1.0);
   EXPECT_EQ(same.verdict, "no effect detected");
-  EXPECT_EQ(same.comparison.factor, "wild human data added to BC (batch 32 robot -> 32 robot + 16 human)");
+  EXPECT_EQ(same.comparison.factor, "wild human data added to BC (a human batch beside the robot's)");
   // Holm over the secondary rows: each adjusted p at least its raw p.
   for (const auto& r : rows) {
     if (!r.primary) {
@@ -72,9 +72,51 @@ TEST(StudyFindings, ThePrimaryComesFirstAndIsTestedAloneTheRestAreHolmAdjusted) 
   }
 }
 
+// Holm over every row but the primary: the adjusted p-values are holm_adjust of the secondary
+// rows' raw ones; a primary named in the other order than the comparison table's is turned round.
+TEST(StudyFindings, HolmRunsOverTheSecondaryRowsAndAReversedPrimaryIsTurnedRound) {
+  const std::vector<ArmOutcomes> arms = {
+      outcomes("bc_robot", {0.40, 0.30, 0.50, 0.40}, 100),
+      outcomes("bc_robot_cobatch", {0.45, 0.42, 0.52, 0.38}, 100),
+      outcomes("bc_wild", {0.30, 0.20, 0.45, 0.35}, 100),
+      outcomes("wam_flow3d_wild", {0.50, 0.42, 0.61, 0.52}, 100),
+      outcomes("wam_flow3d_robot", {0.41, 0.36, 0.48, 0.30}, 100),
+  };
+  std::vector<StudyArm> bases;
+  for (const auto& a : arms) bases.push_back(a.arm);
+  PrimaryComparison reversed = kPrimary;
+  std::swap(reversed.a, reversed.b);  // BC + wild minus WAM: the claim's sign flips with it
+  for (const auto& primary : {kPrimary, reversed}) {
+    const auto rows = compare_arms(arms, study_comparisons(bases), {"id"}, primary);
+    ASSERT_GE(rows.size(), 5u);
+    ASSERT_TRUE(rows.front().primary);
+    EXPECT_EQ(rows.front().comparison.a, primary.a);
+    const double sign = primary.a == kPrimary.a ? 1 : -1;
+    EXPECT_NEAR(rows.front().success.estimate, sign * 0.1875, 1e-9);
+    EXPECT_EQ(rows.front().verdict, "reproduced");
+    int primaries = 0;
+    std::vector<double> raw;
+    for (const auto& r : rows) {
+      primaries += (r.comparison.a == kPrimary.a && r.comparison.b == kPrimary.b) ||
+                   (r.comparison.a == kPrimary.b && r.comparison.b == kPrimary.a);
+      if (!r.primary) raw.push_back(r.success.p_value);
+    }
+    EXPECT_EQ(primaries, 1);  // tested once, not once per order
+    const auto adjusted = eval::holm_adjust(raw);
+    size_t i = 0;
+    for (const auto& r : rows) {
+      if (!r.primary) {
+        EXPECT_DOUBLE_EQ(r.adjusted_p, adjusted[i++]) << r.comparison.a << " - " << r.comparison.b;
+      }
+    }
+  }
+}
+
 TEST(StudyFindings, ClaimVerdictsFollowTheIntervalAndThePaperEffect) {
   ComparisonRow r;
   r.comparison = {"wam_flow3d_wild", "bc_wild", "factor", +1, "claim"};
+  r.success.unit = "seeds";
+  r.success.se = 0.03;
   r.success.estimate = 0.05;
   r.success.ci = {-0.02, 0.12};
   r.adjusted_p = 0.2;
@@ -95,6 +137,15 @@ TEST(StudyFindings, ClaimVerdictsFollowTheIntervalAndThePaperEffect) {
   EXPECT_EQ(verdict(r, 0.08, 0.05), "reproduced");
   r.comparison.claim_sign = 0;
   EXPECT_EQ(verdict(r, 0.08, 0.05), "effect");
+  // One seed, or no spread at all: nothing to judge a claim by.
+  r.comparison.claim_sign = +1;
+  r.success.estimate = 0.3;
+  r.success.ci = {0.2, 0.4};
+  r.success.unit = "episodes";
+  EXPECT_EQ(verdict(r, 0.08, 0.05), "not testable (one seed)");
+  r.success.unit = "seeds";
+  r.success.se = 0;
+  EXPECT_EQ(verdict(r, 0.08, 0.05), "not testable at this power");
 }
 
 TEST(StudyFindings, OneSeedIsAnEpisodeLevelComparisonAndMissingArmsGiveNoRow) {
@@ -136,7 +187,7 @@ TEST(Study, ArmSelectionsSeedInstancesAndComparisons) {
   const StudyArm world = arm("wam_flow3d_wild_world");
   EXPECT_EQ(world.human_action_weight, 0.0);
   EXPECT_EQ(world.head, "flow3d");
-  EXPECT_TRUE(arm("bc_robot_b48").cotrain_batch);
+  EXPECT_TRUE(arm("bc_robot_cobatch").cotrain_batch);
   // Every comparison of the core arms names both of its arms among them.
   const auto comparisons = study_comparisons(core);
   EXPECT_GE(comparisons.size(), 8u);

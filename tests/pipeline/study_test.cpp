@@ -62,7 +62,7 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
                          "human data through the world head only \\(human action weight 0\\) \\| id \\| 1 x 1 "
                          "\\(episodes\\)")))
       << report;
-  EXPECT_NE(report.find("| robot batch 48 instead of 32 | wide | "), std::string::npos) << report;
+  EXPECT_NE(report.find("| robot batch = the co-trained arms' robot + human batch | wide | "), std::string::npos) << report;
   EXPECT_NE(report.find("## The paper's claims"), std::string::npos) << report;
   EXPECT_NE(report.find("| WAM-3D-Flow co-trained with wild human data beats BC co-trained with it | id | "),
             std::string::npos) << report;
@@ -177,9 +177,14 @@ TEST(Study, PilotSizesTheStudyOnCalibrationSeedsAndItsRunsAreTheStudys) {
   EXPECT_EQ(j["arms"]["bc_wild"]["seeds"].get<int>(), 2);
   EXPECT_EQ(j["arms"]["bc_wild"]["episodes"].get<int>(), 2);
   EXPECT_EQ(j["sizing"].size(), 24u);
-  // Calibration seeds only: the evaluations are eval/<arm>_calib, from seed 8000000.
-  const std::string csv = fs::read_text(fs::join(dir, "eval/bc_wild_s1_calib/episodes.csv"));
-  EXPECT_NE(csv.find("\n8000000,"), std::string::npos) << csv;
+  // Calibration seeds only: the evaluations are eval/<arm>_calib, from seed 8000000, each training
+  // seed on its own block (2 episodes each here), the same block for both arms.
+  EXPECT_NE(fs::read_text(fs::join(dir, "eval/bc_wild_calib/episodes.csv")).find("\n8000000,"), std::string::npos);
+  for (const char* arm : {"bc_wild_s1", "wam_flow3d_wild_s1"}) {
+    const std::string csv = fs::read_text(fs::join(dir, std::string("eval/") + arm + "_calib/episodes.csv"));
+    EXPECT_NE(csv.find("\n8000002,"), std::string::npos) << arm << "\n" << csv;
+    EXPECT_EQ(csv.find("\n8000000,"), std::string::npos) << arm << "\n" << csv;
+  }
   EXPECT_FALSE(fs::exists(fs::join(dir, "eval/bc_wild_id")));
   EXPECT_FALSE(fs::exists(fs::join(dir, "runs/bc_robot")));
   // The study that follows trains none of the pilot's runs again.

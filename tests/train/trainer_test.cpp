@@ -687,6 +687,7 @@ TEST_F(TrainerTest, CachedTargetsAreTheRowsOfEachSamplesEpisodeAndFrame) {
   // The cached target is the unshifted frame's: the augmentation's shift leaves the ego image
   // alone (train.augment.shift_cached_targets: false), unless asked to shift it.
   LoaderOptions shifting = options;
+  EXPECT_FALSE(shifting.shift_cached_targets);  // the presets' setting
   shifting.augment = true;
   shifting.shift_px = 4;
   shifting.jitter = 0.0;

@@ -65,10 +65,11 @@ struct WorldFit {
   double mse = 0;        ///< of the mean of `draws` samples against the target
   double variance = 0;   ///< of the target about its mean over the samples (per element position)
   double explained = 0;  ///< 1 - mse / variance: 0 = no better than the mean target, 1 = exact
-  /// The same head given another sample's trunk tokens (sample i predicts from sample i+1's
-  /// future tokens, its own queries; same noise): a head that reads the observation does worse
-  /// with them. gap = (mse_shuffled - mse) / variance, mean over samples of the per-sample
-  /// difference with a 95 % t-interval over samples; a head that ignores its input has gap 0.
+  /// The same head given another sample's trunk tokens (sample i predicts from the future tokens
+  /// of the sample half the batch away, of another episode; its own queries and noise): a head
+  /// that reads the observation does worse with them. gap: the mean over samples of each
+  /// sample's (squared error shuffled - squared error) over its counted elements, divided by
+  /// `variance`, with a 95 % t-interval over samples; a head that ignores its input has gap 0.
   double mse_shuffled = 0;
   double gap = 0, gap_lower = 0, gap_upper = 0;
 };

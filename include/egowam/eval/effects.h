@@ -6,9 +6,11 @@
 // An effect of arm a over arm b is the mean over seeds of the per-seed paired difference
 //   d_s = mean_e (a[s][e] - b[s][e]),
 // with a Student-t interval and p-value over the S values d_s (a paired t over seeds; dof
-// S - 1). d_s carries both the seed-to-seed variance of the policies and the finite episode
-// sample, so the interval covers both; pairing by episode seed removes the episode difficulty
-// the two arms share. With one seed only the t runs over the E paired episode differences and
+// S - 1). Each training seed s is evaluated on its own block of episode seeds, the same block
+// for every arm (the study's evaluations do this), so the d_s are independent and each carries
+// both the seed-to-seed variance of the policies and its own finite episode sample: the
+// interval covers both, and it is about the split, not about one fixed set of episodes.
+// Pairing by episode seed removes the episode difficulty the two arms share. With one seed only the t runs over the E paired episode differences and
 // the interval holds episode noise only (unit "episodes": not evidence about training seeds).
 //
 // Variance components by the method of moments: within a seed an outcome varies around the
@@ -40,9 +42,9 @@ struct Effect {
 };
 
 /// The paired effect of a over b (see above); pairs the first min(S_a, S_b) seeds and the first
-/// min(E_a, E_b) episodes. A comparison of identical outcomes is estimate 0, p 1. A single pair
-/// (one seed, one episode) has the interval [-1, 1] and p 1. Throws egowam::Error when nothing
-/// pairs.
+/// min(E_a, E_b) episodes. A comparison of identical outcomes is estimate 0, p 1. Differences
+/// without spread (every d_s equal but not 0) and a single pair (one seed, one episode) have
+/// the interval [-1, 1] and p 1. Throws egowam::Error when nothing pairs.
 Effect paired_effect(const SeedOutcomes& a, const SeedOutcomes& b, double alpha = 0.05);
 
 /// Holm's step-down adjustment of p-values (family-wise error at the nominal level), in the

@@ -44,14 +44,17 @@ struct ComparisonRow {
   bool primary = false;
   /// The p-value the verdict uses: the primary's own; Holm-adjusted across every secondary row.
   double adjusted_p = 1;
-  /// Claim rows: "reproduced", "contradicted", "below the paper's effect" (the interval excludes
-  /// it but no significant effect either way) or "not testable at this power"; other rows:
-  /// "effect" or "no effect detected".
+  /// Claim rows: "reproduced" / "contradicted" (significant, after adjustment, in the claimed /
+  /// the other direction), "below the paper's effect" (not significant, and the unadjusted 95 %
+  /// interval lies short of the paper's effect), "not testable at this power" (not significant,
+  /// the interval holds the paper's effect, or the differences have no spread) or "not
+  /// testable (one seed)"; other rows: "effect", "no effect detected" or "one seed: not tested".
   std::string verdict;
 };
 
-/// Every comparison on every split where both arms have outcomes (the primary first, added when
-/// `comparisons` lacks it), with the adjusted p-values and verdicts.
+/// Every comparison on every split where both arms have outcomes (the primary first: turned
+/// round when `comparisons` lists it in the other order, added when it lacks it), with the
+/// adjusted p-values (Holm over every row but the primary) and verdicts.
 std::vector<ComparisonRow> compare_arms(const std::vector<ArmOutcomes>& arms,
                                         const std::vector<StudyComparison>& comparisons,
                                         const std::vector<std::string>& splits, const PrimaryComparison& primary);

@@ -21,10 +21,11 @@ struct LoaderOptions {
   double jitter = 0.1;
   bool augment = true;
   /// Whether the shift applies to the ego image of a sample whose world target is cached
-  /// (pixel latents, DINO features of the frame at t + T, computed unshifted): off, the head
-  /// would have to predict the future in a frame a few pixels off its input
-  /// (train.augment.shift_cached_targets). Flow3d's query pixels move with the shift either way.
-  bool shift_cached_targets = false;
+  /// (pixel latents, DINO features of the frame at t + T, computed unshifted): on, the head has
+  /// to predict the future in a frame a few pixels off its input; the presets turn it off
+  /// (train.augment.shift_cached_targets; a config without the key keeps the earlier
+  /// behaviour, on). Flow3d's query pixels move with the shift either way.
+  bool shift_cached_targets = true;
   uint64_t seed = 0;
   /// Data-parallel training: this process's rank among world_size; batch_size is per rank
   /// (set by the trainer from train/distributed.h, not from the config).

@@ -10,6 +10,9 @@ std::string verdict(const ComparisonRow& row, double paper_effect, double alpha)
   const eval::Effect& e = row.success;
   const bool significant = row.adjusted_p < alpha;
   const int sign = row.comparison.claim_sign;
+  // One seed says nothing about training seeds; no spread at all leaves nothing to test against.
+  if (e.unit == "episodes") return sign == 0 ? "one seed: not tested" : "not testable (one seed)";
+  if (!(e.se > 0)) return sign == 0 ? "no effect detected" : "not testable at this power";
   if (sign == 0) return significant ? "effect" : "no effect detected";
   if (significant) return (e.estimate > 0) == (sign > 0) ? "reproduced" : "contradicted";
   // Not significant: the interval either still holds the paper's effect (too wide to tell) or
@@ -25,8 +28,17 @@ std::vector<ComparisonRow> compare_arms(const std::vector<ArmOutcomes>& arms,
   for (const auto& a : arms) by_name[a.arm.name] = &a;
   std::vector<StudyComparison> list = comparisons;
   auto is_primary = [&](const StudyComparison& c) { return c.a == primary.a && c.b == primary.b; };
-  auto it = std::find_if(list.begin(), list.end(), is_primary);
+  // The primary as the preset names it: a listed comparison in the other order is turned round
+  // (its factor kept, its claim's sign flipped) rather than tested twice.
+  auto it = std::find_if(list.begin(), list.end(), [&](const StudyComparison& c) {
+    return is_primary(c) || (c.a == primary.b && c.b == primary.a);
+  });
   if (it != list.end()) {
+    if (!is_primary(*it)) {
+      std::swap(it->a, it->b);
+      it->claim_sign = -it->claim_sign;
+      if (!it->claim.empty()) it->claim = "(reversed) " + it->claim;
+    }
     std::rotate(list.begin(), it, it + 1);
   } else if (by_name.count(primary.a) && by_name.count(primary.b)) {
     list.insert(list.begin(), {primary.a, primary.b, "(the preset's primary comparison)", 0, ""});

@@ -17,7 +17,7 @@ const std::vector<StudyArm>& all_arms() {
   // human action weight.
   static const std::vector<StudyArm> arms = {
       {"bc_robot", "BC (robot only)", "none", "", false, 0, "", false, false, 1.0},
-      {"bc_robot_b48", "BC (robot only), co-trained batch", "none", "", false, 0, "", true, true, 1.0},
+      {"bc_robot_cobatch", "BC (robot only), co-trained batch", "none", "", false, 0, "", true, true, 1.0},
       {"wam_flow3d_robot", "WAM-3D-Flow (robot only)", "flow3d", "", false, 0, "", true, false, 1.0},
       {"wam_pixel_robot", "WAM-Pixel (robot only)", "pixel", "", false, 0, "", true, false, 1.0},
       {"wam_dino_robot", "WAM-DINO (robot only)", "dino", "", false, 0, "", true, false, 1.0},
@@ -86,8 +86,14 @@ Plan make_plan(const StudyOptions& options) {
   for (const auto& name : {p.primary_a, p.primary_b})
     check(std::any_of(all_arms().begin(), all_arms().end(), [&](const StudyArm& a) { return a.name == name; }),
           c.source(), ": study.primary names arm '", name, "', which the study does not have");
+  check(p.primary_a != p.primary_b, c.source(), ": study.primary compares arm '", p.primary_a, "' with itself");
   p.paper_effect = c.get<double>("study.paper_effect", p.paper_effect);
+  check(p.paper_effect > 0 && p.paper_effect <= 1, c.source(), ": study.paper_effect = ", p.paper_effect,
+        " must be in (0, 1] (absolute success)");
   if (c.has("study.blind_arms")) p.blind_arms = c.get<std::vector<std::string>>("study.blind_arms");
+  for (const auto& name : p.blind_arms)
+    check(std::any_of(all_arms().begin(), all_arms().end(), [&](const StudyArm& a) { return a.name == name; }),
+          c.source(), ": study.blind_arms names arm '", name, "', which the study does not have");
   p.blind_seeds = c.get<int>("study.blind_seeds", p.blind_seeds);
   check(p.blind_seeds >= 0, c.source(), ": study.blind_seeds = ", p.blind_seeds, " must be >= 0");
   p.pilot_seeds = c.get<int>("study.pilot.seeds", p.pilot_seeds);

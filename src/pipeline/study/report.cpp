@@ -110,11 +110,14 @@ void write_effects_section(std::ostringstream& md, const Plan& p, const std::vec
     return a ? a->arm.label : name;
   };
   md << "\n## Effects\n\nEach comparison is arm a minus arm b, which differ in the one factor named. Effect = mean "
-     << "over training seeds of the per-seed paired difference over the shared episode seeds, with a 95 % "
-     << "t-interval over seeds (it holds both seed and episode variance) and a two-sided p-value (rows marked "
-     << "'episodes' had one seed: their interval holds episode noise only). The primary comparison (study.primary, "
-     << "named before the run: " << label(p.primary_a) << " vs " << label(p.primary_b) << ", " << p.primary_split
-     << ") is tested alone at 5 %; the others' p-values are Holm-adjusted together (family-wise 5 %).\n\n";
+     << "over training seeds of the per-seed paired difference (seed k of both arms on the same block of episode "
+     << "seeds, its own), with a 95 % t-interval over seeds (it holds both seed and episode variance) and a "
+     << "two-sided p-value (rows marked 'episodes' had one seed: their interval holds episode noise only, and they "
+     << "test nothing about training seeds). The primary comparison (study.primary, named before the run: "
+     << label(p.primary_a) << " vs " << label(p.primary_b) << ", " << p.primary_split << ") is tested alone at 5 %; "
+     << "the other " << (rows.empty() ? 0 : rows.size() - (rows.front().primary ? 1 : 0))
+     << " rows' p-values are Holm-adjusted together (family-wise 5 %), so a secondary row needs a much smaller "
+     << "raw p.\n\n";
   const ComparisonRow* prim = nullptr;
   for (const auto& r : rows)
     if (r.primary) prim = &r;
@@ -125,7 +128,7 @@ void write_effects_section(std::ostringstream& md, const Plan& p, const std::vec
     const int S = prim->success.seeds, E = prim->success.episodes;
     const double mde = eval::minimum_detectable_effect(pc.sigma_d_seed_upper, pc.sigma_d_episode, S, E);
     const double mde_point = eval::minimum_detectable_effect(pc.sigma_d_seed, pc.sigma_d_episode, S, E);
-    const int need = eval::seeds_needed(pc.sigma_d_seed_upper, pc.sigma_d_episode, E, 0.10);
+    const int need = S > 1 ? eval::seeds_needed(pc.sigma_d_seed_upper, pc.sigma_d_episode, E, p.paper_effect) : 0;
     md << "**Primary:** " << label(p.primary_a) << " minus " << label(p.primary_b) << " on " << p.primary_split
        << ", success " << effect_text(prim->success) << " (p " << p_text(prim->success.p_value) << ", " << S
        << " seeds x " << E << " episodes), score " << effect_text(prim->score) << ": **" << prim->verdict << "**.\n\n"
@@ -134,9 +137,14 @@ void write_effects_section(std::ostringstream& md, const Plan& p, const std::vec
        << "80 % upper bound of the seed component of the paired difference (sigma_d,seed " << fmt(pc.sigma_d_seed, 3)
        << ", upper " << fmt(pc.sigma_d_seed_upper, 3) << "; per-episode sigma_d " << fmt(pc.sigma_d_episode, 3)
        << ", within-seed correlation of the two arms' episodes " << fmt(pc.episode_correlation, 2) << "); "
-       << (std::isfinite(mde_point) ? fmt(mde_point, 3) : std::string("-")) << " at the point estimate. An effect of "
-       << "0.10 would need " << (need > 0 ? std::to_string(need) : std::string("more than 1000")) << " seeds at "
-       << E << " episodes each.\n\n";
+       << (std::isfinite(mde_point) ? fmt(mde_point, 3) : std::string("-")) << " at the point estimate. The paper's "
+       << "effect (" << fmt(p.paper_effect) << ") would need "
+       << (S < 2 ? std::string("- (one seed has no seed variance to size from)")
+                 : need > 0 ? std::to_string(need) : std::string("more than 1000"))
+       << " seeds at " << E << " episodes each.\n\n";
+  } else {
+    md << "**No primary comparison:** its arms (" << p.primary_a << ", " << p.primary_b << ", study.primary) are not "
+       << "both among this invocation's arms, or have no outcomes on " << p.primary_split << ".\n\n";
   }
   md << "| a | b | factor that differs | split | seeds x episodes | Δ success [95 %] | p | adjusted p | Δ score [95 %] "
      << "| verdict |\n|---|---|---|---|---|---|---|---|---|---|\n";
@@ -150,9 +158,11 @@ void write_effects_section(std::ostringstream& md, const Plan& p, const std::vec
   }
   // The paper's claims this run tests.
   md << "\n## The paper's claims\n\nReproduced / contradicted: significant in the claimed / the opposite direction "
-     << "(the primary at 5 %, the others after Holm); below the paper's effect: not significant, and the interval "
-     << "excludes an effect of " << fmt(p.paper_effect) << " (study.paper_effect, the paper's smallest in-distribution "
-     << "gain in absolute success here); not testable at this power: the interval holds both 0 and that effect.\n\n"
+     << "(the primary at 5 %, the others after Holm); below the paper's effect: not significant, and even the "
+     << "unadjusted 95 % interval lies short of an effect of " << fmt(p.paper_effect) << " (study.paper_effect, the "
+     << "paper's smallest in-distribution gain in absolute success here); not testable at this power: not "
+     << "significant and the unadjusted interval still holds that effect (or the differences have no spread); not "
+     << "testable (one seed): the row has a single training seed.\n\n"
      << "| claim | split | Δ success [95 %] | adjusted p | verdict |\n|---|---|---|---|---|\n";
   for (const auto& r : rows) {
     if (r.comparison.claim_sign == 0) continue;
@@ -383,6 +393,7 @@ std::string trained_steps(const Plan& p, const std::vector<ArmResult>& results) 
 std::vector<ArmOutcomes> read_outcomes(const Plan& p, const std::vector<StudyArm>& bases,
                                        const std::vector<ArmResult>& results, bool blind) {
   std::vector<ArmOutcomes> out;
+  std::map<std::pair<std::string, int>, std::vector<double>> episode_seeds;  // (split, seed k) -> episodes
   for (const auto& base : bases) {
     ArmOutcomes a;
     a.arm = base;
@@ -390,17 +401,29 @@ std::vector<ArmOutcomes> read_outcomes(const Plan& p, const std::vector<StudyArm
       std::map<int, std::pair<std::vector<double>, std::vector<double>>> by_seed;
       for (const auto& r : results) {
         if (base_name(r.arm) != base.name) continue;
+        // Only the evaluations this invocation made current (finish() fills r.split, r.blind):
+        // a blind folder left from an earlier selection or checkpoint is not read.
+        if (!(blind ? r.blind : r.split).count(split)) continue;
         const std::string csv = fs::join(p.eval(r.arm.name, split, blind), "episodes.csv");
-        if (!fs::exists(csv)) continue;
         const auto table = train::read_metrics_csv(csv);
-        check(table.count("success") && table.count("score"), csv, ": no success or score column");
+        check(table.count("success") && table.count("score") && table.count("seed"), csv,
+              ": no seed, success or score column");
+        // Episode pairing: seed k of every arm ran the same episode seeds in the same order.
+        const auto key = std::make_pair(split, r.arm.train_seed);
+        auto [known, fresh] = episode_seeds.emplace(key, table.at("seed"));
+        check(fresh || known->second == table.at("seed"), csv, ": episode seeds differ from ",
+              "another arm's at training seed ", r.arm.train_seed, ": the evaluations do not pair");
         by_seed[r.arm.train_seed] = {table.at("success"), table.at("score")};
       }
-      // Seeds 0 .. n-1 in order; a gap ends the rows (pairing is by seed index).
-      for (int k = 0; by_seed.count(k); ++k) {
+      // Seeds 0 .. n-1 in order (pairing is by seed index): a gap ends the rows, said aloud.
+      int k = 0;
+      for (; by_seed.count(k); ++k) {
         a.success[split].push_back(by_seed.at(k).first);
         a.score[split].push_back(by_seed.at(k).second);
       }
+      if (static_cast<int>(by_seed.size()) > k)
+        log_warn("study: ", base.name, "/", split, (blind ? " (blind)" : ""), ": training seed ", k,
+                 " has no evaluation; the seeds after it are left out of the comparisons");
     }
     out.push_back(a);
   }
@@ -422,9 +445,9 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
      << "; human unaligned: " << p.unaligned_episodes << "; in-domain human: " << p.indomain_episodes
      << ". Object placement ranges (of the task's): robot data " << fmt(p.placement) << " (study.placement), human data "
      << fmt(p.human_placement) << " (study.human_placement); splits: " << placements << ". Evaluation: "
-     << p.eval_episodes << " fixed seeds per split, the same for every arm and training seed (sim::split_seeds: id "
-     << "from 1000000, ood from 2000000, wild from 3000000, wide from 4000000; calibration and the pilot use calib, "
-     << "from 8000000). Splits: id (the robot data's lab scenes), wild (the in-the-wild scenes and cups of the wild "
+     << p.eval_episodes << " episodes per split and training seed; seed k of every arm runs the same block, the "
+     << "split's seeds base + k x " << p.eval_episodes << " onwards (sim::split_seeds bases: id 1000000, ood "
+     << "2000000, wild 3000000, wide 4000000; calibration and the pilot use calib, from 8000000). Splits: id (the robot data's lab scenes), wild (the in-the-wild scenes and cups of the wild "
      << "human data, never in the robot's), ood (fully novel: unseen cups, or novel tables and heights, outside the "
      << "human data too), wide (the lab scenes with objects over the wide placement range: spatial generalisation). "
      << "Training seeds: " << p.seeds << " per arm (study.seeds; seed k trains with seed " << p.seed << " + k), "
@@ -486,7 +509,7 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
       total += sec;
     }
     md << "\n## Compute\n\nStage times from `timings.json`, summed over the invocations that ran them (stages a "
-       << "rerun skipped add nothing); this invocation: " << runtime_threads() << " intra-op threads, "
+       << "rerun skipped add nothing; `eval <arm>/calib` stages are the pilot's); this invocation: " << runtime_threads() << " intra-op threads, "
        << resolve_workers(0) << " cores. Total: "
        << format_duration(total) << " (";
     bool first = true;
@@ -597,9 +620,10 @@ std::string write_pilot_report(const Plan& p, const std::vector<StudyArm>& bases
   std::ostringstream md;
   md << "# Pilot: " << p.task << " (configs/" << std::filesystem::path(p.config.file()).filename().string() << ")\n\n"
      << "What sizes the study: the primary comparison's arms (" << a->arm.label << " vs " << b->arm.label << ", "
-     << "study.primary) on " << pc.a.seeds << " training seeds (study.pilot.seeds), each evaluated on the same "
-     << pc.a.episodes << " calibration episodes (split calib, seeds from 8000000 that no split uses: nothing here "
-     << "touches an evaluation seed). The runs are the study's own (seed k of an arm is the same run in both). "
+     << "study.primary) on " << pc.a.seeds << " training seeds (study.pilot.seeds), seed k of both arms on the same "
+     << "block of " << pc.a.episodes << " calibration episodes, its own (split calib, seeds from 8000000 that no "
+     << "split uses: nothing here touches an evaluation seed). The runs are the study's own (seed k of an arm is "
+     << "the same run in both). "
      << "Wall time of this invocation: " << format_duration(seconds) << ".\n\n"
      << "| arm | seeds x episodes | mean success | sigma_episode | sigma_seed | sigma_seed, 80 % upper |\n"
      << "|---|---|---|---|---|---|\n";

@@ -19,6 +19,7 @@
 #include "egowam/eval/rollout.h"
 #include "egowam/io/dataset.h"
 #include "egowam/sim/collect.h"
+#include "egowam/sim/simulation.h"
 #include "egowam/train/provenance.h"
 #include "egowam/train/run_dir.h"
 #include "egowam/train/trainer.h"
@@ -287,6 +288,13 @@ eval::EvalOptions eval_options(const Plan& p, const StudyArm& arm, const std::st
   o.max_duration_s = p.eval_max_duration_s;
   o.placement = p.split_placement(split);
   o.blind = blind;
+  // Training seed k evaluates its own block of the split's episode seeds, the same block for
+  // every arm: the per-seed paired differences are then independent samples of the split (the
+  // paired t over seeds holds the episode sampling too), not all of one fixed set. Seed 0 keeps
+  // the split's fixed list.
+  if (arm.train_seed > 0)
+    o.first_seed = static_cast<int64_t>(sim::split_seeds(split, 1).front()) +
+                   static_cast<int64_t>(arm.train_seed) * p.eval_episodes;
   o.bound_seed = derive_seed(p.seed, arm.name + "/" + split + (blind ? "/blind" : ""));
   // 0: every core (the rollouts are single-threaded simulation plus batch-1 inference); a
   // stage process running beside others gets its share. Results do not depend on it.

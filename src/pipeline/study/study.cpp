@@ -21,10 +21,10 @@ namespace egowam::pipeline {
 std::vector<StudyArm> study_arms(const std::string& selection) {
   static const std::map<std::string, std::vector<std::string>> named = {
       {"core",
-       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_b48", "wam_flow3d_robot", "wam_flow3d_wild_world",
+       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_cobatch", "wam_flow3d_robot", "wam_flow3d_wild_world",
         "bc_relabel"}},
       {"heads",
-       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_b48", "wam_flow3d_robot", "wam_flow3d_wild_world",
+       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_cobatch", "wam_flow3d_robot", "wam_flow3d_wild_world",
         "bc_relabel", "wam_pixel_wild", "wam_dino_wild", "wam_pixel_robot", "wam_dino_robot"}},
       {"ablation", {"bc_robot", "bc_wild", "bc_unaligned", "wam_flow3d_unaligned"}},
   };
@@ -85,9 +85,10 @@ std::vector<StudyComparison> study_comparisons(const std::vector<StudyArm>& arms
       {"wam_flow3d_wild_world", "wam_flow3d_robot", "wild human data through the world head only (human action weight 0)",
        +1, "the world channel alone carries transfer from wild human data"},
       {"wam_flow3d_wild", "wam_flow3d_wild_world", "the human's action loss (weight 1 vs 0)", 0, ""},
-      {"bc_wild", "bc_robot_b48", "16 of the 48 samples a step from wild humans instead of the robot", 0, ""},
-      {"bc_wild", "bc_robot", "wild human data added to BC (batch 32 robot -> 32 robot + 16 human)", 0, ""},
-      {"bc_robot_b48", "bc_robot", "robot batch 48 instead of 32", 0, ""},
+      {"bc_wild", "bc_robot_cobatch", "the human batch's share of each step's samples from wild humans, not the robot",
+       0, ""},
+      {"bc_wild", "bc_robot", "wild human data added to BC (a human batch beside the robot's)", 0, ""},
+      {"bc_robot_cobatch", "bc_robot", "robot batch = the co-trained arms' robot + human batch", 0, ""},
       {"wam_flow3d_robot", "bc_robot", "world head (3D flow) on robot data alone", 0, ""},
       {"wam_dino_robot", "bc_robot", "world head (DINO) on robot data alone", 0, ""},
       {"wam_pixel_robot", "bc_robot", "world head (pixel) on robot data alone", 0, ""},
