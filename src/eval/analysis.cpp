@@ -287,6 +287,21 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
     f.variance = ((target - target_mean).pow(2) * weight).sum().item<double>() / n;
     f.explained = f.variance > 0 ? 1.0 - f.mse / f.variance : 0.0;
     f.mse_shuffled = ((mean_shuffled - target).pow(2) * weight).sum().item<double>() / n;
+    // By what the queries lie on: is the head predicting the objects, or only the agent's arm?
+    if (batch.world.query_part.defined()) {
+      const std::pair<const char*, int> parts[] = {{"static", 0}, {"object", 1}, {"agent", 2}};
+      for (const auto& [name, code] : parts) {
+        const auto w = weight * (batch.world.query_part == code).to(torch::kFloat).unsqueeze(-1);  // [B, M, 3]
+        const double count = w.sum().item<double>();
+        if (count <= 0) continue;
+        const auto part_mean = (target * w).flatten(0, 1).sum(0) / w.flatten(0, 1).sum(0).clamp_min(1.0);  // [3]
+        const double mse = ((mean - target).pow(2) * w).sum().item<double>() / count;
+        const double variance = ((target - part_mean).pow(2) * w).sum().item<double>() / count;
+        f.part_explained[name] = variance > 0 ? 1.0 - mse / variance : std::numeric_limits<double>::quiet_NaN();
+        f.part_mse[name] = mse;
+        f.part_elements[name] = static_cast<int64_t>(count / 3);
+      }
+    }
     // Per sample: its squared-error difference over its counted elements, in units of variance.
     const auto per_weight = weight.flatten(1).sum(1);                                    // [B]
     const auto per_gap = (((mean_shuffled - target).pow(2) - (mean - target).pow(2)) * weight).flatten(1).sum(1);

@@ -265,13 +265,16 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   const targets::TargetKind* kind = world_kind_;
   const bool flow = kind && kind->cache_array.empty();
   const int64_t M = options_.world_queries;
-  torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid;
+  torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid, flow_part;
   if (flow) {
     flow_target = serial_zeros({B, M, 3});  // [B, M, 3] metres, camera frame at t
     flow_uv = serial_zeros({B, M, 2});      // [B, M, 2] pixels
     flow_xyz = serial_zeros({B, M, 3});     // [B, M, 3]
     flow_mask = serial_zeros({B, M});       // [B, M]
     flow_valid = serial_zeros({B});         // [B]
+    // What each query lies on, where every episode's tracks record it (255: unknown, padding).
+    if (std::all_of(episodes_.begin(), episodes_.end(), [](const auto& e) { return e->tracks && !e->tracks->part.empty(); }))
+      flow_part = torch::full({B, M}, 255, torch::kUInt8);  // [B, M]
   }
   const bool cached = kind && !flow;
   torch::Tensor cached_target, cached_valid;
@@ -351,6 +354,8 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
           xyz[3 * m + c] = target.xyz_cam[3 * m + c];
         }
         mask[m] = target.mask[m] ? 1.0f : 0.0f;
+        if (flow_part.defined() && target.point_index[m] >= 0)
+          flow_part.data_ptr<uint8_t>()[b * M + m] = ep.tracks->part[target.point_index[m]];
       }
       flow_valid.data_ptr<float>()[b] = 1.0f;
     }
@@ -388,6 +393,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     batch.world.query_uv = flow_uv;
     batch.world.query_xyz = flow_xyz;
     batch.world.point_mask = flow_mask;
+    batch.world.query_part = flow_part;
     batch.world.seeds = world_seeds;
   }
   return batch;

@@ -111,8 +111,14 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
       EXPECT_GE(image.cols, 64 * 3) << arm.name;
       // Each head's shuffled-token gap on held-out frames, with its interval.
       std::regex gap("- " + escaped(arm.label) + ": MSE [-0-9.e]+; held-out variance explained (human|robot) -?[0-9.]+ \\([0-9]+ "
-                     "frames; shuffled-token gap [-+][0-9.]+ \\[[-+][0-9.]+, [-+][0-9.]+\\]\\)");
+                     "frames; shuffled-token gap [-+][0-9.]+ \\[[-+][0-9.]+, [-+][0-9.]+\\](; by part:[^)]*)?\\)");
       EXPECT_TRUE(std::regex_search(report, gap)) << arm.label << "\n" << report;
+      // 3D flow on tracks that record parts: explained variance by part, the static scene's at least.
+      if (arm.head == "flow3d") {
+        std::regex parts("- " + escaped(arm.label) + ": [^\\n]*; by part: [^\\n]*static (-?[0-9.]+|no motion, MSE [-0-9.e]+) "
+                         "\\([0-9]+ points\\)");
+        EXPECT_TRUE(std::regex_search(report, parts)) << arm.label << "\n" << report;
+      }
     }
   }
 

@@ -72,6 +72,12 @@ struct WorldFit {
   /// `variance`, with a 95 % t-interval over samples; a head that ignores its input has gap 0.
   double mse_shuffled = 0;
   double gap = 0, gap_lower = 0, gap_upper = 0;
+  /// flow3d with tracks that record parts: the variance explained on the queries of each part
+  /// ("static", "object", "agent"; 1 - mse / variance about that part's mean flow; NaN where the
+  /// part does not move, as the static scene's stabilised flow), its mse (m^2) and how many known
+  /// query points each had. Empty otherwise.
+  std::map<std::string, double> part_explained, part_mse;
+  std::map<std::string, int64_t> part_elements;
 };
 
 /// For each embodiment of `heldout` (embodiment -> dataset folders the run did not train on,

@@ -20,6 +20,10 @@ struct WorldTarget {
   torch::Tensor query_xyz;
   /// flow3d: [B, M] bool/float, 1 where the point's flow is known. Undefined: all known.
   torch::Tensor point_mask;
+  /// flow3d: [B, M] uint8, what each query lies on (TrackPart: 0 static, 1 object, 2 agent; 255
+  /// unknown or padding), for the analysis's explained variance by part. Undefined: the tracks
+  /// record no parts. The model never reads it.
+  torch::Tensor query_part;
   /// [B] int64: each sample's seed for the head's flow-matching draws (the loader's, per
   /// sample, like EmbodimentBatch::flow_u); undefined: the global generator.
   torch::Tensor seeds;
@@ -54,7 +58,7 @@ template <typename F>
 void for_each_tensor(EmbodimentBatch& b, F&& f) {
   for (torch::Tensor* t : {&b.ego, &b.wrist, &b.proprio, &b.actions, &b.action_mask, &b.flow_u, &b.flow_eps,
                            &b.seeds, &b.world.target, &b.world.valid, &b.world.query_uv, &b.world.query_xyz,
-                           &b.world.point_mask, &b.world.seeds}) {
+                           &b.world.point_mask, &b.world.query_part, &b.world.seeds}) {
     if (t->defined()) f(*t);
   }
 }

@@ -561,6 +561,9 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
      << "better than predicting the mean target. Shuffled-token gap: the same frames with each sample's head given "
      << "the next sample's trunk tokens (its own queries and noise), (MSE shuffled - MSE) / variance with a 95 % "
      << "interval over frames: a head that reads the observation has a gap above 0, one that ignores it none. "
+     << "By part (3D flow, tracks that record it): the variance explained on the query points of the static "
+     << "scene, the task objects and the agent's own body, each about that part's mean flow: a head that only "
+     << "predicts its own arm explains the agent part and not the object part. "
      << "Training samples of each embodiment, the head's sample (" 
      << p.world_sampler_steps << " integration steps) next to its target; "
      << "MSE in the target's units.\n\n";
@@ -574,6 +577,14 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
         if (f.contains("gap"))
           md << "; shuffled-token gap " << signed_fmt(f["gap"].get<double>(), 3) << " [" << signed_fmt(f["gap_ci95"][0].get<double>(), 3)
              << ", " << signed_fmt(f["gap_ci95"][1].get<double>(), 3) << "]";
+        if (f.contains("parts")) {
+          md << "; by part:";
+          for (const auto& [part, v] : f["parts"].items())
+            md << " " << part << " "
+               << (v["explained"].is_number() ? fmt(v["explained"].get<double>(), 3)
+                                              : "no motion, MSE " + fmt_sig(v["mse"].get<double>()))
+               << " (" << v["points"].get<int64_t>() << " points)";
+        }
         md << ")";
       }
     }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
@@ -349,13 +350,13 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
 nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
   const std::string fingerprint = eval::checkpoint_fingerprint(train::latest_checkpoint(p.run(arm.name)));
-  // Version 2: the world heads' shuffled-token gap.
-  constexpr int kAnalysisVersion = 2;
+  // Version 2: the world heads' shuffled-token gap; 3: flow3d's explained variance by part.
+  constexpr int kAnalysisVersion = 3;
   if (fs::exists(path)) {
     auto j = nlohmann::json::parse(fs::read_text(path), nullptr, false);
     const bool same_checkpoint = j.is_object() && j.value("checkpoint_fingerprint", "") == fingerprint;
     if (same_checkpoint && j.value("analysis_version", 1) == kAnalysisVersion) return j;
-    log_warn("study: analysis of ", arm.name, same_checkpoint ? " predates the shuffled-token gap" : " is of another checkpoint",
+    log_warn("study: analysis of ", arm.name, same_checkpoint ? " is of an earlier analysis version" : " is of another checkpoint",
              ": analysing anew");
   }
   const auto start = std::chrono::steady_clock::now();
@@ -380,7 +381,7 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
     std::map<std::string, std::vector<std::string>> heldout{{"robot", {p.dataset("heldout_robot")}}};
     if (!arm.human.empty() && arm.human != "relabel") heldout["human"] = {p.dataset("heldout_human_wild")};
     const auto fit = eval::world_fit(p.run(arm.name), heldout, p.heldout_samples, 4, p.seed);
-    for (const auto& [embodiment, f] : fit)
+    for (const auto& [embodiment, f] : fit) {
       j["world"]["heldout"][embodiment] = {{"explained", f.explained},
                                            {"mse", f.mse},
                                            {"variance", f.variance},
@@ -388,6 +389,12 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
                                            {"mse_shuffled", f.mse_shuffled},
                                            {"gap", f.gap},
                                            {"gap_ci95", {f.gap_lower, f.gap_upper}}};
+      for (const auto& [part, explained] : f.part_explained)
+        j["world"]["heldout"][embodiment]["parts"][part] = {
+            {"explained", std::isfinite(explained) ? nlohmann::json(explained) : nlohmann::json()},
+            {"mse", f.part_mse.at(part)},
+            {"points", f.part_elements.at(part)}};
+    }
   }
   j["checkpoint_fingerprint"] = fingerprint;
   j["analysis_version"] = kAnalysisVersion;
