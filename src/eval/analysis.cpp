@@ -15,7 +15,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/data/stats.h"
-#include "egowam/eval/bounds.h"
+#include "egowam/eval/effects.h"
 #include "egowam/core/plot.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/model/checkpoint.h"
@@ -310,17 +310,11 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
       const double w = per_weight[b].item<double>();
       if (w > 0) gaps.push_back(per_gap[b].item<double>() / w / f.variance);
     }
-    if (!gaps.empty()) {
-      double m = 0, ss = 0;
-      for (double g : gaps) m += g;
-      m /= gaps.size();
-      for (double g : gaps) ss += (g - m) * (g - m);
-      f.gap = f.gap_lower = f.gap_upper = m;
-      if (gaps.size() > 1) {
-        const double half = student_t_quantile(0.975, gaps.size() - 1.0) * std::sqrt(ss / (gaps.size() - 1) / gaps.size());
-        f.gap_lower = m - half;
-        f.gap_upper = m + half;
-      }
+    if (gaps.size() > 1) {  // the t-interval over samples of effects.h (one row: over its entries)
+      const auto e = paired_effect({gaps}, {std::vector<double>(gaps.size(), 0.0)});
+      f.gap = e.estimate;
+      f.gap_lower = e.ci.lower;
+      f.gap_upper = e.ci.upper;
     }
     out[embodiment] = f;
   }

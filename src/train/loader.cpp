@@ -102,6 +102,8 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
     episodes_.push_back(std::move(ep));
   }
   total_ = offsets_.back();
+  track_parts_ = flow && std::all_of(episodes_.begin(), episodes_.end(),
+                                     [](const auto& e) { return e->tracks && !e->tracks->part.empty(); });
   const auto& first = *episodes_.front();
   for (size_t i = 1; i < episodes_.size(); ++i) {
     const auto& ep = *episodes_[i];
@@ -273,8 +275,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     flow_mask = serial_zeros({B, M});       // [B, M]
     flow_valid = serial_zeros({B});         // [B]
     // What each query lies on, where every episode's tracks record it (255: unknown, padding).
-    if (std::all_of(episodes_.begin(), episodes_.end(), [](const auto& e) { return e->tracks && !e->tracks->part.empty(); }))
-      flow_part = torch::full({B, M}, 255, torch::kUInt8);  // [B, M]
+    if (track_parts_) flow_part = torch::full({B, M}, 255, torch::kUInt8);  // [B, M]
   }
   const bool cached = kind && !flow;
   torch::Tensor cached_target, cached_valid;

@@ -86,6 +86,7 @@ class EmbodimentSource {
   LoaderOptions options_;
   /// The world target's kind (options_.world_target), resolved once; null: no world target.
   const targets::TargetKind* world_kind_ = nullptr;
+  bool track_parts_ = false;  // every episode's tracks record what each point lies on (tracks/part)
   std::vector<std::unique_ptr<Episode>> episodes_;
   std::vector<int64_t> offsets_;  // prefix sums of valid frames, [E + 1]
   int64_t total_ = 0;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 #include "egowam/core/error.h"
@@ -47,14 +48,16 @@ std::string p_text(double p) {
   return fmt(p, 3);
 }
 
+// Each training seed's mean outcome.
+std::vector<double> seed_rates(const eval::SeedOutcomes& y) {
+  std::vector<double> rates;
+  for (const auto& row : y) rates.push_back(row.empty() ? 0.0 : std::accumulate(row.begin(), row.end(), 0.0) / row.size());
+  return rates;
+}
+
 // Mean of per-seed rates with a 95 % t-interval over seeds (one seed: its episodes' interval).
 eval::MeanInterval seed_mean(const eval::SeedOutcomes& y) {
-  std::vector<double> rates;
-  for (const auto& row : y) {
-    double sum = 0;
-    for (double v : row) sum += v;
-    rates.push_back(row.empty() ? 0.0 : sum / row.size());
-  }
+  const std::vector<double> rates = seed_rates(y);
   return eval::mean_interval(rates.size() > 1 ? rates : (y.empty() ? rates : y.front()));
 }
 
@@ -71,14 +74,11 @@ void write_seed_table(std::ostringstream& md, const std::vector<ArmOutcomes>& ou
     for (const auto& split : splits) {
       if (!a.success.count(split) || a.success.at(split).empty()) continue;
       const auto& y = a.success.at(split);
+      const std::vector<double> rates = seed_rates(y);
       std::string per;
-      std::vector<double> rates;
-      for (const auto& row : y) {
-        double k = 0;
-        for (double v : row) k += v;
-        per += (per.empty() ? "" : ", ") + std::to_string(static_cast<int>(k)) + "/" + std::to_string(row.size());
-        rates.push_back(row.empty() ? 0 : k / row.size());
-      }
+      for (size_t s = 0; s < y.size(); ++s)
+        per += (per.empty() ? "" : ", ") + std::to_string(std::lround(rates[s] * y[s].size())) + "/" +
+               std::to_string(y[s].size());
       const auto mean = seed_mean(y);
       const auto comp = eval::variance_components(y);
       double sd = 0;
