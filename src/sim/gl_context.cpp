@@ -237,6 +237,9 @@ GlContext::~GlContext() {
   }
 }
 
+int GlContext::width() const { return impl_->width; }
+int GlContext::height() const { return impl_->height; }
+
 void GlContext::make_current() {
   const Platform& p = *impl_->platform;
   if (impl_->osmesa) {

@@ -29,6 +29,8 @@ class GlContext {
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;
 
+  int width() const;
+  int height() const;
   void make_current();
   /// Leaves no context current on this thread (EGL: another thread may then make it current).
   void release();

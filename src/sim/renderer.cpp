@@ -16,7 +16,37 @@ std::mutex& context_mutex() {
   static std::mutex m;
   return m;
 }
+
+// GL contexts of renderers gone, for the next renderer of the same size: every episode builds
+// a scene and a renderer, and a fresh context (llvmpipe's state and the shader variants it
+// compiles on first use) cost ~10 % of an evaluation episode. MuJoCo's GL objects are per
+// model and are made anew in the reused context (mjr_makeContext). Guarded by context_mutex();
+// never destroyed (a context outlives the process's static teardown, which may have unloaded
+// the GL library already).
+constexpr size_t kSpareContexts = 16;
+std::vector<std::unique_ptr<GlContext>>& spare_contexts() {
+  static auto* spares = new std::vector<std::unique_ptr<GlContext>>();
+  return *spares;
+}
+
+// A spare context of this size, current on return; else a new one (current on return too).
+std::unique_ptr<GlContext> take_context(int width, int height) {
+  auto& spares = spare_contexts();
+  for (auto it = spares.begin(); it != spares.end(); ++it) {
+    if ((*it)->width() != width || (*it)->height() != height) continue;
+    std::unique_ptr<GlContext> gl = std::move(*it);
+    spares.erase(it);
+    gl->make_current();
+    return gl;
+  }
+  return std::make_unique<GlContext>(width, height);
+}
 }  // namespace
+
+size_t spare_gl_contexts() {
+  std::lock_guard<std::mutex> lock(context_mutex());
+  return spare_contexts().size();
+}
 
 Renderer::Renderer(const mjModel* model, int max_width, int max_height)
     : model_(model), max_width_(max_width), max_height_(max_height) {
@@ -24,7 +54,7 @@ Renderer::Renderer(const mjModel* model, int max_width, int max_height)
         "sim: renderer needs an off-screen buffer of ", max_width, "x", max_height, ", model has ",
         model->vis.global.offwidth, "x", model->vis.global.offheight);
   std::lock_guard<std::mutex> lock(context_mutex());
-  gl_ = std::make_unique<GlContext>(max_width, max_height);  // current on return
+  gl_ = take_context(max_width, max_height);  // current on return
   mjv_defaultScene(&scene_);
   mjr_defaultContext(&context_);
   mjv_defaultOption(&option_);
@@ -37,14 +67,19 @@ Renderer::Renderer(const mjModel* model, int max_width, int max_height)
 
 Renderer::~Renderer() {
   std::lock_guard<std::mutex> lock(context_mutex());
+  bool current = true;
   try {
     gl_->make_current();
   } catch (const Error&) {
     // Nothing to throw to from here: MuJoCo's GL objects then go with the context itself.
+    current = false;
   }
   mjr_freeContext(&context_);
   mjv_freeScene(&scene_);
-  gl_.reset();
+  if (!current) return;
+  gl_->release();
+  auto& spares = spare_contexts();
+  if (spares.size() < kSpareContexts) spares.push_back(std::move(gl_));
 }
 
 std::string render_platform() {

@@ -7,6 +7,7 @@
 #include "egowam/core/error.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/sim/env.h"
+#include "egowam/sim/renderer.h"
 #include "egowam/sim/demonstrators/demonstrator.h"
 #include "egowam/sim/tasks/cup_on_saucer.h"
 
@@ -22,12 +23,16 @@ DemoResult record_id_demo(const EpisodeSpec& spec, int image_size, bool wrist) {
   return record_demonstration(spec, record);
 }
 
-SimEnv make_env(int image_size, bool wrist, double max_duration_s = 20) {
+EnvOptions env_options(int image_size, bool wrist, double max_duration_s = 20) {
   EnvOptions options;
   options.image_size = image_size;
   options.wrist = wrist;
   options.max_duration_s = max_duration_s;
-  return SimEnv(options);
+  return options;
+}
+
+SimEnv make_env(int image_size, bool wrist, double max_duration_s = 20) {
+  return SimEnv(env_options(image_size, wrist, max_duration_s));
 }
 
 // Replaying a demonstration's own recorded poses and grippers as ego-frame action chunks
@@ -140,6 +145,39 @@ TEST(SimEnv, PlacementScaleShrinksTheLayoutAboutItsCentre) {
   EpisodeSpec bad = split_episode("cup-on-saucer", "id", 1);
   bad.placement = 1.5;
   EXPECT_THROW(Simulation{bad}, Error);
+}
+
+// Every reset builds a scene and a renderer; the renderer takes the GL context the last one
+// left (sim/renderer.h spare_gl_contexts) and draws the same bytes as in a context of its own.
+TEST(SimEnv, AReusedGlContextDrawsTheSameImagesAsAFreshOne) {
+  const uint64_t seed = split_seeds("id", 2)[1], other = split_seeds("id", 2)[0];
+  // Environments that take up every spare context of their size, until one makes a fresh one.
+  std::vector<std::unique_ptr<SimEnv>> holders;
+  std::unique_ptr<SimEnv> first;
+  Observation fresh;
+  while (!first) {
+    ASSERT_LE(holders.size(), 16u) << "more spare contexts than the renderer keeps";
+    auto env = std::make_unique<SimEnv>(env_options(32, true));
+    const size_t before = spare_gl_contexts();
+    Observation obs = env->reset("cup-on-saucer", "id", seed);
+    if (spare_gl_contexts() == before) {
+      first = std::move(env);
+      fresh = std::move(obs);
+    } else {
+      holders.push_back(std::move(env));
+    }
+  }
+  const size_t spares = spare_gl_contexts();
+  first.reset();  // its context becomes a spare
+  EXPECT_EQ(spare_gl_contexts(), spares + 1);
+  SimEnv env = make_env(32, true);
+  const Observation reused = env.reset("cup-on-saucer", "id", seed);
+  EXPECT_EQ(spare_gl_contexts(), spares) << "the new renderer made a context of its own";
+  EXPECT_EQ(reused.ego_rgb, fresh.ego_rgb);
+  EXPECT_EQ(reused.wrist_left_rgb, fresh.wrist_left_rgb);
+  EXPECT_EQ(reused.wrist_right_rgb, fresh.wrist_right_rgb);
+  const Observation again = env.reset("cup-on-saucer", "id", other);  // the same context, another scene
+  EXPECT_NE(again.ego_rgb, reused.ego_rgb) << "two episodes' scenes should differ";
 }
 
 TEST(SimEnv, RejectsMalformedChunks) {

@@ -16,6 +16,10 @@ class GlContext;
 /// 256 bits)" (chooses the platform if no renderer has yet, src/sim/gl_context.h).
 std::string render_platform();
 
+/// GL contexts kept from renderers destroyed, for the next renderer of the same size (a new
+/// context costs ~10 % of an evaluation episode); at most 16 are kept.
+size_t spare_gl_contexts();
+
 /// One GL context plus MuJoCo's render context and scene for one model.
 /// Images come back top row first (MuJoCo reads bottom-up; rows are flipped here).
 class Renderer {
