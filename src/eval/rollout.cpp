@@ -148,32 +148,44 @@ std::vector<float> simulator_chunk(const policy::ActionChunk& chunk, data::Rotat
   return out;
 }
 
-// Where the rollouts get their chunks: the policy in this process, or `egowam serve`.
+// Where the rollouts get their chunks: the policy in this process, or `egowam serve`. Episodes
+// run in lanes stepped together (EvalOptions::batch_episodes), each lane with its own noise.
 class ChunkSource {
  public:
   virtual ~ChunkSource() = default;
-  /// Restarts the policy's noise at `seed`.
-  virtual void reseed(uint64_t seed) = 0;
-  virtual policy::ActionChunk act(const policy::Observation& observation) = 0;
+  /// Restarts lane `lane`'s noise at `seed`.
+  virtual void reseed(size_t lane, uint64_t seed) = 0;
+  /// One chunk per lane in `lanes`, for the matching observation.
+  virtual std::vector<policy::ActionChunk> act(const std::vector<size_t>& lanes,
+                                               const std::vector<const policy::Observation*>& observations) = 0;
 };
 
 class LocalPolicy : public ChunkSource {
  public:
-  explicit LocalPolicy(policy::Policy policy) : policy_(std::move(policy)) {}
-  void reseed(uint64_t seed) override { policy_.reseed(seed); }
-  policy::ActionChunk act(const policy::Observation& observation) override { return policy_.act(observation); }
+  LocalPolicy(policy::Policy policy, size_t lanes) : policy_(std::move(policy)), noise_(lanes) {}
+  void reseed(size_t lane, uint64_t seed) override { noise_.at(lane).reseed(seed); }
+  std::vector<policy::ActionChunk> act(const std::vector<size_t>& lanes,
+                                       const std::vector<const policy::Observation*>& observations) override {
+    std::vector<policy::NoiseStream*> streams;
+    for (size_t lane : lanes) streams.push_back(&noise_.at(lane));
+    return policy_.act_batch(observations, streams);  // one forward pass for every lane
+  }
 
  private:
   policy::Policy policy_;
+  std::vector<policy::NoiseStream> noise_;
 };
 
-// The server keeps one noise stream per connection; a reseed travels with the next request.
+// The server keeps one noise stream per connection, so one lane; a reseed travels with the
+// next request.
 class RemotePolicy : public ChunkSource {
  public:
   explicit RemotePolicy(serve::Client client) : client_(std::move(client)) {}
-  void reseed(uint64_t seed) override { seed_ = seed; }
-  policy::ActionChunk act(const policy::Observation& observation) override {
-    return client_.act(observation, std::exchange(seed_, std::nullopt));
+  void reseed(size_t, uint64_t seed) override { seed_ = seed; }
+  std::vector<policy::ActionChunk> act(const std::vector<size_t>& lanes,
+                                       const std::vector<const policy::Observation*>& observations) override {
+    check(lanes.size() == 1, "eval: a server connection steps one episode at a time");
+    return {client_.act(*observations.front(), std::exchange(seed_, std::nullopt))};
   }
 
  private:
@@ -221,6 +233,9 @@ nlohmann::json options_record(const EvalOptions& o) {
                       // What draws the policy's images: another GL renderer is another input distribution.
                       {"renderer", sim::render_platform()}};
   if (o.blind) j["blind"] = true;  // recorded only when on: a sighted record is what it always was
+  // Batched chunks round otherwise than one-by-one ones: recorded where more than one (a record
+  // without it is one-by-one, as every evaluation was before).
+  if (o.batch_episodes != 1) j["batch_episodes"] = o.batch_episodes;
   return j;
 }
 
@@ -261,6 +276,9 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   check(options.episodes > 0, "eval: --episodes must be positive, got ", options.episodes);
   check(sim::is_split(options.split), "eval: --split must be ", sim::kSplitNames, ", got '", options.split, "'");
   check(options.workers >= 0, "eval: --workers must be 0 (every core) or more, got ", options.workers);
+  check(options.batch_episodes >= 1, "eval: --batch-episodes must be 1 or more, got ", options.batch_episodes);
+  check(options.server.empty() || options.batch_episodes == 1, "eval: --batch-episodes ", options.batch_episodes,
+        " needs the policy in this process; a server (", options.server, ") steps one episode at a time");
   auto start = std::chrono::steady_clock::now();
   std::vector<uint64_t> seeds;
   if (options.first_seed >= 0) {
@@ -268,11 +286,14 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   } else {
     seeds = sim::split_seeds(options.split, options.episodes);
   }
-  // Episodes run on `workers` threads, each with its own simulator and policy (or server
-  // connection) and an equal share of the intra-op threads. Every episode restarts the policy's
-  // noise from its seed, so the results do not depend on the worker count.
+  // Episodes run on `workers` threads, each with its own policy (or server connection), an equal
+  // share of the intra-op threads, and `batch_episodes` simulators stepped in lockstep: one
+  // batched policy call for all of them at every chunk boundary. Every episode restarts its
+  // noise from its seed, so the results do not depend on the worker count; batched, the chunks
+  // differ from batch-1 ones by kernel rounding only.
   const int process_threads = runtime_threads();
   const int workers = std::min(resolve_workers(options.workers), static_cast<int>(seeds.size()));
+  const size_t lanes = static_cast<size_t>(options.batch_episodes);
   const int total_threads = options.threads > 0 ? options.threads : process_threads;
   const int worker_threads = workers > 1 ? std::max(1, total_threads / workers) : options.threads;
 
@@ -308,7 +329,7 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
     weights = policy.uses_ema() ? "ema" : "raw";
     fingerprint = checkpoint_fingerprint(checkpoint_dir);
     wrist = config.get<int>("model.embodiments.robot.wrist_cameras", 0) > 0;
-    first_source = std::make_unique<LocalPolicy>(std::move(policy));
+    first_source = std::make_unique<LocalPolicy>(std::move(policy), lanes);
   } else {
     serve::Client client = serve::Client::connect(options.server, options.api_key);
     const serve::ModelSpec& spec = client.metadata();
@@ -336,7 +357,8 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   // Another worker's policy: loaded (or connected) in that worker's thread, whose intra-op
   // thread setting it takes.
   auto make_source = [&]() -> std::unique_ptr<ChunkSource> {
-    if (options.server.empty()) return std::make_unique<LocalPolicy>(policy::Policy::load(checkpoint_dir, policy_options));
+    if (options.server.empty())
+      return std::make_unique<LocalPolicy>(policy::Policy::load(checkpoint_dir, policy_options), lanes);
     return std::make_unique<RemotePolicy>(serve::Client::connect(options.server, options.api_key));
   };
   const double execute_s = options.execute_s > 0 ? options.execute_s : horizon_s / 2;
@@ -354,62 +376,109 @@ EvalSummary evaluate(const std::string& checkpoint_dir, const EvalOptions& optio
   Progress progress("eval " + options.task + "/" + options.split, options.episodes, "ep");
   std::mutex progress_mutex;
   int finished = 0, successes = 0;
-  auto run_episode = [&](sim::SimEnv& env, ChunkSource& source, size_t index) {
-    const uint64_t seed = seeds[index];
-    EpisodeResult r;
-    r.seed = seed;
-    source.reseed(derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
-    // Blind: every camera black from the first frame on (the videos show what the policy saw).
-    auto blank = [&](sim::Observation& o) {
-      if (options.blind)
-        for (auto* image : {&o.ego_rgb, &o.wrist_left_rgb, &o.wrist_right_rgb}) std::fill(image->begin(), image->end(), 0);
-    };
-    sim::Observation obs = env.reset(options.task, options.split, seed);
-    blank(obs);
+  // One episode in one lane of a worker.
+  struct Lane {
+    std::unique_ptr<sim::SimEnv> env;
+    bool active = false;
+    size_t index = 0;  // in `seeds`
+    EpisodeResult result;
+    sim::Observation obs;
     std::unique_ptr<VideoFile> video;
+  };
+  // Blind: every camera black from the first frame on (the videos show what the policy saw).
+  auto blank = [&](sim::Observation& o) {
+    if (options.blind)
+      for (auto* image : {&o.ego_rgb, &o.wrist_left_rgb, &o.wrist_right_rgb}) std::fill(image->begin(), image->end(), 0);
+  };
+  auto start_episode = [&](Lane& lane, size_t lane_id, ChunkSource& source, size_t index) {
+    const uint64_t seed = seeds[index];
+    lane.active = true;
+    lane.index = index;
+    lane.result = EpisodeResult{};
+    lane.result.seed = seed;
+    source.reseed(lane_id, derive_seed(options.policy_seed, "episode/" + std::to_string(seed)));
+    lane.obs = lane.env->reset(options.task, options.split, seed);
+    blank(lane.obs);
+    lane.video.reset();
     if (!out_dir.empty() && static_cast<int>(index) < options.videos) {
       std::ostringstream name;
       name << "videos/" << options.split << "_seed" << seed << ".mp4";
-      video = std::make_unique<VideoFile>(fs::join(out_dir, name.str()), 1.0 / execute_s);
-      video->add(video_frame(obs));
+      lane.video = std::make_unique<VideoFile>(fs::join(out_dir, name.str()), 1.0 / execute_s);
+      lane.video->add(video_frame(lane.obs));
     }
-    while (!env.done()) {
-      policy::Observation p;
-      p.embodiment = "robot";
-      p.ego = {obs.ego_rgb.data(), obs.height, obs.width};
-      if (wrist) {
-        p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};
-      }
-      p.proprio = policy_proprio(obs, rotation);
-      policy::ActionChunk chunk = source.act(p);
-      obs = env.step(simulator_chunk(chunk, rotation), static_cast<int>(chunk.steps), horizon_s, execute_s);
-      blank(obs);
-      ++r.chunks;
-      if (video) video->add(video_frame(obs));
-    }
-    if (video) video->finish();
+  };
+  auto finish_episode = [&](Lane& lane) {
+    if (lane.video) lane.video->finish();
+    lane.video.reset();
+    const sim::SimEnv& env = *lane.env;
+    EpisodeResult& r = lane.result;
     r.success = env.success();
     r.stage = env.stage();
     r.score = env.score();
-    r.duration_s = obs.t_s;
+    r.duration_s = lane.obs.t_s;
     r.unstable = env.unstable();
     if (r.unstable)
-      log_warn("eval: ", options.split, " seed ", seed, ": the simulation went unstable after ", r.duration_s,
+      log_warn("eval: ", options.split, " seed ", r.seed, ": the simulation went unstable after ", r.duration_s,
                " s (MuJoCo reset its state); the episode ends there, a failure at stage ", r.stage);
-    results[index] = r;
+    results[lane.index] = r;
+    lane.active = false;
     std::lock_guard<std::mutex> lock(progress_mutex);
     ++finished;
     successes += r.success;
     progress.tick(1, "success " + std::to_string(successes) + "/" + std::to_string(finished));
   };
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
+  std::atomic<bool> failed{false};  // a worker threw: the others stop at their next chunk
+  // Groups of `lanes` consecutive episodes, stepped in lockstep; the workers take whole groups.
+  // Which episodes share a batch (and so every chunk's rounding) depends on batch_episodes
+  // alone, not on the worker count.
+  const size_t groups = (seeds.size() + lanes - 1) / lanes;
+  std::atomic<size_t> next_group{0};
+  auto run_worker = [&](ChunkSource& source) {
+    std::vector<Lane> lane(std::min(lanes, seeds.size()));
+    for (auto& l : lane) l.env = std::make_unique<sim::SimEnv>(env_options);
+    std::vector<size_t> active;
+    std::vector<policy::Observation> requests(lane.size());
+    std::vector<const policy::Observation*> batch;
+    for (size_t g = next_group++; g < groups && !failed; g = next_group++) {
+      const size_t first = g * lanes, count = std::min(lanes, seeds.size() - first);
+      for (size_t l = 0; l < count; ++l) start_episode(lane[l], l, source, first + l);
+      while (!failed) {
+        active.clear();
+        batch.clear();
+        for (size_t l = 0; l < count; ++l) {
+          if (!lane[l].active) continue;
+          if (lane[l].env->done()) {
+            finish_episode(lane[l]);
+            continue;
+          }
+          const sim::Observation& obs = lane[l].obs;
+          policy::Observation& p = requests[l];
+          p.embodiment = "robot";
+          p.ego = {obs.ego_rgb.data(), obs.height, obs.width};
+          p.wrist.clear();
+          if (wrist)
+            p.wrist = {{obs.wrist_left_rgb.data(), obs.height, obs.width}, {obs.wrist_right_rgb.data(), obs.height, obs.width}};
+          p.proprio = policy_proprio(obs, rotation);
+          active.push_back(l);
+          batch.push_back(&p);
+        }
+        if (active.empty()) break;
+        const std::vector<policy::ActionChunk> chunks = source.act(active, batch);
+        for (size_t i = 0; i < active.size(); ++i) {
+          Lane& l = lane[active[i]];
+          l.obs = l.env->step(simulator_chunk(chunks[i], rotation), static_cast<int>(chunks[i].steps), horizon_s, execute_s);
+          blank(l.obs);
+          ++l.result.chunks;
+          if (l.video) l.video->add(video_frame(l.obs));
+        }
+      }
+    }
+  };
   try {
     parallel_for(static_cast<size_t>(workers), workers, [&](size_t worker) {
       try {
         std::unique_ptr<ChunkSource> own = worker == 0 ? std::move(first_source) : make_source();
-        sim::SimEnv env(env_options);
-        for (size_t i = next++; i < seeds.size() && !failed; i = next++) run_episode(env, *own, i);
+        run_worker(*own);
       } catch (...) {
         failed = true;
         throw;

@@ -109,36 +109,62 @@ void Policy::reseed(uint64_t seed) { impl_->noise.reseed(seed); }
 ActionChunk Policy::act(const Observation& obs) { return act(obs, impl_->noise); }
 
 ActionChunk Policy::act(const Observation& obs, NoiseStream& noise_stream) {
+  return act_batch({&obs}, {&noise_stream}).front();
+}
+
+std::vector<ActionChunk> Policy::act_batch(const std::vector<const Observation*>& observations,
+                                           const std::vector<NoiseStream*>& noise_streams) {
   auto& p = *impl_;
   const auto& m = p.wam->config();
-  const auto& spec = m.embodiment(obs.embodiment);  // throws for an embodiment without stems
-  c10::InferenceMode inference;  // no autograd or version-counter bookkeeping; the chunk is copied out below
-  model::EmbodimentBatch batch;
-  batch.embodiment = obs.embodiment;
-  batch.ego = p.image(obs.ego, "ego");
-  if (spec.wrist_cameras > 0) {
-    check(static_cast<int64_t>(obs.wrist.size()) == spec.wrist_cameras, p.dir, ": embodiment '", obs.embodiment,
-          "' needs ", spec.wrist_cameras, " wrist images (left, right), the observation has ", obs.wrist.size());
-    batch.wrist = torch::stack({p.image(obs.wrist[0], "wrist_left"), p.image(obs.wrist[1], "wrist_right")}, 1);
-  } else {
-    check(obs.wrist.empty(), p.dir, ": embodiment '", obs.embodiment, "' has no wrist cameras, the observation has ",
-          obs.wrist.size(), " wrist images");
+  check(!observations.empty() && observations.size() == noise_streams.size(), p.dir, ": act_batch needs one noise stream per observation, got ",
+        observations.size(), " observations and ", noise_streams.size(), " streams");
+  const std::string& embodiment = observations.front()->embodiment;
+  const auto& spec = m.embodiment(embodiment);  // throws for an embodiment without stems
+  const int64_t B = static_cast<int64_t>(observations.size());
+  c10::InferenceMode inference;  // no autograd or version-counter bookkeeping; the chunks are copied out below
+  std::vector<torch::Tensor> ego, wrist, noise;
+  std::vector<float> proprio;
+  proprio.reserve(static_cast<size_t>(B * spec.proprio_dim));
+  for (int64_t b = 0; b < B; ++b) {
+    const Observation& obs = *observations[static_cast<size_t>(b)];
+    check(obs.embodiment == embodiment, p.dir, ": act_batch takes one embodiment, got '", embodiment, "' and '",
+          obs.embodiment, "'");
+    ego.push_back(p.image(obs.ego, "ego"));
+    if (spec.wrist_cameras > 0) {
+      check(static_cast<int64_t>(obs.wrist.size()) == spec.wrist_cameras, p.dir, ": embodiment '", obs.embodiment,
+            "' needs ", spec.wrist_cameras, " wrist images (left, right), the observation has ", obs.wrist.size());
+      wrist.push_back(torch::stack({p.image(obs.wrist[0], "wrist_left"), p.image(obs.wrist[1], "wrist_right")}, 1));
+    } else {
+      check(obs.wrist.empty(), p.dir, ": embodiment '", obs.embodiment, "' has no wrist cameras, the observation has ",
+            obs.wrist.size(), " wrist images");
+    }
+    check(static_cast<int64_t>(obs.proprio.size()) == spec.proprio_dim, p.dir, ": observation proprio has ",
+          obs.proprio.size(), " values, embodiment '", obs.embodiment, "' expects ", spec.proprio_dim);
+    proprio.insert(proprio.end(), obs.proprio.begin(), obs.proprio.end());
+    // Each observation's noise from its own stream, as a batch of one would draw it.
+    noise.push_back(torch::randn({1, m.chunk_k, m.action_dim}, noise_streams[static_cast<size_t>(b)]->impl_->generator,
+                                 torch::kFloat));  // [1, k, d_a], drawn on the CPU
   }
-  check(static_cast<int64_t>(obs.proprio.size()) == spec.proprio_dim, p.dir, ": observation proprio has ",
-        obs.proprio.size(), " values, embodiment '", obs.embodiment, "' expects ", spec.proprio_dim);
-  std::vector<float> proprio = obs.proprio;
-  p.stats.at(obs.embodiment, "proprio").normalize(proprio.data(), 1);
-  batch.proprio = torch::from_blob(proprio.data(), {1, spec.proprio_dim}, torch::kFloat).to(p.device, false, true);  // [1, d_p]
-  auto noise = torch::randn({1, m.chunk_k, m.action_dim}, noise_stream.impl_->generator, torch::kFloat)
-                   .to(p.device);                                                       // [1, k, d_a], drawn on the CPU
-  auto chunk = p.wam->sample_actions(batch, noise, p.steps).to(torch::kCPU).contiguous();  // [1, k, d_a]
-  check(torch::isfinite(chunk).all().item<bool>(), p.dir,
+  model::EmbodimentBatch batch;
+  batch.embodiment = embodiment;
+  batch.ego = B == 1 ? ego.front() : torch::cat(ego, 0);  // [B, 3, h, w]
+  if (!wrist.empty()) batch.wrist = B == 1 ? wrist.front() : torch::cat(wrist, 0);  // [B, 2, 3, h, w]
+  p.stats.at(embodiment, "proprio").normalize(proprio.data(), B);
+  batch.proprio = torch::from_blob(proprio.data(), {B, spec.proprio_dim}, torch::kFloat).to(p.device, false, true);  // [B, d_p]
+  auto initial = (B == 1 ? noise.front() : torch::cat(noise, 0)).to(p.device);                                    // [B, k, d_a]
+  auto chunks = p.wam->sample_actions(batch, initial, p.steps).to(torch::kCPU).contiguous();                     // [B, k, d_a]
+  check(torch::isfinite(chunks).all().item<bool>(), p.dir,
         ": the policy produced non-finite actions (NaN or inf in its weights or inputs?)");
-  ActionChunk out;
-  out.steps = m.chunk_k;
-  out.dims = m.action_dim;
-  out.values.assign(chunk.data_ptr<float>(), chunk.data_ptr<float>() + chunk.numel());
-  p.stats.at(obs.embodiment, "action").denormalize(out.values.data(), out.steps);
+  std::vector<ActionChunk> out(static_cast<size_t>(B));
+  const float* values = chunks.data_ptr<float>();
+  const int64_t per_chunk = m.chunk_k * m.action_dim;
+  for (int64_t b = 0; b < B; ++b) {
+    ActionChunk& chunk = out[static_cast<size_t>(b)];
+    chunk.steps = m.chunk_k;
+    chunk.dims = m.action_dim;
+    chunk.values.assign(values + b * per_chunk, values + (b + 1) * per_chunk);
+    p.stats.at(embodiment, "action").denormalize(chunk.values.data(), chunk.steps);
+  }
   return out;
 }
 

@@ -122,6 +122,39 @@ TEST_F(EvalServerTest, TwoWorkersGiveOneWorkersResults) {
   EXPECT_EQ(server->stats().replies, chunks);
 }
 
+// Lockstep batches (--batch-episodes): groups of consecutive episodes share each policy call, so
+// the worker count changes nothing, bit for bit. Against one by one the chunks differ by rounding
+// only (policy_test: <= 1e-5), but closed-loop rollouts amplify that within a few chunks (see
+// bench/RESULTS.md), so batched episodes are not compared with one-by-one ones frame by frame.
+TEST_F(EvalServerTest, LockstepBatchesDoNotDependOnTheWorkerCount) {
+  EvalOptions options = short_rollouts(5, 5);
+  options.batch_episodes = 3;  // a group of 3 and one of 2
+  options.workers = 1;
+  const EvalSummary one = evaluate(dir_, options, fs::join(dir_, "eval_batch_one"));
+  options.workers = 2;
+  const EvalSummary two = evaluate(dir_, options, fs::join(dir_, "eval_batch_two"));
+  options.batch_episodes = 1;
+  const EvalSummary alone = evaluate(dir_, options, fs::join(dir_, "eval_alone"));
+  expect_same_episodes(one, two, 5);
+  EXPECT_EQ(one.options, two.options);
+  EXPECT_EQ(one.options.value("batch_episodes", 0), 3);
+  EXPECT_FALSE(alone.options.contains("batch_episodes")) << "one by one is recorded as it always was";
+  for (size_t i = 0; i < 5; ++i) {
+    const auto& e = one.episodes[i];
+    EXPECT_EQ(e.seed, alone.episodes[i].seed);
+    EXPECT_EQ(e.chunks, alone.episodes[i].chunks);
+    const std::string name = "videos/id_seed" + std::to_string(e.seed) + ".mp4";
+    const auto a = frames(fs::join(dir_, "eval_batch_one/" + name));
+    ASSERT_GE(a.size(), 3u) << name;
+    EXPECT_TRUE(same_frames(a, frames(fs::join(dir_, "eval_batch_two/" + name)))) << name;
+  }
+  // A server connection has one noise stream: it steps one episode at a time.
+  auto server = serve::testing::start_server(dir_);
+  options.server = "ws://127.0.0.1:" + std::to_string(server->port());
+  options.batch_episodes = 2;
+  EXPECT_THROW(evaluate("", options, fs::join(dir_, "eval_batch_server")), Error);
+}
+
 TEST_F(EvalServerTest, AServerOfAnotherCheckpointIsRefused) {
   auto server = serve::testing::start_server(dir_);
   const std::string other = dir_ + "_other";

@@ -154,6 +154,46 @@ TEST_F(PolicyTest, DeterministicForSeedAndEqualToTrainingEuler) {
   for (size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(a.values[i], expected[i], 1e-5) << i;
 }
 
+// Lockstep evaluation (eval --batch-episodes): one forward pass for several observations, each
+// with its own noise stream, gives each the chunk a batch of one gives it, to kernel rounding.
+TEST_F(PolicyTest, ABatchOfObservationsGivesEachItsOwnChunk) {
+  Policy policy = Policy::load(dir_, {});
+  // Three observations that differ in image and proprio, three streams of their own seeds.
+  std::vector<std::vector<uint8_t>> egos;
+  std::vector<Observation> observations;
+  for (int b = 0; b < 3; ++b) {
+    egos.push_back(ego_);
+    for (size_t i = 0; i < egos.back().size(); ++i) egos.back()[i] = static_cast<uint8_t>((i * (7 + 2 * b)) % 251);
+  }
+  for (int b = 0; b < 3; ++b) {
+    Observation o = obs_;
+    o.ego = {egos[b].data(), 48, 40};
+    for (auto& v : o.proprio) v += 0.05f * static_cast<float>(b);
+    observations.push_back(o);
+  }
+  std::vector<NoiseStream> streams{NoiseStream(11), NoiseStream(12), NoiseStream(13)};
+  std::vector<ActionChunk> alone;
+  for (int b = 0; b < 3; ++b) alone.push_back(policy.act(observations[b], streams[b]));
+  for (int b = 0; b < 3; ++b) streams[b].reseed(11 + b);
+  const auto batched = policy.act_batch({&observations[0], &observations[1], &observations[2]},
+                                        {&streams[0], &streams[1], &streams[2]});
+  ASSERT_EQ(batched.size(), 3u);
+  for (int b = 0; b < 3; ++b) {
+    ASSERT_EQ(batched[b].values.size(), alone[b].values.size());
+    float worst = 0;
+    for (size_t i = 0; i < alone[b].values.size(); ++i)
+      worst = std::max(worst, std::abs(batched[b].values[i] - alone[b].values[i]));
+    EXPECT_LE(worst, 1e-5f) << "observation " << b;
+  }
+  // The observations' chunks differ (the comparison above could fail), and so do the streams'.
+  EXPECT_GT(std::abs(alone[0].values[0] - alone[1].values[0]), 1e-4f);
+  // One stream per observation, one embodiment per batch.
+  EXPECT_THROW(policy.act_batch({&observations[0], &observations[1]}, {&streams[0]}), Error);
+  Observation human = observations[1];
+  human.embodiment = "human";
+  EXPECT_THROW(policy.act_batch({&observations[0], &human}, {&streams[0], &streams[1]}), Error);
+}
+
 TEST_F(PolicyTest, EmaWeightsReplaceTheTrainedOnesWhenPresent) {
   PolicyOptions options;
   options.seed = 3;

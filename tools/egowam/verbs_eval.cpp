@@ -35,6 +35,11 @@ VerbRegistrar eval_verb("eval", "action-only rollouts of a checkpoint in the sim
   app.add_option("--workers", o->workers,
                  "episodes in parallel, each worker with its own simulator and policy and a share of --threads "
                  "(0: every core; the results do not depend on it)");
+  o->batch_episodes = eval::kDefaultBatchEpisodes;
+  app.add_option("--batch-episodes", o->batch_episodes,
+                 "episodes each worker steps in lockstep, one batched policy call for all at each chunk (in "
+                 "process only; the chunks differ from one-by-one ones by rounding, which rollouts amplify)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--image-size", o->image_size, "observation size (must match training)");
   app.add_option("--max-duration-s", o->max_duration_s, "episode time limit (0: the task's, 15 s cup-on-saucer, 30 s bag-grocery)");
   app.add_option("--placement", o->placement, "object placement range scale (as the training data was collected)")

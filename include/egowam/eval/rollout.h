@@ -18,6 +18,12 @@ class Config;
 
 namespace egowam::eval {
 
+/// `egowam eval`'s and the study's lockstep batch (EvalOptions::batch_episodes). One by one: on
+/// this project's CPU machine a batch of 4 was only 1.06x faster (the policy is ~13 % of an
+/// episode; bench/RESULTS.md), while its rounding changes 7 of 50 episodes' outcomes against
+/// every one-by-one evaluation made so far.
+constexpr int kDefaultBatchEpisodes = 1;
+
 struct EvalOptions {
   std::string task = "cup-on-saucer";
   std::string split = "id";  ///< id | wild | ood | wide | calib (sim::split_episode)
@@ -51,6 +57,12 @@ struct EvalOptions {
   /// Episodes run in parallel on this many threads, each with its own simulator and policy
   /// (0: every core). The results do not depend on it (each episode reseeds the policy).
   int workers = 1;
+  /// Episodes each worker steps in lockstep, with one batched policy call for all of them at
+  /// each chunk boundary (in process only: a server steps one at a time). 1: one by one, the
+  /// results a function of the episode seeds alone; more: the chunks differ from one-by-one
+  /// ones by batched kernels' rounding (<= 1e-5), which the closed loop amplifies, so the
+  /// results are a function of the seeds and this (not of the worker count). Recorded when not 1.
+  int batch_episodes = 1;
   /// ws://HOST:PORT of `egowam serve`: the rollouts query that server instead of loading the
   /// policy (the checkpoint folder may then be empty; the server's metadata says the model).
   /// The server's noise seed is restarted per episode as in process, so results are equal.

@@ -86,6 +86,11 @@ class Policy {
   ActionChunk act(const Observation& observation);
   /// The same, drawing the initial noise from `noise` instead of the policy's own stream.
   ActionChunk act(const Observation& observation, NoiseStream& noise);
+  /// The chunks of several observations of one embodiment in one batched forward pass, the
+  /// i-th drawing its initial noise from noise[i] (as act(observations[i], *noise[i]) would):
+  /// equal to the one-by-one chunks up to the rounding of batched kernels (tests: <= 1e-5).
+  std::vector<ActionChunk> act_batch(const std::vector<const Observation*>& observations,
+                                     const std::vector<NoiseStream*>& noise);
   /// The chunk as absolute world-frame poses, T_world_ee = T_world_cam * T_cam_ee, given the
   /// ego camera's pose at t (decoded with the checkpoint's data.rotation).
   WorldSteps world_poses(const ActionChunk& chunk, const Eigen::Matrix4d& T_world_cam) const;
