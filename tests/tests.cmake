@@ -80,7 +80,8 @@ egowam_add_test(targets TORCH LIBS egowam_targets
           tests/targets/cache_test.cpp)
 egowam_add_test(model TORCH LIBS egowam_policy SOURCES ${EGOWAM_MODEL_TESTS} tests/model/dino_encoder_test.cpp)
 egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.Resume*"
-  SOURCES tests/train/metrics_log_test.cpp tests/train/run_dir_test.cpp tests/train/trainer_test.cpp)
+  SOURCES tests/train/metrics_log_test.cpp tests/train/trainer_options_test.cpp tests/train/trainer_test.cpp
+          tests/train/diagnostics_test.cpp tests/train/ema_test.cpp tests/train/rng_state_test.cpp)
 target_include_directories(egowam_test_train PRIVATE ${CMAKE_SOURCE_DIR}/src)  # train/validation.h
 # The kill-and-resume comparisons train several runs each: integration, from the same executable.
 gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
@@ -115,7 +116,9 @@ egowam_add_test(serve LIBS egowam_serve SOURCES tests/serve/msgpack_test.cpp tes
 egowam_add_test(serve_server TORCH LIBS egowam_serve SOURCES tests/serve/server_test.cpp tests/serve/fuzz_test.cpp)
 target_compile_definitions(egowam_test_serve_server PRIVATE EGOWAM_CLI="$<TARGET_FILE:egowam_cli>")
 add_dependencies(egowam_test_serve_server egowam_cli)
-egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/analysis_test.cpp tests/eval/bounds_test.cpp
+egowam_add_test(run LIBS egowam_run SOURCES tests/run/identity_test.cpp tests/run/provenance_test.cpp tests/run/run_dir_test.cpp)
+egowam_add_test(analysis TORCH LIBS egowam_analysis SOURCES tests/analysis/analysis_test.cpp)
+egowam_add_test(eval TORCH LIBS egowam_eval SOURCES tests/eval/bounds_test.cpp
           tests/eval/effects_test.cpp tests/eval/rollout_test.cpp tests/eval/rollout_server_test.cpp tests/eval/llvm_binding_test.cpp)
 target_compile_definitions(egowam_test_eval PRIVATE EGOWAM_GL_PROBE="$<TARGET_FILE:egowam_gl_probe>")
 add_dependencies(egowam_test_eval egowam_gl_probe)
@@ -133,6 +136,17 @@ add_dependencies(egowam_test_integration egowam_cli)
 # The GPU path (label cuda: scripts/device-check.sh runs it; CI's CPU machines do not).
 egowam_add_test(cuda TORCH LABEL cuda LIBS egowam_policy egowam_train SOURCES tests/cuda/cuda_test.cpp)
 
+# The policy server and the evaluation do not link the trainer; the run area links no LibTorch.
+if(EGOWAM_SUBSET STREQUAL "all")
+  add_test(NAME links COMMAND ${CMAKE_COMMAND} -DCLOSURES=${CMAKE_BINARY_DIR}/link_closures.cmake
+                                              -P ${CMAKE_SOURCE_DIR}/cmake/check_links.cmake)
+  set_tests_properties(links PROPERTIES LABELS unit)
+  # ... and the check would see a violation: closures in which they do.
+  add_test(NAME links_catches_a_trainer_link COMMAND ${CMAKE_COMMAND}
+           -DCLOSURES=${CMAKE_SOURCE_DIR}/tests/layers/closures_with_trainer.cmake -P ${CMAKE_SOURCE_DIR}/cmake/check_links.cmake)
+  set_tests_properties(links_catches_a_trainer_link PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "egowam_serve links egowam_train.*egowam_run links torch")
+endif()
 # No area includes a header of an area above it.
 add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layers PROPERTIES LABELS unit)

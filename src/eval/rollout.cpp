@@ -26,7 +26,7 @@
 #include "egowam/sim/replay.h"
 #include "egowam/sim/simulation.h"
 #include "egowam/sim/tasks/task.h"
-#include "egowam/train/provenance.h"
+#include "egowam/run/provenance.h"
 
 namespace egowam::eval {
 namespace {
@@ -196,12 +196,12 @@ class RemotePolicy : public ChunkSource {
 }  // namespace
 
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {
-  return train::checkpoint_fingerprint(checkpoint_dir);
+  return run::checkpoint_fingerprint(checkpoint_dir);
 }
 
 std::map<std::string, std::string> training_renderers(const Config& config) {
   std::map<std::string, std::string> out;
-  for (const auto& [embodiment, dir] : train::training_datasets(config)) {
+  for (const auto& [embodiment, dir] : run::training_datasets(config)) {
     const std::string settings = fs::join(dir, "collect.json");
     if (!fs::exists(settings)) continue;
     const auto j = nlohmann::json::parse(fs::read_text(settings), nullptr, false);

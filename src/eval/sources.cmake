@@ -1,4 +1,3 @@
-egowam_library(egowam_eval TORCH
-  SOURCES src/eval/analysis.cpp
-  PLAIN src/eval/bounds.cpp src/eval/effects.cpp src/eval/rollout.cpp
-  DEPS egowam_policy egowam_train egowam_sim egowam_serve)
+egowam_library(egowam_eval
+  SOURCES src/eval/bounds.cpp src/eval/effects.cpp src/eval/rollout.cpp
+  DEPS egowam_policy egowam_run egowam_sim egowam_serve)

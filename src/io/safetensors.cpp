@@ -219,9 +219,4 @@ void save_safetensors(const std::string& path, const std::map<std::string, torch
   write_binary_file_atomic(path, serialize_safetensors(tensors, metadata));
 }
 
-std::string file_hash_hex(const std::string& path) {
-  std::vector<uint8_t> bytes = read_binary_file(path);
-  return fs::hash_hex(bytes.data(), bytes.size());
-}
-
 }  // namespace egowam::io

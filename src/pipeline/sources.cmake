@@ -4,4 +4,4 @@ egowam_library(egowam_pipeline TORCH
   PLAIN src/pipeline/demo.cpp src/pipeline/study/plan.cpp src/pipeline/study/stages.cpp
         src/pipeline/study/report.cpp src/pipeline/study/findings.cpp src/pipeline/study/study.cpp
         src/pipeline/study/jobs.cpp
-  DEPS egowam_eval)
+  DEPS egowam_analysis)

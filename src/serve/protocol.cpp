@@ -9,7 +9,7 @@
 #include "egowam/core/config.h"
 #include "egowam/core/fs.h"
 #include "egowam/data/action_chunk.h"
-#include "egowam/train/provenance.h"
+#include "egowam/run/provenance.h"
 
 namespace egowam::serve {
 namespace {
@@ -164,8 +164,8 @@ ModelSpec model_spec(const policy::Policy& policy, const std::string& checkpoint
   const Config config = Config::load(fs::join(checkpoint_dir, "config.yaml"));
   ModelSpec spec;
   spec.checkpoint = checkpoint_dir;
-  spec.checkpoint_fingerprint = train::checkpoint_fingerprint(checkpoint_dir);
-  spec.normalizer_hash = train::file_fingerprint(fs::join(checkpoint_dir, "stats.json"));
+  spec.checkpoint_fingerprint = run::checkpoint_fingerprint(checkpoint_dir);
+  spec.normalizer_hash = run::file_fingerprint(fs::join(checkpoint_dir, "stats.json"));
   spec.weights = policy.uses_ema() ? "ema" : "raw";
   spec.rotation = data::to_string(data::rotation_rep_from_config(config));
   spec.image_height = m.image_height;

@@ -5,4 +5,4 @@ find_package(Boost 1.74 REQUIRED CONFIG)
 egowam_library(egowam_serve TORCH
   SOURCES src/serve/bench.cpp
   PLAIN src/serve/client.cpp src/serve/msgpack.cpp src/serve/protocol.cpp src/serve/server.cpp
-  DEPS egowam_policy egowam_train Boost::boost Threads::Threads)
+  DEPS egowam_policy egowam_run Boost::boost Threads::Threads)

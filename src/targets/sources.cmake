@@ -5,4 +5,4 @@ egowam_library(egowam_targets TORCH
           src/targets/picture.cpp src/targets/kinds/computer_base.cpp src/targets/kinds/flow3d_target.cpp
           src/targets/kinds/dino_target.cpp src/targets/kinds/pixel_target.cpp
   PLAIN src/targets/flow3d.cpp src/targets/cache.cpp src/targets/prepare.cpp src/targets/target_kind.cpp
-  DEPS egowam_data egowam_io_torch)
+  DEPS egowam_data egowam_io_torch egowam_run)

@@ -6,9 +6,9 @@ if(EGOWAM_SUBSET STREQUAL "model")
 else()
   egowam_library(egowam_train TORCH
     SOURCES src/train/loader.cpp src/train/trainer.cpp src/train/process_group.cpp src/train/validation.cpp
-    PLAIN src/train/metrics_log.cpp src/train/run_dir.cpp src/train/loader_options.cpp
-          src/train/provenance.cpp src/train/distributed.cpp src/train/bench.cpp
-    DEPS egowam_model)
+            src/train/diagnostics.cpp src/train/ema.cpp src/train/rng_state.cpp
+    PLAIN src/train/metrics_log.cpp src/train/loader_options.cpp src/train/distributed.cpp src/train/bench.cpp
+    DEPS egowam_model egowam_run)
 endif()
 
 # ProcessGroupNCCL for CUDA tensors (train.dist.backend). A CUDA LibTorch carries it (libtorch_cuda);

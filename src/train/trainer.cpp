@@ -27,11 +27,14 @@
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
-#include "egowam/train/provenance.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/provenance.h"
+#include "egowam/run/run_dir.h"
 #include "egowam/core/schedule.h"
 #include "egowam/core/device.h"
+#include "diagnostics.h"
+#include "ema.h"
 #include "process_group.h"
+#include "rng_state.h"
 #include "validation.h"
 
 namespace egowam::train {
@@ -126,74 +129,6 @@ data::NormalizerStats compute_training_stats(const Config& config,
 }
 
 
-// Serialises an archive in memory and writes it with checked I/O: LibTorch's own file
-// writer throws from its destructor when the disk fills (std::terminate, exit 134).
-void save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  const std::string data = bytes.str();
-  io::write_binary_file_atomic(path, data.data(), data.size());
-}
-
-void save_generator_state(const std::string& path, int64_t step, int world_size) {
-  auto gen = at::detail::getDefaultCPUGenerator();
-  torch::Tensor state;
-  {
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    state = gen.get_state();
-  }
-  torch::serialize::OutputArchive archive;
-  archive.write("cpu_rng", state, true);
-  archive.write("step", torch::tensor({step}, torch::kInt64), true);
-  archive.write("world_size", torch::tensor({int64_t{world_size}}, torch::kInt64), true);
-  save_archive(archive, path);
-}
-
-// Restores the generator; returns the step and sets `world_size` to the run's (1 for a state
-// written before data-parallel runs).
-int64_t load_generator_state(const std::string& path, int* world_size) {
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path);
-  } catch (const c10::Error& e) {
-    fail(path, ": cannot read trainer state: ", e.msg());
-  }
-  torch::Tensor state, step;
-  check(archive.try_read("cpu_rng", state, true), path, ": no 'cpu_rng' in trainer state");
-  check(archive.try_read("step", step, true), path, ": no 'step' in trainer state");
-  torch::Tensor world;
-  *world_size = archive.try_read("world_size", world, true) ? static_cast<int>(world.item<int64_t>()) : 1;
-  auto gen = at::detail::getDefaultCPUGenerator();
-  {
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    gen.set_state(state);
-  }
-  return step.item<int64_t>();
-}
-
-struct Ema {
-  double decay = 0;
-  std::vector<std::pair<std::string, torch::Tensor>> shadow;
-
-  void init(const torch::nn::Module& module) {
-    shadow.clear();
-    for (const auto& p : module.named_parameters(true)) shadow.emplace_back(p.key(), p.value().detach().clone());
-  }
-  void update(const torch::nn::Module& module) {
-    torch::NoGradGuard no_grad;
-    size_t i = 0;
-    for (const auto& p : module.named_parameters(true)) shadow[i++].second.mul_(decay).add_(p.value().detach(), 1 - decay);
-  }
-  void save(const std::string& path) const {
-    std::map<std::string, torch::Tensor> tensors(shadow.begin(), shadow.end());
-    io::save_safetensors(path, tensors, {{"format", model::kEmaFormat}});
-  }
-  void load(const std::string& path) {
-    const auto saved = io::load_safetensors(path);
-    for (auto& [name, t] : shadow) io::copy_state_tensor(saved, name, t, path, "EMA weights");
-  }
-};
-
 class Run {
  public:
   // `group`: the data-parallel process group, null for one process.
@@ -268,20 +203,20 @@ class Run {
   // as holding a run), only once everything above has been validated and built.
   void write_start() {
     stats_.save(fs::join(dir_, "stats.json"));
-    write_run_provenance(dir_, run_provenance(config_));
+    run::write_run_provenance(dir_, run::run_provenance(config_));
     config_.save(fs::join(dir_, "config.yaml"));
   }
 
   // A resumed run must go on with the data and encoders it started with.
   void check_provenance() const {
-    const nlohmann::json recorded = read_run_provenance(dir_);
+    const nlohmann::json recorded = run::read_run_provenance(dir_);
     if (recorded.is_null()) return;  // a run from before provenance was recorded
-    nlohmann::json now = run_provenance(config_);
-    auto changes = json_differences(nlohmann::json{{"datasets", recorded.value("datasets", nlohmann::json())},
+    nlohmann::json now = run::run_provenance(config_);
+    auto changes = run::json_differences(nlohmann::json{{"datasets", recorded.value("datasets", nlohmann::json())},
                                                    {"encoders", recorded.value("encoders", nlohmann::json())}},
                                     nlohmann::json{{"datasets", now["datasets"]}, {"encoders", now["encoders"]}});
     check(changes.empty(), dir_, ": its data or encoders changed since the run started (",
-          join_differences(changes), "); start a new run");
+          run::join_differences(changes), "); start a new run");
     if (recorded.value("code_version", "") != now["code_version"].get<std::string>())
       log_warn("train: ", dir_, " was started by egowam ", recorded.value("code_version", "?"), ", this is ",
                now["code_version"].get<std::string>());
@@ -290,12 +225,12 @@ class Run {
   // Restores weights, optimiser, EMA and RNG from the latest checkpoint; returns its step
   // (0 when a run was killed before its first checkpoint: it starts again).
   int64_t restore() {
-    if (latest_step(dir_) < 0 && !fs::exists(fs::join(checkpoints_dir(dir_), "latest"))) {
+    if (run::latest_step(dir_) < 0 && !fs::exists(fs::join(run::checkpoints_dir(dir_), "latest"))) {
       log_info("train: ", dir_, " has no checkpoint yet; starting it again from step 0");
       return 0;
     }
-    std::string ckpt = latest_checkpoint(dir_);
-    const int64_t named = latest_step(dir_);
+    std::string ckpt = run::latest_checkpoint(dir_);
+    const int64_t named = run::latest_step(dir_);
     model::load_weights(ckpt, *wam_);
     const std::string optimizer_path = fs::join(ckpt, "optimizer.pt");
     check(fs::exists(optimizer_path), optimizer_path, ": missing optimiser state");
@@ -313,13 +248,13 @@ class Run {
                ": the global batch and the sample stream change from here on (the resume is not exact)");
     seed_rank_stream("/" + std::to_string(step));
     check(step == named, state_path, ": trainer state is for step ", step, ", but its checkpoint folder is ",
-          step_name(named), " (a file copied from another checkpoint?)");
+          run::step_name(named), " (a file copied from another checkpoint?)");
     log_info("train: resumed ", dir_, " at step ", step, " from ", ckpt);
     return step;
   }
 
   std::string save(int64_t step) {
-    std::string final_dir = fs::join(checkpoints_dir(dir_), step_name(step));
+    std::string final_dir = fs::join(run::checkpoints_dir(dir_), run::step_name(step));
     fs::AtomicPath out(final_dir);
     model::save_checkpoint(out.tmp(), *wam_, config_, stats_);
     {
@@ -330,8 +265,8 @@ class Run {
     save_generator_state(fs::join(out.tmp(), "trainer_state.pt"), step, world_size());
     if (ema_.decay > 0) ema_.save(fs::join(out.tmp(), model::kEmaFile));
     out.commit();
-    mark_latest(dir_, step);
-    prune_checkpoints(dir_, options_.keep_checkpoints);
+    run::mark_latest(dir_, step);
+    run::prune_checkpoints(dir_, options_.keep_checkpoints);
     return final_dir;
   }
 
@@ -364,7 +299,7 @@ class Run {
         columns.push_back("grad_cos/shared");
       }
       if (wam_->has_world_head()) {
-        for (const auto& g : encoder_groups()) {
+        for (const auto& g : encoder_grad_groups()) {
           columns.push_back("grad_term/action/" + g);
           columns.push_back("grad_term/world/" + g);
           columns.push_back("grad_cos_term/" + g);
@@ -409,7 +344,7 @@ class Run {
         terms = wam_->backward_sharded(batches, shards);
       } else {
         terms = forward(batches);
-        if (diagnose) diagnosed = transfer_diagnostics(terms);
+        if (diagnose) diagnosed = transfer_diagnostics(*wam_, terms, loader_->embodiments());
         if (averager_) averager_->arm();  // the buckets may start inside this backward
         terms.at("total").backward();
       }
@@ -437,7 +372,7 @@ class Run {
       check(std::isfinite(total), dir_, ": loss became ", total, " at step ", step, " (lr ", lr, ")");
       result.total_loss.push_back(total);
       if (group_ && options_.dist_check_every > 0 && (step + 1) % options_.dist_check_every == 0)
-        group_->check_same(weights_checksum(), "the weights after step " + std::to_string(step));
+        group_->check_same(weights_checksum(*wam_), "the weights after step " + std::to_string(step));
       values.insert(diagnosed.begin(), diagnosed.end());
       const bool validating = !val_sources_.empty() && ((step + 1) % options_.val_every == 0 || step + 1 == options_.steps);
       if (validating) {
@@ -467,7 +402,7 @@ class Run {
       progress.tick(1, status.str());
       bool last = step + 1 == end;
       if (last || (options_.checkpoint_every > 0 && (step + 1) % options_.checkpoint_every == 0)) {
-        const std::string dir = fs::join(checkpoints_dir(dir_), step_name(step + 1));
+        const std::string dir = fs::join(run::checkpoints_dir(dir_), run::step_name(step + 1));
         if (writer) save(step + 1);
         result.checkpoint = dir;
       }
@@ -477,8 +412,8 @@ class Run {
     if (group_) group_->barrier("the wait for rank 0's last checkpoint");
     result.last_step = end;
     // A resume of a finished run trains nothing: its checkpoint is the one it has.
-    if (result.checkpoint.empty() && latest_step(dir_) >= 0) result.checkpoint = latest_checkpoint(dir_);
-    if (writer) plot_losses();
+    if (result.checkpoint.empty() && run::latest_step(dir_) >= 0) result.checkpoint = run::latest_checkpoint(dir_);
+    if (writer) plot_losses(dir_);
     return result;
   }
 
@@ -521,95 +456,6 @@ class Run {
     return validation_losses(*wam_, val_sources_, config_.get<uint64_t>("seed", 0), options_.val_samples, device_);
   }
 
-  // Per-embodiment gradient norms per module group and, with two or more embodiments, the
-  // cosine of the first two's gradients over the shared groups (kGradGroups). Keeps the graph.
-  std::map<std::string, double> transfer_diagnostics(const model::LossTerms& terms) {
-    std::vector<torch::Tensor> params;
-    std::vector<int> group_of;  // index into kGradGroups, -1: none
-    for (const auto& p : wam_->named_parameters(true)) {
-      if (!p.value().requires_grad()) continue;
-      const std::string& name = p.key();
-      int g = -1;
-      if (name.rfind("stem_ego.", 0) == 0) g = 0;
-      else if (name.rfind("stem_wrist_", 0) == 0) g = 1;
-      else if (name.rfind("stem_proprio_", 0) == 0) g = 2;
-      else if (name.rfind("trunk.", 0) == 0) g = 3;
-      else if (name.rfind("action_head.", 0) == 0) g = 4;
-      else if (name.rfind("world_head.", 0) == 0) g = 5;
-      params.push_back(p.value());
-      group_of.push_back(g);
-    }
-    const auto embodiments = loader_->embodiments();
-    std::vector<std::vector<torch::Tensor>> grads;  // [embodiment][parameter], undefined: unused
-    std::map<std::string, double> out;
-    for (const auto& e : embodiments) {
-      auto it = terms.find("total/" + e);
-      check(it != terms.end(), "train: the loss has no term 'total/", e, "'");
-      grads.push_back(torch::autograd::grad({it->second}, params, {}, /*retain_graph=*/true, /*create_graph=*/false,
-                                            /*allow_unused=*/true));
-    }
-    const size_t G = kGradGroups.size();
-    for (size_t i = 0; i < embodiments.size(); ++i) {
-      std::vector<double> sq(G, 0.0);
-      for (size_t p = 0; p < params.size(); ++p)
-        if (group_of[p] >= 0 && grads[i][p].defined()) sq[group_of[p]] += grads[i][p].pow(2).sum().item<double>();
-      for (size_t g = 0; g < G; ++g) out["grad/" + embodiments[i] + "/" + kGradGroups[g]] = std::sqrt(sq[g]);
-    }
-    if (embodiments.size() >= 2) {
-      std::map<std::string, std::array<double, 3>> acc;  // group -> (a.b, a.a, b.b)
-      for (size_t p = 0; p < params.size(); ++p) {
-        if (group_of[p] < 0 || !grads[0][p].defined() || !grads[1][p].defined()) continue;
-        const std::string& group = kGradGroups[group_of[p]];
-        if (std::find(kSharedGradGroups.begin(), kSharedGradGroups.end(), group) == kSharedGradGroups.end()) continue;
-        const double ab = (grads[0][p] * grads[1][p]).sum().item<double>();
-        const double aa = grads[0][p].pow(2).sum().item<double>(), bb = grads[1][p].pow(2).sum().item<double>();
-        for (const std::string& key : {group, std::string("shared")}) {
-          auto& a = acc[key];
-          a[0] += ab;
-          a[1] += aa;
-          a[2] += bb;
-        }
-      }
-      for (const auto& [group, a] : acc)
-        if (a[1] > 0 && a[2] > 0) out["grad_cos/" + group] = a[0] / std::sqrt(a[1] * a[2]);
-    }
-    // With a world head: the action term's and the (lambda-weighted) world term's gradients over
-    // the encoder both reach, their norms and cosine: whether the world head's signal pulls the
-    // shared representation with the action's, against it, or drowns it.
-    if (wam_->has_world_head() && terms.count("world")) {
-      const auto& m = wam_->config();
-      const auto action = terms.at("action") * m.world.action_weight, world = terms.at("world") * m.world.lambda;
-      const auto ga = torch::autograd::grad({action}, params, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
-      const auto gw = torch::autograd::grad({world}, params, {}, /*retain_graph=*/true, false, /*allow_unused=*/true);
-      const auto groups = encoder_groups();
-      std::map<std::string, std::array<double, 3>> acc;  // group -> (a.a, w.w, a.w)
-      for (size_t p = 0; p < params.size(); ++p) {
-        if (group_of[p] < 0 || group_of[p] > 3) continue;  // the stems and the trunk
-        const double aa = ga[p].defined() ? ga[p].pow(2).sum().item<double>() : 0.0;
-        const double ww = gw[p].defined() ? gw[p].pow(2).sum().item<double>() : 0.0;
-        const double aw = ga[p].defined() && gw[p].defined() ? (ga[p] * gw[p]).sum().item<double>() : 0.0;
-        for (const std::string& key : {kGradGroups[static_cast<size_t>(group_of[p])], std::string("encoder")}) {
-          auto& a = acc[key];
-          a[0] += aa;
-          a[1] += ww;
-          a[2] += aw;
-        }
-      }
-      for (const auto& g : groups) {
-        const auto& a = acc[g];
-        out["grad_term/action/" + g] = std::sqrt(a[0]);
-        out["grad_term/world/" + g] = std::sqrt(a[1]);
-        if (a[0] > 0 && a[1] > 0) out["grad_cos_term/" + g] = a[2] / std::sqrt(a[0] * a[1]);
-      }
-    }
-    return out;
-  }
-
-  // The groups below the heads (every term's gradient reaches them) and their union.
-  static std::vector<std::string> encoder_groups() {
-    return {kGradGroups[0], kGradGroups[1], kGradGroups[2], kGradGroups[3], "encoder"};
-  }
-
   // The loss terms' values (not the per-embodiment totals), averaged over the ranks.
   std::map<std::string, double> term_values(const model::LossTerms& terms) {
     std::vector<std::string> names;
@@ -628,35 +474,6 @@ class Run {
     std::map<std::string, double> out;
     for (size_t i = 0; i < names.size(); ++i) out[names[i]] = values[i];
     return out;
-  }
-
-  // Sum and sum of squares of every weight, in double: equal on every rank unless the ranks
-  // stepped differently.
-  double weights_checksum() {
-    torch::NoGradGuard no_grad;
-    double sum = 0;
-    for (const auto& p : wam_->parameters()) {
-      auto d = p.detach().to(torch::kFloat64);
-      sum += d.sum().item<double>() + d.pow(2).sum().item<double>();
-    }
-    return sum;
-  }
-
-  void plot_losses() {
-    auto table = read_metrics_csv(fs::join(dir_, "metrics.csv"));
-    std::vector<LineSeries> series;
-    for (const auto& [name, values] : table) {
-      if (name == "step" || name == "lr" || name.rfind("grad", 0) == 0 || name == "samples_per_s" ||
-          name == "loader_wait_s" || name == "allreduce_s")
-        continue;
-      series.push_back({name, table.at("step"), values});
-    }
-    LinePlot plot{"training losses: " + dir_, "step", "loss", true};
-    try {
-      plot_lines(fs::join(dir_, "loss.png"), plot, series);
-    } catch (const Error& e) {
-      log_warn("train: loss plot not written: ", e.what());
-    }
   }
 
   Config config_;
@@ -733,7 +550,7 @@ TrainResult train(const Config& config, const std::string& run_dir) {
   const std::filesystem::path out_path(run_dir);
   const bool new_folder = writer && !fs::exists(run_dir) && !std::filesystem::is_symlink(out_path) &&
                           std::none_of(out_path.begin(), out_path.end(), [](const auto& part) { return part == ".."; });
-  std::optional<RunLock> lock;
+  std::optional<run::RunLock> lock;
   on_every_rank(group.get(), "the check of the run folder", [&] {
     if (!writer) return;
     check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
@@ -742,7 +559,7 @@ TrainResult train(const Config& config, const std::string& run_dir) {
     undo.armed = new_folder;
     check(!fs::exists(fs::join(run_dir, "config.yaml")), run_dir,
           ": already holds a run (use --resume to continue it, or another --out)");
-    if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
+    if (int removed = run::clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
   });
   std::unique_ptr<Run> run;
   on_every_rank(group.get(), "building the run", [&] { run = std::make_unique<Run>(config, run_dir, false, group.get()); });
@@ -764,11 +581,11 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::string>& o
   const TrainerOptions options = TrainerOptions::from_config(config);
   auto group = join_world(options);
   const bool writer = !group || group->rank() == 0;
-  std::optional<RunLock> lock;
+  std::optional<run::RunLock> lock;
   on_every_rank(group.get(), "locking the run folder", [&] {
     if (!writer) return;
     lock.emplace(run_dir);
-    if (int removed = clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
+    if (int removed = run::clean_run_temporaries(run_dir)) log_info("train: removed ", removed, " stale temporaries in ", run_dir);
   });
   std::unique_ptr<Run> run;
   int64_t step = 0;

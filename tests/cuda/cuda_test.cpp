@@ -13,7 +13,7 @@
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
 #include "egowam/policy/policy.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/run_dir.h"
 #include "egowam/train/trainer.h"
 #include "train/tiny_dataset.h"
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "egowam/core/config.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/run_dir.h"
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -157,7 +157,7 @@ TEST(Study, SmokePresetRunsThePipelineAndResumesWithoutRedoingStages) {
   const auto eval_time = stamp("eval/bc_robot_id/summary.json");
   StudyResult third = run_study(options);
   for (const auto& arm : seed_instances(study_arms("core"), 2, 1))
-    EXPECT_EQ(train::latest_step(fs::join(dir, "runs/" + arm.name)), steps) << arm.name;
+    EXPECT_EQ(run::latest_step(fs::join(dir, "runs/" + arm.name)), steps) << arm.name;
   EXPECT_NE(stamp("eval/bc_robot_id/summary.json"), eval_time);
   EXPECT_NE(fs::read_text(third.report).find(std::to_string(steps) + " steps per arm;"), std::string::npos);
   stdfs::remove_all(dir);

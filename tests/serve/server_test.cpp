@@ -21,7 +21,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/serve/client.h"
-#include "egowam/train/provenance.h"
+#include "egowam/run/provenance.h"
 #include "fixture.h"
 
 namespace egowam::serve {
@@ -81,7 +81,7 @@ TEST_F(ServerTest, MetadataAndChunkEqualInProcess) {
   EXPECT_EQ(md.embodiment("robot").proprio_dim, 14);
   EXPECT_DOUBLE_EQ(md.embodiment("robot").horizon_s, 1.5);
   EXPECT_FALSE(md.normalizer_hash.empty());
-  EXPECT_EQ(md.checkpoint_fingerprint, train::checkpoint_fingerprint(dir_));
+  EXPECT_EQ(md.checkpoint_fingerprint, run::checkpoint_fingerprint(dir_));
 
   TestObservation o;
   const auto expected = in_process(o.obs, 42, 2);

@@ -26,8 +26,8 @@
 #include "io/full_disk.h"
 #include "train/tiny_dataset.h"
 #include "egowam/train/metrics_log.h"
-#include "egowam/train/provenance.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/provenance.h"
+#include "egowam/run/run_dir.h"
 #include "egowam/train/validate.h"
 #include "train/validation.h"
 
@@ -98,7 +98,7 @@ TEST_F(TrainerTest, ResumeAfterAKillGivesTheLossesOfAnUninterruptedRun) {
   EXPECT_EQ(table["step"], (std::vector<double>{0, 1, 2, 3, 4, 5}));
   EXPECT_TRUE(fs::exists(run_dir("interrupted") + "/loss.png"));
   EXPECT_TRUE(fs::exists(run_dir("interrupted") + "/config.yaml"));
-  EXPECT_EQ(latest_checkpoint(run_dir("interrupted")), run_dir("interrupted") + "/checkpoints/step_0000006");
+  EXPECT_EQ(run::latest_checkpoint(run_dir("interrupted")), run_dir("interrupted") + "/checkpoints/step_0000006");
 }
 
 // Issue 15, finding 6: a start that fails leaves a folder the same command can use again
@@ -154,12 +154,12 @@ TEST_F(TrainerTest, AFailedStartLeavesTheRunFolderReusable) {
 TEST_F(TrainerTest, ResumeRefusesAStateOfAnotherStepAndChangedData) {
   const std::string dir = run_dir("mixed_state");
   TrainResult run = train(config("none"), dir);  // checkpoints at 3 and 6
-  auto record = read_run_provenance(dir);
+  auto record = run::read_run_provenance(dir);
   ASSERT_TRUE(record.is_object());
-  EXPECT_EQ(record["datasets"]["robot"][0]["fingerprint"], dataset_fingerprint(fs::join(root_, "data")));
-  const std::string ckpts = checkpoints_dir(dir);
-  stdfs::copy_file(fs::join(fs::join(ckpts, step_name(3)), "trainer_state.pt"),
-                   fs::join(fs::join(ckpts, step_name(6)), "trainer_state.pt"), stdfs::copy_options::overwrite_existing);
+  EXPECT_EQ(record["datasets"]["robot"][0]["fingerprint"], run::dataset_fingerprint(fs::join(root_, "data")));
+  const std::string ckpts = run::checkpoints_dir(dir);
+  stdfs::copy_file(fs::join(fs::join(ckpts, run::step_name(3)), "trainer_state.pt"),
+                   fs::join(fs::join(ckpts, run::step_name(6)), "trainer_state.pt"), stdfs::copy_options::overwrite_existing);
   try {
     resume(dir, {"train.steps=8"});
     FAIL() << "expected an error";
@@ -169,7 +169,7 @@ TEST_F(TrainerTest, ResumeRefusesAStateOfAnotherStepAndChangedData) {
   }
   // A dataset whose fingerprint is not the recorded one: the resume names it.
   record["datasets"]["robot"][0]["fingerprint"] = "0000000000000000";
-  write_run_provenance(dir, record);
+  run::write_run_provenance(dir, record);
   try {
     resume(dir, {"train.steps=8"});
     FAIL() << "expected an error";
@@ -229,13 +229,13 @@ TEST_F(TrainerTest, ResumeWithEmaRestoresTheAverageExactly) {
   interrupted.apply_override("train.stop_after=4");
   train(interrupted, run_dir("ema_interrupted"));
   stdfs::remove_all(run_dir("ema_interrupted") + "/checkpoints/step_0000004");
-  mark_latest(run_dir("ema_interrupted"), 3);
+  run::mark_latest(run_dir("ema_interrupted"), 3);
   TrainResult rest = resume(run_dir("ema_interrupted"), {"train.stop_after=0"});
   EXPECT_EQ(rest.first_step, 3);
   ASSERT_EQ(rest.total_loss.size(), 3u);
   for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(rest.total_loss[i], whole.total_loss[3 + i]) << "step " << 3 + i;
-  const auto a = io::load_safetensors(latest_checkpoint(run_dir("ema_whole")) + "/" + model::kEmaFile);
-  const auto b = io::load_safetensors(latest_checkpoint(run_dir("ema_interrupted")) + "/" + model::kEmaFile);
+  const auto a = io::load_safetensors(run::latest_checkpoint(run_dir("ema_whole")) + "/" + model::kEmaFile);
+  const auto b = io::load_safetensors(run::latest_checkpoint(run_dir("ema_interrupted")) + "/" + model::kEmaFile);
   ASSERT_EQ(a.size(), b.size());
   ASSERT_FALSE(a.empty());
   for (const auto& [name, tensor] : a) {
@@ -243,7 +243,7 @@ TEST_F(TrainerTest, ResumeWithEmaRestoresTheAverageExactly) {
     EXPECT_TRUE(torch::equal(tensor, b.at(name))) << name;
   }
   // The average is not the raw weights (the EMA really is a second set).
-  const auto raw = io::load_safetensors(latest_checkpoint(run_dir("ema_whole")) + "/" + model::kWeightsFile);
+  const auto raw = io::load_safetensors(run::latest_checkpoint(run_dir("ema_whole")) + "/" + model::kWeightsFile);
   bool differs = false;
   for (const auto& [name, tensor] : a)
     if (raw.count(name) && tensor.is_floating_point() && !torch::equal(tensor, raw.at(name))) differs = true;
@@ -564,7 +564,7 @@ TEST_F(TrainerTest, CheckpointRoundTripGivesIdenticalActionsAndBadCheckpointsFai
   // A truncated weights file names the file.
   std::string broken = run_dir("broken");
   stdfs::copy(run_dir("policy"), broken, stdfs::copy_options::recursive);
-  std::string latest = latest_checkpoint(broken);
+  std::string latest = run::latest_checkpoint(broken);
   stdfs::resize_file(latest + "/weights.safetensors", 100);
   try {
     resume(broken);
@@ -573,11 +573,11 @@ TEST_F(TrainerTest, CheckpointRoundTripGivesIdenticalActionsAndBadCheckpointsFai
     EXPECT_NE(std::string(e.what()).find("weights.safetensors"), std::string::npos) << e.what();
   }
   // A checkpoint of another model size is refused with the tensor named.
-  Config other = Config::load(latest_checkpoint(run_dir("policy")) + "/config.yaml");
+  Config other = Config::load(run::latest_checkpoint(run_dir("policy")) + "/config.yaml");
   other.apply_override("model.trunk.width=48");
-  other.save(latest_checkpoint(run_dir("policy")) + "/config.yaml");
+  other.save(run::latest_checkpoint(run_dir("policy")) + "/config.yaml");
   try {
-    policy::Policy::load(latest_checkpoint(run_dir("policy")));
+    policy::Policy::load(run::latest_checkpoint(run_dir("policy")));
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("shape"), std::string::npos) << e.what();

@@ -34,7 +34,7 @@ struct BenchRegistrar {
 };
 
 /// `--checkpoint` into `target`: a checkpoint folder, or a run folder, its checkpoints/ or its
-/// checkpoints/latest, each read as the run's latest checkpoint (train/run_dir.h).
+/// checkpoints/latest, each read as the run's latest checkpoint (run/run_dir.h).
 CLI::Option* add_checkpoint_option(CLI::App& app, std::string& target, const std::string& help);
 
 /// Options every verb shares; filled by main before callbacks run.

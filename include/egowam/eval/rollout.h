@@ -83,7 +83,7 @@ struct EpisodeResult {
 
 struct EvalSummary {
   std::string checkpoint, task, split;
-  /// Hash of the checkpoint's weights (train/provenance.h) and the options it ran with:
+  /// Hash of the checkpoint's weights (run/identity.h) and the options it ran with:
   /// what the study compares before it reuses an evaluation.
   std::string checkpoint_fingerprint;
   nlohmann::json options;

@@ -52,7 +52,4 @@ void save_safetensors(const std::string& path, const std::map<std::string, torch
 std::vector<uint8_t> serialize_safetensors(const std::map<std::string, torch::Tensor>& tensors,
                                            const std::map<std::string, std::string>& metadata = {});
 
-/// FNV-1a 64-bit hash (hex) of a file's bytes: identifies encoder weights in cache versions.
-std::string file_hash_hex(const std::string& path);
-
 }  // namespace egowam::io

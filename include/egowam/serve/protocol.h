@@ -46,7 +46,7 @@ struct ModelSpec {
     double horizon_s = 1.0;     // the chunk spans (0, horizon_s] after the observation
   };
   std::string checkpoint;              // the server's checkpoint folder
-  std::string checkpoint_fingerprint;  // train::checkpoint_fingerprint
+  std::string checkpoint_fingerprint;  // run::checkpoint_fingerprint
   std::string normalizer_hash;         // hash of the checkpoint's stats.json
   std::string weights;                 // "ema" | "raw"
   std::string rotation;                // "ypr" | "rot6d": the action and proprio layout

@@ -1,6 +1,6 @@
 #pragma once
 // Small picture helpers shared by the target pictures (viz.h) and the study's looks inside
-// trained runs (eval/analysis.h): tensors to OpenCV images, PCA-to-RGB features, atomic PNGs.
+// trained runs (analysis/analysis.h): tensors to OpenCV images, PCA-to-RGB features, atomic PNGs.
 #include <opencv2/core.hpp>
 #include <torch/torch.h>
 

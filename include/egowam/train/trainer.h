@@ -30,7 +30,7 @@
 #include <vector>
 
 #include "egowam/core/config.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/run_dir.h"
 
 namespace egowam::train {
 

@@ -16,7 +16,7 @@
 #include "egowam/eval/effects.h"
 #include "egowam/sim/tasks/task.h"
 #include "egowam/train/metrics_log.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/run_dir.h"
 #include "egowam/train/trainer.h"
 
 namespace egowam::pipeline::study {
@@ -382,7 +382,7 @@ void write_stage_section(std::ostringstream& md, const Plan& p, const std::vecto
 std::string trained_steps(const Plan& p, const std::vector<ArmResult>& results) {
   std::string odd;
   for (const auto& r : results) {
-    const int64_t steps = train::latest_step(p.run(r.arm.name));
+    const int64_t steps = run::latest_step(p.run(r.arm.name));
     if (steps != p.train_steps) odd += (odd.empty() ? "" : ", ") + r.arm.name + " " + std::to_string(steps);
   }
   return std::to_string(p.train_steps) + " steps per arm" + (odd.empty() ? "" : " (except: " + odd + ")");

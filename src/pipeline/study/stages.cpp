@@ -16,19 +16,19 @@
 #include "egowam/core/runtime.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/data/relabel.h"
-#include "egowam/eval/analysis.h"
+#include "egowam/analysis/analysis.h"
 #include "egowam/eval/rollout.h"
 #include "egowam/io/dataset.h"
 #include "egowam/sim/collect.h"
 #include "egowam/sim/simulation.h"
-#include "egowam/train/provenance.h"
-#include "egowam/train/run_dir.h"
+#include "egowam/run/provenance.h"
+#include "egowam/run/run_dir.h"
 #include "egowam/train/trainer.h"
 
 namespace egowam::pipeline::study {
 namespace {
 
-bool run_complete(const Plan& p, const std::string& run, int64_t steps) { return train::latest_step(p.run(run)) >= steps; }
+bool run_complete(const Plan& p, const std::string& run, int64_t steps) { return run::latest_step(p.run(run)) >= steps; }
 
 // What a collection was asked for, in collect.json's keys.
 nlohmann::json collect_request(const sim::CollectOptions& o) {
@@ -74,7 +74,7 @@ std::vector<std::string> dataset_changes(const std::string& dir, const nlohmann:
 
 nlohmann::json encoder_record(const Plan& p, const std::string& section, const std::vector<std::string>& datasets) {
   nlohmann::json data = nlohmann::json::array();
-  for (const auto& d : datasets) data.push_back({{"dir", d}, {"fingerprint", train::dataset_fingerprint(d)}});
+  for (const auto& d : datasets) data.push_back({{"dir", d}, {"fingerprint", run::dataset_fingerprint(d)}});
   return {{"config", p.config.sub(section).dump()},
           {"seed", p.config.get<uint64_t>("seed", 0)},
           {"datasets", data}};
@@ -87,15 +87,15 @@ std::string encoder_record_path(const Plan& p, const std::string& name) {
 // How a run folder differs from what the study would train now: its resolved config (the
 // resume-only train.stop_after aside), its datasets and encoders.
 std::vector<std::string> run_changes(const std::string& dir, const Config& want) {
-  const nlohmann::json recorded = train::read_run_provenance(dir);
+  const nlohmann::json recorded = run::read_run_provenance(dir);
   if (recorded.is_null()) return {"no provenance.json (trained before runs recorded it)"};
   // Sections nothing in training reads (the study's own keys, the demo, the importers).
   // train.val only measures: a run trained without it is the same run.
-  auto changes = train::config_differences(Config::load(fs::join(dir, "config.yaml")), want,
+  auto changes = run::config_differences(Config::load(fs::join(dir, "config.yaml")), want,
                                            {"train.stop_after", "train.val", "study", "demo", "import"});
-  const nlohmann::json now = train::run_provenance(want);
+  const nlohmann::json now = run::run_provenance(want);
   for (const char* part : {"datasets", "encoders"}) {
-    auto more = train::json_differences(recorded.value(part, nlohmann::json()), now[part], part);
+    auto more = run::json_differences(recorded.value(part, nlohmann::json()), now[part], part);
     changes.insert(changes.end(), more.begin(), more.end());
   }
   return changes;
@@ -134,7 +134,7 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
       log_info("study: dataset ", name, " complete, skipped");
       return;
     }
-    log_warn("study: dataset ", name, " was collected under other settings (", train::join_differences(changes),
+    log_warn("study: dataset ", name, " was collected under other settings (", run::join_differences(changes),
              "): collecting anew");
   }
   auto summary = sim::collect(o);
@@ -172,9 +172,9 @@ bool encoder_current(const Plan& p, const std::string& name, const std::string& 
   const std::string path = encoder_record_path(p, name);
   auto recorded = fs::exists(path) ? nlohmann::json::parse(fs::read_text(path), nullptr, false) : nlohmann::json();
   if (recorded.is_object()) recorded.erase("code_version");  // recorded, not a reason to retrain
-  const auto changes = train::json_differences(recorded, encoder_record(p, section, datasets));
+  const auto changes = run::json_differences(recorded, encoder_record(p, section, datasets));
   if (changes.empty()) return true;
-  log_warn("study: encoder ", name, " was pretrained under other settings (", train::join_differences(changes),
+  log_warn("study: encoder ", name, " was pretrained under other settings (", run::join_differences(changes),
            "): pretraining anew");
   return false;
 }
@@ -182,7 +182,7 @@ bool encoder_current(const Plan& p, const std::string& name, const std::string& 
 void record_encoder(const Plan& p, const std::string& name, const std::string& section,
                     const std::vector<std::string>& datasets) {
   nlohmann::json record = encoder_record(p, section, datasets);
-  record["code_version"] = train::code_version();
+  record["code_version"] = run::code_version();
   fs::write_text_atomic(encoder_record_path(p, name), record.dump(2) + "\n");
 }
 
@@ -220,7 +220,7 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
   // encoders its config names, and a BC arm trained before the encoders exist (beside their
   // pretraining) must not look stale once they do.
   if (arm.head == "pixel" || arm.head == "dino") c.set("targets." + arm.head + ".weights", p.target_encoder(arm.head));
-  if (arm.pretrained_head) c.set("model.world.init_from", train::latest_checkpoint(p.run("pixel_pretrain")));
+  if (arm.pretrained_head) c.set("model.world.init_from", run::latest_checkpoint(p.run("pixel_pretrain")));
   return c;
 }
 
@@ -240,7 +240,7 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
   if (fs::exists(fs::join(dir, "config.yaml"))) {
     const auto changes = run_changes(dir, made());
     if (!changes.empty()) {
-      log_warn("study: ", what, " in ", dir, " was trained under other settings (", train::join_differences(changes),
+      log_warn("study: ", what, " in ", dir, " was trained under other settings (", run::join_differences(changes),
                "): training anew");
       std::filesystem::remove_all(dir);
     }
@@ -250,7 +250,7 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
     return;
   }
   const auto start = std::chrono::steady_clock::now();
-  if (fs::exists(fs::join(train::checkpoints_dir(dir), "latest"))) {
+  if (fs::exists(fs::join(run::checkpoints_dir(dir), "latest"))) {
     train::resume(dir, {"train.stop_after=0"});
   } else {
     if (fs::exists(dir)) std::filesystem::remove_all(dir);  // started, no checkpoint
@@ -310,20 +310,20 @@ std::vector<std::string> eval_changes(const Plan& p, const StudyArm& arm, const 
   const std::string summary = fs::join(p.eval(arm.name, split, blind), "summary.json");
   if (!fs::exists(summary)) return {"no summary"};
   auto j = nlohmann::json::parse(fs::read_text(summary), nullptr, false);
-  const std::string checkpoint = train::latest_checkpoint(p.run(arm.name));
+  const std::string checkpoint = run::latest_checkpoint(p.run(arm.name));
   const nlohmann::json want = {{"checkpoint_fingerprint", eval::checkpoint_fingerprint(checkpoint)},
                                {"options", eval::options_record(eval_options(p, arm, split, blind))}};
   nlohmann::json had = nlohmann::json::object();
   if (j.is_object())
     for (const char* key : {"checkpoint_fingerprint", "options"}) had[key] = j.value(key, nlohmann::json());
   if (summary_out) *summary_out = j;
-  return train::json_differences(had, want);
+  return run::json_differences(had, want);
 }
 
 }  // namespace
 
 bool eval_current(const Plan& p, const StudyArm& arm, const std::string& split, bool blind) {
-  return fs::exists(fs::join(train::checkpoints_dir(p.run(arm.name)), "latest")) &&
+  return fs::exists(fs::join(run::checkpoints_dir(p.run(arm.name)), "latest")) &&
          eval_changes(p, arm, split, blind).empty();
 }
 
@@ -339,9 +339,9 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
     return had;
   }
   if (changes.front() != "no summary")
-    log_warn("study: eval ", stage, " was made under other settings (", train::join_differences(changes),
+    log_warn("study: eval ", stage, " was made under other settings (", run::join_differences(changes),
              "): evaluating anew");
-  auto s = eval::evaluate(train::latest_checkpoint(p.run(arm.name)), o, out);
+  auto s = eval::evaluate(run::latest_checkpoint(p.run(arm.name)), o, out);
   record_stage(p, "eval " + stage, s.seconds);
   log_info("study: ", arm.name, " ", eval::format_summary(s));
   return nlohmann::json::parse(fs::read_text(fs::join(out, "summary.json")));
@@ -349,7 +349,7 @@ nlohmann::json ensure_eval(const Plan& p, const StudyArm& arm, const std::string
 
 nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
-  const std::string fingerprint = eval::checkpoint_fingerprint(train::latest_checkpoint(p.run(arm.name)));
+  const std::string fingerprint = eval::checkpoint_fingerprint(run::latest_checkpoint(p.run(arm.name)));
   // Version 2: the world heads' shuffled-token gap; 3: flow3d's explained variance by part.
   constexpr int kAnalysisVersion = 3;
   if (fs::exists(path)) {
@@ -365,7 +365,7 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   fs::ensure_dir(fs::join(p.dir, "analysis"));
   nlohmann::json j = nlohmann::json::object();
   if (!arm.human.empty()) {
-    auto e = eval::embedding_projection(p.run(arm.name), p.embed_points,
+    auto e = analysis::embedding_projection(p.run(arm.name), p.embed_points,
                                   p.embed_k, fs::join(figures, "embed_" + arm.name + ".png"),
                                   p.seed);
     j["embedding"] = {{"points_per_embodiment", e.points_per_embodiment}, {"k", e.k},
@@ -374,13 +374,13 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
                       {"explained", {e.explained[0], e.explained[1]}}, {"figure", "figures/embed_" + arm.name + ".png"}};
   }
   if (arm.head != "none") {
-    double mse = eval::world_samples(p.run(arm.name), p.world_samples,
+    double mse = analysis::world_samples(p.run(arm.name), p.world_samples,
                                fs::join(figures, "world_" + arm.name + ".png"), p.seed);
     j["world"] = {{"mse", mse}, {"figure", "figures/world_" + arm.name + ".png"}};
     // The fraction of its target's variance the head explains on frames no arm trained on.
     std::map<std::string, std::vector<std::string>> heldout{{"robot", {p.dataset("heldout_robot")}}};
     if (!arm.human.empty() && arm.human != "relabel") heldout["human"] = {p.dataset("heldout_human_wild")};
-    const auto fit = eval::world_fit(p.run(arm.name), heldout, p.heldout_samples, 4, p.seed);
+    const auto fit = analysis::world_fit(p.run(arm.name), heldout, p.heldout_samples, 4, p.seed);
     for (const auto& [embodiment, f] : fit) {
       j["world"]["heldout"][embodiment] = {{"explained", f.explained},
                                            {"mse", f.mse},

@@ -6,6 +6,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/run/identity.h"
 #include "egowam/targets/vit.h"
 #include "targets/kinds/computer_base.h"
 
@@ -26,7 +27,7 @@ class DinoComputer : public ComputerBase {
     check(size_[0] % vit_->options.patch() == 0 && size_[1] % vit_->options.patch() == 0, config.source(),
           ": targets.dino.image_size [", size_[0], ", ", size_[1], "] is not a multiple of the patch size ",
           vit_->options.patch());
-    hash_ = io::file_hash_hex(weights_);
+    hash_ = run::file_hash(weights_);
   }
   std::string kind() const override { return "dino"; }
   json version_fields() const override {

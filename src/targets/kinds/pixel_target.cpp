@@ -6,6 +6,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/io/safetensors.h"
+#include "egowam/run/identity.h"
 #include "egowam/targets/pixel_vae.h"
 #include "targets/kinds/computer_base.h"
 
@@ -27,7 +28,7 @@ class PixelComputer : public ComputerBase {
     else fail(config.source(), ": targets.pixel.encoder = '", encoder_, "' (expected vae or taehv)");
     size_ = config_size(config, "targets.pixel.image_size", {64, 64});
     check(size_[0] % 8 == 0 && size_[1] % 8 == 0, config.source(), ": targets.pixel.image_size must be multiples of 8");
-    hash_ = io::file_hash_hex(weights_);
+    hash_ = run::file_hash(weights_);
   }
   std::string kind() const override { return "pixel"; }
   json version_fields() const override {

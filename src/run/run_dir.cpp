@@ -1,4 +1,4 @@
-#include "egowam/train/run_dir.h"
+#include "egowam/run/run_dir.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -17,7 +17,7 @@
 #include "egowam/core/fs.h"
 #include "egowam/io/temporaries.h"
 
-namespace egowam::train {
+namespace egowam::run {
 namespace {
 
 constexpr const char* kStepPrefix = "step_";
@@ -117,4 +117,4 @@ void prune_checkpoints(const std::string& run_dir, int64_t keep) {
     if (names[i] != newest) std::filesystem::remove_all(fs::join(dir, names[i]));
 }
 
-}  // namespace egowam::train
+}  // namespace egowam::run

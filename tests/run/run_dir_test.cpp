@@ -1,4 +1,4 @@
-#include "egowam/train/run_dir.h"
+#include "egowam/run/run_dir.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -9,11 +9,8 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
-#include "egowam/train/distributed.h"
-#include "egowam/train/provenance.h"
-#include "egowam/train/trainer.h"
 
-namespace egowam::train {
+namespace egowam::run {
 namespace {
 
 namespace stdfs = std::filesystem;
@@ -92,44 +89,6 @@ TEST_F(RunDirTest, PruningKeepsTheNewestAndNeverTheMarkedOne) {
   EXPECT_TRUE(fs::exists(fs::join(checkpoints_dir(dir_), "step_0000012")));
 }
 
-// train.keep_checkpoints = 0 would delete the checkpoint a run just wrote: a config error.
-TEST(TrainerOptions, KeepingNoCheckpointIsAConfigError) {
-  Config c = Config::load("smoke");
-  c.apply_override("train.keep_checkpoints=0");
-  try {
-    TrainerOptions::from_config(c);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("train.keep_checkpoints = 0"), std::string::npos) << e.what();
-  }
-}
-
-// train.dist.backend: a name it does not know, NCCL for CPU tensors, or NCCL in a build without
-// it are config errors naming the key; auto is the default and gloo is taken on the CPU.
-TEST(TrainerOptions, TheDistributedBackendIsCheckedAgainstTheDeviceAndTheBuild) {
-  const auto error_of = [](const std::vector<std::string>& overrides) -> std::string {
-    Config c = Config::load("smoke");
-    for (const auto& o : overrides) c.apply_override(o);
-    try {
-      TrainerOptions::from_config(c);
-    } catch (const Error& e) {
-      return e.what();
-    }
-    return "";
-  };
-  EXPECT_EQ(TrainerOptions::from_config(Config::load("smoke")).dist_backend, "auto");
-  EXPECT_EQ(error_of({"train.dist.backend=gloo"}), "");
-  EXPECT_NE(error_of({"train.dist.backend=mpi"}).find("train.dist.backend = 'mpi' (auto | gloo | nccl)"),
-            std::string::npos);
-  EXPECT_NE(error_of({"train.dist.backend=nccl", "train.device=cpu"}).find("needs train.device cuda"),
-            std::string::npos);
-  const std::string on_cuda = error_of({"train.dist.backend=nccl", "train.device=cuda"});
-  if (nccl_available())
-    EXPECT_EQ(on_cuda, "");
-  else
-    EXPECT_NE(on_cuda.find("this build has no ProcessGroupNCCL"), std::string::npos) << on_cuda;
-}
-
 // Issue 15, finding 8: a second writer of a run folder is refused while the first holds it,
 // and the lock is free again once the first is done.
 TEST_F(RunDirTest, ASecondWriterIsRefusedWhileTheFirstHoldsTheLock) {
@@ -171,30 +130,5 @@ TEST_F(RunDirTest, TemporariesOfDeadWritersAreCleaned) {
   EXPECT_EQ(left, 0);
 }
 
-// A large file's hash is kept between calls (a study asks for a checkpoint's several times),
-// but never past a change: a replacement by rename (a checkpoint save) and an in-place
-// rewrite of the same size each give the new content's hash.
-TEST_F(RunDirTest, AFileFingerprintFollowsEveryChangeOfTheFile) {
-  const std::string path = fs::join(dir_, "weights.safetensors");
-  std::string bytes(std::size_t{64} << 20, 'a');  // from this size the hash is kept
-  fs::write_text_atomic(path, bytes);
-  const std::string first = file_fingerprint(path);
-  EXPECT_EQ(file_fingerprint(path), first);
-  bytes[12345] = 'b';
-  fs::write_text_atomic(path, bytes);
-  const std::string renamed = file_fingerprint(path);
-  EXPECT_NE(renamed, first);
-  bytes[12345] = 'c';
-  usleep(20000);  // past the file system clock's tick
-  {
-    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(12345);
-    f.put('c');
-  }
-  const std::string rewritten = file_fingerprint(path);
-  EXPECT_NE(rewritten, renamed);
-  EXPECT_EQ(rewritten, fs::hash_hex(bytes.data(), bytes.size()));
-}
-
 }  // namespace
-}  // namespace egowam::train
+}  // namespace egowam::run

@@ -1,4 +1,4 @@
-#include "egowam/eval/analysis.h"
+#include "egowam/analysis/analysis.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 
 #include "egowam/core/error.h"
 
-namespace egowam::eval {
+namespace egowam::analysis {
 namespace {
 
 // Two embodiments of 40 points each; embedding = [progress, 0.01 * noise] + per-embodiment
@@ -60,4 +60,4 @@ TEST(EmbodimentAlignment, MismatchedSizesAndOneLabelAreErrors) {
 }
 
 }  // namespace
-}  // namespace egowam::eval
+}  // namespace egowam::analysis

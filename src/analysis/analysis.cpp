@@ -1,4 +1,4 @@
-#include "egowam/eval/analysis.h"
+#include "egowam/analysis/analysis.h"
 
 #include <torch/torch.h>
 
@@ -28,7 +28,7 @@
 #include "egowam/train/loader.h"
 #include "egowam/train/trainer.h"
 
-namespace egowam::eval {
+namespace egowam::analysis {
 namespace {
 
 constexpr int kScale = 3;  // 64 px frames drawn at 192 px
@@ -44,7 +44,7 @@ struct LoadedRun {
   // 'train' split; embodiments the run does not have are an error, missing ones are dropped).
   LoadedRun(const std::string& run_dir, bool with_world_head, int64_t batch,
             const std::map<std::string, std::vector<std::string>>* data = nullptr) {
-    checkpoint = train::latest_checkpoint(run_dir);
+    checkpoint = run::latest_checkpoint(run_dir);
     config = model::load_checkpoint_config(checkpoint);
     wam = model::Wam(model::ModelConfig::from_config(config), with_world_head);
     model::load_inference_weights(checkpoint, *wam);
@@ -311,7 +311,7 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
       if (w > 0) gaps.push_back(per_gap[b].item<double>() / w / f.variance);
     }
     if (gaps.size() > 1) {  // the t-interval over samples of effects.h (one row: over its entries)
-      const auto e = paired_effect({gaps}, {std::vector<double>(gaps.size(), 0.0)});
+      const auto e = eval::paired_effect({gaps}, {std::vector<double>(gaps.size(), 0.0)});
       f.gap = e.estimate;
       f.gap_lower = e.ci.lower;
       f.gap_upper = e.ci.upper;
@@ -407,4 +407,4 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
   return se / static_cast<double>(counted);
 }
 
-}  // namespace egowam::eval
+}  // namespace egowam::analysis

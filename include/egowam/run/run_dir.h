@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-namespace egowam::train {
+namespace egowam::run {
 
 /// An advisory lock (flock) on <run>/.lock, held while one process writes the run: a
 /// second writer (train, --resume) is refused with a message naming the run. Released on
@@ -46,4 +46,4 @@ void mark_latest(const std::string& run_dir, int64_t step);
 /// `latest` names is never removed).
 void prune_checkpoints(const std::string& run_dir, int64_t keep);
 
-}  // namespace egowam::train
+}  // namespace egowam::run

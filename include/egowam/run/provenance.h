@@ -5,7 +5,7 @@
 // its config.yaml is the resolved config. An evaluation records its checkpoint's hash and
 // its options in summary.json. The study compares these with what it would produce now and
 // redoes the stage, naming what changed; it never reuses a stage made under other settings.
-// Torch-free.
+// The hashes themselves are run/identity.h's. Torch-free.
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -13,22 +13,9 @@
 #include <vector>
 
 #include "egowam/core/config.h"
+#include "egowam/run/identity.h"
 
-namespace egowam::train {
-
-/// The code version every record carries (the project version).
-std::string code_version();
-
-/// A dataset folder's fingerprint: its manifest's episode list, its collect/import
-/// settings (collect.json, timings left out) and every episode file's size, hashed (hex).
-std::string dataset_fingerprint(const std::string& dir);
-
-/// A file's content hash (hex), "" when the file is absent.
-std::string file_fingerprint(const std::string& path);
-
-/// A checkpoint folder's weights hash: weights.safetensors, "+" the EMA weights' hash when the
-/// folder has them (model/checkpoint.h). Throws naming the file when the weights are missing.
-std::string checkpoint_fingerprint(const std::string& checkpoint_dir);
+namespace egowam::run {
 
 /// The train.data folders of `config` as (embodiment, folder) pairs, in the config's order (an
 /// embodiment's value is one folder or a list).
@@ -54,4 +41,4 @@ std::vector<std::string> json_differences(const nlohmann::json& before, const nl
 /// Joins difference lines for a message: "a; b; c" (at most `max` of them, then "...").
 std::string join_differences(const std::vector<std::string>& lines, size_t max = 6);
 
-}  // namespace egowam::train
+}  // namespace egowam::run

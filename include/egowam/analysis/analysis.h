@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace egowam::eval {
+namespace egowam::analysis {
 
 struct EmbeddingSummary {
   int64_t points_per_embodiment = 0;
@@ -90,4 +90,4 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
                                           const std::map<std::string, std::vector<std::string>>& heldout,
                                           int samples = 64, int draws = 4, uint64_t seed = 0);
 
-}  // namespace egowam::eval
+}  // namespace egowam::analysis
