@@ -78,7 +78,9 @@ egowam_add_test(data LIBS egowam_data
 egowam_add_test(targets TORCH LIBS egowam_targets
   SOURCES tests/targets/flow3d_test.cpp tests/targets/vit_test.cpp tests/targets/pixel_vae_test.cpp
           tests/targets/cache_test.cpp)
-egowam_add_test(model TORCH LIBS egowam_policy SOURCES ${EGOWAM_MODEL_TESTS} tests/model/dino_encoder_test.cpp)
+# bench_presets_test: the harness presets, checked with run::config_differences (not in the subset).
+egowam_add_test(model TORCH LIBS egowam_policy SOURCES ${EGOWAM_MODEL_TESTS} tests/model/dino_encoder_test.cpp
+          tests/model/bench_presets_test.cpp)
 egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest.Resume*"
   SOURCES tests/train/metrics_log_test.cpp tests/train/trainer_options_test.cpp tests/train/trainer_test.cpp
           tests/train/diagnostics_test.cpp tests/train/ema_test.cpp tests/train/rng_state_test.cpp)

@@ -431,12 +431,11 @@ std::string model_bench_json(const ModelBenchResult& r, const std::string& devic
 }
 
 std::vector<CompareConfig> compare_configs() {
+  // The side-by-side harness's two configurations at its batches (configs/bench/peer-*.yaml),
+  // and sim-small as the study trains it.
   return {
-      {"small", "paper",
-       {"model.image_size=[64, 64]", "model.trunk.width=128", "model.trunk.depth=4", "model.action_tokens=16",
-        "model.future_tokens=16", "model.action_head.width=128", "data.chunk_k=16"},
-       32},
-      {"paper-size", "paper", {}, 2},
+      {"peer-small", "bench/peer-small", {}, 32},
+      {"peer-paper", "bench/peer-paper", {}, 4},
       {"sim-small", "sim-small", {}, 32},
   };
 }

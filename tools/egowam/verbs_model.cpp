@@ -56,8 +56,8 @@ BenchRegistrar model_bench("model",
   app.add_option("--json", *json, "also write the figures to this file as JSON (not with --compare)");
   auto compare = std::make_shared<bool>(false);
   app.add_flag("--compare", *compare,
-               "the small, paper-size and sim-small configurations in one run, as one table (--preset, --batch and "
-               "overrides do not apply)");
+               "the side-by-side harness's configurations (configs/bench/peer-small.yaml at batch 32, peer-paper.yaml "
+               "at batch 4) and sim-small in one run, as one table (--preset, --batch and overrides do not apply)");
   app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.head=flow3d)");
   app.callback([=] {
     if (*compare && !json->empty()) throw UsageError("bench model: --json does not go with --compare");

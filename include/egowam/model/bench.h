@@ -95,9 +95,10 @@ struct CompareConfig {
   int batch = 32;
 };
 
-/// The configurations issue 22 compares against the Python peer: `small` (64x64, ResNet-18
-/// stems, trunk 128 x 4, 16 action tokens, k = 16), `paper-size` (the paper preset, batch 2)
-/// and `sim-small` as shipped.
+/// The configurations of the side-by-side harness with EgoVerse's model code (../shared/peer):
+/// `peer-small` (configs/bench/peer-small.yaml, batch 32 per embodiment) and `peer-paper`
+/// (configs/bench/peer-paper.yaml, batch 4), which tests/model/bench_presets_test.cpp holds
+/// equal to the harness's overrides, and `sim-small` as shipped.
 std::vector<CompareConfig> compare_configs();
 
 /// A markdown table, one row per configuration, with each run's own sgemm peak.
