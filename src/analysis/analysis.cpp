@@ -103,15 +103,23 @@ std::array<double, 4> fit_intrinsics(const torch::Tensor& uv, const torch::Tenso
   return k;
 }
 
+// Arrows from each query's pixel: a 3-value flow is a 3D displacement, drawn to the projection
+// of xyz + flow with `k`; a 2-value one an image-plane displacement in fractions of the image
+// (width, height) = `hw`, drawn as it is.
 void draw_flow(cv::Mat& canvas, const torch::Tensor& uv, const torch::Tensor& xyz, const torch::Tensor& flow,
-               const torch::Tensor& mask, const std::array<double, 4>& k, const cv::Scalar& color) {
+               const torch::Tensor& mask, const std::array<double, 4>& k, std::array<int64_t, 2> hw,
+               const cv::Scalar& color) {
   for (int64_t q = 0; q < uv.size(0); ++q) {
     if (mask.defined() && mask[q].item<float>() < 0.5f) continue;
-    auto end = (xyz[q] + flow[q]).to(torch::kDouble);
-    double z = end[2].item<double>();
-    if (z < 1e-3) continue;
-    cv::Point2d a(uv[q][0].item<double>() * kScale, uv[q][1].item<double>() * kScale);
-    cv::Point2d b((k[0] * end[0].item<double>() / z + k[1]) * kScale, (k[2] * end[1].item<double>() / z + k[3]) * kScale);
+    cv::Point2d a(uv[q][0].item<double>() * kScale, uv[q][1].item<double>() * kScale), b;
+    if (flow.size(1) == 2) {
+      b = a + cv::Point2d(flow[q][0].item<double>() * hw[1] * kScale, flow[q][1].item<double>() * hw[0] * kScale);
+    } else {
+      auto end = (xyz[q] + flow[q]).to(torch::kDouble);
+      double z = end[2].item<double>();
+      if (z < 1e-3) continue;
+      b = cv::Point2d((k[0] * end[0].item<double>() / z + k[1]) * kScale, (k[2] * end[1].item<double>() / z + k[3]) * kScale);
+    }
     cv::arrowedLine(canvas, a, b, color, 1, cv::LINE_AA, 0, 0.25);
   }
 }
@@ -351,11 +359,12 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
       std::vector<cv::Mat> panels;
       if (picture == model::WorldPicture::kFlow) {
         cv::Mat canvas = to_bgr(batch.ego[i]);
-        check(batch.world.query_xyz.defined(), run_dir, ": flow3d samples need the queries' 3D positions");
+        check(batch.world.query_xyz.defined(), run_dir, ": point-query samples need the queries' 3D positions");
         auto k = fit_intrinsics(batch.world.query_uv[i], batch.world.query_xyz[i]);
         auto mask = batch.world.point_mask.defined() ? batch.world.point_mask[i] : torch::Tensor();
-        draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], target[i], mask, k, cv::Scalar(60, 200, 60));
-        draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], pred[i], mask, k, cv::Scalar(40, 40, 230));
+        const std::array<int64_t, 2> hw{batch.ego.size(2), batch.ego.size(3)};
+        draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], target[i], mask, k, hw, cv::Scalar(60, 200, 60));
+        draw_flow(canvas, batch.world.query_uv[i], batch.world.query_xyz[i], pred[i], mask, k, hw, cv::Scalar(40, 40, 230));
         label(canvas, embodiment + ": green tgt, red pred");
         panels.push_back(canvas);
       } else {

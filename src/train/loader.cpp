@@ -11,7 +11,6 @@
 #include "egowam/io/episode_store.h"
 #include "egowam/targets/cache.h"
 #include "egowam/targets/target_kind.h"
-#include "egowam/targets/flow3d.h"
 
 #include <nlohmann/json.hpp>
 
@@ -60,8 +59,8 @@ std::map<std::string, std::vector<io::EpisodeEntry>> validation_episodes(const C
 struct EmbodimentSource::Episode {
   io::EpisodeReader reader;
   data::EpisodePoses poses;
-  std::unique_ptr<io::import::PointTracks> tracks;  // flow3d only; null when the episode has none
-  std::unique_ptr<targets::EpisodeTargets> cached;  // pixel / dino: the prepared cache
+  std::unique_ptr<io::import::PointTracks> tracks;  // point-query kinds only; null when the episode has none
+  std::unique_ptr<targets::EpisodeTargets> cached;  // cached kinds: the prepared cache
   std::map<int64_t, int64_t> cached_row;             // frame t -> row of the cache
   int64_t valid = 0;
   bool wrist = false;
@@ -87,6 +86,11 @@ EmbodimentSource::EmbodimentSource(std::string embodiment, std::vector<io::Episo
   if (!options_.world_target.empty()) world_kind_ = &targets::target_kind(options_.world_target);
   const targets::TargetKind* kind = world_kind_;
   const bool flow = kind && kind->cache_array.empty();
+  if (flow) {
+    check(kind->point_sampler && kind->point_dims > 0, "loader: world target '", kind->name,
+          "' has no cache array and no point sampler (targets/target_kind.h)");
+    point_sampler_ = options_.point_sampler ? options_.point_sampler : kind->point_sampler(Config());
+  }
   offsets_.push_back(0);
   for (const auto& entry : entries_) {
     auto ep = std::make_unique<Episode>(entry.path, flow);
@@ -266,10 +270,11 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
   }
   const targets::TargetKind* kind = world_kind_;
   const bool flow = kind && kind->cache_array.empty();
-  const int64_t M = options_.world_queries;
+  const int64_t M = options_.world_queries, P = flow ? kind->point_dims : 0;
+  // A point-query kind's target: M queries per sample, P values each.
   torch::Tensor flow_target, flow_uv, flow_xyz, flow_mask, flow_valid, flow_part;
   if (flow) {
-    flow_target = serial_zeros({B, M, 3});  // [B, M, 3] metres, camera frame at t
+    flow_target = serial_zeros({B, M, P});  // [B, M, P], e.g. flow3d's metres in the camera frame at t
     flow_uv = serial_zeros({B, M, 2});      // [B, M, 2] pixels
     flow_xyz = serial_zeros({B, M, 3});     // [B, M, 3]
     flow_mask = serial_zeros({B, M});       // [B, M]
@@ -293,7 +298,7 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
     const int64_t t = refs[b].t;
     // Every draw of a sample comes from its own stream: a batch split in shards (ranks) draws
     // what the whole batch would.
-    // (`rng`: augmentation and flow3d queries; `draws`: the heads' flow-matching draws, then the
+    // (`rng`: augmentation and the point queries; `draws`: the heads' flow-matching draws, then the
     // seeds of the world head's draws and of the trunk's dropout.)
     std::mt19937_64 rng(sample_seed(seed, first_index + b)), draws(sample_seed(~seed, first_index + b));
     flow_u.data_ptr<float>()[b] = u_draw(draws);
@@ -336,24 +341,21 @@ model::EmbodimentBatch EmbodimentSource::make_batch(const std::vector<SampleRef>
       }
     }
     if (flow && ep.tracks) {
-      targets::Flow3dOptions fo;
-      fo.num_queries = static_cast<int>(M);
-      fo.seed = rng();
-      fo.scene_only = options_.flow_scene_only;
-      auto target = targets::compute_flow3d(*ep.tracks, t, future_frame(refs[b].episode, t), fo);
+      auto target = point_sampler_(*ep.tracks, t, future_frame(refs[b].episode, t), M, rng());
       // The image was shifted by (shift - dx, shift - dy): move the query pixels with it.
       const float du = static_cast<float>(a.shift - a.dx), dv = static_cast<float>(a.shift - a.dy);
       float* uv = flow_uv.data_ptr<float>() + b * M * 2;
-      float* flow_row = flow_target.data_ptr<float>() + b * M * 3;
+      float* flow_row = flow_target.data_ptr<float>() + b * M * P;
       float* xyz = flow_xyz.data_ptr<float>() + b * M * 3;
       float* mask = flow_mask.data_ptr<float>() + b * M;
+      check(static_cast<int64_t>(target.value.size()) == M * P && static_cast<int64_t>(target.query_uv.size()) == M * 2,
+            entries_[refs[b].episode].path, ": the ", kind->name, " sampler gave ", target.value.size(), " values for ",
+            M, " queries of ", P);
       for (int64_t m = 0; m < M; ++m) {
         uv[2 * m] = target.query_uv[2 * m] + du;
         uv[2 * m + 1] = target.query_uv[2 * m + 1] + dv;
-        for (int c = 0; c < 3; ++c) {
-          flow_row[3 * m + c] = target.flow[3 * m + c];
-          xyz[3 * m + c] = target.xyz_cam[3 * m + c];
-        }
+        for (int64_t c = 0; c < P; ++c) flow_row[P * m + c] = target.value[P * m + c];
+        for (int c = 0; c < 3; ++c) xyz[3 * m + c] = target.xyz_cam[3 * m + c];
         mask[m] = target.mask[m] ? 1.0f : 0.0f;
         if (flow_part.defined() && target.point_index[m] >= 0)
           flow_part.data_ptr<uint8_t>()[b * M + m] = ep.tracks->part[target.point_index[m]];

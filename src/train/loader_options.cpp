@@ -3,7 +3,7 @@
 #include "egowam/core/error.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/world_heads/registry.h"
-#include "egowam/targets/flow3d.h"
+#include "egowam/targets/target_kind.h"
 
 namespace egowam::train {
 
@@ -21,7 +21,10 @@ LoaderOptions LoaderOptions::from_config(const Config& config, const std::vector
   const model::WorldHeadEntry& head = model::world_head(model.world.head);
   o.world_target = head.target;
   o.world_queries = head.queries(model.world);
-  o.flow_scene_only = targets::flow3d_scene_only(config);
+  if (!o.world_target.empty()) {
+    const targets::TargetKind& kind = targets::target_kind(o.world_target);
+    if (kind.point_sampler) o.point_sampler = kind.point_sampler(config);
+  }
   for (const auto& [e, b] : o.batch_size) {
     check(b > 0, config.source(), ": train.batch.", e, " = ", b, " must be positive");
   }

@@ -3,14 +3,15 @@
 // model/world_heads/registry.h). Each kind lives in its own src/targets/kinds/<kind>_target.cpp
 // and is listed once in src/targets/target_kind.cpp; `egowam prepare` computes a kind's cache
 // through its computer, and the loader (train/loader.h) reads it: a cached kind from the
-// named array of its cache, one row per timestep; a point-query kind (flow3d) from the
-// episode's point tracks at load time.
+// named array of its cache, one row per timestep; a point-query kind through its own sampler
+// (`point_sampler`), from the episode's point tracks at load time. The loader names no kind.
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "egowam/io/episode.h"
+#include "egowam/io/import/point_tracks.h"
 #include "egowam/targets/cache.h"
 
 namespace egowam {
@@ -34,6 +35,22 @@ class TargetComputer {
   virtual EpisodeTargets compute(const Episode& episode, const std::string& source) = 0;
 };
 
+/// A point-query kind's target for one sample, as the loader hands it to the world head: M
+/// query points at frame t and what each of them predicts over [t, t_future], `point_dims`
+/// values per point.
+struct PointQueryTarget {
+  std::vector<float> query_uv;       ///< [M, 2] pixels (u right, v down) in the ego image at t
+  std::vector<float> xyz_cam;        ///< [M, 3] the point at t in the camera frame at t, metres
+  std::vector<float> value;          ///< [M, point_dims]; 0 where masked
+  std::vector<uint8_t> mask;         ///< [M], 1 = known
+  std::vector<int32_t> point_index;  ///< [M], the track's index; -1 = padding (too few points)
+};
+
+/// One sample's point-query target from an episode's tracks between frames t and t_future:
+/// `queries` points, drawn from `seed`.
+using PointQuerySampler = std::function<PointQueryTarget(const io::import::PointTracks& tracks, int64_t t,
+                                                         int64_t t_future, int64_t queries, uint64_t seed)>;
+
 struct TargetKind {
   std::string name;  ///< pixel | dino | flow3d (`egowam prepare --targets`)
   /// The cache array the loader reads for a cached kind ("latents", "features"); empty for
@@ -44,6 +61,11 @@ struct TargetKind {
   /// Builds the kind's computer from `targets.*` (weights paths, query count) and
   /// `data.horizon_s.*`; throws naming the key when weights are missing.
   std::function<std::unique_ptr<TargetComputer>(const Config& config)> computer;
+  /// Point-query kinds: the values per query point (flow3d: 3), and the sampler the loader
+  /// draws each sample's target with, its options read from the config (`targets.<kind>.*`)
+  /// once; throws naming a bad key. Empty for cached kinds.
+  int64_t point_dims = 0;
+  std::function<PointQuerySampler(const Config& config)> point_sampler;
 };
 
 /// The kinds' entries, one function per kind file.

@@ -47,7 +47,7 @@ struct SampleRef {
 };
 
 /// The seed of sample `index` of a batch made with `seed` (EmbodimentSource::make_batch): its
-/// augmentation shift and jitter, then its flow3d query seed, are the first draws of an
+/// augmentation shift and jitter, then its point-query seed, are the first draws of an
 /// std::mt19937_64 seeded with it (exposed for tests).
 uint64_t sample_seed(uint64_t seed, int64_t index);
 
@@ -86,6 +86,8 @@ class EmbodimentSource {
   LoaderOptions options_;
   /// The world target's kind (options_.world_target), resolved once; null: no world target.
   const targets::TargetKind* world_kind_ = nullptr;
+  /// A point-query kind's sampler (options_.point_sampler, else the kind's defaults).
+  targets::PointQuerySampler point_sampler_;
   bool track_parts_ = false;  // every episode's tracks record what each point lies on (tracks/part)
   std::vector<std::unique_ptr<Episode>> episodes_;
   std::vector<int64_t> offsets_;  // prefix sums of valid frames, [E + 1]

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "egowam/core/config.h"
+#include "egowam/targets/target_kind.h"
 
 namespace egowam::train {
 
@@ -38,8 +39,9 @@ struct LoaderOptions {
   bool pin_memory = false;
   /// Query points per sample of a point-query kind (the head's entry's `queries`).
   int64_t world_queries = 0;
-  /// flow3d queries on the scene only, never on the agent's body (targets.flow3d.points: scene).
-  bool flow_scene_only = false;
+  /// A point-query kind's sampler, built from the config by the kind (targets/target_kind.h);
+  /// empty: the kind's own with its defaults (a default Config).
+  targets::PointQuerySampler point_sampler;
   /// Embodiment -> the version record a cached kind's files must carry (the target
   /// computer's, targets/target_kind.h: encoder weights hash, horizon, code version), set by
   /// expect_current_caches (train/loader.h). A cache with another record is stale: an error.

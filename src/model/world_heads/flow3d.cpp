@@ -21,7 +21,7 @@ torch::Tensor unit_uv(const torch::Tensor& uv, std::array<int64_t, 2> image_hw) 
 
 Flow3dImpl::Flow3dImpl(const Flow3dOptions& options_) : options(options_) {
   const int64_t d = options.width(), f = options.frequencies();
-  in_flow_ = register_module("in_flow", Dense(3, d));
+  in_flow_ = register_module("in_flow", Dense(options.dims(), d));
   in_uv_ = register_module("in_uv", Dense(fourier_width(2, f), d));
   in_xyz_ = register_module("in_xyz", Dense(fourier_width(3, f), d));
   no_xyz_ = register_parameter("no_xyz", torch::randn({d}) * 0.02);
@@ -34,18 +34,20 @@ Flow3dImpl::Flow3dImpl(const Flow3dOptions& options_) : options(options_) {
                                  .cond_width(d)));
   register_module("blocks", blocks_);
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(1e-6)));
-  out_ = register_module("out", Dense(d, 3));
+  out_ = register_module("out", Dense(d, options.dims()));
 }
 
 torch::Tensor Flow3dImpl::forward(const torch::Tensor& s_tau, const torch::Tensor& tau, const torch::Tensor& future,
                                   const torch::Tensor& uv_unit, const torch::Tensor& xyz) {
-  TORCH_CHECK(s_tau.dim() == 3 && s_tau.size(2) == 3, "flow3d head expects flow [B, M, 3], got ", s_tau.sizes());
+  TORCH_CHECK(s_tau.dim() == 3 && s_tau.size(2) == options.dims(), "flow head expects [B, M, ", options.dims(), "], got ",
+              s_tau.sizes());
   TORCH_CHECK(uv_unit.size(0) == s_tau.size(0) && uv_unit.size(1) == s_tau.size(1), "flow3d query_uv ",
               uv_unit.sizes(), " does not match flow ", s_tau.sizes());
   // Query tokens: noisy flow + where the point is (pixel, and 3D at t when known).
   auto x = in_flow_->forward(s_tau) + in_uv_->forward(fourier_features(uv_unit, options.frequencies()));  // [B, M, D]
   if (xyz.defined()) {
-    TORCH_CHECK(xyz.sizes() == s_tau.sizes(), "flow3d query_xyz must be ", s_tau.sizes(), ", got ", xyz.sizes());
+    TORCH_CHECK(xyz.dim() == 3 && xyz.size(0) == s_tau.size(0) && xyz.size(1) == s_tau.size(1) && xyz.size(2) == 3,
+                "flow head query_xyz must be [B, M, 3] with B, M of ", s_tau.sizes(), ", got ", xyz.sizes());
     x = x + in_xyz_->forward(fourier_features(xyz, options.frequencies()));
   } else {
     x = x + no_xyz_.view({1, 1, -1});
@@ -83,7 +85,7 @@ torch::Tensor Flow3dImpl::sample(const torch::Tensor& future, const WorldTarget&
 WorldTarget Flow3dImpl::random_target(int64_t b, std::array<int64_t, 2> image_hw) const {
   const int64_t m = options.points();
   WorldTarget target;
-  target.target = torch::randn({b, m, 3}) * 0.05;  // metres
+  target.target = torch::randn({b, m, options.dims()}) * 0.05;  // metres (flow3d)
   auto uv = torch::rand({b, m, 2});
   uv.select(2, 0).mul_(static_cast<double>(image_hw[1]));  // u over the width
   uv.select(2, 1).mul_(static_cast<double>(image_hw[0]));  // v over the height
@@ -95,12 +97,13 @@ WorldTarget Flow3dImpl::random_target(int64_t b, std::array<int64_t, 2> image_hw
 double Flow3dImpl::flops(int64_t future_tokens, int64_t context_width) const {
   const double ww = static_cast<double>(options.width()), q = static_cast<double>(options.points());
   const double fw = static_cast<double>(1 + 2 * options.frequencies());
-  return flops::time_embedding(ww) + flops::linear(q, 3, ww) + flops::linear(q, 2 * fw, ww) +
+  const double dims = static_cast<double>(options.dims());
+  return flops::time_embedding(ww) + flops::linear(q, dims, ww) + flops::linear(q, 2 * fw, ww) +
          flops::linear(q, 3 * fw, ww) +
          static_cast<double>(options.depth()) *
              flops::block(q, ww, options.mlp_ratio(), static_cast<double>(future_tokens),
                           static_cast<double>(context_width), 1, ww) +
-         flops::linear(q, ww, 3);
+         flops::linear(q, ww, dims);
 }
 
 namespace {

@@ -65,6 +65,25 @@ TargetKind flow3d_target_kind() {
   k.cache_array = "";
   k.needs_images = false;
   k.computer = [](const Config& config) -> std::unique_ptr<TargetComputer> { return std::make_unique<Flow3dComputer>(config); };
+  k.point_dims = 3;
+  k.point_sampler = [](const Config& config) -> PointQuerySampler {
+    const bool scene_only = flow3d_scene_only(config);  // targets.flow3d.points
+    return [scene_only](const io::import::PointTracks& tracks, int64_t t, int64_t t_future, int64_t queries,
+                        uint64_t seed) {
+      Flow3dOptions o;
+      o.num_queries = static_cast<int>(queries);
+      o.seed = seed;
+      o.scene_only = scene_only;
+      Flow3dTarget f = compute_flow3d(tracks, t, t_future, o);
+      PointQueryTarget out;
+      out.query_uv = std::move(f.query_uv);
+      out.xyz_cam = std::move(f.xyz_cam);
+      out.value = std::move(f.flow);
+      out.mask = std::move(f.mask);
+      out.point_index = std::move(f.point_index);
+      return out;
+    };
+  };
   return k;
 }
 

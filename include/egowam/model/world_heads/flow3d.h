@@ -29,13 +29,15 @@ struct Flow3dOptions {
   TORCH_ARG(int64_t, frequencies) = 6;
   /// Multiplier on flow (metres) before the path, to make it roughly unit scale. Default: 1
   TORCH_ARG(double, scale) = 1.0;
+  /// Values per query point (3: 3D flow; another point-query target, e.g. 2: image-plane flow).
+  TORCH_ARG(int64_t, dims) = 3;
 };
 
 class Flow3dImpl : public WorldHeadImpl {
  public:
   explicit Flow3dImpl(const Flow3dOptions& options);
-  /// Velocity: s_tau [B, M, 3] (scaled), tau [B], future [B, n_f, Dc], uv [B, M, 2] in [0, 1],
-  /// xyz [B, M, 3] or undefined -> u [B, M, 3].
+  /// Velocity: s_tau [B, M, dims] (scaled), tau [B], future [B, n_f, Dc], uv [B, M, 2] in
+  /// [0, 1], xyz [B, M, 3] or undefined -> u [B, M, dims].
   torch::Tensor forward(const torch::Tensor& s_tau, const torch::Tensor& tau, const torch::Tensor& future,
                         const torch::Tensor& uv_unit, const torch::Tensor& xyz);
   std::pair<torch::Tensor, torch::Tensor> loss(const torch::Tensor& future, const WorldTarget& target,
@@ -43,7 +45,7 @@ class Flow3dImpl : public WorldHeadImpl {
   /// Euler integration tau: 0 -> 1 of the velocity; returns flow in metres [B, M, 3].
   torch::Tensor sample(const torch::Tensor& future, const WorldTarget& condition, const torch::Tensor& noise,
                        int64_t steps, std::array<int64_t, 2> image_hw) override;
-  std::vector<int64_t> target_shape(int64_t b) const override { return {b, options.points(), 3}; }
+  std::vector<int64_t> target_shape(int64_t b) const override { return {b, options.points(), options.dims()}; }
   WorldTarget random_target(int64_t b, std::array<int64_t, 2> image_hw) const override;
   double flops(int64_t future_tokens, int64_t context_width) const override;
   Flow3dOptions options;
