@@ -77,7 +77,7 @@ egowam_add_test(data LIBS egowam_data
           tests/data/stats_test.cpp tests/data/relabel_test.cpp tests/data/synthetic_test.cpp)
 egowam_add_test(targets TORCH LIBS egowam_targets
   SOURCES tests/targets/flow3d_test.cpp tests/targets/vit_test.cpp tests/targets/pixel_vae_test.cpp
-          tests/targets/cache_test.cpp)
+          tests/targets/cache_test.cpp tests/targets/flow2d_test.cpp)
 # bench_presets_test: the harness presets, checked with run::config_differences (not in the subset).
 egowam_add_test(model TORCH LIBS egowam_policy SOURCES ${EGOWAM_MODEL_TESTS} tests/model/dino_encoder_test.cpp
           tests/model/bench_presets_test.cpp)

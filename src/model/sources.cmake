@@ -15,7 +15,7 @@ egowam_library(egowam_model TORCH
           src/model/proprio_stem.cpp src/model/trunk.cpp src/model/action_head.cpp src/model/wam.cpp
           src/model/checkpoint.cpp src/model/flat_adamw.cpp src/model/dense.cpp src/model/conv.cpp src/model/parallel.cpp src/model/bench.cpp src/model/op_profile.cpp src/model/world_heads/world_head.cpp
           src/model/world_heads/registry.cpp src/model/world_heads/none.cpp src/model/world_heads/pixel_dit.cpp
-          src/model/world_heads/dino_ddt.cpp src/model/world_heads/flow3d.cpp
+          src/model/world_heads/dino_ddt.cpp src/model/world_heads/flow3d.cpp src/model/world_heads/flow2d.cpp
   PLAIN src/model/model_config.cpp
   DEPS ${EGOWAM_MODEL_DEPS})
 # The BLAS LibTorch links (libblas.so.3): model/attention.cpp calls its sgemm directly.

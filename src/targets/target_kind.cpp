@@ -20,6 +20,7 @@ const std::vector<TargetKind>& target_kind_registry() {
   // One line per kind; each is defined in its own src/targets/kinds/<kind>_target.cpp.
   static const std::vector<TargetKind> kinds = {
       flow3d_target_kind(),
+      flow2d_target_kind(),
       dino_target_kind(),
       pixel_target_kind(),
   };

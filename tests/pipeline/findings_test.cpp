@@ -167,7 +167,7 @@ TEST(Study, ArmSelectionsSeedInstancesAndComparisons) {
   }
   const auto core = study_arms("core");
   EXPECT_EQ(core.size(), 7u);
-  EXPECT_EQ(study_arms("all").size(), 19u);
+  EXPECT_EQ(study_arms("all").size(), 20u);
   EXPECT_EQ(study_arms("ablation").size(), 4u);
   // Seeds: primaries get `seeds`, controls `control_seeds`; seed k > 0 is "<arm>_s<k>".
   const auto instances = seed_instances(core, 3, 2);

@@ -70,6 +70,7 @@ struct TargetKind {
 
 /// The kinds' entries, one function per kind file.
 TargetKind flow3d_target_kind();
+TargetKind flow2d_target_kind();
 TargetKind dino_target_kind();
 TargetKind pixel_target_kind();
 

@@ -3,6 +3,7 @@
 #include "egowam/core/error.h"
 #include "egowam/model/model_config.h"
 #include "egowam/model/world_heads/dino_ddt.h"
+#include "egowam/model/world_heads/flow2d.h"
 #include "egowam/model/world_heads/flow3d.h"
 #include "egowam/model/world_heads/none.h"
 #include "egowam/model/world_heads/pixel_dit.h"
@@ -16,6 +17,7 @@ const std::vector<WorldHeadEntry>& world_heads() {
       pixel_dit_entry(),
       dino_ddt_entry(),
       flow3d_entry(),
+      flow2d_entry(),
   };
   return heads;
 }

@@ -30,6 +30,7 @@ const std::vector<StudyArm>& all_arms() {
       {"wam_pixelpt_wild", "WAM-Pixel-PT + wild human", "pixel", "wild", true, 0, "", false, false, 1.0},
       {"wam_dino_wild", "WAM-DINO + wild human", "dino", "wild", false, 0, "", false, false, 1.0},
       {"wam_flow3d_wild", "WAM-3D-Flow + wild human", "flow3d", "wild", false, 0, "", false, false, 1.0},
+      {"wam_flow2d_wild", "WAM-2D-Flow + wild human (image plane, not stabilised)", "flow2d", "wild", false, 0, "", false, false, 1.0},
       {"wam_flow3d_wild_world", "WAM-3D-Flow + wild human, world channel only", "flow3d", "wild", false, 0, "", true,
        false, 0.0},
       {"bc_unaligned", "BC + unaligned human", "none", "unaligned", false, 0, "", false, false, 1.0},
