@@ -39,6 +39,8 @@ const std::vector<std::string> kOptionalKeys = {
     "train.val.samples",
     "targets.cache_version",     // targets/kinds: extra tag in the cache version
     "targets.flow3d.seed",       // targets/kinds/flow3d_target.cpp: query sampling seed
+    "targets.flow2d.*",          // targets/kinds/flow2d_target.cpp: num_queries, seed, points
+    "model.world.flow2d.*",      // model/world_heads/flow2d.cpp: points, frequencies, scale
     "targets.pixel.weights",     // targets/kinds/pixel_target.cpp: VAE safetensors
     "targets.dino.weights",      // targets/kinds/dino_target.cpp: ViT safetensors
     "synthetic",                 // data/synthetic.cpp: the procedural test dataset's knobs
