@@ -108,43 +108,48 @@ double Flow3dImpl::flops(int64_t future_tokens, int64_t context_width) const {
 
 namespace {
 
-// model.world.flow3d.*: query points per sample, Fourier frequencies, the flow's scale.
-struct Flow3dHeadOptions : WorldHeadOptions {
+// model.world.<head>.*: query points per sample, Fourier frequencies, the values' scale.
+struct FlowHeadOptions : WorldHeadOptions {
   int64_t points = 64, frequencies = 6;
   double scale = 1.0;
 };
 
 }  // namespace
 
-WorldHeadEntry flow3d_entry() {
+WorldHeadEntry flow_head_entry(const FlowHeadSpec& spec) {
   WorldHeadEntry e;
-  e.name = "flow3d";
-  e.label = "3D-Flow";
-  e.target = "flow3d";
+  e.name = spec.name;
+  e.label = spec.label;
+  e.target = spec.target;
   e.picture = WorldPicture::kFlow;
-  e.read_options = [](const Config& config, const WorldSpec&, const std::string& s) {
-    auto o = std::make_shared<Flow3dHeadOptions>();
-    o->points = config.get<int64_t>("model.world.flow3d.points", o->points);
-    o->frequencies = config.get<int64_t>("model.world.flow3d.frequencies", o->frequencies);
-    o->scale = config.get<double>("model.world.flow3d.scale", o->scale);
-    check_positive(s, "model.world.flow3d.points", o->points);
-    check_positive(s, "model.world.flow3d.frequencies", o->frequencies);
-    check(o->scale > 0, s, ": config key 'model.world.flow3d.scale' = ", o->scale, " must be positive");
+  e.read_options = [spec](const Config& config, const WorldSpec&, const std::string& s) {
+    const std::string key = "model.world." + spec.name + ".";
+    auto o = std::make_shared<FlowHeadOptions>();
+    o->scale = spec.scale;
+    o->points = config.get<int64_t>(key + "points", o->points);
+    o->frequencies = config.get<int64_t>(key + "frequencies", o->frequencies);
+    o->scale = config.get<double>(key + "scale", o->scale);
+    check_positive(s, key + "points", o->points);
+    check_positive(s, key + "frequencies", o->frequencies);
+    check(o->scale > 0, s, ": config key '", key, "scale' = ", o->scale, " must be positive");
     return std::shared_ptr<const WorldHeadOptions>(o);
   };
-  e.queries = [](const WorldSpec& w) { return world_head_options<Flow3dHeadOptions>(w).points; };
-  e.make = [](const ModelConfig& config) -> std::shared_ptr<WorldHeadImpl> {
+  e.queries = [](const WorldSpec& w) { return world_head_options<FlowHeadOptions>(w).points; };
+  e.make = [dims = spec.dims](const ModelConfig& config) -> std::shared_ptr<WorldHeadImpl> {
     const auto& w = config.world;
-    const auto& o = world_head_options<Flow3dHeadOptions>(w);
+    const auto& o = world_head_options<FlowHeadOptions>(w);
     return std::make_shared<Flow3dImpl>(Flow3dOptions(o.points, config.trunk.width)
                                             .width(w.width)
                                             .depth(w.depth)
                                             .heads(w.heads)
                                             .mlp_ratio(w.mlp_ratio)
                                             .frequencies(o.frequencies)
-                                            .scale(o.scale));
+                                            .scale(o.scale)
+                                            .dims(dims));
   };
   return e;
 }
+
+WorldHeadEntry flow3d_entry() { return flow_head_entry({"flow3d", "3D-Flow", "flow3d", 3, 1.0}); }
 
 }  // namespace egowam::model

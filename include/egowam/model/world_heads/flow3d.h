@@ -58,7 +58,16 @@ class Flow3dImpl : public WorldHeadImpl {
   torch::nn::LayerNorm norm_ = nullptr;
 };
 
-/// The `flow3d` head's registry entry (world_heads/registry.h).
+/// A flow head over a point-query target kind: `dims` values per query point, options under
+/// model.world.<name>.{points, frequencies, scale} (scale's default `scale`).
+struct FlowHeadSpec {
+  std::string name, label, target;
+  int64_t dims = 3;
+  double scale = 1.0;
+};
+WorldHeadEntry flow_head_entry(const FlowHeadSpec& spec);
+
+/// The `flow3d` head's registry entry (world_heads/registry.h): flow_head_entry over `flow3d`.
 WorldHeadEntry flow3d_entry();
 
 }  // namespace egowam::model
