@@ -17,6 +17,9 @@ target_link_libraries(egowam_test_torch_pch PRIVATE torch GTest::gtest)
 target_precompile_headers(egowam_test_torch_pch PRIVATE <torch/torch.h> <gtest/gtest.h>)
 
 # egowam_add_test(<name> [TORCH] [LABEL <label>] [FILTER <gtest filter>] LIBS <libraries> SOURCES <files>)
+# Every test's own time limit: a hang fails that test, not the whole run (the longest, the smoke
+# study, takes ~100 s on 2 loaded cores). No test asserts on wall time itself.
+set(EGOWAM_TEST_TIMEOUT 900)
 function(egowam_add_test name)
   cmake_parse_arguments(T "TORCH" "LABEL;FILTER" "LIBS;SOURCES" ${ARGN})
   set(target egowam_test_${name})
@@ -30,7 +33,7 @@ function(egowam_add_test name)
     target_precompile_headers(${target} REUSE_FROM egowam_test_torch_pch)
   endif()
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(${target} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60
+  gtest_discover_tests(${target} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${EGOWAM_TEST_TIMEOUT} DISCOVERY_TIMEOUT 60
                        WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "${T_FILTER}")
 endfunction()
 
@@ -86,13 +89,13 @@ egowam_add_test(train TORCH LIBS egowam_train egowam_policy FILTER "-TrainerTest
           tests/train/diagnostics_test.cpp tests/train/ema_test.cpp tests/train/rng_state_test.cpp)
 target_include_directories(egowam_test_train PRIVATE ${CMAKE_SOURCE_DIR}/src)  # train/validation.h
 # The kill-and-resume comparisons train several runs each: integration, from the same executable.
-gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
+gtest_discover_tests(egowam_test_train PROPERTIES LABELS integration TIMEOUT ${EGOWAM_TEST_TIMEOUT} DISCOVERY_TIMEOUT 60
                      WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "TrainerTest.Resume*")
 # Data-parallel training: the environment and the shards in process (unit); whole 2-rank runs
 # of the binary on loopback Gloo (integration).
 egowam_add_test(train_distributed TORCH LIBS egowam_train FILTER "WorldFromEnvironment.*:DataParallel.TheRanks*"
   SOURCES tests/train/distributed_test.cpp)
-gtest_discover_tests(egowam_test_train_distributed PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
+gtest_discover_tests(egowam_test_train_distributed PROPERTIES LABELS integration TIMEOUT ${EGOWAM_TEST_TIMEOUT} DISCOVERY_TIMEOUT 60
                      WORKING_DIRECTORY ${CMAKE_BINARY_DIR} TEST_FILTER "DataParallel.*-DataParallel.TheRanks*")
 target_compile_definitions(egowam_test_train_distributed PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>"
                            EGOWAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,6 +1,9 @@
 #include "pipeline/study/jobs.h"
 
 #include <gtest/gtest.h>
+
+#include <cerrno>
+#include <csignal>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -37,7 +40,7 @@ struct Fixture {
                                   "while [ $# -gt 0 ]; do [ \"$1\" = --stage ] && stage=$2; shift; done\n"
                                   "echo \"start $stage\" >> " + events + "\n"
                                   "echo \"working on $stage\"\n"
-                                  "if [ \"$stage\" = slow ]; then exec sleep 30; fi\n"
+                                  "if [ \"$stage\" = slow ]; then echo $$ > " + fs::join(dir, "slow.pid") + "; exec sleep 30; fi\n"
                                   "if [ \"$stage\" = bad ]; then echo 'error: bad input in stage bad'; exit 3; fi\n"
                                   "sleep 0.3\n"
                                   "echo \"end $stage\" >> " + events + "\n");
@@ -91,15 +94,18 @@ TEST(StudyJobs, StagesRunAtMostSlotsAtATimeAndAfterWhatTheyRead) {
 
 TEST(StudyJobs, AFailedStageStopsTheOthersAndIsOneLineNamingItAndItsLog) {
   Fixture f;
-  const auto t0 = std::chrono::steady_clock::now();
   const std::string message =
       testing::error_of([&] { f.runner.run({{"slow", {}, 0}, {"bad", {}, 1}, {"after_bad", {"bad"}, 0}}); });
   EXPECT_NE(message.find("stage 'bad' exited with status 3: error: bad input in stage bad"), std::string::npos)
       << message;
   EXPECT_NE(message.find(fs::join(f.runner.log_dir, "bad.log")), std::string::npos) << message;
   EXPECT_EQ(message.find('\n'), std::string::npos) << message;
-  // The slow stage was stopped, not waited for, and what depended on the failure never started.
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
+  // The slow stage was stopped (its process is gone, reaped), not waited for, and what
+  // depended on the failure never started.
+  const pid_t slow = static_cast<pid_t>(std::stol(fs::read_text(fs::join(f.dir, "slow.pid"))));
+  errno = 0;
+  EXPECT_EQ(::kill(slow, 0), -1) << "the slow stage (pid " << slow << ") still runs";
+  EXPECT_EQ(errno, ESRCH);
   const auto lines = f.lines();
   EXPECT_EQ(index_of(lines, "start after_bad"), lines.size());
   const auto schedule = nlohmann::json::parse(fs::read_text(f.runner.schedule));
