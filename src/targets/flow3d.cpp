@@ -27,12 +27,13 @@ bool project(const Eigen::Matrix3d& K, int width, int height, const Eigen::Vecto
   return true;
 }
 
-bool flow3d_scene_only(const Config& config) {
-  const std::string points = config.get<std::string>("targets.flow3d.points", "all");
-  check(points == "all" || points == "scene", config.source(), ": targets.flow3d.points = '", points,
-        "' (all | scene)");
+bool scene_only_points(const Config& config, const std::string& key) {
+  const std::string points = config.get<std::string>(key, "all");
+  check(points == "all" || points == "scene", config.source(), ": ", key, " = '", points, "' (all | scene)");
   return points == "scene";
 }
+
+bool flow3d_scene_only(const Config& config) { return scene_only_points(config, "targets.flow3d.points"); }
 
 Flow3dTarget compute_flow3d(const io::import::PointTracks& tracks, int64_t t, int64_t t_future, const Flow3dOptions& options) {
   check(t >= 0 && t < tracks.num_frames && t_future >= t && t_future < tracks.num_frames, tracks.source,

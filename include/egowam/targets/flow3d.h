@@ -36,8 +36,10 @@ struct Flow3dOptions {
   bool scene_only = false;
 };
 
-/// targets.flow3d.points: false for "all", true for "scene"; anything else is an error naming the
-/// config and the value.
+/// A point-query kind's `points` key (e.g. targets.flow3d.points): false for "all" (the default),
+/// true for "scene"; anything else is an error naming the config, the key and the value.
+bool scene_only_points(const Config& config, const std::string& key);
+/// scene_only_points(config, "targets.flow3d.points").
 bool flow3d_scene_only(const Config& config);
 
 /// One flow target: M query points at frame t and their displacement to t_future.

@@ -21,11 +21,7 @@ namespace {
 
 using json = nlohmann::json;
 
-bool scene_only(const Config& config) {
-  const std::string points = config.get<std::string>("targets.flow2d.points", "all");
-  check(points == "all" || points == "scene", config.source(), ": targets.flow2d.points = '", points, "' (all | scene)");
-  return points == "scene";
-}
+bool scene_only(const Config& config) { return scene_only_points(config, "targets.flow2d.points"); }
 
 PointQueryTarget flow2d(const io::import::PointTracks& tracks, int64_t t, int64_t t_future, int64_t queries,
                         uint64_t seed, bool scene) {
@@ -34,21 +30,21 @@ PointQueryTarget flow2d(const io::import::PointTracks& tracks, int64_t t, int64_
   o.seed = seed;
   o.scene_only = scene;
   o.stabilise = false;  // the future point in the camera at t_future: ego-motion stays in
-  const Flow3dTarget f = compute_flow3d(tracks, t, t_future, o);
+  Flow3dTarget f = compute_flow3d(tracks, t, t_future, o);
   PointQueryTarget out;
-  out.query_uv = f.query_uv;
-  out.xyz_cam = f.xyz_cam;
-  out.point_index = f.point_index;
+  out.query_uv = std::move(f.query_uv);  // the loader calls this per sample: no copies
+  out.xyz_cam = std::move(f.xyz_cam);
+  out.point_index = std::move(f.point_index);
   out.value.assign(static_cast<size_t>(queries) * 2, 0.f);
   out.mask.assign(static_cast<size_t>(queries), 0);
   for (int64_t q = 0; q < queries; ++q) {
     if (!f.mask[q]) continue;
-    const Eigen::Vector3d future(f.xyz_cam[3 * q] + f.flow[3 * q], f.xyz_cam[3 * q + 1] + f.flow[3 * q + 1],
-                                 f.xyz_cam[3 * q + 2] + f.flow[3 * q + 2]);
+    const float* x = out.xyz_cam.data() + 3 * q;
+    const Eigen::Vector3d future(x[0] + f.flow[3 * q], x[1] + f.flow[3 * q + 1], x[2] + f.flow[3 * q + 2]);
     Eigen::Vector2d uv;
     if (!project(tracks.K, tracks.width, tracks.height, future, &uv)) continue;  // out of view at t_future
-    out.value[2 * q] = static_cast<float>((uv.x() - f.query_uv[2 * q]) / tracks.width);
-    out.value[2 * q + 1] = static_cast<float>((uv.y() - f.query_uv[2 * q + 1]) / tracks.height);
+    out.value[2 * q] = static_cast<float>((uv.x() - out.query_uv[2 * q]) / tracks.width);
+    out.value[2 * q + 1] = static_cast<float>((uv.y() - out.query_uv[2 * q + 1]) / tracks.height);
     out.mask[q] = 1;
   }
   return out;
