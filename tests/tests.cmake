@@ -40,7 +40,7 @@ endfunction()
 # The model's tests need nothing above the model, except the DINO encoder's (targets, policy).
 set(EGOWAM_MODEL_TESTS tests/model/model_config_test.cpp tests/model/action_head_test.cpp tests/model/wam_test.cpp
     tests/model/overfit_test.cpp tests/model/flat_adamw_test.cpp tests/model/dense_test.cpp
-    tests/model/parallel_test.cpp tests/model/sharded_test.cpp tests/model/draws_test.cpp)
+    tests/model/parallel_test.cpp tests/model/kernels_test.cpp tests/model/sharded_test.cpp tests/model/draws_test.cpp)
 # The model and the policy on a GPU against the CPU (label cuda; every build, the subset's too).
 egowam_add_test(cuda_model TORCH LABEL cuda LIBS egowam_policy SOURCES tests/cuda/model_cuda_test.cpp)
 # Data-parallel collectives on the device, two ranks of this executable (every build too).
@@ -52,7 +52,7 @@ if(EGOWAM_SUBSET STREQUAL "model")
 endif()
 
 egowam_add_test(core LIBS egowam_core opencv_imgcodecs
-  SOURCES tests/core/config_test.cpp tests/core/fs_test.cpp tests/core/log_test.cpp tests/core/prefetch_test.cpp
+  SOURCES tests/core/config_test.cpp tests/core/options_test.cpp tests/core/fs_test.cpp tests/core/log_test.cpp tests/core/prefetch_test.cpp
           tests/core/plot_test.cpp tests/core/schedule_test.cpp)
 egowam_add_test(core_torch TORCH LIBS egowam_core_torch SOURCES tests/core/torch_runtime_test.cpp)
 egowam_add_test(geometry LIBS egowam_geometry

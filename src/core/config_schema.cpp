@@ -10,6 +10,7 @@
 
 #include "egowam/core/config.h"
 #include "egowam/core/log.h"
+#include "egowam/core/options.h"
 
 namespace egowam {
 namespace {
@@ -24,19 +25,8 @@ const std::vector<Path> kNamedMaps = {
 const std::vector<std::string> kOptionalKeys = {
     "data.embodiments",          // data/stats.cpp: embodiments `egowam stats` requires
     "train.data.*",              // train/loader.cpp: embodiment -> dataset folders
-    "train.stop_after",          // train/trainer.cpp: stop (resumably) after this many steps
     "train.bf16",                // train/trainer.cpp (older form of train.precision: auto)
-    "train.precision",
-    "train.tf32",                // train/trainer.cpp: TF32 matmuls on CUDA (core/device.h)
-    "train.shards",              // train/trainer.cpp: slices of a step side by side (0: auto)
-    "train.dist.timeout_s",      // train/trainer.cpp: data-parallel runs (train/distributed.h)
-    "train.dist.bucket_mb",
-    "train.dist.overlap",
-    "train.dist.check_every",
-    "train.dist.backend",
     "train.val.data.*",          // train/trainer.cpp: held-out validation loss
-    "train.val.every",
-    "train.val.samples",
     "targets.cache_version",     // targets/kinds: extra tag in the cache version
     "targets.flow3d.seed",       // targets/kinds/flow3d_target.cpp: query sampling seed
     "targets.flow2d.*",          // targets/kinds/flow2d_target.cpp: num_queries, seed, points
@@ -45,15 +35,6 @@ const std::vector<std::string> kOptionalKeys = {
     "targets.dino.weights",      // targets/kinds/dino_target.cpp: ViT safetensors
     "synthetic",                 // data/synthetic.cpp: the procedural test dataset's knobs
     "demo",                      // pipeline/demo.cpp
-    "model.action_dim",          // model/model_config.cpp (and the rest of ModelConfig's optionals)
-    "model.action_weight",
-    "model.embodiments.*.action_loss_weight",
-    "model.vision.ego_encoder",
-    "model.vision.last_stride",
-    "model.vision.dino_weights",
-    "model.vision.dino_heads",
-    "model.vision.freeze",
-    "model.world.init_from",
     "study.pixel_pretrain_steps",  // pipeline/study/plan.cpp: VAE steps (default targets.pretrain_vae.steps)
 };
 
@@ -114,6 +95,8 @@ class Schema {
       }
     }
     for (const auto& key : kOptionalKeys) leaves_.insert(split(key));
+    // Every option table's rows (core/options.h), registered before main.
+    for (const auto& option : options::registered_options()) leaves_.insert(normalise(split(option.key)));
   }
 
   // Known: a map on the way to a leaf, the leaf itself, or anything below a leaf (list

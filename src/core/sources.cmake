@@ -1,5 +1,5 @@
 egowam_library(egowam_core
-  SOURCES src/core/allocator.cpp src/core/config.cpp src/core/config_schema.cpp src/core/fs.cpp src/core/log.cpp src/core/plot.cpp src/core/runtime.cpp
+  SOURCES src/core/allocator.cpp src/core/config.cpp src/core/config_schema.cpp src/core/fs.cpp src/core/log.cpp src/core/options.cpp src/core/plot.cpp src/core/runtime.cpp
           src/core/subprocess.cpp
           src/core/schedule.cpp
   DEPS ${EGOWAM_YAML_CPP} nlohmann_json::nlohmann_json Threads::Threads)

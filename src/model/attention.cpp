@@ -21,8 +21,6 @@ extern "C" void sgemm_(const char* transa, const char* transb, const int* m, con
                        const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
                        const float* beta, float* c, const int* ldc) __attribute__((weak));
 
-std::atomic<AttentionKernel> g_kernel{AttentionKernel::kHeads};
-
 // Row-major C [m, n] = alpha op(A) op(B) + beta C on one thread's BLAS call (column-major BLAS
 // sees C^T = op(B)^T op(A)^T). lda, ldb, ldc: the row strides of A, B and C as stored.
 void gemm_rm(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, float alpha, const float* a, int64_t lda,
@@ -117,14 +115,7 @@ struct HeadsAttention : torch::autograd::Function<HeadsAttention> {
 
 }  // namespace
 
-void set_attention_kernel(AttentionKernel kernel) { g_kernel.store(kernel); }
-AttentionKernel attention_kernel() { return g_kernel.load(); }
-
-AttentionKernel parse_attention_kernel(const std::string& name) {
-  if (name == "heads") return AttentionKernel::kHeads;
-  if (name == "torch") return AttentionKernel::kTorch;
-  fail("attention kernel '", name, "' (heads | torch)");
-}
+bool attention_blas_available() { return sgemm_ != nullptr; }
 
 AttentionImpl::AttentionImpl(const AttentionOptions& options_) : options(options_) {
   const int64_t d = options.width();
@@ -174,7 +165,7 @@ torch::Tensor AttentionImpl::attend(const torch::Tensor& q, const torch::Tensor&
   const int64_t m = k.size(2);
   const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
   const bool dropout = options.dropout() > 0 && is_training();
-  if (attention_kernel() == AttentionKernel::kHeads && sgemm_ != nullptr && !dropout && q.device().is_cpu() &&
+  if (kernels().attention == AttentionKernel::kHeads && sgemm_ != nullptr && !dropout && q.device().is_cpu() &&
       q.scalar_type() == torch::kFloat && k.scalar_type() == torch::kFloat && v.scalar_type() == torch::kFloat &&
       q.stride(3) == 1 && k.stride(3) == 1 && v.stride(3) == 1)
     return out_->forward(HeadsAttention::apply(q, k, v, scale));

@@ -145,23 +145,6 @@ double onednn_gflops(const torch::Device& device, int reps = 20) {
   return best;
 }
 
-// Restores the process-wide Dense backend, attention kernel and inference threading when the bench returns.
-struct KernelScope {
-  KernelScope(DenseBackend d, AttentionKernel a, InferenceThreads s)
-      : dense(dense_backend()), attention(attention_kernel()), inference(inference_threads()) {
-    set_dense_backend(d);
-    set_attention_kernel(a);
-    set_inference_threads(s);
-  }
-  ~KernelScope() {
-    set_dense_backend(dense);
-    set_attention_kernel(attention);
-    set_inference_threads(inference);
-  }
-  DenseBackend dense;
-  AttentionKernel attention;
-  InferenceThreads inference;
-};
 
 }  // namespace
 
@@ -201,8 +184,8 @@ ModelBenchResult run_model_bench(const Config& config, const std::string& preset
   r.precision = opt.precision;
   r.tf32 = device.is_cuda() && opt.tf32 && !bf16;
   if (device.is_cuda()) allow_tf32(opt.tf32);
-  KernelScope kernels(parse_dense_backend(opt.linear), parse_attention_kernel(opt.attention),
-                      parse_inference_threads(opt.inference_threads));
+  const KernelScope kernels({parse_dense_backend(opt.linear), parse_attention_kernel(opt.attention),
+                             parse_inference_threads(opt.inference_threads)});
   r.linear = opt.linear;
   r.attention = opt.attention;
   r.inference_threads = opt.inference_threads;

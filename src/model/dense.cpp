@@ -21,7 +21,6 @@ extern "C" int dnnl_sgemm(char transa, char transb, int64_t m, int64_t n, int64_
 
 namespace egowam::model {
 namespace {
-std::atomic<DenseBackend> g_backend{DenseBackend::kAuto};
 
 // Row-major C [m, n] = op(A) op(B) + beta C through dnnl_sgemm; ta / tb: 'N' or 'T'.
 // oneDNN threads a product itself, but on two threads a 100 x 1024 x 256 product took as long as
@@ -103,23 +102,12 @@ struct GemmLinear : torch::autograd::Function<GemmLinear> {
 
 }  // namespace
 
-void set_dense_backend(DenseBackend backend) { g_backend.store(backend); }
-DenseBackend dense_backend() { return g_backend.load(); }
-
-DenseBackend parse_dense_backend(const std::string& name) {
-  if (name == "auto") return DenseBackend::kAuto;
-  if (name == "blas") return DenseBackend::kBlas;
-  if (name == "onednn") return DenseBackend::kOneDnn;
-  if (name == "gemm") return DenseBackend::kGemm;
-  fail("linear backend '", name, "' (auto | blas | onednn | gemm)");
-}
-
 bool dense_gemm_available() { return dnnl_sgemm != nullptr; }
 
 int64_t dense_onednn_min_work() { return int64_t{1} << 24; }
 
 torch::Tensor dense_forward(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
-  const auto backend = dense_backend();
+  const DenseBackend backend = kernels().dense;
   const int64_t in = weight.size(1), out = weight.size(0);
   const bool eligible = backend != DenseBackend::kBlas && x.device().is_cpu() && x.scalar_type() == torch::kFloat &&
                         weight.scalar_type() == torch::kFloat && weight.is_contiguous() && x.dim() >= 1 &&

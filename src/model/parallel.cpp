@@ -17,7 +17,6 @@
 
 namespace egowam::model {
 namespace {
-std::atomic<InferenceThreads> g_inference{InferenceThreads::kAuto};
 // LibTorch sets a thread's OpenMP count to its global one the first time the thread asks for it
 // (lazy_init_num_threads, whose thread-local "done" flag is an inline function's): done here
 // first, so that a count set after it stays. The flag comes twice where LibTorch keeps its own
@@ -82,16 +81,6 @@ void run_side_by_side(const std::vector<std::function<void()>>& tasks) {
   check(team == n, "run_side_by_side: OpenMP gave a team of ", team.load(), " threads for ", n, " tasks");
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
-}
-
-void set_inference_threads(InferenceThreads mode) { g_inference.store(mode); }
-InferenceThreads inference_threads() { return g_inference.load(); }
-
-InferenceThreads parse_inference_threads(const std::string& name) {
-  if (name == "auto") return InferenceThreads::kAuto;
-  if (name == "per-op") return InferenceThreads::kPerOp;
-  if (name == "per-task") return InferenceThreads::kPerTask;
-  fail("inference threads '", name, "': expected auto, per-op or per-task");
 }
 
 // OpenMP's own setting (the calling thread's), which at::parallel_for, oneDNN and the OpenMP

@@ -13,7 +13,7 @@ endif()
 egowam_library(egowam_model TORCH
   SOURCES src/model/attention.cpp src/model/block.cpp src/model/draws.cpp src/model/embedding.cpp src/model/vision_stem.cpp
           src/model/proprio_stem.cpp src/model/trunk.cpp src/model/action_head.cpp src/model/wam.cpp
-          src/model/checkpoint.cpp src/model/flat_adamw.cpp src/model/dense.cpp src/model/conv.cpp src/model/parallel.cpp src/model/bench.cpp src/model/op_profile.cpp src/model/world_heads/world_head.cpp
+          src/model/checkpoint.cpp src/model/flat_adamw.cpp src/model/dense.cpp src/model/kernels.cpp src/model/conv.cpp src/model/parallel.cpp src/model/bench.cpp src/model/op_profile.cpp src/model/world_heads/world_head.cpp
           src/model/world_heads/registry.cpp src/model/world_heads/none.cpp src/model/world_heads/pixel_dit.cpp
           src/model/world_heads/dino_ddt.cpp src/model/world_heads/flow3d.cpp src/model/world_heads/flow2d.cpp
   PLAIN src/model/model_config.cpp

@@ -8,6 +8,7 @@
 #include "egowam/model/autocast.h"
 #include "egowam/model/bench.h"
 #include "egowam/model/checkpoint.h"
+#include "egowam/model/kernels.h"
 #include "egowam/model/parallel.h"
 #include "egowam/model/world_heads/registry.h"
 
@@ -71,7 +72,7 @@ ProprioStem& WamImpl::proprio_stem(const std::string& embodiment) {
 
 bool WamImpl::per_task(const torch::Tensor& images) const {
   if (torch::GradMode::is_enabled() || !images.device().is_cpu() || at::get_num_threads() < 2) return false;
-  switch (inference_threads()) {
+  switch (kernels().inference) {
     case InferenceThreads::kPerOp:
       return false;
     case InferenceThreads::kPerTask:

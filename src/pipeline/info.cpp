@@ -17,6 +17,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/runtime.h"
+#include "egowam/model/kernels.h"
 #ifndef EGOWAM_MODEL_SUBSET
 #include "egowam/sim/renderer.h"
 #include "egowam/train/distributed.h"
@@ -50,6 +51,11 @@ nlohmann::json build_info() {
                    : fault.empty()                            ? "on (convolution gradients match LibTorch's own on 1 and 2 threads)"
                                    : "on, but its convolution gradients are wrong " + fault +
                                          ": training turns it off (core/runtime.h)";
+  // The kernel seam's backends (model/kernels.h): which this process can run, and which runs.
+  nlohmann::json kernels = nlohmann::json::object();
+  for (const auto& b : model::kernel_backends())
+    kernels[b.seam].push_back({{"name", b.name}, {"available", b.available}, {"selected", b.selected}, {"what", b.what}});
+  info["kernels"] = kernels;
   info["cuda"] = torch::cuda::is_available()
                      ? std::to_string(torch::cuda::device_count()) + " device(s)"
                      : std::string(at::hasCUDA() ? "built with CUDA, no device visible" : "not in this LibTorch");
@@ -78,6 +84,18 @@ std::string format_info(const nlohmann::json& info) {
     const auto& v = info.at(key);
     out << key << std::string(10 - std::string(key).size(), ' ') << (v.is_string() ? v.get<std::string>() : v.dump())
         << "\n";
+  }
+  // One line per seam: its backends, the selected one starred, those this process cannot run
+  // marked "(not loaded)".
+  for (const auto& [seam, backends] : info.at("kernels").items()) {
+    out << seam << std::string(seam.size() < 10 ? 10 - seam.size() : 1, ' ');
+    bool first = true;
+    for (const auto& b : backends) {
+      out << (first ? "" : ", ") << b.at("name").get<std::string>() << (b.at("selected").get<bool>() ? "*" : "")
+          << (b.at("available").get<bool>() ? "" : " (not loaded)");
+      first = false;
+    }
+    out << "\n";
   }
   return out.str();
 }

@@ -6,6 +6,7 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/core/options.h"
 
 namespace egowam::run {
 namespace {
@@ -35,14 +36,14 @@ std::string scalar_text(const YAML::Node& node) {
   return out.c_str();
 }
 
-void leaf_values(const YAML::Node& node, const std::string& prefix, std::map<std::string, std::string>& out) {
+void leaf_values(const YAML::Node& node, const std::string& prefix, std::map<std::string, YAML::Node>& out) {
   if (node.IsMap() && node.size() > 0) {
     for (const auto& item : node)
       leaf_values(item.second, prefix.empty() ? item.first.as<std::string>() : prefix + "." + item.first.as<std::string>(),
                   out);
     return;
   }
-  out[prefix] = scalar_text(node);
+  out[prefix] = node;
 }
 
 }  // namespace
@@ -96,7 +97,7 @@ void write_run_provenance(const std::string& run_dir, const nlohmann::json& reco
 
 std::vector<std::string> config_differences(const Config& before, const Config& after,
                                             const std::vector<std::string>& ignore) {
-  std::map<std::string, std::string> a, b;
+  std::map<std::string, YAML::Node> a, b;
   leaf_values(before.root(), "", a);
   leaf_values(after.root(), "", b);
   std::set<std::string> keys;
@@ -107,7 +108,11 @@ std::vector<std::string> config_differences(const Config& before, const Config& 
     bool skipped = false;
     for (const auto& prefix : ignore) skipped |= key == prefix || key.rfind(prefix + ".", 0) == 0;
     if (skipped) continue;
-    const std::string va = a.count(key) ? a[key] : "(none)", vb = b.count(key) ? b[key] : "(none)";
+    const bool in_a = a.count(key) > 0, in_b = b.count(key) > 0;
+    // A key only one side sets, at its option table's default, changes nothing: a run recorded
+    // before the key existed ran at that default.
+    if (in_a != in_b && options::is_default_value(key, in_a ? a[key] : b[key])) continue;
+    const std::string va = in_a ? scalar_text(a[key]) : "(none)", vb = in_b ? scalar_text(b[key]) : "(none)";
     if (va != vb) out.push_back(key + ": " + va + " -> " + vb);
   }
   return out;

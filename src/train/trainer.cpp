@@ -12,6 +12,7 @@
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
+#include "egowam/core/options.h"
 #include "egowam/core/runtime.h"
 #include "egowam/data/action_chunk.h"
 #include "egowam/data/stats.h"
@@ -39,66 +40,67 @@
 
 namespace egowam::train {
 
+namespace {
+
+using options::Table;
+
+const Table<TrainerOptions>& trainer_table() {
+  static const auto table =
+      Table<TrainerOptions>()
+          .add("train.steps", &TrainerOptions::steps, "optimiser steps of the run", options::positive())
+          .add("train.lr", &TrainerOptions::lr, "peak learning rate (AdamW)", options::positive())
+          .add("train.min_lr_ratio", &TrainerOptions::min_lr_ratio, "cosine floor of the learning rate over its peak",
+               options::in_closed(0, 1))
+          .add("train.warmup_steps", &TrainerOptions::warmup_steps, "linear warm-up steps", options::at_least(0))
+          .add("train.weight_decay", &TrainerOptions::weight_decay, "AdamW weight decay", options::at_least(0))
+          .add("train.grad_clip", &TrainerOptions::grad_clip, "max global gradient norm (0: off)", options::at_least(0))
+          .add("train.ema_decay", &TrainerOptions::ema_decay, "EMA of the weights (0: none)", options::in_half_open(0, 1))
+          .add("train.log_every", &TrainerOptions::log_every, "steps between log lines and metrics.csv rows",
+               options::positive())
+          .add("train.diagnostics_every", &TrainerOptions::diagnostics_every,
+               "steps between transfer diagnostics: per-term gradient norms on the trunk (0: off)", options::at_least(0))
+          .add("train.shards", &TrainerOptions::shards, "slices of a step side by side (0: auto)", options::at_least(0))
+          .add("train.checkpoint_every", &TrainerOptions::checkpoint_every,
+               "steps between checkpoints (0: only at the end)", options::at_least(0))
+          .add("train.keep_checkpoints", &TrainerOptions::keep_checkpoints,
+               "checkpoints kept (the newest always is)", options::at_least(1))
+          .add("train.device", &TrainerOptions::device, "cpu | cuda | cuda:N")
+          .add("train.precision", &TrainerOptions::precision, "auto: bf16 on CUDA, fp32 on the CPU",
+               options::one_of({"fp32", "bf16", "auto"}))
+          .add("train.tf32", &TrainerOptions::tf32, "TF32 matmuls on CUDA")
+          .add("train.stop_after", &TrainerOptions::stop_after,
+               "stop, resumably, after this many steps (0: run to train.steps)", options::at_least(0))
+          .add("train.dist.timeout_s", &TrainerOptions::dist_timeout_s,
+               "data-parallel: seconds a collective may wait for the other ranks", options::positive())
+          .add("train.dist.bucket_mb", &TrainerOptions::dist_bucket_mb, "data-parallel: gradient bucket size",
+               options::positive())
+          .add("train.dist.overlap", &TrainerOptions::dist_overlap,
+               "data-parallel: all-reduce buckets while the backward pass runs")
+          .add("train.dist.check_every", &TrainerOptions::dist_check_every,
+               "data-parallel: steps between weight-agreement checks (0: never)", options::at_least(0))
+          .add("train.dist.backend", &TrainerOptions::dist_backend, "data-parallel collectives",
+               options::one_of({"auto", "gloo", "nccl"}))
+          .add("train.val.every", &TrainerOptions::val_every, "steps between held-out validation losses",
+               options::positive())
+          .add("train.val.samples", &TrainerOptions::val_samples, "held-out samples per validation", options::positive())
+          .registered();
+  return table;
+}
+EGOWAM_OPTIONS(trainer_table);
+
+}  // namespace
+
 TrainerOptions TrainerOptions::from_config(const Config& c) {
   TrainerOptions o;
-  o.steps = c.get<int64_t>("train.steps", o.steps);
-  o.lr = c.get<double>("train.lr", o.lr);
-  o.min_lr_ratio = c.get<double>("train.min_lr_ratio", o.min_lr_ratio);
-  o.warmup_steps = c.get<int64_t>("train.warmup_steps", o.warmup_steps);
-  o.weight_decay = c.get<double>("train.weight_decay", o.weight_decay);
-  o.beta1 = c.get<double>("train.betas.0", o.beta1);
-  o.beta2 = c.get<double>("train.betas.1", o.beta2);
-  o.grad_clip = c.get<double>("train.grad_clip", o.grad_clip);
-  o.ema_decay = c.get<double>("train.ema_decay", o.ema_decay);
-  o.log_every = c.get<int64_t>("train.log_every", o.log_every);
-  o.diagnostics_every = c.get<int64_t>("train.diagnostics_every", o.diagnostics_every);
-  check(o.diagnostics_every >= 0, c.source(), ": train.diagnostics_every = ", o.diagnostics_every,
-        " must be >= 0 (0: off)");
-  o.shards = c.get<int64_t>("train.shards", o.shards);
-  check(o.shards >= 0, c.source(), ": train.shards = ", o.shards, " must be >= 0 (0: auto)");
-  o.checkpoint_every = c.get<int64_t>("train.checkpoint_every", o.checkpoint_every);
-  o.keep_checkpoints = c.get<int64_t>("train.keep_checkpoints", o.keep_checkpoints);
-  o.device = c.get<std::string>("train.device", o.device);
   // train.bf16 (before train.precision): bf16 on CUDA, fp32 on the CPU, what "auto" means now.
   o.precision = c.get<bool>("train.bf16", false) ? "auto" : o.precision;
-  o.precision = c.get<std::string>("train.precision", o.precision);
-  check(o.precision == "fp32" || o.precision == "bf16" || o.precision == "auto", c.source(), ": train.precision = '",
-        o.precision, "' (fp32 | bf16 | auto: bf16 on CUDA, fp32 on the CPU)");
-  o.tf32 = c.get<bool>("train.tf32", o.tf32);
-  o.stop_after = c.get<int64_t>("train.stop_after", o.stop_after);
-  o.dist_timeout_s = c.get<double>("train.dist.timeout_s", o.dist_timeout_s);
-  o.dist_bucket_mb = c.get<double>("train.dist.bucket_mb", o.dist_bucket_mb);
-  o.dist_overlap = c.get<bool>("train.dist.overlap", o.dist_overlap);
-  o.dist_check_every = c.get<int64_t>("train.dist.check_every", o.dist_check_every);
-  o.dist_backend = c.get<std::string>("train.dist.backend", o.dist_backend);
-  o.val_every = c.get<int64_t>("train.val.every", o.val_every);
-  o.val_samples = c.get<int64_t>("train.val.samples", o.val_samples);
-  check(o.val_every > 0, c.source(), ": train.val.every = ", o.val_every, " must be positive");
-  check(o.val_samples > 0, c.source(), ": train.val.samples = ", o.val_samples, " must be positive");
-  check(o.dist_timeout_s > 0, c.source(), ": train.dist.timeout_s = ", o.dist_timeout_s, " must be positive");
-  check(o.dist_bucket_mb > 0, c.source(), ": train.dist.bucket_mb = ", o.dist_bucket_mb, " must be positive");
-  check(o.dist_check_every >= 0, c.source(), ": train.dist.check_every = ", o.dist_check_every,
-        " must be >= 0 (0: never)");
-  check(o.steps > 0, c.source(), ": train.steps = ", o.steps, " must be positive");
-  check(o.warmup_steps >= 0, c.source(), ": train.warmup_steps = ", o.warmup_steps, " must be >= 0");
-  check(o.min_lr_ratio >= 0 && o.min_lr_ratio <= 1, c.source(), ": train.min_lr_ratio = ", o.min_lr_ratio,
-        " must be in [0, 1]");
-  check(o.weight_decay >= 0, c.source(), ": train.weight_decay = ", o.weight_decay, " must be >= 0");
-  check(o.beta1 >= 0 && o.beta1 < 1 && o.beta2 >= 0 && o.beta2 < 1, c.source(), ": train.betas = [", o.beta1, ", ",
-        o.beta2, "] must each be in [0, 1)");
-  check(o.grad_clip >= 0, c.source(), ": train.grad_clip = ", o.grad_clip, " must be >= 0 (0: off)");
-  check(o.checkpoint_every >= 0, c.source(), ": train.checkpoint_every = ", o.checkpoint_every,
-        " must be >= 0 (0: only at the end)");
-  check(o.stop_after >= 0, c.source(), ": train.stop_after = ", o.stop_after, " must be >= 0 (0: run to train.steps)");
-  check(o.lr > 0, c.source(), ": train.lr = ", o.lr, " must be positive");
-  check(o.log_every > 0, c.source(), ": train.log_every = ", o.log_every, " must be positive");
-  check(o.keep_checkpoints >= 1, c.source(), ": train.keep_checkpoints = ", o.keep_checkpoints,
-        " must be at least 1 (the newest checkpoint is always kept)");
-  check(o.ema_decay >= 0 && o.ema_decay < 1, c.source(), ": train.ema_decay = ", o.ema_decay, " must be in [0, 1)");
-  check(o.device == "cpu" || o.device == "cuda" || o.device.rfind("cuda:", 0) == 0, c.source(), ": train.device = '",
-        o.device, "' (cpu | cuda | cuda:N)");
-  check(o.dist_backend == "auto" || o.dist_backend == "gloo" || o.dist_backend == "nccl", c.source(),
-        ": train.dist.backend = '", o.dist_backend, "' (auto | gloo | nccl)");
+  trainer_table().read(c, o);
+  o.beta1 = c.get<double>("train.betas.0", o.beta1);
+  o.beta2 = c.get<double>("train.betas.1", o.beta2);
+  check(o.beta1 >= 0 && o.beta1 < 1 && o.beta2 >= 0 && o.beta2 < 1, c.source(), ": config key 'train.betas' = [",
+        o.beta1, ", ", o.beta2, "] must each be in [0, 1)");
+  check(o.device == "cpu" || o.device == "cuda" || o.device.rfind("cuda:", 0) == 0, c.source(),
+        ": config key 'train.device' = '", o.device, "' (cpu | cuda | cuda:N)");
   check(o.dist_backend != "nccl" || o.device != "cpu", c.source(),
         ": train.dist.backend = 'nccl' needs train.device cuda (NCCL carries CUDA tensors only)");
   check(o.dist_backend != "nccl" || nccl_available(), c.source(),

@@ -21,7 +21,7 @@ TEST(ConfigVerb, PrintsAResolvedPresetAndRefusesWhatTrainingWould) {
 
   std::tie(rc, out) = egowam_config("sim-small train.steps=-1");
   EXPECT_EQ(rc, 1) << out;
-  EXPECT_NE(out.find("sim-small.yaml with train.steps=-1: train.steps = -1 must be positive"), std::string::npos) << out;
+  EXPECT_NE(out.find("sim-small.yaml with train.steps=-1: config key 'train.steps' = -1 must be positive"), std::string::npos) << out;
   EXPECT_EQ(out.find('\n'), out.size() - 1) << out;  // one line
 
   std::tie(rc, out) = egowam_config("sim-small model.loss_weighting=bogus");
@@ -35,6 +35,24 @@ TEST(ConfigVerb, PrintsAResolvedPresetAndRefusesWhatTrainingWould) {
 
   std::tie(rc, out) = egowam_config("model/smoke");  // a section file alone prints as it is
   EXPECT_EQ(rc, 0) << out;
+}
+
+// `config --doc` prints the option tables: one row per setting with its type, default, bound and
+// doc line; a prefix narrows it, and a prefix no key has is a one-line error.
+TEST(ConfigVerb, DocPrintsTheOptionTables) {
+  auto [rc, out] = egowam_config("--doc");
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("| `model.trunk.drop_path` | float | 0 | in [0, 1) | stochastic depth at the last block |"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("| `model.vision.ego_encoder` | string | resnet | resnet \\| dino |"), std::string::npos) << out;
+  std::tie(rc, out) = egowam_config("--doc model.trunk");
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("`model.trunk.width`"), std::string::npos) << out;
+  EXPECT_EQ(out.find("`model.vision."), std::string::npos) << out;
+  std::tie(rc, out) = egowam_config("--doc model.trunkk");
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("no config key starts with 'model.trunkk'"), std::string::npos) << out;
 }
 
 }  // namespace

@@ -10,11 +10,14 @@
 namespace egowam::model {
 namespace {
 
-// Sets the process-wide backend for one test and restores it.
-struct BackendScope {
-  explicit BackendScope(DenseBackend b) : saved(dense_backend()) { set_dense_backend(b); }
-  ~BackendScope() { set_dense_backend(saved); }
-  DenseBackend saved;
+// Selects a Dense backend for one test through the kernel seam, and restores the selection.
+struct BackendScope : KernelScope {
+  explicit BackendScope(DenseBackend b) : KernelScope(with(b)) {}
+  static KernelChoice with(DenseBackend b) {
+    KernelChoice choice = kernels();
+    choice.dense = b;
+    return choice;
+  }
 };
 
 // `all` less kGemm where this build has no oneDNN sgemm (a LibTorch with oneDNN inside).
@@ -138,10 +141,13 @@ TEST(Dense, NamesAnUnknownBackend) {
   }
 }
 
-struct KernelScope {
-  explicit KernelScope(AttentionKernel k) : saved(attention_kernel()) { set_attention_kernel(k); }
-  ~KernelScope() { set_attention_kernel(saved); }
-  AttentionKernel saved;
+struct AttentionScope : KernelScope {
+  explicit AttentionScope(AttentionKernel k) : KernelScope(with(k)) {}
+  static KernelChoice with(AttentionKernel k) {
+    KernelChoice choice = kernels();
+    choice.attention = k;
+    return choice;
+  }
 };
 
 // The per-head BLAS attention gives LibTorch's (matmul or broadcast) outputs and gradients, for
@@ -160,7 +166,7 @@ TEST(AttentionHeads, MatchesTorchsOpsForwardAndBackward) {
     auto ctx = c.context ? torch::randn({3, c.m, c.context}) : torch::Tensor();
     auto g = torch::randn({3, c.n, 64});
     auto run = [&](AttentionKernel kernel) {
-      KernelScope scope(kernel);
+      AttentionScope scope(kernel);
       attn->zero_grad();
       auto xi = x.clone().requires_grad_();
       auto ci = ctx.defined() ? ctx.clone().requires_grad_() : ctx;

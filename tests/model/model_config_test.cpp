@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "egowam/core/error.h"
+#include "egowam/core/options.h"
 #include "egowam/model/bench.h"
 #include "egowam/model/vision_stem.h"
 #include "egowam/model/wam.h"
@@ -60,6 +61,33 @@ TEST_F(ModelTest, WidthNotDivisibleByHeadsFails) {
   auto head = testing::smoke_config("dino");
   head.apply_override("model.world.dino.wide_heads=5");
   expect_error([&] { ModelConfig::from_config(head); }, {"model.world.dino.wide_width", "64", "5"});
+}
+
+// Each model setting is written once: every `model.*` leaf the shipped presets set is a row of
+// the model's option tables (model_config.cpp), except the heads' own options (their entries
+// read those) and the loss weighting, an enum; and the tables' bounds hold for config and code.
+TEST_F(ModelTest, EveryModelSettingOfThePresetsIsAnOptionRow) {
+  int rows = 0;
+  std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& node,
+                                                                         const std::string& key) {
+    if (node.IsMap()) {
+      for (const auto& item : node) walk(item.second, key + "." + item.first.as<std::string>());
+      return;
+    }
+    for (const auto& head : world_head_names())
+      if (key.rfind("model.world." + head + ".", 0) == 0) return;
+    if (key == "model.loss_weighting" || key == "model.image_size") return;
+    ++rows;
+    EXPECT_TRUE(options::is_registered(key)) << key << " is set by a preset but no option table reads it";
+  };
+  for (const std::string preset : {"smoke", "sim-small", "paper"}) walk(Config::load(preset).root()["model"], "model");
+  EXPECT_GT(rows, 30);
+  auto config = testing::smoke_config();
+  config.apply_override("model.trunk.drop_path=1");
+  expect_error([&] { ModelConfig::from_config(config); }, {"'model.trunk.drop_path' = 1", "[0, 1)"});
+  ModelConfig m = testing::smoke_model();
+  m.embodiments[0].wrist_cameras = 1;
+  expect_error([&] { m.validate(); }, {"model.embodiments.human.wrist_cameras' = 1", "0 | 2"});
 }
 
 TEST_F(ModelTest, MissingStemForEmbodimentFails) {

@@ -72,11 +72,14 @@ TEST_F(ModelTest, IntraOpThreadsSetsAndRestoresTheThreadCount) {
   EXPECT_THROW(parse_inference_threads("half"), std::exception);
 }
 
-// Sets the process-wide inference threading for one test and restores it.
-struct InferenceScope {
-  explicit InferenceScope(InferenceThreads m) : saved(inference_threads()) { set_inference_threads(m); }
-  ~InferenceScope() { set_inference_threads(saved); }
-  InferenceThreads saved;
+// Selects the inference threading for one test through the kernel seam, and restores it.
+struct InferenceScope : KernelScope {
+  explicit InferenceScope(InferenceThreads m) : KernelScope(with(m)) {}
+  static KernelChoice with(InferenceThreads m) {
+    KernelChoice choice = kernels();
+    choice.inference = m;
+    return choice;
+  }
 };
 
 TEST_F(ModelTest, PerTaskInferenceGivesPerOpInferencesActions) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "egowam/core/config.h"
+#include "egowam/core/options.h"
 
 namespace egowam::run {
 namespace {
@@ -19,6 +20,28 @@ TEST(Provenance, ConfigDifferencesNameEachChangedLeaf) {
   EXPECT_EQ(config_differences(a, b, {"train.steps"}), (std::vector<std::string>{"train.extra: (none) -> 1"}));
   EXPECT_EQ(config_differences(a, b, {"train.step"}).size(), 2u) << "a prefix is a whole key, not its start";
   EXPECT_TRUE(config_differences(a, a).empty());
+}
+
+// A key added to a preset at its option table's default does not make older runs stale; at any
+// other value, or a key no table holds, it does.
+struct Added {
+  double gain = 1.0;
+};
+const options::Table<Added>& added_table() {
+  static const auto table =
+      options::Table<Added>().add("provenance_test.gain", &Added::gain, "a setting added later").registered();
+  return table;
+}
+EGOWAM_OPTIONS(added_table);
+
+TEST(Provenance, AKeyAddedAtItsDefaultIsNoDifference) {
+  const Config old_run = yaml("train: {steps: 10}\n");
+  EXPECT_TRUE(config_differences(old_run, yaml("train: {steps: 10}\nprovenance_test: {gain: 1.0}\n")).empty());
+  EXPECT_TRUE(config_differences(yaml("train: {steps: 10}\nprovenance_test: {gain: 1}\n"), old_run).empty());
+  EXPECT_EQ(config_differences(old_run, yaml("train: {steps: 10}\nprovenance_test: {gain: 2}\n")),
+            (std::vector<std::string>{"provenance_test.gain: (none) -> 2"}));
+  EXPECT_EQ(config_differences(old_run, yaml("train: {steps: 10}\nprovenance_test: {other: 1.0}\n")),
+            (std::vector<std::string>{"provenance_test.other: (none) -> 1"}));
 }
 
 TEST(Provenance, JsonDifferencesNameThePathOfEachChange) {

@@ -17,7 +17,7 @@ TEST(TrainerOptions, KeepingNoCheckpointIsAConfigError) {
     TrainerOptions::from_config(c);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("train.keep_checkpoints = 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("config key 'train.keep_checkpoints' = 0 must be >= 1"), std::string::npos) << e.what();
   }
 }
 
@@ -36,7 +36,7 @@ TEST(TrainerOptions, TheDistributedBackendIsCheckedAgainstTheDeviceAndTheBuild) 
   };
   EXPECT_EQ(TrainerOptions::from_config(Config::load("smoke")).dist_backend, "auto");
   EXPECT_EQ(error_of({"train.dist.backend=gloo"}), "");
-  EXPECT_NE(error_of({"train.dist.backend=mpi"}).find("train.dist.backend = 'mpi' (auto | gloo | nccl)"),
+  EXPECT_NE(error_of({"train.dist.backend=mpi"}).find("config key 'train.dist.backend' = mpi must be auto | gloo | nccl"),
             std::string::npos);
   EXPECT_NE(error_of({"train.dist.backend=nccl", "train.device=cpu"}).find("needs train.device cuda"),
             std::string::npos);

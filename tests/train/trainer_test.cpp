@@ -362,7 +362,7 @@ TEST_F(TrainerTest, Bf16AutocastTrainsWithFp32WeightsAndAgreesWithFp32) {
   Config wrong = config("none");
   wrong.apply_override("train.precision=fp16");
   const std::string message = testing::error_of([&] { train(wrong, run_dir("fp16")); });
-  EXPECT_NE(message.find("train.precision = 'fp16'"), std::string::npos) << message;
+  EXPECT_NE(message.find("config key 'train.precision' = fp16 must be fp32 | bf16 | auto"), std::string::npos) << message;
 }
 
 // train.shards: the step in two slices side by side trains as the whole batch does (to the

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "egowam/core/config.h"
+#include "egowam/core/options.h"
 #include "egowam/model/model_config.h"
 #ifndef EGOWAM_MODEL_SUBSET
 #include "egowam/train/trainer.h"
@@ -16,9 +17,17 @@ VerbRegistrar config_verb("config", "print a preset or YAML file fully resolved,
                           [](CLI::App& app) {
   auto preset = std::make_shared<std::string>("smoke");
   auto overrides = std::make_shared<std::vector<std::string>>();
-  app.add_option("preset", *preset, "preset name under configs/ or a YAML path");
+  auto doc = std::make_shared<bool>(false);
+  CLI::Option* preset_option = app.add_option("preset", *preset, "preset name under configs/ or a YAML path");
   app.add_option("overrides", *overrides, "dotted overrides, key=value");
+  app.add_flag("--doc", *doc,
+               "print the option tables instead (key, type, default, bound, what it sets): every setting, or with "
+               "a key prefix in place of the preset those under it (egowam config --doc model.trunk)");
   app.callback([=] {
+    if (*doc) {
+      std::cout << options::format_options(preset_option->count() ? *preset : "");
+      return;
+    }
     Config config = Config::load(*preset);
     config.apply_overrides(*overrides);
     // The values the trainer and the model would refuse, refused here too (a file holding

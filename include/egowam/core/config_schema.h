@@ -1,8 +1,8 @@
 #pragma once
 // The known configuration keys, so that a misspelt key is an error instead of a setting
-// nothing reads. The schema is every key of the shipped presets (configs/**.yaml, where
-// each area documents its struct's keys with their defaults) plus the optional keys that
-// the structs read with a fallback and no preset sets (config_schema.cpp). Maps keyed by
+// nothing reads. The schema is every row of the option tables (core/options.h), every key of
+// the shipped presets (configs/**.yaml), and the optional keys that code outside a table reads
+// with a fallback and no preset sets (config_schema.cpp). Maps keyed by
 // user-chosen names (embodiments, datasets) are wildcards: `train.data.*`.
 // tests/core/config_schema_test.cpp scans src/ for every literal dotted key that code
 // reads and requires the schema to know it, so a new struct key cannot be forgotten here.

@@ -6,18 +6,13 @@
 #include <string>
 
 #include "egowam/model/dense.h"
+#include "egowam/model/kernels.h"
 
 namespace egowam::model {
 
-/// How attention computes its products on CPU float tensors (process-wide; bench model's
-/// --attention sets it). kHeads: one BLAS call per head and product, the heads over the intra-op
-/// threads, forward and backward (attention.cpp), where the BLAS's sgemm is linked and no
-/// attention dropout is active; kTorch: LibTorch's matmul / broadcast ops, the reference.
-enum class AttentionKernel { kHeads, kTorch };
-void set_attention_kernel(AttentionKernel kernel);
-AttentionKernel attention_kernel();
-/// "heads" | "torch"; anything else is a one-line error naming the value.
-AttentionKernel parse_attention_kernel(const std::string& name);
+/// Whether the BLAS sgemm the kHeads kernel calls is linked (model/kernels.h: kernels().attention
+/// picks the kernel).
+bool attention_blas_available();
 
 struct AttentionOptions {
   AttentionOptions(int64_t width, int64_t heads) : width_(width), heads_(heads) {}

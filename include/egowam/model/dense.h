@@ -9,24 +9,13 @@
 // and checkpoints as torch::nn::Linear.
 #include <torch/torch.h>
 
+#include "egowam/model/kernels.h"
+
 namespace egowam::model {
 
-/// Which GEMM a Dense layer uses on CPU float tensors.
-enum class DenseBackend {
-  kAuto,    // oneDNN's sgemm where libdnnl is loaded; else mkldnn_linear from
-            // dense_onednn_min_work multiply-adds and BLAS below
-  kBlas,    // always LibTorch's linear (BLAS): the reference, for A/B
-  kOneDnn,  // always oneDNN's inner-product primitive (mkldnn_linear) where it applies
-  kGemm,    // always oneDNN's sgemm (an error where no libdnnl is loaded)
-};
-
-/// Process-wide; bench model's --linear sets it. Default kAuto.
-void set_dense_backend(DenseBackend backend);
-DenseBackend dense_backend();
 /// Whether oneDNN's sgemm (libdnnl.so.2) is loaded in this process (Debian's LibTorch links it).
+/// Which GEMM a layer uses is kernels().dense (model/kernels.h).
 bool dense_gemm_available();
-/// "auto" | "blas" | "onednn" | "gemm"; anything else is a one-line error naming the value.
-DenseBackend parse_dense_backend(const std::string& name);
 
 /// Multiply-adds (rows x in x out) from which kAuto takes oneDNN (2^24, from the sweep in
 /// bench/RESULTS.md: the break-even lies between 2^21 and 2^23 at one thread, 2^23 and 2^24 at two).

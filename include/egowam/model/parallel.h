@@ -24,17 +24,6 @@ void run_concurrently(const std::vector<std::function<void()>>& tasks);
 /// wait for each other.
 void run_side_by_side(const std::vector<std::function<void()>>& tasks);
 
-/// How inference uses the intra-op threads (process-wide; bench model's --inference-threads sets
-/// it). kPerOp: every op on all the threads (LibTorch's way), the stems one after the other;
-/// kPerTask: every op on one thread, and the ego and wrist stems side by side, one thread each;
-/// kAuto: kPerTask where a stem's work per image is small enough that splitting each op costs
-/// more than it gains (WamImpl::per_task). Training always runs per op.
-enum class InferenceThreads { kAuto, kPerOp, kPerTask };
-void set_inference_threads(InferenceThreads mode);
-InferenceThreads inference_threads();
-/// "auto" | "per-op" | "per-task"; anything else is a one-line error naming the value.
-InferenceThreads parse_inference_threads(const std::string& name);
-
 /// Sets LibTorch's intra-op threads to `threads` for its lifetime and restores them after;
 /// 0 leaves them as they are.
 class IntraOpThreads {

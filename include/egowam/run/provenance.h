@@ -30,7 +30,9 @@ nlohmann::json read_run_provenance(const std::string& run_dir);
 void write_run_provenance(const std::string& run_dir, const nlohmann::json& record);
 
 /// The dotted leaf keys whose values differ between two configs, as "key: a -> b" (missing:
-/// "(none)"), skipping keys under any of the `ignore` prefixes.
+/// "(none)"), skipping keys under any of the `ignore` prefixes, and keys one side lacks while
+/// the other holds their option table's default (core/options.h): a key added to the presets
+/// at its default does not make older runs stale.
 std::vector<std::string> config_differences(const Config& before, const Config& after,
                                             const std::vector<std::string>& ignore = {});
 
