@@ -122,7 +122,7 @@ if(EGOWAM_SUBSET STREQUAL "all")
   # The simulator renders through OSMesa or EGL, loaded at run time (src/sim/gl_context.h); it
   # needs EGL's headers (libegl-dev) to build and one of the two libraries to render.
   find_path(EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
-  set(EGOWAM_AREAS core geometry io run data targets model train policy sim serve eval analysis pipeline)
+  set(EGOWAM_AREAS core geometry io run data targets model train policy sim importers serve eval analysis pipeline)
 else()
   set(EGOWAM_AREAS core geometry model policy train)  # train: its process group alone
 endif()
@@ -172,7 +172,7 @@ if(EGOWAM_SUBSET STREQUAL "all")
                  tools/egowam/verbs_io.cpp tools/egowam/verbs_model.cpp tools/egowam/verbs_sim.cpp
                  tools/egowam/verbs_study.cpp tools/egowam/verbs_serve.cpp tools/egowam/verbs_targets.cpp
                  tools/egowam/verbs_train.cpp)
-  target_link_libraries(egowam_cli PRIVATE egowam_pipeline CLI11::CLI11)
+  target_link_libraries(egowam_cli PRIVATE egowam_pipeline egowam_importers CLI11::CLI11)
   target_compile_definitions(egowam_cli PRIVATE EGOWAM_WITH_HDF5=1)  # main reports HDF5's exceptions
   # The model subset's command-line tool (below) linked here too, against the model alone: a verb
   # of it that reaches past the model breaks this link in every build (CI's too), not first in

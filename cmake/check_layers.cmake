@@ -2,7 +2,7 @@
 # (docs/architecture.md). Run as `cmake -DROOT=<repo> -P cmake/check_layers.cmake`: prints one
 # line per violation (file, line's include, the two areas) and exits non-zero if any.
 # The order, bottom to top; areas joined by '|' share a level and may not include each other.
-set(layers "core;geometry;io;run;data;targets;model;train;policy|sim;serve;eval;analysis;pipeline;tools")
+set(layers "core;geometry;io;run;data;targets;model;train;policy|sim;importers;serve;eval;analysis;pipeline;tools")
 set(level 0)
 foreach(entry ${layers})
   string(REPLACE "|" ";" names "${entry}")

@@ -62,19 +62,21 @@ egowam_add_test(geometry LIBS egowam_geometry
 egowam_add_test(io LIBS egowam_data
   SOURCES tests/io/episode_store_test.cpp tests/io/dataset_test.cpp tests/io/inspect_test.cpp tests/io/npy_test.cpp)
 egowam_add_test(io_torch TORCH LIBS egowam_io_torch SOURCES tests/io/safetensors_test.cpp)
-# The robot-log importer's tests replay trajectories through the simulator's kinematics.
-egowam_add_test(io_import LIBS egowam_sim
-  SOURCES tests/io/import/synthetic_aria.cpp tests/io/import/aria_import_test.cpp tests/io/import/fisheye_test.cpp
-          tests/io/import/robot_import_test.cpp tests/io/import/tracks_import_test.cpp)
-# EgoVerse Zarr: against the Python fixture and reader (tests/io/zarr/), and the binary's exit codes.
-egowam_add_test(io_egoverse LIBS egowam_io SOURCES tests/io/import/egoverse_test.cpp)
+egowam_add_test(io_import LIBS egowam_io SOURCES tests/io/import/fisheye_test.cpp)
+# The importers: the robot-log importer's tests replay trajectories through the simulator's
+# kinematics; EgoVerse Zarr against the Python fixture and reader (tests/io/zarr/), LeRobot
+# against its fixtures (tests/io/parquet/), and the binary's exit codes.
+egowam_add_test(importers LIBS egowam_importers egowam_data
+  SOURCES tests/importers/synthetic_aria.cpp tests/importers/aria_import_test.cpp tests/importers/episode_batch_test.cpp
+          tests/importers/robot_import_test.cpp tests/importers/tracks_import_test.cpp)
+egowam_add_test(importers_egoverse LIBS egowam_importers SOURCES tests/importers/egoverse_test.cpp)
 egowam_add_test(io_parquet LIBS egowam_io SOURCES tests/io/parquet/parquet_test.cpp)
 egowam_add_test(io_video LIBS egowam_io SOURCES tests/io/video/video_test.cpp)
-egowam_add_test(io_lerobot LIBS egowam_io SOURCES tests/io/import/lerobot_test.cpp)
-target_compile_definitions(egowam_test_io_lerobot PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
-add_dependencies(egowam_test_io_lerobot egowam_cli)
-target_compile_definitions(egowam_test_io_egoverse PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
-add_dependencies(egowam_test_io_egoverse egowam_cli)
+egowam_add_test(importers_lerobot LIBS egowam_importers SOURCES tests/importers/lerobot_test.cpp)
+foreach(t importers_lerobot importers_egoverse)
+  target_compile_definitions(egowam_test_${t} PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
+  add_dependencies(egowam_test_${t} egowam_cli)
+endforeach()
 egowam_add_test(data LIBS egowam_data
   SOURCES tests/data/action_chunk_test.cpp tests/data/normalizer_test.cpp tests/data/quantile_test.cpp
           tests/data/stats_test.cpp tests/data/relabel_test.cpp tests/data/synthetic_test.cpp)
@@ -131,9 +133,9 @@ egowam_add_test(pipeline TORCH LIBS egowam_pipeline
   SOURCES tests/pipeline/demo_test.cpp tests/pipeline/pretrain_test.cpp tests/pipeline/findings_test.cpp
           tests/pipeline/jobs_test.cpp tests/pipeline/info_test.cpp)
 target_include_directories(egowam_test_pipeline PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
-egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline
-  SOURCES tests/pipeline/study_test.cpp tests/eval/policy_learning_test.cpp tests/io/import/cotrain_test.cpp
-          tests/io/import/synthetic_aria.cpp tests/cli/config_verb_test.cpp)
+egowam_add_test(integration TORCH LABEL integration LIBS egowam_pipeline egowam_importers
+  SOURCES tests/pipeline/study_test.cpp tests/eval/policy_learning_test.cpp tests/importers/cotrain_test.cpp
+          tests/importers/synthetic_aria.cpp tests/cli/config_verb_test.cpp)
 target_compile_definitions(egowam_test_integration PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
 target_include_directories(egowam_test_integration PRIVATE ${CMAKE_SOURCE_DIR}/src)  # the study's private headers
 add_dependencies(egowam_test_integration egowam_cli)

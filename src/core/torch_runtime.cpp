@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "egowam/core/allocator.h"
+#include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
 
@@ -77,6 +78,11 @@ void guard_convolution_gradients() {
 }
 
 int configure_runtime(int threads) {
+  // Thousands of OpenMP threads on a few cores run for minutes before the first op (issue 46:
+  // --threads 4096 took minutes, 100000 never finished): a bound well above any useful count.
+  const int cores = resolve_workers(0), most = kMaxThreadsPerCore * cores;
+  check(threads >= 0 && threads <= most, "--threads = ", threads, " must be in [0, ", most, "] (0: all cores; at most ",
+        kMaxThreadsPerCore, " x the ", cores, " cores of this machine)");
   tune_allocator();
   at::set_num_threads(resolve_workers(threads));
   return at::get_num_threads();

@@ -1,5 +1,6 @@
-# Episode store, dataset folders, npy/npz, Zarr v3, and the real-data importers and exporters
-# (Aria MPS, robot logs, tracker outputs, EgoVerse Zarr episodes), Parquet (LeRobot tables).
+# Episode store, dataset folders, npy/npz, Zarr v3, Parquet (LeRobot tables), video, and the
+# real-data formats (CSV, pose tracks, point tracks, Aria MPS, fisheye, frames). The importers
+# and exporters built on them are src/importers/.
 egowam_library(egowam_io
   SOURCES src/io/hdf5_util.cpp src/io/episode_store.cpp src/io/dataset.cpp src/io/inspect.cpp src/io/npy.cpp
           src/io/temporaries.cpp
@@ -8,12 +9,7 @@ egowam_library(egowam_io
           src/io/video.cpp
           src/io/import/csv.cpp src/io/import/pose_track.cpp src/io/import/point_tracks.cpp
           src/io/import/aria_mps.cpp src/io/import/fisheye.cpp src/io/import/frames.cpp
-          src/io/import/hand_resample.cpp src/io/import/episode_batch.cpp src/io/import/aria_import.cpp
-          src/io/import/robot_import.cpp src/io/import/tracks_import.cpp
-          src/io/import/egoverse_import.cpp src/io/import/egoverse_export.cpp
-          src/io/import/lerobot_import.cpp src/io/import/lerobot_export.cpp
   DEPS egowam_geometry ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} ${OpenCV_LIBS} ZLIB::ZLIB ${LIBZIP_TARGET} PkgConfig::ZSTD Snappy::snappy PkgConfig::LIBAV
-       mujoco::mujoco  # import-robot and import-lerobot forward kinematics
   INCLUDES ${HDF5_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # safetensors reads and writes torch tensors.
 egowam_library(egowam_io_torch TORCH

@@ -1,8 +1,10 @@
 #include "egowam/run/identity.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <vector>
 
 #include <sys/stat.h>
 
@@ -67,6 +69,19 @@ std::string file_fingerprint(const std::string& path) {
 std::string file_hash(const std::string& path) {
   check(fs::exists(path) && !fs::is_directory(path), path, ": missing (cannot hash it)");
   return file_fingerprint(path);
+}
+
+std::string folder_fingerprint(const std::string& dir) {
+  check(fs::is_directory(dir), dir, ": not a folder (cannot fingerprint it)");
+  std::vector<std::string> lines;
+  for (const auto& item : std::filesystem::recursive_directory_iterator(dir)) {
+    if (!item.is_regular_file()) continue;
+    lines.push_back(std::filesystem::relative(item.path(), dir).string() + " " + file_fingerprint(item.path().string()));
+  }
+  std::sort(lines.begin(), lines.end());
+  std::string all;
+  for (const auto& line : lines) all += line + "\n";
+  return fs::hash_hex(all.data(), all.size());
 }
 
 std::string checkpoint_fingerprint(const std::string& checkpoint_dir) {

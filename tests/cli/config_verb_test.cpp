@@ -55,5 +55,18 @@ TEST(ConfigVerb, DocPrintsTheOptionTables) {
   EXPECT_NE(out.find("no config key starts with 'model.trunkk'"), std::string::npos) << out;
 }
 
+// Issue 46: `--threads 4096` ran for minutes and 100000 never finished; a count above 8 x the
+// cores is now a one-line error before any thread starts.
+TEST(ConfigVerb, AThreadCountFarAboveTheCoresIsRefused) {
+  for (const char* threads : {"4096", "100000", "-3"}) {
+    auto [rc, out] = testing::run_command(std::string(EGOWAM_BINARY) + " --threads " + threads + " config smoke");
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(std::string("--threads = ") + threads + " must be in [0, "), std::string::npos) << out;
+    EXPECT_EQ(out.find('\n'), out.size() - 1) << out;
+  }
+  auto [rc, out] = testing::run_command(std::string(EGOWAM_BINARY) + " --threads 2 config smoke");
+  EXPECT_EQ(rc, 0) << out;
+}
+
 }  // namespace
 }  // namespace egowam

@@ -14,7 +14,6 @@
 #include "egowam/core/fs.h"
 #include "egowam/data/synthetic.h"
 #include "egowam/io/episode_store.h"
-#include "egowam/io/import/episode_batch.h"
 #include "egowam/io/inspect.h"
 #include "egowam/io/temporaries.h"
 #include "io/full_disk.h"
@@ -368,19 +367,6 @@ TEST_F(DatasetTest, PngIntoMissingFolderIsAnErrorNamingIt) {
   EXPECT_FALSE(stdfs::exists(path("no")));
   export_frame_png(episode, "ego", 0, path("frame.png"));
   EXPECT_TRUE(stdfs::exists(path("frame.png")));
-}
-
-// An import removes the staging folders killed imports into the same folder left.
-TEST_F(DatasetTest, ImportRemovesTheStagingFoldersOfKilledImports) {
-  const std::string dir = path("imported");
-  const std::string stale = dir + ".tmp-" + std::to_string(dead_pid()) + "-0";
-  fs::ensure_dir(fs::join(stale, "episodes"));
-  fs::write_text_atomic(fs::join(stale, "episodes/ep_000000.h5"), "partial");
-  import::EpisodeBatch batch(dir, "test", 0);
-  EXPECT_FALSE(stdfs::exists(stale));
-  batch.add(data::make_synthetic_episode("human", 1, tiny()));
-  batch.commit();
-  EXPECT_EQ(Dataset::open(dir).size(), 1);
 }
 
 }  // namespace

@@ -68,6 +68,25 @@ TEST_F(IdentityTest, AMissingFileHasNoHash) {
 }
 
 // A checkpoint's identity is its weights' hash, and the EMA weights' after a "+" when present.
+// A folder (an import's input) is every file's path and content: a same-size edit, a rename or
+// a new file each change it; the same files written again do not; a missing folder throws.
+TEST_F(IdentityTest, AFolderIsEveryFilesPathAndContent) {
+  const std::string store = fs::join(dir_, "store.zarr");
+  fs::write_text_atomic(fs::join(store, "zarr.json"), "{}");
+  fs::write_text_atomic(fs::join(store, "ts/c/0"), "0123456789");
+  const std::string first = folder_fingerprint(store);
+  fs::write_text_atomic(fs::join(store, "ts/c/0"), "0123456789");
+  EXPECT_EQ(folder_fingerprint(store), first);
+  fs::write_text_atomic(fs::join(store, "ts/c/0"), "0123456788");  // same size
+  const std::string edited = folder_fingerprint(store);
+  EXPECT_NE(edited, first);
+  stdfs::rename(fs::join(store, "ts/c/0"), fs::join(store, "ts/c/1"));
+  EXPECT_NE(folder_fingerprint(store), edited);
+  fs::write_text_atomic(fs::join(store, "extra"), "");
+  EXPECT_NE(folder_fingerprint(store), edited);
+  EXPECT_THROW(folder_fingerprint(fs::join(dir_, "absent")), Error);
+}
+
 TEST_F(IdentityTest, ACheckpointIsItsWeightsAndItsEmaWeights) {
   EXPECT_THROW(checkpoint_fingerprint(dir_), Error);
   fs::write_text_atomic(fs::join(dir_, "weights.safetensors"), "raw");

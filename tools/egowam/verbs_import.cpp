@@ -3,11 +3,11 @@
 #include <iostream>
 
 #include "egowam/core/config.h"
-#include "egowam/io/import/aria_import.h"
-#include "egowam/io/import/egoverse.h"
-#include "egowam/io/import/lerobot.h"
-#include "egowam/io/import/robot_import.h"
-#include "egowam/io/import/tracks_import.h"
+#include "egowam/importers/aria_import.h"
+#include "egowam/importers/egoverse.h"
+#include "egowam/importers/lerobot.h"
+#include "egowam/importers/robot_import.h"
+#include "egowam/importers/tracks_import.h"
 #include "verbs.h"
 
 namespace egowam::cli {
@@ -23,7 +23,7 @@ Config import_config(const std::string& config, const std::vector<std::string>& 
 VerbRegistrar import_aria_verb(
     "import-aria", "import a Project Aria recording (MPS outputs + RGB frames) as human episodes",
     [](CLI::App& app) {
-      auto o = std::make_shared<io::import::AriaImportOptions>();
+      auto o = std::make_shared<importers::AriaImportOptions>();
       auto config = std::make_shared<std::string>("import/default");
       auto overrides = std::make_shared<std::vector<std::string>>();
       app.add_option("--mps", o->mps_dir, "MPS output folder (closed_loop_trajectory.csv, online_calibration.jsonl, "
@@ -39,7 +39,7 @@ VerbRegistrar import_aria_verb(
       app.add_option("--config", *config, "preset or YAML with an import.aria section")->capture_default_str();
       app.add_option("--set", *overrides, "dotted overrides, e.g. import.aria.max_hand_gap_s=0.3");
       app.callback([=] {
-        io::import::AriaImportOptions opts = io::import::AriaImportOptions::from_config(import_config(*config, *overrides));
+        importers::AriaImportOptions opts = importers::AriaImportOptions::from_config(import_config(*config, *overrides));
         opts.mps_dir = o->mps_dir;
         opts.frames = o->frames;
         opts.timestamps = o->timestamps;
@@ -47,14 +47,14 @@ VerbRegistrar import_aria_verb(
         opts.overwrite = o->overwrite;
         opts.task = o->task;
         opts.scene = o->scene;
-        std::cout << io::import::import_aria(opts).to_string();
+        std::cout << importers::import_aria(opts).to_string();
       });
     });
 
 VerbRegistrar import_robot_verb(
     "import-robot", "import a robot teleoperation log (CSV + images) as a robot episode, EE poses by FK",
     [](CLI::App& app) {
-      auto o = std::make_shared<io::import::RobotImportOptions>();
+      auto o = std::make_shared<importers::RobotImportOptions>();
       auto urdf = std::make_shared<std::string>();
       auto mjcf = std::make_shared<std::string>();
       auto config = std::make_shared<std::string>("import/default");
@@ -77,7 +77,7 @@ VerbRegistrar import_robot_verb(
       app.add_option("--set", *overrides, "dotted overrides, e.g. import.robot.frame=model");
       app.callback([=] {
         if (urdf->empty() && mjcf->empty()) fail_usage("import-robot: give --urdf or --mjcf");
-        io::import::RobotImportOptions opts = io::import::RobotImportOptions::from_config(import_config(*config, *overrides));
+        importers::RobotImportOptions opts = importers::RobotImportOptions::from_config(import_config(*config, *overrides));
         opts.logs = o->logs;
         opts.model = urdf->empty() ? *mjcf : *urdf;
         opts.cameras = o->cameras;
@@ -86,13 +86,13 @@ VerbRegistrar import_robot_verb(
         opts.task = o->task;
         opts.scene = o->scene;
         opts.success = *success;
-        std::cout << io::import::import_robot(opts).to_string();
+        std::cout << importers::import_robot(opts).to_string();
       });
     });
 
 VerbRegistrar import_tracks_verb(
     "import-tracks", "attach 3D point tracks (SpaTrackerV2 npz / Track4World npy) to an episode", [](CLI::App& app) {
-      auto o = std::make_shared<io::import::TracksImportOptions>();
+      auto o = std::make_shared<importers::TracksImportOptions>();
       auto config = std::make_shared<std::string>("import/default");
       auto overrides = std::make_shared<std::vector<std::string>>();
       app.add_option("--tracker", o->tracker, "spatracker2 | track4world")->required();
@@ -104,8 +104,8 @@ VerbRegistrar import_tracks_verb(
       app.add_option("--config", *config, "preset or YAML with an import.tracks section")->capture_default_str();
       app.add_option("--set", *overrides, "dotted overrides, e.g. import.tracks.stride=2");
       app.callback([=] {
-        io::import::TracksImportOptions opts =
-            io::import::TracksImportOptions::from_config(import_config(*config, *overrides));
+        importers::TracksImportOptions opts =
+            importers::TracksImportOptions::from_config(import_config(*config, *overrides));
         opts.tracker = o->tracker;
         opts.files = o->files;
         opts.episode = o->episode;
@@ -113,13 +113,13 @@ VerbRegistrar import_tracks_verb(
           opts.timestamps = o->timestamps;
           opts.align = "timestamps";
         }
-        std::cout << io::import::import_tracks(opts).to_string();
+        std::cout << importers::import_tracks(opts).to_string();
       });
     });
 
 VerbRegistrar import_egoverse_verb(
     "import-egoverse", "import EgoVerse Zarr episodes (Aria human, Eva robot) as a dataset", [](CLI::App& app) {
-      auto o = std::make_shared<io::import::EgoverseImportOptions>();
+      auto o = std::make_shared<importers::EgoverseImportOptions>();
       auto config = std::make_shared<std::string>("import/default");
       auto overrides = std::make_shared<std::vector<std::string>>();
       auto intrinsics = std::make_shared<std::string>();
@@ -135,22 +135,22 @@ VerbRegistrar import_egoverse_verb(
       app.add_option("--config", *config, "preset or YAML with an import.egoverse section")->capture_default_str();
       app.add_option("--set", *overrides, "dotted overrides, e.g. import.egoverse.gripper_open=1");
       app.callback([=] {
-        io::import::EgoverseImportOptions opts =
-            io::import::EgoverseImportOptions::from_config(import_config(*config, *overrides));
+        importers::EgoverseImportOptions opts =
+            importers::EgoverseImportOptions::from_config(import_config(*config, *overrides));
         opts.inputs = o->inputs;
         opts.out = o->out;
         opts.jobs = o->jobs;
         opts.overwrite = o->overwrite;
         if (!intrinsics->empty()) opts.intrinsics = *intrinsics;
         if (!extrinsics->empty()) opts.extrinsics = *extrinsics;
-        std::cout << io::import::import_egoverse(opts).to_string();
+        std::cout << importers::import_egoverse(opts).to_string();
       });
     });
 
 VerbRegistrar export_egoverse_verb(
     "export-egoverse", "write a dataset's episodes as EgoVerse Zarr episodes (the inverse of import-egoverse)",
     [](CLI::App& app) {
-      auto o = std::make_shared<io::import::EgoverseExportOptions>();
+      auto o = std::make_shared<importers::EgoverseExportOptions>();
       auto config = std::make_shared<std::string>("import/default");
       auto overrides = std::make_shared<std::vector<std::string>>();
       auto extrinsics = std::make_shared<std::string>();
@@ -164,21 +164,21 @@ VerbRegistrar export_egoverse_verb(
           ->capture_default_str();
       app.add_option("--set", *overrides, "dotted overrides, e.g. import.egoverse.gripper_open=1");
       app.callback([=] {
-        const io::import::EgoverseImportOptions shared =
-            io::import::EgoverseImportOptions::from_config(import_config(*config, *overrides));
-        io::import::EgoverseExportOptions opts = *o;
+        const importers::EgoverseImportOptions shared =
+            importers::EgoverseImportOptions::from_config(import_config(*config, *overrides));
+        importers::EgoverseExportOptions opts = *o;
         opts.hands = shared.hands;
         opts.gripper_open = shared.gripper_open;
         opts.gripper_closed = shared.gripper_closed;
         opts.extrinsics = extrinsics->empty() ? shared.extrinsics : *extrinsics;
-        std::cout << io::import::export_egoverse(opts).to_string();
+        std::cout << importers::export_egoverse(opts).to_string();
       });
     });
 
 VerbRegistrar import_lerobot_verb(
     "import-lerobot", "import a LeRobot dataset (v2.0, v2.1 or v3.0: Parquet tables and MP4 videos) as egowam episodes",
     [](CLI::App& app) {
-      auto o = std::make_shared<io::import::LerobotImportOptions>();
+      auto o = std::make_shared<importers::LerobotImportOptions>();
       app.add_option("root", o->root, "LeRobot dataset root (the folder holding meta/info.json)")->required();
       app.add_option("--out", o->out, "new dataset folder")->required();
       app.add_option("--embodiment", o->embodiment, "robot | human | relabel")->capture_default_str();
@@ -190,13 +190,13 @@ VerbRegistrar import_lerobot_verb(
           ->capture_default_str();
       app.add_option("--compression", o->compression, "deflate level of the episode images")->capture_default_str();
       app.add_flag("--overwrite", o->overwrite, "replace an existing dataset in --out");
-      app.callback([=] { std::cout << io::import::import_lerobot(*o).to_string("import-lerobot"); });
+      app.callback([=] { std::cout << importers::import_lerobot(*o).to_string("import-lerobot"); });
     });
 
 VerbRegistrar export_lerobot_verb(
     "export-lerobot", "write a dataset's episodes as a LeRobot dataset (v3.0 or v2.1: Parquet tables, MP4 videos, meta/)",
     [](CLI::App& app) {
-      auto o = std::make_shared<io::import::LerobotExportOptions>();
+      auto o = std::make_shared<importers::LerobotExportOptions>();
       app.add_option("dataset", o->dataset, "egowam dataset folder")->required();
       app.add_option("--out", o->out, "new LeRobot dataset root")->required();
       app.add_option("--version", o->version, "v3.0 | v2.1")->capture_default_str()->check(CLI::IsMember({"v3.0", "v2.1"}));
@@ -209,7 +209,7 @@ VerbRegistrar export_lerobot_verb(
           ->capture_default_str()
           ->check(CLI::IsMember({"video", "parquet"}));
       app.add_flag("--overwrite", o->overwrite, "replace an existing --out folder");
-      app.callback([=] { std::cout << io::import::export_lerobot(*o).to_string("export-lerobot"); });
+      app.callback([=] { std::cout << importers::export_lerobot(*o).to_string("export-lerobot"); });
     });
 
 }  // namespace

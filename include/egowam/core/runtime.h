@@ -11,7 +11,9 @@ namespace egowam {
 /// Tunes the heap (core/allocator.h, once) and sets LibTorch's intra-op thread count (0: all
 /// cores; LibTorch 1.13 starts with one here), which sets the OpenMP pool that Debian's OpenBLAS
 /// (openmp build) also uses. Returns the count.
+/// Throws naming the value for a count below 0 or above kMaxThreadsPerCore x the cores.
 int configure_runtime(int threads);
+inline constexpr int kMaxThreadsPerCore = 8;
 /// "" where this LibTorch's oneDNN convolution gradients match its own kernels' on one and on
 /// two threads, on a vision stem's start (a 7x7 stride-2 convolution of 3 channels, ReLU,
 /// max-pool, a 3x3 convolution of 8 channels); else which thread counts are wrong and by how

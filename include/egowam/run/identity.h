@@ -7,6 +7,7 @@
 //   dataset     its manifest's episode list, each episode file's size, its collect.json
 //               (timings left out)
 //   checkpoint  weights.safetensors, "+" ema.safetensors where the folder has one
+//   folder      every regular file below it: relative path and content (an import's input)
 // Torch-free.
 #include <string>
 
@@ -23,6 +24,11 @@ std::string dataset_fingerprint(const std::string& dir);
 std::string file_fingerprint(const std::string& path);
 /// The same, throwing naming the file when it is absent (an encoder's weights, a cache input).
 std::string file_hash(const std::string& path);
+
+/// A folder's content hash (hex): every regular file below it, by relative path and bytes, so a
+/// same-size edit of any file changes it (issue 46: a name-and-size fingerprint kept an episode
+/// whose timestamps had moved). Throws naming the folder when it is not one.
+std::string folder_fingerprint(const std::string& dir);
 
 /// A checkpoint folder's weights hash: weights.safetensors, "+" the EMA weights' hash when the
 /// folder has them (model/checkpoint.h). Throws naming the file when the weights are missing.

@@ -1,4 +1,4 @@
-#include "egowam/io/import/aria_import.h"
+#include "egowam/importers/aria_import.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -11,9 +11,12 @@
 #include "egowam/core/error.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
-#include "io/import/synthetic_aria.h"
+#include "importers/synthetic_aria.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;          // the episode store and datasets the imports write
+using namespace io::import;  // the formats they read
 namespace {
 namespace stdfs = std::filesystem;
 using testing::SyntheticAria;
@@ -485,9 +488,9 @@ TEST_F(AriaMalformed, BadNumber) {
 }
 
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers
 
-namespace egowam::io::import {
+namespace egowam::importers {
 namespace {
 // Not a test: writes the synthetic recording to $EGOWAM_FIXTURE_DIR for trying the CLI by hand
 // (run with --gtest_also_run_disabled_tests --gtest_filter='*WriteSyntheticRecording').
@@ -501,4 +504,4 @@ TEST(AriaFixture, DISABLED_WriteSyntheticRecording) {
   rec.write(dir);
 }
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

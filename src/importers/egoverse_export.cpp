@@ -21,7 +21,9 @@
 #include "egowam/io/temporaries.h"
 #include "egowam/io/zarr.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
 
 using json = nlohmann::json;
 using namespace egoverse;
@@ -225,4 +227,4 @@ EgoverseExportSummary export_egoverse(const EgoverseExportOptions& o) {
   return summary;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

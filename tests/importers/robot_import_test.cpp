@@ -1,4 +1,4 @@
-#include "egowam/io/import/robot_import.h"
+#include "egowam/importers/robot_import.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -15,9 +15,11 @@
 #include "egowam/io/episode_store.h"
 #include "egowam/sim/kinematics.h"
 #include "egowam/sim/scene.h"
-#include "io/import/synthetic_aria.h"
+#include "importers/synthetic_aria.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;          // the episode store and datasets the imports write
 namespace {
 namespace stdfs = std::filesystem;
 
@@ -282,4 +284,4 @@ TEST_F(RobotMalformed, NonRigidExtrinsics) {
 }
 
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

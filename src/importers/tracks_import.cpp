@@ -1,4 +1,4 @@
-#include "egowam/io/import/tracks_import.h"
+#include "egowam/importers/tracks_import.h"
 
 #include <algorithm>
 #include <cmath>
@@ -14,7 +14,11 @@
 #include "egowam/io/npy.h"
 #include "egowam/io/import/point_tracks.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
+using namespace io::import;  // the formats it reads
+
 namespace stdfs = std::filesystem;
 
 TracksImportOptions TracksImportOptions::from_config(const Config& config) {
@@ -226,4 +230,4 @@ TracksImportSummary import_tracks(const TracksImportOptions& o) {
   return s;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -1,5 +1,5 @@
 #pragma once
-// What import-egoverse and export-egoverse share (src/io/import/egoverse_import.cpp defines it):
+// What import-egoverse and export-egoverse share (src/importers/egoverse_import.cpp defines it):
 // the pose layout, the hand keypoint convention (both directions, so that an exported hand
 // imports to the same grasp frame), the named intrinsics and the extrinsics files.
 #include <Eigen/Core>
@@ -12,9 +12,9 @@
 
 #include "egowam/geometry/grasp_frame.h"
 #include "egowam/geometry/se3.h"
-#include "egowam/io/import/egoverse.h"
+#include "egowam/importers/egoverse.h"
 
-namespace egowam::io::import::egoverse {
+namespace egowam::importers::egoverse {
 
 inline constexpr int kKeypoints = 21;  // MANO21 slots, xyz each
 /// EgoVerse marks a failed keypoint estimate with 1e9; anything this large is not a position.
@@ -66,4 +66,4 @@ geo::SE3 palm_from_grasp(const geo::SE3& grasp, const EgoverseHandOptions& hands
 /// "human" for aria_* / mecka_*, "robot" for eva_*; throws naming `where` otherwise.
 std::string platform_of(const std::string& embodiment, const std::string& where);
 
-}  // namespace egowam::io::import::egoverse
+}  // namespace egowam::importers::egoverse

@@ -21,7 +21,7 @@
 
 #include "egowam/core/config.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
 
 struct TracksImportOptions {
   std::string tracker;              // "spatracker2" or "track4world"
@@ -53,4 +53,4 @@ struct TracksImportSummary {
 
 TracksImportSummary import_tracks(const TracksImportOptions& options);
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -21,7 +21,7 @@
 #include <cstdint>
 #include <string>
 
-namespace egowam::io::import {
+namespace egowam::importers {
 
 struct LerobotExportOptions {
   std::string dataset;             // an egowam dataset folder
@@ -53,4 +53,4 @@ struct LerobotSummary {
 LerobotSummary export_lerobot(const LerobotExportOptions& options);
 LerobotSummary import_lerobot(const LerobotImportOptions& options);
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

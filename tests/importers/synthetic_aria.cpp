@@ -1,4 +1,4 @@
-#include "io/import/synthetic_aria.h"
+#include "importers/synthetic_aria.h"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -11,7 +11,7 @@
 #include "egowam/geometry/quaternion.h"
 #include "egowam/geometry/rotation.h"
 
-namespace egowam::io::import::testing {
+namespace egowam::importers::testing {
 namespace stdfs = std::filesystem;
 
 geo::SE3 SyntheticAria::T_world_device(double t) const {
@@ -244,4 +244,4 @@ void write_lines(const std::string& path, const std::vector<std::string>& lines)
   for (const auto& l : lines) out << l << "\n";
 }
 
-}  // namespace egowam::io::import::testing
+}  // namespace egowam::importers::testing

@@ -19,13 +19,15 @@
 #include "egowam/geometry/quaternion.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
-#include "egowam/io/import/lerobot.h"
+#include "egowam/importers/lerobot.h"
 #include "egowam/io/parquet.h"
 #include "egowam/io/temporaries.h"
 #include "egowam/io/video.h"
 #include "lerobot_common.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
 namespace lerobot {
 
 void pose_to_xyzw(const geo::SE3& pose, float* out) {
@@ -411,4 +413,4 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
   return summary;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "egowam/core/config.h"
-#include "egowam/io/import/hand_resample.h"
+#include "egowam/importers/hand_resample.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
 
 struct AriaImportOptions {
   std::string mps_dir;     // MPS output folder (closed_loop_trajectory.csv, ... also under slam/, hand_tracking/)
@@ -69,4 +69,4 @@ struct AriaImportSummary {
 /// input, leaving nothing behind.
 AriaImportSummary import_aria(const AriaImportOptions& options);
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -1,4 +1,4 @@
-#include "egowam/io/import/aria_import.h"
+#include "egowam/importers/aria_import.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -11,11 +11,15 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/io/import/aria_mps.h"
-#include "egowam/io/import/episode_batch.h"
+#include "egowam/importers/episode_batch.h"
 #include "egowam/io/import/fisheye.h"
 #include "egowam/io/import/frames.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
+using namespace io::import;  // the formats it reads
+
 
 AriaImportOptions AriaImportOptions::from_config(const Config& config) {
   AriaImportOptions o;
@@ -270,4 +274,4 @@ AriaImportSummary import_aria(const AriaImportOptions& o) {
   return summary;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

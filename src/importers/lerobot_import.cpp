@@ -23,13 +23,15 @@
 #include "egowam/core/log.h"
 #include "egowam/geometry/quaternion.h"
 #include "egowam/io/dataset.h"
-#include "egowam/io/import/lerobot.h"
-#include "egowam/io/import/robot_import.h"
+#include "egowam/importers/lerobot.h"
+#include "egowam/importers/robot_import.h"
 #include "egowam/io/parquet.h"
 #include "egowam/io/video.h"
 #include "lerobot_common.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
 namespace lerobot {
 
 geo::SE3 pose_from_quat(const double* v, const std::string& order, const std::string& where) {
@@ -317,7 +319,9 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   const std::string data_template = field<std::string>(info, "data_path", info_path);
   const std::string video_template = info.contains("video_path") && info["video_path"].is_string()
                                          ? info["video_path"].get<std::string>() : "";
-  const int64_t chunks_size = info.value("chunks_size", int64_t{1000});
+  // Episodes per chunk folder: 0 divided every episode index by zero (issue 46, SIGFPE).
+  const int64_t chunks_size = info.contains("chunks_size") ? field<int64_t>(info, "chunks_size", info_path) : 1000;
+  check(chunks_size > 0, info_path, ": chunks_size = ", chunks_size, " must be positive");
   if (map.wrists_optional)
     for (const char* wrist : {"wrist_left", "wrist_right"})
       if (!features.contains(map.cameras[wrist])) map.cameras.erase(wrist);
@@ -604,4 +608,4 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   return summary;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

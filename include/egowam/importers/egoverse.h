@@ -30,7 +30,7 @@
 #include "egowam/core/config.h"
 #include "egowam/io/episode.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
 
 /// Hand geometry shared by import and export (the defaults of import.aria).
 struct EgoverseHandOptions {
@@ -95,4 +95,4 @@ void write_egoverse_episode(const Episode& episode, const std::string& zarr_dir,
 /// Exports every episode of `options.dataset` (robot and human; relabel episodes are refused).
 EgoverseExportSummary export_egoverse(const EgoverseExportOptions& options);
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -6,7 +6,7 @@
 
 #include "egowam/geometry/se3.h"
 
-namespace egowam::io::import::lerobot {
+namespace egowam::importers::lerobot {
 
 inline constexpr int kArmDims = 8;         // x y z qx qy qz qw gripper
 inline constexpr int kStateDims = 2 * kArmDims;
@@ -20,4 +20,4 @@ geo::SE3 pose_from_quat(const double* v, const std::string& order, const std::st
 /// x y z roll pitch yaw (extrinsic X, then Y, then Z) -> pose.
 geo::SE3 pose_from_rpy(const double* v, const std::string& where);
 
-}  // namespace egowam::io::import::lerobot
+}  // namespace egowam::importers::lerobot

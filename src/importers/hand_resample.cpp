@@ -1,4 +1,4 @@
-#include "egowam/io/import/hand_resample.h"
+#include "egowam/importers/hand_resample.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,10 @@
 #include "egowam/core/error.h"
 #include "egowam/geometry/interpolate.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
+using namespace io::import;  // the formats it reads
 namespace {
 
 // A usable sample: its row, time, world-frame hand pose and tip distance.
@@ -171,4 +174,4 @@ HandAtFrames resample_hand(const HandTracking& tracking, const std::string& side
   return out;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -1,4 +1,4 @@
-#include "egowam/io/import/episode_batch.h"
+#include "egowam/importers/episode_batch.h"
 
 #include <filesystem>
 
@@ -6,7 +6,9 @@
 #include "egowam/io/dataset.h"
 #include "egowam/io/temporaries.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
 namespace stdfs = std::filesystem;
 
 EpisodeBatch::EpisodeBatch(std::string dataset_dir, const std::string& source, int compression, bool overwrite)
@@ -41,4 +43,4 @@ void EpisodeBatch::commit() {
   staging_->commit();
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

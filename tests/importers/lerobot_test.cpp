@@ -2,7 +2,7 @@
 // import back to the same poses, grippers, masks, joints and metadata, and to the same images
 // within video tolerance; the tables read the same in hyparquet; malformed datasets are one-line
 // errors that leave no dataset behind.
-#include "egowam/io/import/lerobot.h"
+#include "egowam/importers/lerobot.h"
 
 #include <gtest/gtest.h>
 
@@ -19,7 +19,9 @@
 #include "error_message.h"
 #include "shell.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;          // the episode store and datasets the imports write
 namespace {
 namespace stdfs = std::filesystem;
 using json = nlohmann::json;
@@ -277,6 +279,14 @@ TEST(LerobotImport, MalformedDatasetsAreOneLineErrorsAndLeaveNoDataset) {
   j["codebase_version"] = "v1.6";
   fs::write_text_atomic(info_path, j.dump());
   import_error("codebase_version = 'v1.6'");
+  // Issue 46: chunks_size 0 was a SIGFPE; a string there a raw JSON type error naming nothing.
+  j = json::parse(info);
+  j["chunks_size"] = 0;
+  fs::write_text_atomic(info_path, j.dump());
+  import_error(info_path + ": chunks_size = 0 must be positive");
+  j["chunks_size"] = "1000";
+  fs::write_text_atomic(info_path, j.dump());
+  import_error(info_path + ": key 'chunks_size' = \"1000\" has the wrong type");
   fs::write_text_atomic(info_path, info);
   const std::string video = fs::join(eo.out, "videos/chunk-000/observation.images.ego/episode_000001.mp4");
   stdfs::remove(video);
@@ -422,4 +432,4 @@ TEST(LerobotImport, AMapComputesPosesByForwardKinematics) {
 }
 
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

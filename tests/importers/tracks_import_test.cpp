@@ -1,4 +1,4 @@
-#include "egowam/io/import/tracks_import.h"
+#include "egowam/importers/tracks_import.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,7 +13,9 @@
 #include "egowam/io/episode_store.h"
 #include "egowam/io/npy.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;          // the episode store and datasets the imports write
 namespace {
 namespace stdfs = std::filesystem;
 
@@ -215,4 +217,4 @@ TEST(TracksImport, MissingKeyNamesTheFile) {
 }
 
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -1,4 +1,4 @@
-#include "egowam/io/import/robot_import.h"
+#include "egowam/importers/robot_import.h"
 
 #include <mujoco/mujoco.h>
 #include <nlohmann/json.hpp>
@@ -14,9 +14,14 @@
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/io/import/csv.h"
-#include "egowam/io/import/episode_batch.h"
+#include "egowam/sim/mujoco_handle.h"
+#include "egowam/importers/episode_batch.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
+using namespace io::import;  // the formats it reads
+
 namespace stdfs = std::filesystem;
 
 // ---- options ----------------------------------------------------------------------------
@@ -58,33 +63,31 @@ std::string RobotImportSummary::to_string() const {
 
 struct ModelKinematics::Impl {
   std::string path;
-  mjModel* m = nullptr;
+  sim::ModelPtr model;
+  sim::DataPtr data;
+  mjModel* m = nullptr;  // model.get(), data.get()
   mjData* d = nullptr;
 };
 
-ModelKinematics::ModelKinematics(const std::string& model_path) : impl_(new Impl) {
-  impl_->path = model_path;
-  if (!fs::exists(model_path)) {
-    delete impl_;
-    fail(model_path, ": no such model file (MJCF or URDF)");
-  }
+ModelKinematics::ModelKinematics(const std::string& model_path) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = model_path;
+  if (!fs::exists(model_path)) fail(model_path, ": no such model file (MJCF or URDF)");
   char error[1024] = {0};
-  impl_->m = mj_loadXML(model_path.c_str(), nullptr, error, sizeof(error));
-  if (!impl_->m) {
+  impl->model.reset(mj_loadXML(model_path.c_str(), nullptr, error, sizeof(error)));
+  if (!impl->model) {
     std::string msg(error);
     std::replace(msg.begin(), msg.end(), '\n', ' ');
-    delete impl_;
     fail(model_path, ": MuJoCo cannot load the model: ", msg);
   }
-  impl_->d = mj_makeData(impl_->m);
-  mj_kinematics(impl_->m, impl_->d);
+  impl->data = sim::make_data(impl->model.get());
+  impl->m = impl->model.get();
+  impl->d = impl->data.get();
+  mj_kinematics(impl->m, impl->d);
+  impl_ = std::move(impl);
 }
 
-ModelKinematics::~ModelKinematics() {
-  if (impl_->d) mj_deleteData(impl_->d);
-  if (impl_->m) mj_deleteModel(impl_->m);
-  delete impl_;
-}
+ModelKinematics::~ModelKinematics() = default;
 
 int ModelKinematics::joint_address(const std::string& joint) const {
   const int id = mj_name2id(impl_->m, mjOBJ_JOINT, joint.c_str());
@@ -304,4 +307,4 @@ RobotImportSummary import_robot(const RobotImportOptions& o) {
   return summary;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

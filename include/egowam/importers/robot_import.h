@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,7 @@
 #include "egowam/geometry/se3.h"
 #include "egowam/io/episode.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
 
 /// One arm: its joints (model joint names = CSV column names), its end-effector element
 /// (a site, else a body) with an optional offset in that element's frame, its gripper column.
@@ -85,7 +86,7 @@ class ModelKinematics {
 
  private:
   struct Impl;
-  Impl* impl_;
+  std::unique_ptr<Impl> impl_;  // the model and data, MuJoCo's handles owned (sim/mujoco_handle.h)
 };
 
 /// One log -> one episode (not written); throws egowam::Error naming file, row and column.
@@ -93,4 +94,4 @@ Episode robot_log_episode(const std::string& log, const RobotImportOptions& opti
 /// Runs the import of every log into one new dataset; nothing is written on any error.
 RobotImportSummary import_robot(const RobotImportOptions& options);
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -22,8 +22,11 @@
 #include "egowam/io/episode_store.h"
 #include "egowam/io/temporaries.h"
 #include "egowam/io/zarr.h"
+#include "egowam/run/identity.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;  // the episode store and dataset folders it writes
 
 using json = nlohmann::json;
 
@@ -547,25 +550,10 @@ std::string stem_of(const std::string& dir) {
   return name;
 }
 
-// What an episode's input is: every metadata file's text and every chunk file's name and size.
-std::string input_fingerprint(const std::string& dir) {
-  std::vector<std::string> lines;
-  for (const auto& item : std::filesystem::recursive_directory_iterator(dir)) {
-    if (!item.is_regular_file()) continue;
-    const std::string rel = std::filesystem::relative(item.path(), dir).string();
-    if (item.path().filename() == "zarr.json") lines.push_back(rel + "\n" + fs::read_text(item.path().string()));
-    else lines.push_back(rel + " " + std::to_string(item.file_size()));
-  }
-  std::sort(lines.begin(), lines.end());
-  std::string all;
-  for (const auto& l : lines) all += l + "\n";
-  return fs::hash_hex(all.data(), all.size());
-}
+// What an episode's input is: every file of its Zarr store, path and content (run/identity.h).
+std::string input_fingerprint(const std::string& dir) { return run::folder_fingerprint(dir); }
 
-std::string input_text_hash(const std::string& path) {
-  const std::string text = fs::read_text(path);
-  return fs::hash_hex(text.data(), text.size());
-}
+std::string input_text_hash(const std::string& path) { return run::file_hash(path); }
 
 json options_record(const EgoverseImportOptions& o) {
   return {{"intrinsics", o.intrinsics},
@@ -709,4 +697,4 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
   return summary;
 }
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

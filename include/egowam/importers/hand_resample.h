@@ -38,7 +38,12 @@
 #include "egowam/io/import/aria_mps.h"
 #include "egowam/io/import/pose_track.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+// The Aria MPS formats it reads (io/import/aria_mps.h, pose_track.h).
+using io::import::HandObservation;
+using io::import::HandTracking;
+using io::import::PoseTrack;
 
 struct HandOptions {
   /// "grasp" (needs landmarks and palm normals), "palm_normal" or "device_wrist" (needs
@@ -92,4 +97,4 @@ HandAtFrames resample_hand(const HandTracking& tracking, const std::string& side
                            const std::vector<int64_t>& frame_t_ns, const HandOptions& options,
                            int64_t trajectory_max_gap_ns);
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

@@ -7,13 +7,16 @@
 
 #include "egowam/core/config.h"
 #include "egowam/core/fs.h"
-#include "egowam/io/import/aria_import.h"
+#include "egowam/importers/aria_import.h"
 #include "egowam/sim/collect.h"
 #include "egowam/train/metrics_log.h"
 #include "egowam/train/trainer.h"
-#include "io/import/synthetic_aria.h"
+#include "importers/synthetic_aria.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;          // the episode store and datasets the imports write
+using namespace io::import;  // the formats they read
 namespace {
 
 namespace stdfs = std::filesystem;
@@ -52,4 +55,4 @@ TEST(ImportedHumanData, TrainsInOneCoTrainingStepWithSimulatorRobotData) {
 }
 
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

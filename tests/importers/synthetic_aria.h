@@ -15,7 +15,7 @@
 
 #include "egowam/geometry/se3.h"
 
-namespace egowam::io::import::testing {
+namespace egowam::importers::testing {
 
 struct SyntheticAria {
   // Recording layout.
@@ -61,4 +61,4 @@ double rotation_error_deg(const geo::SE3& a, const geo::SE3& b);
 std::vector<std::string> read_lines(const std::string& path);
 void write_lines(const std::string& path, const std::vector<std::string>& lines);
 
-}  // namespace egowam::io::import::testing
+}  // namespace egowam::importers::testing

@@ -14,7 +14,7 @@ namespace egowam::io {
 class DatasetWriter;
 }
 
-namespace egowam::io::import {
+namespace egowam::importers {
 
 class EpisodeBatch {
  public:
@@ -37,4 +37,4 @@ class EpisodeBatch {
   size_t count_ = 0;
 };
 
-}  // namespace egowam::io::import
+}  // namespace egowam::importers

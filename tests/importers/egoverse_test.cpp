@@ -21,12 +21,14 @@
 #include "egowam/geometry/grasp_frame.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
-#include "egowam/io/import/egoverse.h"
+#include "egowam/importers/egoverse.h"
 #include "egowam/io/npy.h"
 #include "egowam/io/zarr.h"
 #include "shell.h"
 
-namespace egowam::io::import {
+namespace egowam::importers {
+
+using namespace io;          // the episode store and datasets the imports write
 namespace {
 namespace stdfs = std::filesystem;
 using json = nlohmann::json;
@@ -262,6 +264,34 @@ TEST_F(Egoverse, RerunKeepsUnchangedEpisodesAndChangedOptionsRedoThem) {
   EXPECT_THROW(import_egoverse(options({root_}, path("other"))), Error);
 }
 
+// Issue 46: the input fingerprint saw each chunk's name and size, so a same-size edit of an array
+// was "unchanged ... kept". One changed byte in a chunk now redoes the episode (or, where the
+// byte breaks the chunk, fails naming it): never the old episode kept.
+TEST_F(Egoverse, ASameSizeEditOfAChunkIsNotKept) {
+  const std::string input = path("in/aria_ep.zarr"), out = path("ds");
+  stdfs::create_directories(path("in"));
+  stdfs::copy(aria(), input, stdfs::copy_options::recursive);
+  EXPECT_EQ(import_egoverse(options({path("in")}, out)).episodes, 1);
+  std::string chunk;
+  for (const auto& item : stdfs::recursive_directory_iterator(input))
+    if (item.is_regular_file() && item.path().filename() != "zarr.json" &&
+        item.path().string().find("timestamp") != std::string::npos)
+      chunk = item.path().string();
+  ASSERT_FALSE(chunk.empty()) << "no timestamp chunk in " << input;
+  std::string bytes = fs::read_text(chunk);
+  const auto size = bytes.size();
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x01);
+  fs::write_text_atomic(chunk, bytes);
+  ASSERT_EQ(stdfs::file_size(chunk), size);
+  try {
+    const EgoverseImportSummary again = import_egoverse(options({path("in")}, out));
+    EXPECT_EQ(again.skipped, 0);
+    EXPECT_EQ(again.episodes, 1);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("aria_ep"), std::string::npos) << e.what();
+  }
+}
+
 // export -> an independent reader, and export -> import reproduces the episodes.
 TEST_F(Egoverse, ExportRoundTripsAndTheIndependentReaderAgrees) {
   const std::string first = path("first");
@@ -421,4 +451,4 @@ TEST_F(Egoverse, DamagedEpisodesFailWithOneLineAndLeaveNoDataset) {
 }
 
 }  // namespace
-}  // namespace egowam::io::import
+}  // namespace egowam::importers
