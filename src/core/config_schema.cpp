@@ -38,6 +38,12 @@ const std::vector<std::string> kOptionalKeys = {
     "study.pixel_pretrain_steps",  // pipeline/study/plan.cpp: VAE steps (default targets.pretrain_vae.steps)
 };
 
+// Every option table's keys (core/options.h), listed from src/ at configure time: known in every
+// binary, whichever tables it links (cmake/option_keys.cmake).
+const std::vector<std::string> kTableKeys = {
+#include "option_keys.inc"
+};
+
 std::atomic<bool> g_allow_unknown{false};
 
 Path split(const std::string& key) {
@@ -95,7 +101,8 @@ class Schema {
       }
     }
     for (const auto& key : kOptionalKeys) leaves_.insert(split(key));
-    // Every option table's rows (core/options.h), registered before main.
+    for (const auto& key : kTableKeys) leaves_.insert(normalise(split(key)));
+    // And the rows registered in this process (a table outside src/, like a test's own).
     for (const auto& option : options::registered_options()) leaves_.insert(normalise(split(option.key)));
   }
 

@@ -103,6 +103,24 @@ void ensure_dir(const std::string& path) {
   if (ec) fail(path, ": cannot create directory: ", ec.message());
 }
 
+void check_output_apart(const std::string& out, const std::string& input) {
+  if (input.empty() || out.empty()) return;
+  auto resolved = [](const std::string& p) {
+    std::error_code ec;
+    std::string s = stdfs::weakly_canonical(stdfs::absolute(p), ec).lexically_normal().string();
+    while (s.size() > 1 && s.back() == '/') s.pop_back();
+    return s;
+  };
+  const std::string o = resolved(out), i = resolved(input);
+  auto below = [](const std::string& a, const std::string& b) {  // a lies inside b
+    return a.size() > b.size() && a.compare(0, b.size(), b) == 0 && (b == "/" || a[b.size()] == '/');
+  };
+  if (o == i) fail(out, ": the output is the input ", input, "; choose another folder");
+  if (below(o, i)) fail(out, ": the output lies inside the input ", input, "; choose another folder");
+  if (below(i, o))
+    fail(out, ": the output holds the input ", input, " (replacing it would delete it); choose another folder");
+}
+
 std::string hash_hex(const void* data, size_t size) {
   uint64_t h = 1469598103934665603ull;
   const auto* bytes = static_cast<const unsigned char*>(data);

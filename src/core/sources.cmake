@@ -3,6 +3,9 @@ egowam_library(egowam_core
           src/core/subprocess.cpp
           src/core/schedule.cpp
   DEPS ${EGOWAM_YAML_CPP} nlohmann_json::nlohmann_json Threads::Threads)
+# The option tables' keys, for the config schema in every binary (cmake/option_keys.cmake).
+include(${CMAKE_SOURCE_DIR}/cmake/option_keys.cmake)
+target_include_directories(egowam_core PRIVATE ${CMAKE_BINARY_DIR}/generated)
 # The runtime calls that need LibTorch (threads, seeding): only torch areas link it.
 egowam_library(egowam_core_torch TORCH
   SOURCES src/core/torch_runtime.cpp src/core/device.cpp

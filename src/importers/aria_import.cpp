@@ -220,6 +220,7 @@ AriaImportSummary import_aria(const AriaImportOptions& o) {
          o.min_episode_s, " s (import.aria.max_hand_gap_s = ", o.hands.max_gap_s, " s)");
 
   // Images: one pipeline for the recording, set up from the first frame's size.
+  for (const auto& input : {o.mps_dir, o.frames, o.timestamps}) fs::check_output_apart(o.out, input);
   EpisodeBatch batch(o.out, "aria", o.compression, o.overwrite);
   ImagePipeline images;
   bool images_ready = false;

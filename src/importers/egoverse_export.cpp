@@ -195,6 +195,7 @@ std::string EgoverseExportSummary::to_string() const {
 
 EgoverseExportSummary export_egoverse(const EgoverseExportOptions& o) {
   check_export_options(o);
+  fs::check_output_apart(o.out, o.dataset);
   const auto start = std::chrono::steady_clock::now();
   const Dataset dataset = Dataset::open(o.dataset);
   for (const auto& e : dataset.episodes())

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -587,18 +588,31 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
   (void)load_extrinsics(options.extrinsics);
   if (!options.intrinsics.empty()) (void)load_intrinsics(options.intrinsics, "front_1");
 
-  const std::string out = options.out;
+  // The output is never an input, inside one or holding one: --overwrite would delete what it reads.
+  for (const auto& input : options.inputs) fs::check_output_apart(options.out, input);
+  for (const auto& episode : episodes) fs::check_output_apart(options.out, episode);
+  if (fs::exists(options.out) && !fs::is_directory(options.out)) fail(options.out, ": exists and is not a folder");
+  // --overwrite imports afresh into a temporary sibling swapped in at the end (core/fs.h
+  // AtomicPath), so the old dataset stays whole until the new one is (issue 46: it was deleted
+  // before any input was read). Otherwise the import updates `out` in place, episode by episode.
+  remove_stale_siblings(options.out);
+  std::unique_ptr<fs::AtomicPath> staging;
+  if (options.overwrite && fs::exists(options.out))
+    staging = std::make_unique<fs::AtomicPath>(std::filesystem::absolute(options.out).lexically_normal().string());
+  const std::string out = staging ? staging->tmp() : options.out;
   const std::string record_path = fs::join(out, "egoverse_import.json");
   const std::string manifest = fs::join(out, kManifestName);
-  if (fs::exists(out) && !fs::is_directory(out)) fail(out, ": exists and is not a folder");
-  if (options.overwrite && fs::exists(out)) {
-    std::error_code ec;
-    std::filesystem::remove_all(out, ec);
-    if (ec) fail(out, ": cannot remove for --overwrite: ", ec.message());
-  }
   if (fs::exists(manifest) && !fs::exists(record_path))
     fail(out, ": holds a dataset not written by import-egoverse; choose another folder or pass --overwrite");
-  if (fs::is_directory(out) && !fs::exists(record_path) && !std::filesystem::is_empty(out))
+  // A folder holding nothing but an empty episodes/ is what an import that failed before its
+  // record existed left: taken as empty.
+  auto nothing_but_empty_episodes = [&] {
+    std::error_code ec;
+    for (const auto& item : std::filesystem::directory_iterator(out, ec))
+      if (item.path().filename() != "episodes" || !std::filesystem::is_empty(item.path(), ec)) return false;
+    return true;
+  };
+  if (fs::is_directory(out) && !fs::exists(record_path) && !nothing_but_empty_episodes())
     fail(out, ": is not empty and holds no import record (egoverse_import.json); choose another folder or pass --overwrite");
   fs::ensure_dir(fs::join(out, "episodes"));
   remove_stale_temporaries(out);
@@ -628,9 +642,11 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
       record["episodes"] = old["episodes"];
     }
   }
-  // The dataset is about to change: no manifest until it is whole again.
+  // The dataset is about to change: no manifest until it is whole again, and the record first,
+  // so a run that fails in its first episode leaves a folder its rerun takes up (issue 46).
   std::error_code ec;
   std::filesystem::remove(manifest, ec);
+  fs::write_text_atomic(record_path, record.dump(2) + "\n");
 
   EgoverseImportSummary summary;
   std::vector<std::string> fingerprints(episodes.size());
@@ -693,6 +709,7 @@ EgoverseImportSummary import_egoverse(const EgoverseImportOptions& options) {
   }
   write_manifest(out, "egoverse", entries);
   (void)Dataset::open(out);  // what was written reads back as a dataset
+  if (staging) staging->commit();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }

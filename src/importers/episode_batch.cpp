@@ -21,6 +21,9 @@ EpisodeBatch::EpisodeBatch(std::string dataset_dir, const std::string& source, i
     if (!fs::is_directory(dir_)) fail(dir_, ": exists and is not a folder (expected a new dataset folder)");
     if (!overwrite && !stdfs::is_empty(dir_))
       fail(dir_, ": exists and is not empty; an import writes a new dataset folder (train on several folders at once)");
+    // --overwrite replaces a dataset, never a folder of other files (issue 46).
+    if (overwrite && !stdfs::is_empty(dir_) && !fs::exists(fs::join(dir_, kManifestName)))
+      fail(dir_, ": holds files but no dataset (", kManifestName, "); --overwrite replaces a dataset only");
   }
   staging_ = std::make_unique<fs::AtomicPath>(dir_);
   io::DatasetWriterOptions options;

@@ -163,6 +163,7 @@ LerobotSummary export_lerobot(const LerobotExportOptions& o) {
   check(o.images == "video" || o.images == "parquet", "export-lerobot: --images = '", o.images,
         "', expected video or parquet");
   const bool v3 = o.version == "v3.0", videos = o.images == "video";
+  fs::check_output_apart(o.out, o.dataset);
   const Dataset dataset = Dataset::open(o.dataset);
   const auto& entries = dataset.episodes();
   check(!entries.empty(), o.dataset, ": the dataset has no episodes");

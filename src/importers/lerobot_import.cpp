@@ -410,6 +410,7 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
   check(!episodes.empty(), o.root, ": the dataset lists no episodes");
 
   const std::array<geo::SE3, 2> T_base_cam = egoverse::load_extrinsics(o.extrinsics);
+  fs::check_output_apart(o.out, o.root);
   DatasetWriterOptions wo;
   wo.source = "lerobot";
   wo.overwrite = o.overwrite;

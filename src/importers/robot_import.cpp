@@ -292,6 +292,8 @@ RobotImportSummary import_robot(const RobotImportOptions& o) {
   if (o.logs.empty()) fail_usage("import-robot: --log is required");
   if (o.out.empty()) fail_usage("import-robot: --out is required");
   RobotImportSummary summary;
+  for (const auto& input : o.logs) fs::check_output_apart(o.out, input);
+  for (const auto& input : {o.model, o.cameras}) fs::check_output_apart(o.out, input);
   EpisodeBatch batch(o.out, "robot-log", o.compression, o.overwrite);
   Progress progress("import-robot", static_cast<int64_t>(o.logs.size()), "log");
   for (const auto& log : o.logs) {

@@ -248,22 +248,23 @@ DatasetWriter::DatasetWriter(std::string dir, DatasetWriterOptions options)
   if (existing && !options_.overwrite)
     fail(dir_, ": already holds a dataset (", kManifestName, "); choose another folder or overwrite");
   std::error_code ec;
-  write_dir_ = dir_;
-  if (existing || !fs::exists(dir_) || (fs::is_directory(dir_) && std::filesystem::is_empty(dir_, ec))) {
-    // The new dataset goes beside the folder (and an old dataset in it, which stays complete
-    // until finish()): a writer that stops early leaves nothing at `dir`.
-    const std::string target = std::filesystem::weakly_canonical(std::filesystem::absolute(dir_)).string();
-    staging_ = std::make_unique<fs::AtomicPath>(target);
-    write_dir_ = staging_->tmp();
-  } else if (options_.overwrite) {
-    // No manifest: episodes of an unfinished collection (not a dataset) and their target
-    // caches, which would otherwise pass for the new episodes' caches.
-    const std::string episodes_dir = fs::join(dir_, "episodes");
-    if (fs::is_directory(episodes_dir))
-      for (const auto& item : std::filesystem::directory_iterator(episodes_dir))
-        if (item.path().filename().string().rfind("ep_", 0) == 0) std::filesystem::remove(item.path(), ec);
-    std::filesystem::remove_all(fs::join(dir_, "targets"), ec);
+  // A folder with files but no manifest is not a dataset: nothing here replaces it, with or
+  // without overwrite (issue 46: an overwrite deleted the files a folder held, and a failed write
+  // left half an episode in it). An empty episodes/ alone is what a writer killed before its
+  // first episode left.
+  if (!existing && fs::is_directory(dir_) && !std::filesystem::is_empty(dir_, ec)) {
+    for (const auto& item : std::filesystem::directory_iterator(dir_, ec))
+      if (item.path().filename() != "episodes" || !std::filesystem::is_empty(item.path(), ec))
+        fail(dir_, ": holds files but no dataset (", kManifestName, ", e.g. '", item.path().filename().string(),
+             "'); choose another folder (overwriting replaces a dataset only)");
+  } else if (!existing && fs::exists(dir_) && !fs::is_directory(dir_)) {
+    fail(dir_, ": exists and is not a folder");
   }
+  // The new dataset goes beside the folder (and an old dataset in it, which stays complete until
+  // finish()): a writer that stops early leaves nothing at `dir`.
+  const std::string target = std::filesystem::weakly_canonical(std::filesystem::absolute(dir_)).string();
+  staging_ = std::make_unique<fs::AtomicPath>(target);
+  write_dir_ = staging_->tmp();
   fs::ensure_dir(fs::join(write_dir_, "episodes"));
 }
 

@@ -28,6 +28,7 @@
 #include "egowam/model/wam.h"
 #include "egowam/train/loader.h"
 #include "egowam/train/metrics_log.h"
+#include "egowam/io/dataset.h"
 #include "egowam/run/provenance.h"
 #include "egowam/run/run_dir.h"
 #include "egowam/core/schedule.h"
@@ -137,6 +138,12 @@ class Run {
   Run(Config config, std::string run_dir, bool resuming, ProcessGroup* group)
       : config_(std::move(config)), dir_(std::move(run_dir)), group_(group) {
     options_ = TrainerOptions::from_config(config_);
+    // A run folder is never a dataset, nor inside or around one it trains on: its stats.json and
+    // checkpoints would land in the data (issue 46: `train ... --out DATASET` replaced the
+    // dataset's stats.json).
+    check(!fs::exists(fs::join(dir_, io::kManifestName)), dir_, ": holds a dataset (", io::kManifestName,
+          "); a run needs a folder of its own");
+    for (const auto& [embodiment, dataset] : run::training_datasets(config_)) fs::check_output_apart(dir_, dataset);
     auto episodes = training_episodes(config_);
     std::vector<std::string> embodiments;
     for (const auto& [e, _] : episodes) embodiments.push_back(e);

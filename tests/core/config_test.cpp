@@ -4,9 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <regex>
-#include <set>
 
 #include "egowam/core/config_schema.h"
 #include "egowam/core/fs.h"
@@ -137,32 +135,26 @@ TEST(Config, KeyNamesAreValidUtf8OfBoundedLengthAndRoundTrip) {
 }
 
 // Every literal dotted key the code reads is in the schema, so strictness never refuses a
-// key some struct reads. (Keys read relative to a sub() are checked through the presets.) An
-// option table's row (core/options.h) is known wherever its table is linked, which this
-// core-only test is not: those keys are taken from the tables' `.add("key"` lines.
+// key some struct reads. (Keys read relative to a sub() are checked through the presets.) The
+// option tables' keys are known in this core-only binary too, which links no table
+// (cmake/option_keys.cmake lists them from src/).
 TEST(Config, EveryKeyTheCodeReadsIsKnown) {
-  const std::regex read_call(R"re((?:get<[^>]*>\(|has\(|read\(config, )"([a-z_0-9]+(?:\.[a-z_0-9]+)+)")re");
-  const std::regex table_row(R"re(\.(?:add|require)\(\s*"([a-z_0-9]+(?:\.[a-z_0-9*]+)+)")re");
-  std::map<std::string, std::string> texts;
-  std::set<std::string> rows;
+  const std::regex read_call(R"re((?:get<[^>]*>\(|has\(|read\(config, |\.(?:add|require)\(\s*)"([a-z_0-9]+(?:\.[a-z_0-9*]+)+)")re");
+  int keys = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(fs::join(EGOWAM_SOURCE_DIR, "src"))) {
     auto ext = entry.path().extension();
     if (ext != ".cpp" && ext != ".h") continue;
-    std::string& text = texts[entry.path().string()] = fs::read_text(entry.path().string());
-    for (std::sregex_iterator it(text.begin(), text.end(), table_row), end; it != end; ++it) rows.insert((*it)[1]);
-  }
-  EXPECT_GT(rows.size(), 30u);  // the model's tables at least
-  int keys = 0;
-  for (const auto& [path, text] : texts) {
+    std::string text = fs::read_text(entry.path().string());
     for (std::sregex_iterator it(text.begin(), text.end(), read_call), end; it != end; ++it) {
       std::string key = (*it)[1];
       ++keys;
-      if (rows.count(key)) continue;
-      EXPECT_TRUE(is_known_key(key)) << path << " reads '" << key << "', which no option table, preset or "
+      EXPECT_TRUE(is_known_key(key)) << entry.path() << " reads '" << key << "', which no option table, preset or "
                                      << "kOptionalKeys (src/core/config_schema.cpp) declares";
     }
   }
-  EXPECT_GT(keys, 50);  // the scan found the readers
+  EXPECT_GT(keys, 80);  // the scan found the readers and the tables' rows
+  EXPECT_TRUE(is_known_key("train.dist.check_every"));  // a trainer table row no preset sets
+  EXPECT_TRUE(is_known_key("model.embodiments.dog.action_loss_weight"));
   EXPECT_FALSE(is_known_key("train.lrr"));
   EXPECT_FALSE(is_known_key("modle.trunk"));
 }

@@ -52,6 +52,34 @@ TEST(AtomicPath, DirectoriesCommitOverAnOldDirectory) {
   std::filesystem::remove_all(dir);
 }
 
+// Issue 46: `export-lerobot DS --out DS --overwrite` deleted its source, `--out PARENT` its source
+// and siblings. An output that is, lies in or holds an input is refused, through links and `..`.
+TEST(CheckOutputApart, AnOutputThatIsInsideOrHoldsAnInputIsRefused) {
+  const auto root = std::filesystem::temp_directory_path() / "fs_apart";
+  std::filesystem::remove_all(root);
+  fs::ensure_dir((root / "data/ds").string());
+  std::filesystem::create_directory_symlink(root / "data", root / "link");
+  const std::string ds = (root / "data/ds").string();
+  auto message = [&](const std::string& out) {
+    try {
+      fs::check_output_apart(out, ds);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message(ds).find("the output is the input"), std::string::npos);
+  EXPECT_NE(message(ds + "/").find("the output is the input"), std::string::npos);
+  EXPECT_NE(message((root / "link/ds").string()).find("the output is the input"), std::string::npos);
+  EXPECT_NE(message((root / "data/x/../ds").string()).find("the output is the input"), std::string::npos);
+  EXPECT_NE(message(ds + "/episodes").find("lies inside the input"), std::string::npos);
+  EXPECT_NE(message((root / "data").string()).find("holds the input"), std::string::npos);
+  EXPECT_EQ(message((root / "data/ds2").string()), "");  // a sibling whose name starts the same
+  EXPECT_EQ(message((root / "data/d").string()), "");
+  EXPECT_EQ(message((root / "other").string()), "");
+  std::filesystem::remove_all(root);
+}
+
 TEST(Crc32c, KnownCheckValueAndContinuation) {
   EXPECT_EQ(fs::crc32c("123456789", 9), 0xE3069283u);  // the CRC-32C check value
   EXPECT_EQ(fs::crc32c("", 0), 0u);

@@ -24,6 +24,7 @@
 #include "egowam/importers/egoverse.h"
 #include "egowam/io/npy.h"
 #include "egowam/io/zarr.h"
+#include "error_message.h"
 #include "shell.h"
 
 namespace egowam::importers {
@@ -290,6 +291,51 @@ TEST_F(Egoverse, ASameSizeEditOfAChunkIsNotKept) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("aria_ep"), std::string::npos) << e.what();
   }
+}
+
+// Issue 46, items 1, 2 and 7: --overwrite deleted --out before reading any input (a corrupt
+// input then left an empty dataset), --out equal to the input deleted the input, an export onto
+// its source or the folder holding it deleted the source, and a failed first episode left a
+// folder its plain rerun refused.
+TEST_F(Egoverse, NoImportOrExportDeletesWhatItReadsOrKeeps) {
+  stdfs::create_directories(path("in"));
+  stdfs::create_directories(path("bad"));
+  const std::string good = copy_of(aria(), "in/aria_ep.zarr"), out = path("ds");
+  ASSERT_EQ(import_egoverse(options({good}, out)).episodes, 1);
+  const std::string kept = fs::read_text(fs::join(out, "episodes/aria_ep.h5"));
+  // A corrupt input with --overwrite: an error, and the old dataset whole.
+  const std::string bad = copy_of(aria(), "bad/aria_ep.zarr");
+  stdfs::remove_all(fs::join(bad, "right.obs_keypoints"));
+  EgoverseImportOptions over = options({bad}, out);
+  over.overwrite = true;
+  EXPECT_THROW(import_egoverse(over), Error);
+  EXPECT_EQ(Dataset::open(out).size(), 1);
+  EXPECT_EQ(fs::read_text(fs::join(out, "episodes/aria_ep.h5")), kept);
+  // --overwrite with good input replaces it.
+  over.inputs = {good};
+  EXPECT_EQ(import_egoverse(over).episodes, 1);
+  EXPECT_EQ(Dataset::open(out).size(), 1);
+  // --out is the input, or holds it: refused, the input untouched.
+  EgoverseImportOptions onto = options({good}, good);
+  onto.overwrite = true;
+  EXPECT_NE(egowam::testing::error_of([&] { import_egoverse(onto); }).find("the output is the input"), std::string::npos);
+  onto.out = path("in");
+  EXPECT_NE(egowam::testing::error_of([&] { import_egoverse(onto); }).find("the output holds the input"), std::string::npos);
+  EXPECT_TRUE(stdfs::exists(fs::join(good, "zarr.json")));
+  // Exports onto their source or the folder holding it: refused, the source whole.
+  EgoverseExportOptions export_onto;
+  export_onto.dataset = out;
+  export_onto.out = out;
+  export_onto.overwrite = true;
+  EXPECT_NE(egowam::testing::error_of([&] { export_egoverse(export_onto); }).find("the output is the input"), std::string::npos);
+  export_onto.out = dir_;
+  EXPECT_NE(egowam::testing::error_of([&] { export_egoverse(export_onto); }).find("the output holds the input"),
+            std::string::npos);
+  EXPECT_EQ(Dataset::open(out).size(), 1);
+  // A fresh import failing in its first episode leaves a folder the plain rerun takes up.
+  const std::string fresh = path("fresh");
+  EXPECT_THROW(import_egoverse(options({bad}, fresh)), Error);
+  EXPECT_EQ(import_egoverse(options({good}, fresh)).episodes, 1);
 }
 
 // export -> an independent reader, and export -> import reproduces the episodes.

@@ -52,7 +52,7 @@ TEST(EpisodeBatch, AnImportRemovesTheStagingFoldersOfKilledImports) {
 }
 
 // Nothing appears before commit(); a batch destroyed without it leaves no folder, and a folder
-// that holds something is refused unless the batch overwrites, which replaces it at commit().
+// that holds something is refused; overwrite replaces a dataset (and only a dataset) at commit().
 TEST(EpisodeBatch, TheDatasetAppearsWholeAtCommitOrNotAtAll) {
   const std::string dir = scratch("whole");
   {
@@ -63,7 +63,19 @@ TEST(EpisodeBatch, TheDatasetAppearsWholeAtCommitOrNotAtAll) {
   EXPECT_FALSE(stdfs::exists(dir));
   fs::write_text_atomic(fs::join(dir, "note.txt"), "mine");
   EXPECT_THROW(EpisodeBatch(dir, "test", 0), Error);
+  EXPECT_THROW(EpisodeBatch(dir, "test", 0, /*overwrite=*/true), Error);  // not a dataset: never replaced
   EXPECT_TRUE(stdfs::exists(fs::join(dir, "note.txt")));
+  stdfs::remove(fs::join(dir, "note.txt"));
+  {
+    EpisodeBatch batch(dir, "test", 0);
+    batch.add(data::make_synthetic_episode("human", 1, tiny()));
+    batch.commit();
+  }
+  EpisodeBatch again(dir, "test", 0, /*overwrite=*/true);  // a dataset: replaced at commit
+  again.add(data::make_synthetic_episode("human", 2, tiny()));
+  again.add(data::make_synthetic_episode("human", 3, tiny()));
+  again.commit();
+  EXPECT_EQ(io::Dataset::open(dir).size(), 2);
 }
 
 }  // namespace

@@ -299,6 +299,31 @@ TEST(LerobotImport, MalformedDatasetsAreOneLineErrorsAndLeaveNoDataset) {
   EXPECT_FALSE(fs::exists(fs::join(scratch("cli_out"), "manifest.json")));
 }
 
+// Issue 46, item 2: `export-lerobot DS --out DS --overwrite` exited 0 after deleting its source,
+// and `import-lerobot --overwrite` into a folder of other files deleted them. Both are refused now,
+// the source and the files kept.
+TEST(LerobotImport, NeitherVerbReplacesItsInputOrAFolderOfOtherFiles) {
+  const LerobotExportOptions eo = exported("source_apart", 2, "lerobot_apart", "v2.1");
+  LerobotExportOptions onto = eo;
+  onto.out = eo.dataset;
+  onto.overwrite = true;
+  EXPECT_NE(error_of([&] { export_lerobot(onto); }).find("the output is the input"), std::string::npos);
+  onto.out = std::filesystem::path(eo.dataset).parent_path().string();
+  EXPECT_NE(error_of([&] { export_lerobot(onto); }).find("the output holds the input"), std::string::npos);
+  EXPECT_EQ(Dataset::open(eo.dataset).size(), 2);
+
+  const std::string mine = scratch("folder_of_mine");
+  fs::write_text_atomic(fs::join(mine, "episodes/ep_000000.h5"), "someone else's");
+  LerobotImportOptions o;
+  o.root = eo.out;
+  o.out = mine;
+  o.overwrite = true;
+  EXPECT_NE(error_of([&] { import_lerobot(o); }).find("holds files but no dataset"), std::string::npos);
+  EXPECT_EQ(fs::read_text(fs::join(mine, "episodes/ep_000000.h5")), "someone else's");
+  o.out = eo.out;  // onto the LeRobot root it reads
+  EXPECT_NE(error_of([&] { import_lerobot(o); }).find("the output is the input"), std::string::npos);
+}
+
 TEST(LerobotImport, AMapReadsOtherLayouts) {
   // A dataset whose poses are in the world frame under other feature names, with rpy angles.
   const LerobotExportOptions eo = exported("source_map", 1, "lerobot_map");

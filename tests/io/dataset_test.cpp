@@ -181,21 +181,43 @@ TEST_F(DatasetTest, UnfinishedWriterLeavesNoManifest) {
     // Destroyed without finish(): like a failed collection. A new folder appears only complete.
   }
   EXPECT_FALSE(stdfs::exists(path("ds")));
-  // Into a folder that already holds other files: episodes without a manifest.
+  // Into a folder that already holds other files: refused before anything is written (issue 46:
+  // it used to write there, and a failed write left half an episode beside the files).
   fs::write_text_atomic(path("ds/notes.txt"), "mine");
-  {
-    DatasetWriter writer(path("ds"));
-    writer.add(data::make_synthetic_episode("robot", 3, tiny()));
-  }
-  EXPECT_TRUE(stdfs::exists(path("ds/episodes/ep_000000.h5")));
+  EXPECT_THROW(DatasetWriter writer(path("ds")), Error);
+  EXPECT_FALSE(stdfs::exists(path("ds/episodes")));
   EXPECT_FALSE(stdfs::exists(path("ds/manifest.json")));
-  EXPECT_NE(open_error(path("ds")).find("no manifest.json"), std::string::npos);
   EXPECT_EQ(fs::read_text(path("ds/notes.txt")), "mine");
 }
 
 TEST_F(DatasetTest, ExistingDatasetNeedsOverwrite) {
   std::string dir = make("ds", 2, 0);
   EXPECT_THROW(DatasetWriter writer(dir), Error);
+}
+
+// Issue 46: an overwrite into a folder that holds files but no manifest deleted them, and a write
+// that failed there left half an episode. Such a folder is refused, overwrite or not, its files
+// kept; one holding only an empty episodes/ (a writer killed before its first episode) is taken.
+TEST_F(DatasetTest, AFolderOfOtherFilesIsNeverWrittenInto) {
+  fs::write_text_atomic(path("mine/episodes/ep_000000.h5"), "not an episode of ours");
+  fs::write_text_atomic(path("mine/notes.txt"), "keep me");
+  for (bool overwrite : {false, true}) {
+    DatasetWriterOptions o;
+    o.overwrite = overwrite;
+    try {
+      DatasetWriter writer(path("mine"), o);
+      ADD_FAILURE() << "a folder of other files was accepted (overwrite " << overwrite << ")";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("holds files but no dataset"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(fs::read_text(path("mine/episodes/ep_000000.h5")), "not an episode of ours");
+  EXPECT_EQ(fs::read_text(path("mine/notes.txt")), "keep me");
+  fs::ensure_dir(path("killed/episodes"));
+  DatasetWriter writer(path("killed"));
+  writer.add(data::make_synthetic_episode("robot", 1, tiny()));
+  writer.finish();
+  EXPECT_EQ(Dataset::open(path("killed")).size(), 1);
 }
 
 // Overwriting writes the new dataset beside the old one and swaps it in at finish(): a writer
@@ -302,17 +324,22 @@ TEST_F(DatasetTest, StaleTemporariesOfKilledWritersAreRemovedLiveOnesKept) {
   EXPECT_TRUE(is_stale_temporary(stale_episode));
   EXPECT_FALSE(is_stale_temporary(live_episode));
   EXPECT_FALSE(is_stale_temporary(path("ds/episodes")));  // not a temporary
-  {
-    DatasetWriter writer(dir);
-    writer.add(data::make_synthetic_episode("robot", 1, tiny()));
-    writer.finish();
-  }
+  // A live writer's temporary is another writer's file in this folder: the new writer sweeps the
+  // stale ones, then refuses to write beside the live one (and keeps it).
+  EXPECT_THROW(DatasetWriter writer(dir), Error);
   EXPECT_FALSE(stdfs::exists(stale_episode));
   EXPECT_FALSE(stdfs::exists(stale_import));
   EXPECT_FALSE(stdfs::exists(reused_pid));
   EXPECT_FALSE(stdfs::exists(nested));
   EXPECT_TRUE(stdfs::exists(live_episode));
   EXPECT_TRUE(stdfs::exists(other));
+  // Once it is gone, the folder (an empty episodes/) takes the new dataset.
+  stdfs::remove(live_episode);
+  {
+    DatasetWriter writer(dir);
+    writer.add(data::make_synthetic_episode("robot", 1, tiny()));
+    writer.finish();
+  }
   EXPECT_EQ(Dataset::open(dir).size(), 1);
 }
 

@@ -12,12 +12,7 @@ namespace {
 
 // Selects a Dense backend for one test through the kernel seam, and restores the selection.
 struct BackendScope : KernelScope {
-  explicit BackendScope(DenseBackend b) : KernelScope(with(b)) {}
-  static KernelChoice with(DenseBackend b) {
-    KernelChoice choice = kernels();
-    choice.dense = b;
-    return choice;
-  }
+  explicit BackendScope(DenseBackend b) : KernelScope(kernels().with(b)) {}
 };
 
 // `all` less kGemm where this build has no oneDNN sgemm (a LibTorch with oneDNN inside).
@@ -142,12 +137,7 @@ TEST(Dense, NamesAnUnknownBackend) {
 }
 
 struct AttentionScope : KernelScope {
-  explicit AttentionScope(AttentionKernel k) : KernelScope(with(k)) {}
-  static KernelChoice with(AttentionKernel k) {
-    KernelChoice choice = kernels();
-    choice.attention = k;
-    return choice;
-  }
+  explicit AttentionScope(AttentionKernel k) : KernelScope(kernels().with(k)) {}
 };
 
 // The per-head BLAS attention gives LibTorch's (matmul or broadcast) outputs and gradients, for

@@ -29,6 +29,12 @@ TEST(Kernels, AScopeSelectsAndRestores) {
       EXPECT_EQ(kernels().dense, DenseBackend::kOneDnn);
     }
     EXPECT_EQ(kernels().dense, DenseBackend::kBlas);
+    {
+      const KernelScope one(kernels().with(AttentionKernel::kHeads));  // one seam changed, the others kept
+      EXPECT_EQ(kernels().dense, DenseBackend::kBlas);
+      EXPECT_EQ(kernels().attention, AttentionKernel::kHeads);
+      EXPECT_EQ(kernels().inference, InferenceThreads::kPerOp);
+    }
   }
   EXPECT_EQ(kernels().dense, before.dense);
   EXPECT_EQ(kernels().attention, before.attention);

@@ -74,12 +74,7 @@ TEST_F(ModelTest, IntraOpThreadsSetsAndRestoresTheThreadCount) {
 
 // Selects the inference threading for one test through the kernel seam, and restores it.
 struct InferenceScope : KernelScope {
-  explicit InferenceScope(InferenceThreads m) : KernelScope(with(m)) {}
-  static KernelChoice with(InferenceThreads m) {
-    KernelChoice choice = kernels();
-    choice.inference = m;
-    return choice;
-  }
+  explicit InferenceScope(InferenceThreads m) : KernelScope(kernels().with(m)) {}
 };
 
 TEST_F(ModelTest, PerTaskInferenceGivesPerOpInferencesActions) {

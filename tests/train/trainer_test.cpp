@@ -365,6 +365,19 @@ TEST_F(TrainerTest, Bf16AutocastTrainsWithFp32WeightsAndAgreesWithFp32) {
   EXPECT_NE(message.find("config key 'train.precision' = fp16 must be fp32 | bf16 | auto"), std::string::npos) << message;
 }
 
+// Issue 46: `train ... --out DATASET` exited 0 and replaced the dataset's stats.json. A run
+// folder that is a dataset, lies inside one it trains on or holds one is refused, the data kept.
+TEST_F(TrainerTest, ARunFolderIsNeverADatasetOrInsideOne) {
+  const std::string data = fs::join(root_, "data");
+  const bool had_stats = fs::exists(fs::join(data, "stats.json"));
+  const std::string stats = had_stats ? fs::read_text(fs::join(data, "stats.json")) : "";
+  EXPECT_NE(testing::error_of([&] { train(config("none"), data); }).find("holds a dataset"), std::string::npos);
+  EXPECT_NE(testing::error_of([&] { train(config("none"), fs::join(data, "runs/a")); }).find("lies inside the input"),
+            std::string::npos);
+  EXPECT_EQ(fs::exists(fs::join(data, "stats.json")), had_stats);
+  if (had_stats) EXPECT_EQ(fs::read_text(fs::join(data, "stats.json")), stats);
+}
+
 // train.shards: the step in two slices side by side trains as the whole batch does (to the
 // kernels' rounding), the same bits in every run; a count that does not divide the batch is an
 // error naming the key's reason.

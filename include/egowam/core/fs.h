@@ -35,6 +35,11 @@ bool exists(const std::string& path);
 bool is_directory(const std::string& path);
 /// Creates `path` and its parents if missing.
 void ensure_dir(const std::string& path);
+/// The one rule of every verb that writes a folder from inputs (issue 46): its output is never
+/// an input, inside one, or a folder holding one, since replacing it would delete what it reads.
+/// Throws naming both paths (compared after resolving links, `.` and `..`); an empty input is
+/// skipped.
+void check_output_apart(const std::string& out, const std::string& input);
 /// FNV-1a 64 of `size` bytes as 16 hex digits: the content hash of caches and provenance.
 std::string hash_hex(const void* data, size_t size);
 /// CRC-32C (Castagnoli, reflected polynomial 0x82F63B78) of `size` bytes, continuing from

@@ -35,6 +35,11 @@ struct KernelChoice {
   DenseBackend dense = DenseBackend::kAuto;
   AttentionKernel attention = AttentionKernel::kHeads;
   InferenceThreads inference = InferenceThreads::kAuto;
+
+  /// This selection with one seam changed: `KernelScope scope(kernels().with(DenseBackend::kBlas))`.
+  KernelChoice with(DenseBackend d) const { return {d, attention, inference}; }
+  KernelChoice with(AttentionKernel a) const { return {dense, a, inference}; }
+  KernelChoice with(InferenceThreads i) const { return {dense, attention, i}; }
 };
 
 /// The process's selection, read by the modules on every call.
