@@ -80,6 +80,9 @@ void write_text_atomic(const std::string& path, const std::string& text) {
 }
 
 std::string read_text(const std::string& path) {
+  // A folder opens as a stream and fails on the first read with libstdc++'s "basic_filebuf::underflow
+  // ... Is a directory" (issue 46: --map, --extrinsics or --intrinsics given a folder).
+  if (is_directory(path)) fail(path, ": is a folder, not a file");
   std::ifstream file(path, std::ios::binary);
   if (!file) fail(path, ": cannot open (", exists(path) ? "not readable" : "no such file", ")");
   std::ostringstream buffer;

@@ -93,6 +93,14 @@ TEST(ReadText, MissingFileNamesThePath) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/egowam/file.yaml"), std::string::npos);
   }
+  // Issue 46: a folder where a file is expected read as libstdc++'s "basic_filebuf::underflow".
+  const std::string folder = std::filesystem::temp_directory_path().string();
+  try {
+    fs::read_text(folder);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), folder + ": is a folder, not a file");
+  }
 }
 
 }  // namespace
