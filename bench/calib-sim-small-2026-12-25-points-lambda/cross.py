@@ -2,14 +2,16 @@
 # Paired comparisons of the calibration sweep (issue 43 item 5): per training seed k, the same
 # arm x seed in two settings (same data, same training seed, same 100 calib episodes), and the two
 # arms within a setting. Paired t over seeds (df = n-1) on per-seed success rates.
+# Usage: cross.py SWEEP_DIR (the folder run.sh wrote: one study folder per setting).
 import csv, sys, math, os
 from statistics import mean, stdev
+SWEEP = sys.argv[1] if len(sys.argv) > 1 else "."
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365}
 def rates(folder, arm):
     out = []
     for k in range(4):
         name = arm if k == 0 else f"{arm}_s{k}"
-        p = f"/work/calib/{folder}/eval/{name}_calib/episodes.csv"
+        p = os.path.join(SWEEP, folder, "eval", f"{name}_calib", "episodes.csv")
         if not os.path.exists(p): return None
         rows = list(csv.DictReader(open(p)))
         out.append(mean(int(r['success']) for r in rows))

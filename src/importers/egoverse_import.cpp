@@ -554,13 +554,12 @@ std::string stem_of(const std::string& dir) {
 // What an episode's input is: every file of its Zarr store, path and content (run/identity.h).
 std::string input_fingerprint(const std::string& dir) { return run::folder_fingerprint(dir); }
 
-std::string input_text_hash(const std::string& path) { return run::file_hash(path); }
 
 json options_record(const EgoverseImportOptions& o) {
   return {{"intrinsics", o.intrinsics},
-          {"intrinsics_file", o.intrinsics.empty() || o.intrinsics == "aria" ? "" : input_text_hash(o.intrinsics)},
+          {"intrinsics_file", o.intrinsics.empty() || o.intrinsics == "aria" ? "" : run::file_hash(o.intrinsics)},
           {"extrinsics", o.extrinsics},
-          {"extrinsics_file", o.extrinsics.empty() || o.extrinsics == "identity" ? "" : input_text_hash(o.extrinsics)},
+          {"extrinsics_file", o.extrinsics.empty() || o.extrinsics == "identity" ? "" : run::file_hash(o.extrinsics)},
           {"width", o.width},
           {"height", o.height},
           {"grasp_depth_m", o.hands.grasp_depth_m},

@@ -65,8 +65,6 @@ struct ModelKinematics::Impl {
   std::string path;
   sim::ModelPtr model;
   sim::DataPtr data;
-  mjModel* m = nullptr;  // model.get(), data.get()
-  mjData* d = nullptr;
 };
 
 ModelKinematics::ModelKinematics(const std::string& model_path) {
@@ -81,40 +79,38 @@ ModelKinematics::ModelKinematics(const std::string& model_path) {
     fail(model_path, ": MuJoCo cannot load the model: ", msg);
   }
   impl->data = sim::make_data(impl->model.get());
-  impl->m = impl->model.get();
-  impl->d = impl->data.get();
-  mj_kinematics(impl->m, impl->d);
+  mj_kinematics(impl->model.get(), impl->data.get());
   impl_ = std::move(impl);
 }
 
 ModelKinematics::~ModelKinematics() = default;
 
 int ModelKinematics::joint_address(const std::string& joint) const {
-  const int id = mj_name2id(impl_->m, mjOBJ_JOINT, joint.c_str());
+  const int id = mj_name2id(impl_->model.get(), mjOBJ_JOINT, joint.c_str());
   if (id < 0) fail(impl_->path, ": model has no joint '", joint, "'");
-  const int type = impl_->m->jnt_type[id];
+  const int type = impl_->model->jnt_type[id];
   if (type != mjJNT_HINGE && type != mjJNT_SLIDE)
     fail(impl_->path, ": joint '", joint, "' is not a hinge or slide joint");
-  return impl_->m->jnt_qposadr[id];
+  return impl_->model->jnt_qposadr[id];
 }
 
 void ModelKinematics::set(const std::vector<int>& addresses, const std::vector<double>& q) {
-  for (size_t i = 0; i < addresses.size(); ++i) impl_->d->qpos[addresses[i]] = q[i];
-  mj_kinematics(impl_->m, impl_->d);
+  for (size_t i = 0; i < addresses.size(); ++i) impl_->data->qpos[addresses[i]] = q[i];
+  mj_kinematics(impl_->model.get(), impl_->data.get());
 }
 
 geo::SE3 ModelKinematics::pose(const std::string& element, const Eigen::Vector3d& offset) const {
   const mjtNum* p = nullptr;
   const mjtNum* R = nullptr;
-  int id = mj_name2id(impl_->m, mjOBJ_SITE, element.c_str());
+  int id = mj_name2id(impl_->model.get(), mjOBJ_SITE, element.c_str());
   if (id >= 0) {
-    p = impl_->d->site_xpos + 3 * id;
-    R = impl_->d->site_xmat + 9 * id;
+    p = impl_->data->site_xpos + 3 * id;
+    R = impl_->data->site_xmat + 9 * id;
   } else {
-    id = mj_name2id(impl_->m, mjOBJ_BODY, element.c_str());
+    id = mj_name2id(impl_->model.get(), mjOBJ_BODY, element.c_str());
     if (id < 0) fail(impl_->path, ": model has no site or body '", element, "' (end effector)");
-    p = impl_->d->xpos + 3 * id;
-    R = impl_->d->xmat + 9 * id;
+    p = impl_->data->xpos + 3 * id;
+    R = impl_->data->xmat + 9 * id;
   }
   Eigen::Matrix3d rot;
   for (int r = 0; r < 3; ++r)
