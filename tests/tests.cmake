@@ -162,3 +162,14 @@ add_test(NAME layers_catches_upward_include
          COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR}/tests/layers/upward -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layers_catches_upward_include PROPERTIES LABELS unit
                      PASS_REGULAR_EXPRESSION "area 'core' includes 'model'.*area 'sim' includes 'policy'")
+# No world representation is named outside its own files and the registries (issue 45).
+add_test(NAME representation_names
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_representation_names.cmake)
+set_tests_properties(representation_names PROPERTIES LABELS unit)
+# ... and the check would see one: the pipeline naming a kind and its encoder, beside a kind
+# and an encoder that name each other (allowed).
+add_test(NAME representation_names_catches_a_name
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR}/tests/layers/named
+                 -P ${CMAKE_SOURCE_DIR}/cmake/check_representation_names.cmake)
+set_tests_properties(representation_names_catches_a_name PROPERTIES LABELS unit WILL_FAIL FALSE
+                     PASS_REGULAR_EXPRESSION "stages.cpp:4: names 'pixel'.*stages.cpp:4: names 'vae'.*2 literal")

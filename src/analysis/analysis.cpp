@@ -127,7 +127,7 @@ void draw_flow(cv::Mat& canvas, const torch::Tensor& uv, const torch::Tensor& xy
 // Features [N, D] on a square patch grid as PCA-RGB in the basis of `basis_of`.
 torch::Tensor square_pca_rgb(const torch::Tensor& features, const torch::Tensor& basis_of) {
   const int64_t side = static_cast<int64_t>(std::lround(std::sqrt(static_cast<double>(features.size(0)))));
-  check(side * side == features.size(0), "world samples: dino target has ", features.size(0),
+  check(side * side == features.size(0), "world samples: the patch-feature target has ", features.size(0),
         " patch tokens, not a square grid");
   return targets::pca_rgb(features, basis_of, side, side);
 }
@@ -339,7 +339,8 @@ double world_samples(const std::string& run_dir, int samples, const std::string&
         world.head, "': no world head to sample");
   targets::PixelVae vae = nullptr;
   if (picture == model::WorldPicture::kDecoded)
-    vae = targets::load_pixel_vae(run.config.get<std::string>("targets.pixel.weights", ""));
+    vae = targets::load_pixel_vae(
+        run.config.get<std::string>(targets::target_kind(model::world_head(world.head).target).weights_key, ""));
   const int64_t steps = world.steps;
   torch::manual_seed(seed);
   std::vector<cv::Mat> rows;

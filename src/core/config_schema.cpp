@@ -35,7 +35,8 @@ const std::vector<std::string> kOptionalKeys = {
     "targets.dino.weights",      // targets/kinds/dino_target.cpp: ViT safetensors
     "synthetic",                 // data/synthetic.cpp: the procedural test dataset's knobs
     "demo",                      // pipeline/demo.cpp
-    "study.pixel_pretrain_steps",  // pipeline/study/plan.cpp: VAE steps (default targets.pretrain_vae.steps)
+    "study.pixel_pretrain_steps",  // pipeline/study/plan.cpp: steps of the Pixel-PT head pretraining (default train.steps)
+    "study.slurm.*",             // pipeline/study/plan.cpp: each stage job's resources under --launcher slurm
 };
 
 // Every option table's keys (core/options.h), listed from src/ at configure time: known in every

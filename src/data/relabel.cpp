@@ -1,6 +1,7 @@
 #include "egowam/data/relabel.h"
 
 #include "egowam/core/error.h"
+#include "egowam/core/fs.h"
 #include "egowam/core/log.h"
 #include "egowam/io/dataset.h"
 #include "egowam/io/episode_store.h"
@@ -10,7 +11,7 @@ namespace egowam::data {
 int64_t relabel_dataset(const std::string& src, const std::string& dst, const RelabelOptions& options) {
   check(!options.embodiment.empty(), "relabel: the embodiment name is empty");
   check_embodiment(options.embodiment, "relabel --embodiment");
-  check(src != dst, "relabel: source and destination are the same folder '", src, "'");
+  fs::check_output_apart(dst, src);  // not the source, inside it, or around it
   const io::Dataset dataset = io::Dataset::open(src);
   check(dataset.size() > 0, src, ": the dataset has no episodes to relabel");
   for (const auto& name : dataset.embodiments())

@@ -211,6 +211,9 @@ namespace {
 
 using namespace egoverse;
 
+// An episode longer than this is refused before anything is allocated per frame (38 h at 30 fps).
+constexpr int64_t kMaxFrames = int64_t{1} << 22;
+
 // A required integer / number / string attribute.
 const json& attribute(const json& attrs, const char* key, const std::string& where) {
   auto it = attrs.find(key);
@@ -231,6 +234,17 @@ class EpisodeSource {
     if (!total.is_number_integer() || total.get<int64_t>() < 1)
       fail(where_, ": attributes.total_frames = ", total.dump(), ", expected a positive integer");
     frames_ = total.get<int64_t>();
+    if (frames_ > kMaxFrames)
+      fail(where_, ": attributes.total_frames = ", frames_, " is more than the ", kMaxFrames,
+           " frames an episode may have here");
+    // Every array must hold total_frames rows: the ego camera's, checked before anything is
+    // allocated per frame.
+    const std::string ego = "images.front_1";
+    if (group_.contains(ego)) {
+      const zarr::Array images = group_.array(ego);
+      if (images.shape().size() != 1 || images.shape()[0] < frames_)
+        fail(array_where(ego), ": shape ", format_shape(images.shape()), ", expected [>= total_frames = ", frames_, "]");
+    }
     const json& fps = attribute(attrs, "fps", where_);
     if (!fps.is_number() || !(fps.get<double>() > 0)) fail(where_, ": attributes.fps = ", fps.dump(), ", expected a number > 0");
     fps_ = fps.get<double>();
@@ -368,9 +382,21 @@ void hold_untracked(PoseList& poses, std::vector<float>& gripper, int side, cons
   }
 }
 
+Episode read_episode_from(const std::string& zarr_dir, const EgoverseImportOptions& options);
+
 }  // namespace
 
 Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportOptions& options) {
+  try {
+    return read_episode_from(zarr_dir, options);
+  } catch (const std::bad_alloc&) {
+    fail(zarr_dir, ": out of memory importing the episode (lower --width/--height, or import fewer frames)");
+  }
+}
+
+namespace {
+
+Episode read_episode_from(const std::string& zarr_dir, const EgoverseImportOptions& options) {
   const EpisodeSource src(zarr_dir, options);
   const int64_t T = src.frames();
   Episode ep;
@@ -465,6 +491,8 @@ Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportO
   ep.cameras["ego"] = std::move(ego);
   return ep;
 }
+
+}  // namespace
 
 // ---- the batch import ----
 

@@ -59,7 +59,7 @@ struct Reader::Impl {
   Frame convert(const AVFrame* f) {
     sws = sws_getCachedContext(sws, f->width, f->height, static_cast<AVPixelFormat>(f->format), f->width, f->height,
                                AV_PIX_FMT_RGB24, SWS_BILINEAR, nullptr, nullptr, nullptr);
-    check(sws != nullptr, path, ": cannot convert pixel format ", f->format, " to RGB");
+    check(sws != nullptr, path, ": cannot convert frame format (AVPixelFormat ", f->format, ") to RGB");
     Frame out;
     out.width = f->width;
     out.height = f->height;

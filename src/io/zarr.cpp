@@ -1,8 +1,13 @@
 #include "egowam/io/zarr.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zstd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <new>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -18,8 +23,52 @@ namespace {
 
 using json = nlohmann::json;
 constexpr uint64_t kAbsent = std::numeric_limits<uint64_t>::max();
-// A chunk larger than this after decompression is refused (a hostile or broken frame).
-constexpr size_t kMaxChunkBytes = size_t{1} << 28;
+// The fixed-size codecs' room over a chunk's expected size (a wrong data_type then reaches the
+// size check, which says what was expected).
+constexpr size_t kChunkSlack = size_t{1} << 20;
+
+// A file read in pieces (a shard's index, then one inner chunk at a time), so that a shard of
+// any size costs one inner chunk of memory, not the whole file.
+class FileRange {
+ public:
+  FileRange(const std::string& path, uint64_t max_read)
+      : path_(path), fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC)), max_read_(max_read) {
+    if (fd_ < 0 && errno == ENOENT) fail(path, ": no such file");
+    if (fd_ < 0) fail(path, ": cannot open: ", std::strerror(errno));
+    struct stat info {};
+    if (fstat(fd_, &info) != 0 || S_ISDIR(info.st_mode)) {
+      ::close(fd_);
+      fail(path, ": cannot read", S_ISDIR(info.st_mode) ? ": is a folder, expected a chunk file" : "");
+    }
+    size_ = static_cast<uint64_t>(info.st_size);
+  }
+  ~FileRange() { ::close(fd_); }
+  FileRange(const FileRange&) = delete;
+  FileRange& operator=(const FileRange&) = delete;
+
+  uint64_t size() const { return size_; }
+  /// Bytes [offset, offset + n) of the file (the caller keeps them inside size()).
+  std::vector<uint8_t> read(uint64_t offset, uint64_t n) const {
+    if (n > max_read_)
+      fail(path_, ": a chunk of ", n, " bytes at offset ", offset, " is larger than the ", max_read_ >> 20,
+           " MiB a chunk may have here");
+    std::vector<uint8_t> out(static_cast<size_t>(n));
+    for (size_t done = 0; done < out.size();) {
+      const ssize_t got = ::pread(fd_, out.data() + done, out.size() - done, static_cast<off_t>(offset + done));
+      if (got < 0 && errno == EINTR) continue;
+      if (got < 0) fail(path_, ": read failed: ", std::strerror(errno));
+      if (got == 0) fail(path_, ": file ended at ", offset + done, " bytes (expected ", offset + n, ")");
+      done += static_cast<size_t>(got);
+    }
+    return out;
+  }
+
+ private:
+  std::string path_;
+  int fd_;
+  uint64_t max_read_;
+  uint64_t size_ = 0;
+};
 
 int64_t product(const std::vector<int64_t>& v) {
   int64_t n = 1;
@@ -187,7 +236,6 @@ void for_each_chunk(const std::vector<int64_t>& shape, const std::vector<int64_t
 }
 
 // Arrays are read whole: larger ones (or absurd shapes) are refused before any allocation.
-constexpr int64_t kMaxArrayBytes = int64_t{1} << 30;
 constexpr int64_t kMaxElements = int64_t{1} << 28;
 constexpr int64_t kMaxChunks = int64_t{1} << 22;
 
@@ -207,14 +255,26 @@ struct Chunk {
   std::vector<std::string> items;
 };
 
+// zstd_decompress, with `over` ("" or a reason) said when the output passes `max_size`.
+std::vector<uint8_t> zstd_decompress_to(const uint8_t* data, size_t size, size_t max_size, const std::string& what,
+                                        const std::string& over);
+
 class Decoder {
  public:
-  Decoder(const DataType& t, const std::string& what) : type_(t), what_(what) {}
+  /// `budget`: the bytes the array's variable-length items may still take once decoded
+  /// (decremented here; nullptr: no budget).
+  Decoder(const DataType& t, const std::string& what, const ReadLimits& limits, size_t* budget = nullptr)
+      : type_(t), what_(what), limits_(limits), budget_(budget) {}
 
   // Runs `codecs` backwards over `bytes` into a chunk of `count` elements.
   Chunk decode(const json& codecs, std::vector<uint8_t> bytes, int64_t count) const {
     if (!codecs.is_array() || codecs.empty()) fail(what_, ": key 'codecs' = ", codecs.dump(), ", expected a list");
     for (size_t i = codecs.size(); i-- > 1;) bytes = bytes_to_bytes(codecs[i], std::move(bytes), count);
+    if (budget_ && type_.size == 0) {
+      if (bytes.size() > *budget_)
+        fail(what_, ": the array's decoded items pass the ", limits_.array_bytes >> 20, " MiB an array may have here");
+      *budget_ -= bytes.size();
+    }
     return array_to_bytes(codecs[0], bytes, count);
   }
 
@@ -224,9 +284,17 @@ class Decoder {
     if (name == "zstd") {
       // Room past the expected size, so that a chunk of the wrong size (a wrong data_type)
       // reaches the size check below, which says what was expected.
-      const size_t bound = type_.size > 0 ? 2 * static_cast<size_t>(count) * static_cast<size_t>(type_.size) + (1u << 20)
-                                          : kMaxChunkBytes;
-      return zstd_decompress(bytes.data(), bytes.size(), bound, what_);
+      // Variable-length items: no more than the array's budget still allows.
+      const size_t chunk_cap = static_cast<size_t>(limits_.chunk_bytes);
+      if (type_.size > 0) {
+        const size_t bound = 2 * static_cast<size_t>(count) * static_cast<size_t>(type_.size) + kChunkSlack;
+        return zstd_decompress_to(bytes.data(), bytes.size(), bound, what_, "");
+      }
+      if (budget_ && *budget_ < chunk_cap)
+        return zstd_decompress_to(bytes.data(), bytes.size(), *budget_, what_,
+                                  ", what is left of the " + std::to_string(limits_.array_bytes >> 20) +
+                                      " MiB an array may have here once decoded");
+      return zstd_decompress_to(bytes.data(), bytes.size(), chunk_cap, what_, ", the most a chunk may decode to here");
     }
     if (name == "crc32c") {
       if (bytes.size() < 4) fail(what_, ": crc32c codec: ", bytes.size(), " bytes, shorter than the checksum");
@@ -281,6 +349,8 @@ class Decoder {
 
   const DataType& type_;
   const std::string& what_;
+  const ReadLimits& limits_;
+  size_t* budget_;
 };
 
 }  // namespace
@@ -294,6 +364,13 @@ std::vector<uint8_t> zstd_compress(const void* data, size_t size, int level) {
 }
 
 std::vector<uint8_t> zstd_decompress(const uint8_t* data, size_t size, size_t max_size, const std::string& what) {
+  return zstd_decompress_to(data, size, max_size, what, "");
+}
+
+namespace {
+
+std::vector<uint8_t> zstd_decompress_to(const uint8_t* data, size_t size, size_t max_size, const std::string& what,
+                                        const std::string& over) {
   std::unique_ptr<ZSTD_DStream, size_t (*)(ZSTD_DStream*)> stream(ZSTD_createDStream(), ZSTD_freeDStream);
   if (!stream) fail(what, ": cannot create a zstd stream");
   ZSTD_initDStream(stream.get());
@@ -307,13 +384,18 @@ std::vector<uint8_t> zstd_decompress(const uint8_t* data, size_t size, size_t ma
     ZSTD_outBuffer ob{buffer.data(), buffer.size(), 0};
     last = ZSTD_decompressStream(stream.get(), &ob, &in);
     if (ZSTD_isError(last)) fail(what, ": zstd: ", ZSTD_getErrorName(last));
-    if (out.size() + ob.pos > max_size) fail(what, ": zstd data decompresses past ", max_size, " bytes");
+    if (out.size() + ob.pos > max_size) fail(what, ": zstd data decompresses past ", max_size, " bytes", over);
     out.insert(out.end(), buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(ob.pos));
-    if (in.pos == in.size && ob.pos < ob.size) break;
+    // Done when the input is used up and the last frame ended (0) or nothing was left to flush.
+    // Called again after a frame that ended exactly at a full output buffer, the decoder would
+    // start a next frame and ask for its header (non-zero): that is not a truncated frame.
+    if (in.pos == in.size && (last == 0 || ob.pos < ob.size)) break;
   }
   if (last != 0) fail(what, ": zstd frame truncated (", size, " bytes)");
   return out;
 }
+
+}  // namespace
 
 DataType data_type(const std::string& name, const std::string& where) {
   static const std::vector<DataType> types = {
@@ -328,7 +410,7 @@ DataType data_type(const std::string& name, const std::string& where) {
   fail(where, ": data type '", name, "' is not supported (bool, int8-64, uint8-64, float32/64, variable_length_bytes)");
 }
 
-Array Array::open(const std::string& dir) {
+Array Array::open(const std::string& dir, const ReadLimits& limits) {
   Array a;
   a.dir_ = dir;
   a.meta_path_ = fs::join(dir, "zarr.json");
@@ -372,15 +454,19 @@ Array Array::open(const std::string& dir) {
   if (!a.codecs_.is_array() || a.codecs_.empty())
     fail(where, ": key 'codecs' = ", a.codecs_.is_null() ? "(missing)" : a.codecs_.dump().substr(0, 80), ", expected a list");
   a.attributes_ = node.value("attributes", json::object());
-  // Whole-array reads: refuse what cannot sensibly be held, before allocating anything.
-  const int64_t es = std::max(a.dtype_.size, 8);  // a vlen element costs at least a string
+  // Whole-array reads: refuse what cannot sensibly be held, before allocating anything. A
+  // number costs its stored bytes and the double or int64 it is read into; a variable-length
+  // item a string (its bytes are counted against the same cap as they are decoded).
+  const int64_t es = a.dtype_.size > 0 ? a.dtype_.size + 8 : static_cast<int64_t>(sizeof(std::string));
   const int64_t elements = bounded_product(a.shape_, kMaxElements);
-  if (elements < 0 || elements * es > kMaxArrayBytes)
-    fail(where, ": shape ", shape_text(a.shape_), " of ", a.dtype_.name, " is larger than the ", kMaxArrayBytes >> 20,
+  a.limits_ = limits;
+  const int64_t cap = limits.array_bytes;
+  if (elements < 0 || elements > cap / es)
+    fail(where, ": shape ", shape_text(a.shape_), " of ", a.dtype_.name, " is larger than the ", cap >> 20,
          " MiB an array may have here");
   const int64_t chunk_elements = bounded_product(a.chunk_shape_, kMaxElements);
-  if (chunk_elements < 0 || chunk_elements * es > kMaxArrayBytes)
-    fail(where, ": chunk_shape ", shape_text(a.chunk_shape_), " is larger than ", kMaxArrayBytes >> 20, " MiB");
+  if (chunk_elements < 0 || chunk_elements > cap / es)
+    fail(where, ": chunk_shape ", shape_text(a.chunk_shape_), " is larger than ", cap >> 20, " MiB");
   std::vector<int64_t> counts(a.shape_.size());
   for (size_t d = 0; d < counts.size(); ++d) counts[d] = (a.shape_[d] + a.chunk_shape_[d] - 1) / a.chunk_shape_[d];
   if (bounded_product(counts, kMaxChunks) < 0)
@@ -409,12 +495,12 @@ std::string chunk_path(const std::string& dir, const std::string& prefix, char s
 // chunk of a shard.
 template <typename Put>
 void read_chunk(const std::string& file, const json& codecs, const DataType& type, const std::vector<int64_t>& chunk,
-                Put&& put) {
-  std::vector<uint8_t> bytes = read_binary_file(file);
+                const ReadLimits& limits, size_t* budget, Put&& put) {
+  const FileRange in(file, static_cast<uint64_t>(limits.chunk_bytes));
   const std::string first = codec_name(codecs[0], file);
   if (first != "sharding_indexed") {
-    Decoder decoder(type, file);
-    put(decoder.decode(codecs, std::move(bytes), product(chunk)), chunk, std::vector<int64_t>(chunk.size(), 0));
+    Decoder decoder(type, file, limits, budget);
+    put(decoder.decode(codecs, in.read(0, in.size()), product(chunk)), chunk, std::vector<int64_t>(chunk.size(), 0));
     return;
   }
   if (codecs.size() != 1) fail(file, ": sharding_indexed followed by other codecs is not supported");
@@ -446,19 +532,21 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
     }
     fail(file, ": index codec '", name, "' is not supported (bytes, then optionally crc32c)");
   }
-  if (bytes.size() < index_size)
-    fail(file, ": shard of ", bytes.size(), " bytes is shorter than its index (", index_size, " bytes for ", n_inner, " chunks)");
-  const size_t index_at = location == "end" ? bytes.size() - index_size : 0;
-  const uint8_t* index = bytes.data() + index_at;
+  const uint64_t file_size = in.size();
+  if (file_size < index_size)
+    fail(file, ": shard of ", file_size, " bytes is shorter than its index (", index_size, " bytes for ", n_inner, " chunks)");
+  const uint64_t index_at = location == "end" ? file_size - index_size : 0;
+  const std::vector<uint8_t> index_bytes = in.read(index_at, index_size);
+  const uint8_t* index = index_bytes.data();
   if (index_crc) {
     const size_t n = index_size - 4;
     const uint32_t stored = load_u32(index + n), actual = fs::crc32c(index, n);
     if (stored != actual)
       fail(file, ": shard index crc32c mismatch (stored ", stored, ", computed ", actual, "): corrupted or truncated shard");
   }
-  const size_t body_begin = location == "end" ? 0 : index_size;
-  const size_t body_end = location == "end" ? index_at : bytes.size();
-  Decoder decoder(type, file);
+  const uint64_t body_begin = location == "end" ? 0 : index_size;
+  const uint64_t body_end = location == "end" ? index_at : file_size;
+  Decoder decoder(type, file, limits, budget);
   int64_t i = -1;
   for_each_chunk(chunk, inner, [&](const std::vector<int64_t>& position) {
     ++i;
@@ -467,8 +555,7 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
     if (offset < body_begin || offset > body_end || nbytes > body_end - offset)
       fail(file, ": inner chunk ", i, " at offset ", offset, " + ", nbytes, " bytes lies outside the shard's data (",
            body_begin, "..", body_end, ")");
-    std::vector<uint8_t> body(bytes.begin() + static_cast<std::ptrdiff_t>(offset),
-                              bytes.begin() + static_cast<std::ptrdiff_t>(offset + nbytes));
+    std::vector<uint8_t> body = in.read(offset, nbytes);
     std::vector<int64_t> origin(chunk.size());
     for (size_t d = 0; d < chunk.size(); ++d) origin[d] = position[d] * inner[d];
     put(decoder.decode(inner_codecs, std::move(body), product(inner)), inner, origin);
@@ -479,13 +566,14 @@ void read_chunk(const std::string& file, const json& codecs, const DataType& typ
 // copy(chunk, chunk_offset, array_offset, count) for each run of elements inside the array.
 template <typename Copy>
 void walk_chunks(const std::string& dir, const std::string& prefix, char sep, const std::vector<int64_t>& shape,
-                 const std::vector<int64_t>& chunk_shape, const json& codecs, const DataType& type, Copy&& copy) {
+                 const std::vector<int64_t>& chunk_shape, const json& codecs, const DataType& type,
+                 const ReadLimits& limits, size_t* budget, Copy&& copy) {
   for_each_chunk(shape, chunk_shape, [&](const std::vector<int64_t>& pos) {
     const std::string file = chunk_path(dir, prefix, sep, pos);
     if (!fs::exists(file)) return;
     std::vector<int64_t> chunk_origin(pos.size());
     for (size_t d = 0; d < pos.size(); ++d) chunk_origin[d] = pos[d] * chunk_shape[d];
-    read_chunk(file, codecs, type, chunk_shape,
+    read_chunk(file, codecs, type, chunk_shape, limits, budget,
                [&](const Chunk& c, const std::vector<int64_t>& block, const std::vector<int64_t>& origin) {
                  std::vector<int64_t> at(origin.size());
                  for (size_t d = 0; d < origin.size(); ++d) at[d] = chunk_origin[d] + origin[d];
@@ -493,6 +581,16 @@ void walk_chunks(const std::string& dir, const std::string& prefix, char sep, co
                               [&](int64_t src, int64_t dst, int64_t count) { copy(c, src, dst, count); });
                });
   });
+}
+
+// Runs a whole-array read; running out of memory is one line naming the array, not bad_alloc.
+template <typename F>
+auto guard_memory(const std::string& where, const std::vector<int64_t>& shape, const std::string& type, F&& read) {
+  try {
+    return read();
+  } catch (const std::bad_alloc&) {
+    fail(where, ": out of memory reading the array (shape ", shape_text(shape), " of ", type, ")");
+  }
 }
 
 }  // namespace
@@ -504,7 +602,7 @@ std::vector<uint8_t> Array::read_raw() const {
   const int64_t n = size();
   std::vector<uint8_t> out(static_cast<size_t>(n) * es);
   for (int64_t i = 0; i < n; ++i) std::memcpy(out.data() + static_cast<size_t>(i) * es, fill.data(), es);
-  walk_chunks(dir_, key_prefix_, separator_, shape_, chunk_shape_, codecs_, dtype_,
+  walk_chunks(dir_, key_prefix_, separator_, shape_, chunk_shape_, codecs_, dtype_, limits_, nullptr,
               [&](const Chunk& c, int64_t src, int64_t dst, int64_t count) {
                 std::memcpy(out.data() + static_cast<size_t>(dst) * es, c.raw.data() + static_cast<size_t>(src) * es,
                             static_cast<size_t>(count) * es);
@@ -513,59 +611,67 @@ std::vector<uint8_t> Array::read_raw() const {
 }
 
 std::vector<double> Array::read_double() const {
-  const std::vector<uint8_t> raw = read_raw();
-  const size_t es = static_cast<size_t>(dtype_.size);
-  const size_t n = raw.size() / es;
-  std::vector<double> out(n);
-  for (size_t i = 0; i < n; ++i) {
-    const uint8_t* p = raw.data() + i * es;
-    uint64_t bits = 0;
-    for (size_t b = es; b-- > 0;) bits = (bits << 8) | p[b];
-    switch (dtype_.kind) {
-      case Kind::kFloat:
-        if (es == 4) {
-          float f;
-          std::memcpy(&f, p, 4);
-          out[i] = f;
-        } else {
-          std::memcpy(&out[i], p, 8);
+  return guard_memory(meta_path_, shape_, dtype_.name, [&] {
+    const std::vector<uint8_t> raw = read_raw();
+    const size_t es = static_cast<size_t>(dtype_.size);
+    const size_t n = raw.size() / es;
+    std::vector<double> out(n);
+    for (size_t i = 0; i < n; ++i) {
+      const uint8_t* p = raw.data() + i * es;
+      uint64_t bits = 0;
+      for (size_t b = es; b-- > 0;) bits = (bits << 8) | p[b];
+      switch (dtype_.kind) {
+        case Kind::kFloat:
+          if (es == 4) {
+            float f;
+            std::memcpy(&f, p, 4);
+            out[i] = f;
+          } else {
+            std::memcpy(&out[i], p, 8);
+          }
+          break;
+        case Kind::kInt: {
+          const int shift = static_cast<int>(64 - 8 * es);
+          out[i] = static_cast<double>(static_cast<int64_t>(bits << shift) >> shift);
+          break;
         }
-        break;
-      case Kind::kInt: {
-        const int shift = static_cast<int>(64 - 8 * es);
-        out[i] = static_cast<double>(static_cast<int64_t>(bits << shift) >> shift);
-        break;
+        default:
+          out[i] = static_cast<double>(bits);
       }
-      default:
-        out[i] = static_cast<double>(bits);
     }
-  }
-  return out;
+    return out;
+  });
 }
 
 std::vector<int64_t> Array::read_int64() const {
-  if (dtype_.kind == Kind::kFloat) fail(meta_path_, ": data type ", dtype_.name, ", expected an integer array");
-  const std::vector<uint8_t> raw = read_raw();
-  const size_t es = static_cast<size_t>(dtype_.size);
-  std::vector<int64_t> out(raw.size() / es);
-  for (size_t i = 0; i < out.size(); ++i) {
-    uint64_t bits = 0;
-    for (size_t b = es; b-- > 0;) bits = (bits << 8) | raw[i * es + b];
-    const int shift = static_cast<int>(64 - 8 * es);
-    out[i] = dtype_.kind == Kind::kInt ? static_cast<int64_t>(bits << shift) >> shift : static_cast<int64_t>(bits);
-  }
-  return out;
+  return guard_memory(meta_path_, shape_, dtype_.name, [&] {
+    if (dtype_.kind == Kind::kFloat) fail(meta_path_, ": data type ", dtype_.name, ", expected an integer array");
+    const std::vector<uint8_t> raw = read_raw();
+    const size_t es = static_cast<size_t>(dtype_.size);
+    std::vector<int64_t> out(raw.size() / es);
+    for (size_t i = 0; i < out.size(); ++i) {
+      uint64_t bits = 0;
+      for (size_t b = es; b-- > 0;) bits = (bits << 8) | raw[i * es + b];
+      const int shift = static_cast<int>(64 - 8 * es);
+      out[i] = dtype_.kind == Kind::kInt ? static_cast<int64_t>(bits << shift) >> shift : static_cast<int64_t>(bits);
+    }
+    return out;
+  });
 }
 
 std::vector<std::string> Array::read_bytes() const {
-  if (dtype_.kind != Kind::kBytes) fail(meta_path_, ": data type ", dtype_.name, ", expected variable_length_bytes");
-  std::vector<std::string> out(static_cast<size_t>(size()),
-                               fill_.is_string() ? fill_.get<std::string>() : std::string());
-  walk_chunks(dir_, key_prefix_, separator_, shape_, chunk_shape_, codecs_, dtype_,
-              [&](const Chunk& c, int64_t src, int64_t dst, int64_t count) {
-                for (int64_t k = 0; k < count; ++k) out[static_cast<size_t>(dst + k)] = c.items[static_cast<size_t>(src + k)];
-              });
-  return out;
+  return guard_memory(meta_path_, shape_, dtype_.name, [&] {
+    if (dtype_.kind != Kind::kBytes) fail(meta_path_, ": data type ", dtype_.name, ", expected variable_length_bytes");
+    std::vector<std::string> out(static_cast<size_t>(size()),
+                                 fill_.is_string() ? fill_.get<std::string>() : std::string());
+    // The items' bytes, as decoded, share the array's cap with the strings that hold them.
+    size_t budget = static_cast<size_t>(limits_.array_bytes) - out.size() * sizeof(std::string);
+    walk_chunks(dir_, key_prefix_, separator_, shape_, chunk_shape_, codecs_, dtype_, limits_, &budget,
+                [&](const Chunk& c, int64_t src, int64_t dst, int64_t count) {
+                  for (int64_t k = 0; k < count; ++k) out[static_cast<size_t>(dst + k)] = c.items[static_cast<size_t>(src + k)];
+                });
+    return out;
+  });
 }
 
 Group Group::open(const std::string& dir) {

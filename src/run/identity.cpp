@@ -23,11 +23,9 @@ std::string dataset_fingerprint(const std::string& dir) {
   auto manifest = nlohmann::json::parse(fs::read_text(manifest_path), nullptr, false);
   check(manifest.is_object() && manifest.contains("episodes"), manifest_path, ": not a dataset manifest");
   std::string text = manifest["episodes"].dump();
-  for (const auto& episode : manifest["episodes"]) {
-    std::error_code ec;
-    const auto size = std::filesystem::file_size(fs::join(dir, episode.value("file", "")), ec);
-    text += "|" + std::to_string(ec ? -1 : static_cast<long long>(size));
-  }
+  // Each episode file by content (issue 46 item 8: a re-import with another gripper map kept
+  // every file's size, and train --resume took it for the same data).
+  for (const auto& episode : manifest["episodes"]) text += "|" + file_fingerprint(fs::join(dir, episode.value("file", "")));
   const std::string settings = fs::join(dir, "collect.json");
   if (fs::exists(settings)) {
     auto j = nlohmann::json::parse(fs::read_text(settings), nullptr, false);

@@ -72,9 +72,20 @@ nlohmann::json run_provenance(const Config& config) {
   }
   j["datasets"] = data;
   nlohmann::json encoders = nlohmann::json::object();
-  for (const char* key : {"targets.pixel.weights", "targets.dino.weights", "model.vision.dino_weights"}) {
+  // Every encoder a target kind reads (targets.<kind>.weights) and the vision stem's
+  // pretrained backbone (model.vision.<name>_weights).
+  std::vector<std::string> keys;
+  const YAML::Node& root = config.root();
+  if (root["model"] && root["model"]["vision"] && root["model"]["vision"].IsMap())
+    for (const auto& entry : root["model"]["vision"]) {
+      const std::string name = entry.first.as<std::string>();
+      if (name.size() > 8 && name.compare(name.size() - 8, 8, "_weights") == 0) keys.push_back("model.vision." + name);
+    }
+  if (root["targets"] && root["targets"].IsMap())
+    for (const auto& entry : root["targets"])
+      if (entry.second.IsMap() && entry.second["weights"]) keys.push_back("targets." + entry.first.as<std::string>() + ".weights");
+  for (const auto& key : keys)
     if (config.has(key)) encoders[key] = file_fingerprint(config.get<std::string>(key));
-  }
   if (config.has("model.world.init_from")) {
     const std::string from = config.get<std::string>("model.world.init_from");
     encoders["model.world.init_from"] = file_fingerprint(fs::join(from, "weights.safetensors"));  // model/checkpoint.h

@@ -33,6 +33,10 @@ double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
 // What the inference thread hands back for one request.
 struct Result {
   policy::ActionChunk chunk;
@@ -47,14 +51,29 @@ struct Job {
 };
 
 // One client: its websocket (owned here until the connection is reaped, so that the socket's
-// descriptor stays this connection's while stop() may shut it down) and its thread.
+// descriptor stays this connection's while stop() or the watchdog may shut it down) and its
+// thread. The reads are synchronous; a deadline is enforced by the watchdog thread, which
+// shuts the socket down once `deadline_ns` has passed, so the blocked read returns.
 struct Connection {
   explicit Connection(tcp::socket socket) : ws(std::move(socket)), fd(ws.next_layer().native_handle()) {}
   websocket::stream<tcp::socket> ws;
   int fd;
   std::thread thread;
   std::atomic<bool> finished{false};
+  std::atomic<bool> requested{false};  // its HTTP request is read: no longer pending
+  std::atomic<bool> closing{false};    // shut down at a deadline or evicted
+  std::atomic<int64_t> deadline_ns{0};  // steady clock; 0: none
+
+  void set_deadline(double seconds) {
+    deadline_ns = seconds > 0 ? now_ns() + static_cast<int64_t>(seconds * 1e9) : 0;
+  }
 };
+
+// Whether `ec` says the HTTP request itself was malformed (rather than cut off or shut down).
+bool malformed_request(const beast::error_code& ec) {
+  return ec.category() == beast::http::make_error_code(http::error::bad_method).category() &&
+         ec != http::error::end_of_stream && ec != http::error::partial_message;
+}
 
 void respond(tcp::socket& socket, http::status status, const std::string& body) {
   http::response<http::string_body> res{status, 11};
@@ -81,10 +100,12 @@ struct Server::Impl {
   tcp::acceptor acceptor{ioc};
   int port = 0;
   std::atomic<bool> stopping{false};
-  std::thread accept_thread, infer_thread;
+  std::thread accept_thread, infer_thread, watchdog_thread;
 
   std::mutex connections_mutex;
+  std::condition_variable watchdog_cv;
   std::list<Connection> connections;
+  std::atomic<int> websockets{0};  // upgraded connections: the slots of max_clients
 
   std::mutex queue_mutex;
   std::condition_variable queue_cv;
@@ -151,16 +172,46 @@ struct Server::Impl {
       }
       std::lock_guard<std::mutex> lock(connections_mutex);
       reap();
-      if (static_cast<int>(connections.size()) >= options.max_clients) {
-        respond(socket, http::status::service_unavailable,
-                "egowam serve: " + std::to_string(options.max_clients) + " clients connected already\n");
-        continue;
+      // Connections still sending their HTTP request have a budget of their own: beyond it the
+      // oldest is closed, so a flood of silent sockets delays a new request by nothing.
+      int pending = 0;
+      Connection* oldest = nullptr;
+      for (auto& c : connections)
+        if (!c.requested && !c.finished && !c.closing) {
+          if (!oldest) oldest = &c;
+          ++pending;
+        }
+      if (pending >= options.max_pending && oldest) {
+        oldest->closing = true;
+        ::shutdown(oldest->fd, SHUT_RDWR);
+        count(&ServerStats::evicted);
       }
       Connection& c = connections.emplace_back(std::move(socket));
+      c.set_deadline(options.handshake_timeout_s);
       c.thread = std::thread([this, &c] {
         serve(c);
+        // The peer sees the end now, not when the connection is reaped.
+        ::shutdown(c.fd, SHUT_RDWR);
         c.finished = true;
       });
+    }
+  }
+
+  // Closes connections past their deadline and frees finished ones, every 50 ms.
+  void watchdog_loop() {
+    std::unique_lock<std::mutex> lock(connections_mutex);
+    while (!stopping) {
+      watchdog_cv.wait_for(lock, std::chrono::milliseconds(50));
+      if (stopping) break;
+      const int64_t now = now_ns();
+      for (auto& c : connections) {
+        const int64_t deadline = c.deadline_ns;
+        if (deadline != 0 && now >= deadline && !c.finished && !c.closing.exchange(true)) {
+          ::shutdown(c.fd, SHUT_RDWR);
+          count(&ServerStats::timed_out);
+        }
+      }
+      reap();
     }
   }
 
@@ -178,15 +229,19 @@ struct Server::Impl {
 
   // Reads one message; a message over the limit is drained without keeping it (`too_big`), and
   // a client that sends far more than the limit is closed.
-  void read_message(websocket::stream<tcp::socket>& ws, std::string& message, bool& too_big, uint64_t& size) {
+  void read_message(Connection& c, std::string& message, bool& too_big, uint64_t& size) {
+    auto& ws = c.ws;
     message.clear();
     too_big = false;
     size = 0;
     const uint64_t limit = static_cast<uint64_t>(options.max_message_bytes);
     beast::flat_buffer frame;
+    bool first = true;
     do {
       frame.clear();
       const size_t n = ws.read_some(frame, 1 << 16);
+      if (first) c.set_deadline(options.message_timeout_s);  // the rest of it
+      first = false;
       size += n;
       if (size > limit) {
         if (!too_big) std::string().swap(message);
@@ -201,15 +256,42 @@ struct Server::Impl {
     } while (!ws.is_message_done());
   }
 
+  // Answers a request the server did not read to its end, then reads and drops what the
+  // client still sends (up to 1 MiB, 1 s) before closing, so the reply is not lost to a reset.
+  void respond_and_drain(Connection& c, http::status status, const std::string& body) {
+    tcp::socket& socket = c.ws.next_layer();
+    http::response<http::string_body> res{status, 11};
+    res.set(http::field::server, "egowam");
+    res.set(http::field::content_type, "text/plain");
+    res.keep_alive(false);
+    res.body() = body;
+    res.prepare_payload();
+    beast::error_code ec;
+    http::write(socket, res, ec);
+    socket.shutdown(tcp::socket::shutdown_send, ec);
+    c.set_deadline(1.0);
+    char scratch[16384];
+    for (size_t drained = 0; !ec && drained < (size_t(1) << 20);) drained += socket.read_some(asio::buffer(scratch), ec);
+  }
+
   void serve(Connection& c) {
     auto& ws = c.ws;
     tcp::socket& socket = ws.next_layer();
     try {
-      // The HTTP request: a websocket upgrade, or GET /healthz.
+      // The HTTP request: a websocket upgrade, or GET /healthz, within the handshake deadline.
       beast::flat_buffer buffer;
       http::request_parser<http::empty_body> parser;
       parser.header_limit(16 * 1024);
-      http::read(socket, buffer, parser);
+      beast::error_code ec;
+      http::read(socket, buffer, parser, ec);
+      c.requested = true;
+      if (ec) {
+        if (!c.closing && malformed_request(ec)) {
+          count(&ServerStats::bad_requests);
+          respond_and_drain(c, http::status::bad_request, "egowam serve: bad HTTP request: " + ec.message() + "\n");
+        }
+        return;
+      }
       const auto& req = parser.get();
       if (!websocket::is_upgrade(req)) {
         if (req.method() == http::verb::get && req.target() == "/healthz") {
@@ -224,6 +306,19 @@ struct Server::Impl {
         respond(socket, http::status::unauthorized, "egowam serve: missing or wrong api key\n");
         return;
       }
+      // A slot of max_clients, held while the websocket is open.
+      int open_now = websockets.load();
+      do {
+        if (open_now >= options.max_clients) {
+          respond(socket, http::status::service_unavailable,
+                  "egowam serve: " + std::to_string(options.max_clients) + " clients connected already\n");
+          return;
+        }
+      } while (!websockets.compare_exchange_weak(open_now, open_now + 1));
+      struct Slot {
+        std::atomic<int>& open;
+        ~Slot() { --open; }
+      } slot{websockets};
       ws.read_message_max(0);  // sizes are checked by read_message
       ws.set_option(websocket::stream_base::decorator(
           [](websocket::response_type& res) { res.set(http::field::server, "egowam"); }));
@@ -244,7 +339,9 @@ struct Server::Impl {
       while (true) {
         bool too_big = false;
         uint64_t size = 0;
-        read_message(ws, message, too_big, size);
+        c.set_deadline(options.idle_timeout_s);
+        read_message(c, message, too_big, size);
+        c.set_deadline(0);  // no deadline on our own inference
         const auto start = Clock::now();
         count(&ServerStats::requests);
         std::string reply;
@@ -274,8 +371,9 @@ struct Server::Impl {
         prev_total_ms = ms_since(start);
       }
     } catch (const beast::system_error& e) {
-      // The client closed or dropped the connection, or stop() shut it down.
-      if (e.code() != websocket::error::closed && e.code() != asio::error::eof && !stopping)
+      // The client closed or dropped the connection, a deadline passed, or stop() shut it down.
+      if (c.closing) log_debug("serve: connection closed at its deadline");
+      else if (e.code() != websocket::error::closed && e.code() != asio::error::eof && !stopping)
         log_debug("serve: connection ended: ", e.code().message());
     } catch (const std::exception& e) {
       log_warn("serve: connection ended: ", e.what());
@@ -287,6 +385,11 @@ Server::Server(policy::Policy policy, ModelSpec spec, const ServerOptions& optio
     : impl_(std::make_unique<Impl>(std::move(policy), std::move(spec), options)) {
   auto& s = *impl_;
   check(options.max_message_bytes > 0, "serve: max message size must be positive, got ", options.max_message_bytes);
+  check(options.max_clients > 0 && options.max_pending > 0, "serve: max clients (", options.max_clients,
+        ") and max pending connections (", options.max_pending, ") must be positive");
+  check(options.handshake_timeout_s > 0 && options.message_timeout_s > 0 && options.idle_timeout_s >= 0,
+        "serve: the handshake (", options.handshake_timeout_s, " s) and message (", options.message_timeout_s,
+        " s) timeouts must be positive and the idle timeout (", options.idle_timeout_s, " s) at least 0");
   s.spec.max_message_bytes = options.max_message_bytes;
   s.metadata = metadata_message(s.spec);
   beast::error_code ec;
@@ -307,6 +410,7 @@ Server::Server(policy::Policy policy, ModelSpec spec, const ServerOptions& optio
     s.infer_loop();
   });
   s.accept_thread = std::thread([&s] { s.accept_loop(); });
+  s.watchdog_thread = std::thread([&s] { s.watchdog_loop(); });
 }
 
 Server::~Server() { stop(); }
@@ -324,6 +428,8 @@ void Server::stop() {
   // A blocked accept() returns once the listening socket is shut down.
   ::shutdown(s.acceptor.native_handle(), SHUT_RDWR);
   if (s.accept_thread.joinable()) s.accept_thread.join();
+  s.watchdog_cv.notify_all();
+  if (s.watchdog_thread.joinable()) s.watchdog_thread.join();
   {
     std::lock_guard<std::mutex> lock(s.connections_mutex);
     for (auto& c : s.connections) ::shutdown(c.fd, SHUT_RDWR);

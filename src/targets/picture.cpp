@@ -6,8 +6,18 @@
 
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
+#include "egowam/io/episode.h"
 
 namespace egowam::targets {
+
+cv::Mat frame_bgr(const CameraStream& camera, int64_t t, int scale) {
+  cv::Mat rgb(camera.height, camera.width, CV_8UC3,
+              const_cast<uint8_t*>(camera.rgb.data() + t * static_cast<size_t>(camera.height) * camera.width * 3));
+  cv::Mat bgr, big;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  cv::resize(bgr, big, cv::Size(camera.width * scale, camera.height * scale), 0, 0, cv::INTER_NEAREST);
+  return big;
+}
 
 cv::Mat tensor_to_bgr(const torch::Tensor& chw01, int scale) {
   auto hwc = (chw01.clamp(0, 1) * 255).to(torch::kUInt8).permute({1, 2, 0}).contiguous();

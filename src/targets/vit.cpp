@@ -102,7 +102,7 @@ torch::Tensor VitImpl::interpolate_pos_encoding(int64_t grid_h, int64_t grid_w) 
 VitOutput VitImpl::forward_features(const torch::Tensor& images) {
   TORCH_CHECK(images.dim() == 4 && images.size(1) == 3, "ViT expects [B, 3, H, W] images, got ", images.sizes());
   TORCH_CHECK(images.size(2) >= options.patch() && images.size(3) >= options.patch(), "ViT input ", images.sizes(),
-              " is smaller than one ", options.patch(), "-pixel patch");
+              " is smaller than one ", options.patch(), " px patch");
   const int64_t B = images.size(0);
   auto patches = projection_(images);                     // [B, D, gh, gw]
   const int64_t gh = patches.size(2), gw = patches.size(3);

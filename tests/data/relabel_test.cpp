@@ -57,6 +57,11 @@ TEST(Relabel, SameEpisodesUnderAnotherEmbodimentName) {
   EXPECT_EQ(io::Dataset::open(fs::join(root, "dst")).size(), 3);
   o.overwrite = true;
   EXPECT_EQ(relabel_dataset(fs::join(root, "src"), fs::join(root, "dst"), o), 3);
+  // Issue 46's rule: never onto, into or around the source, even with --overwrite (it would
+  // delete what it reads); the source stays whole.
+  for (const std::string& out : {fs::join(root, "src"), fs::join(root, "src/sub"), root, fs::join(root, "src/../src")})
+    EXPECT_THROW(relabel_dataset(fs::join(root, "src"), out, o), Error) << out;
+  EXPECT_EQ(io::Dataset::open(fs::join(root, "src")).size(), 3);
   stdfs::remove_all(root);
 }
 

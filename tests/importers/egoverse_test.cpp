@@ -24,6 +24,8 @@
 #include "egowam/importers/egoverse.h"
 #include "egowam/io/npy.h"
 #include "egowam/io/zarr.h"
+
+#include <zstd.h>
 #include "error_message.h"
 #include "shell.h"
 
@@ -117,6 +119,45 @@ TEST(Zarr, ZstdRoundTripsAndIsBounded) {
   EXPECT_EQ(zarr::zstd_decompress(packed.data(), packed.size(), data.size(), "t"), data);
   EXPECT_THROW(zarr::zstd_decompress(packed.data(), packed.size(), data.size() - 1, "t"), Error);  // bounded
   EXPECT_THROW(zarr::zstd_decompress(packed.data(), packed.size() / 2, data.size(), "t"), Error);  // truncated
+}
+
+// A frame whose output ends exactly at a full decoder output buffer (here 1, 2 and 3 times
+// its size) used to be called again, start a next frame and read as "truncated" (issue 46
+// item 9: valid 262,144,000-byte frames were refused).
+TEST(Zarr, AFrameEndingAtAFullOutputBufferIsNotTruncated) {
+  for (size_t multiple : {1, 2, 3}) {
+    std::vector<uint8_t> data(multiple * ZSTD_DStreamOutSize());
+    for (size_t i = 0; i < data.size(); ++i) data[i] = static_cast<uint8_t>((i * 31) % 253);
+    const std::vector<uint8_t> packed = zarr::zstd_compress(data.data(), data.size(), 3);
+    EXPECT_EQ(zarr::zstd_decompress(packed.data(), packed.size(), data.size(), "t"), data) << multiple;
+  }
+}
+
+// Issue 46 item 6: inner chunks of a few bytes that each decompress to much more used to stay
+// in memory together; now the array's decoded items count against its cap as they decode, and
+// no chunk may decompress past the chunk cap, so the cap, not the files' sizes, bounds a read.
+TEST(Zarr, VariableLengthItemsAreBoundByTheArrayCapAsTheyDecode) {
+  const std::string dir = (stdfs::temp_directory_path() / "zarr_vlen_cap").string();
+  stdfs::remove_all(dir);
+  zarr::write_group(dir, json::object());
+  const std::vector<std::string> items(8, std::string(300000, 'x'));  // 2.4 MB that pack to ~100 bytes each
+  zarr::WriteSpec spec;
+  spec.inner_chunk = {1};
+  zarr::write_bytes_array(dir, "frames", items, spec);
+  const std::string array = fs::join(dir, "frames");
+  EXPECT_LT(stdfs::file_size(fs::join(array, "c/0")), 20000u);
+  EXPECT_EQ(zarr::Array::open(array).read_bytes(), items);  // the default caps hold it
+  zarr::ReadLimits small;
+  small.array_bytes = 1 << 20;
+  small.chunk_bytes = 1 << 20;
+  const std::string message = egowam::testing::error_of([&] { zarr::Array::open(array, small).read_bytes(); });
+  EXPECT_NE(message.find("what is left of the 1 MiB an array may have here once decoded"), std::string::npos) << message;
+  EXPECT_NE(message.find(array), std::string::npos) << message;
+  small.array_bytes = 64 << 20;
+  small.chunk_bytes = 200000;  // one item decodes to 300 KB
+  const std::string chunk = egowam::testing::error_of([&] { zarr::Array::open(array, small).read_bytes(); });
+  EXPECT_NE(chunk.find("decompresses past 200000 bytes, the most a chunk may decode to here"), std::string::npos) << chunk;
+  stdfs::remove_all(dir);
 }
 
 // Every numeric array of both fixture episodes reads back exactly: padded shards with an
@@ -469,6 +510,36 @@ TEST_F(Egoverse, DamagedEpisodesFailWithOneLineAndLeaveNoDataset) {
          const std::string meta = fs::join(ep, "zarr.json");
          json j = json::parse(fs::read_text(meta));
          j["attributes"]["embodiment"] = "spot_quadruped";
+         fs::write_text_atomic(meta, j.dump());
+       }},
+      // Issue 46 item 6: declared sizes are checked before anything is allocated for them.
+      {"total_frames", "more than the 4194304 frames",
+       [&](const std::string& ep) {
+         const std::string meta = fs::join(ep, "zarr.json");
+         json j = json::parse(fs::read_text(meta));
+         j["attributes"]["total_frames"] = int64_t{1} << 28;
+         fs::write_text_atomic(meta, j.dump());
+       }},
+      {"frames_past_images", "expected [>= total_frames = 4000000]",
+       [&](const std::string& ep) {
+         const std::string meta = fs::join(ep, "zarr.json");
+         json j = json::parse(fs::read_text(meta));
+         j["attributes"]["total_frames"] = 4000000;
+         fs::write_text_atomic(meta, j.dump());
+       }},
+      {"images_shape", "larger than the 1024 MiB",
+       [&](const std::string& ep) {
+         const std::string meta = fs::join(ep, "images.front_1/zarr.json");
+         json j = json::parse(fs::read_text(meta));
+         j["shape"] = {int64_t{1} << 27};
+         fs::write_text_atomic(meta, j.dump());
+       }},
+      {"gripper_shape", "larger than the 1024 MiB",
+       [&](const std::string& ep) {
+         const std::string meta = fs::join(ep, "left.obs_keypoints/zarr.json");
+         json j = json::parse(fs::read_text(meta));
+         j["shape"][0] = int64_t{1} << 27;
+         j["shape"][1] = 1;
          fs::write_text_atomic(meta, j.dump());
        }},
       {"codec", "unsupported codec 'lz5'",

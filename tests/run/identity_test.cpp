@@ -99,9 +99,9 @@ TEST_F(IdentityTest, ACheckpointIsItsWeightsAndItsEmaWeights) {
   EXPECT_EQ(checkpoint_fingerprint(dir_), raw + "+" + fs::hash_hex("ema", 3));
 }
 
-// A dataset's identity follows its episode list, each episode file's size and its collection
-// settings, but not the collection's timings.
-TEST_F(IdentityTest, ADatasetIsItsEpisodesTheirSizesAndItsSettings) {
+// A dataset's identity follows its episode list, each episode file's content and its
+// collection settings, but not the collection's timings.
+TEST_F(IdentityTest, ADatasetIsItsEpisodesTheirContentAndItsSettings) {
   const auto write = [&](const std::string& episodes, const std::string& collect, const std::string& bytes) {
     fs::write_text_atomic(fs::join(dir_, io::kManifestName), "{\"episodes\": " + episodes + "}");
     fs::write_text_atomic(fs::join(dir_, "collect.json"), collect);
@@ -115,6 +115,11 @@ TEST_F(IdentityTest, ADatasetIsItsEpisodesTheirSizesAndItsSettings) {
   EXPECT_NE(dataset_fingerprint(dir_), base);
   write(R"([{"file": "e0.h5"}])", R"({"task": "cup", "seconds": 1.5})", "abcde");
   EXPECT_NE(dataset_fingerprint(dir_), base);
+  // Issue 46 item 8: a same-size edit of an episode (a re-import with another gripper map).
+  write(R"([{"file": "e0.h5"}])", R"({"task": "cup", "seconds": 1.5})", "abce");
+  EXPECT_NE(dataset_fingerprint(dir_), base);
+  write(R"([{"file": "e0.h5"}])", R"({"task": "cup", "seconds": 1.5})", "abcd");
+  EXPECT_EQ(dataset_fingerprint(dir_), base) << "the same bytes again";
   write(R"([{"file": "e0.h5", "frames": 3}])", R"({"task": "cup", "seconds": 1.5})", "abcd");
   EXPECT_NE(dataset_fingerprint(dir_), base);
   fs::write_text_atomic(fs::join(dir_, io::kManifestName), "{}");

@@ -9,12 +9,18 @@
 #include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
+
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
@@ -63,6 +69,48 @@ std::pair<int, std::string> http_get(int port, const std::string& target) {
   http::read(socket, buffer, res);
   return {static_cast<int>(res.result_int()), res.body()};
 }
+
+// A TCP connection the test drives byte by byte. Its reads give up after 20 s, so a server
+// that never answers or never closes fails the test instead of hanging it.
+class RawConnection {
+ public:
+  explicit RawConnection(int port) : fd_(::socket(AF_INET, SOCK_STREAM, 0)) {
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<uint16_t>(port));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0) << std::strerror(errno);
+    timeval timeout{20, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  }
+  ~RawConnection() { ::close(fd_); }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+
+  void send_all(const std::string& data) {
+    for (size_t sent = 0; sent < data.size();) {
+      const ssize_t n = ::send(fd_, data.data() + sent, data.size() - sent, MSG_NOSIGNAL);
+      if (n < 0 && errno == EINTR) continue;
+      ASSERT_GT(n, 0) << std::strerror(errno);
+      sent += static_cast<size_t>(n);
+    }
+  }
+  /// What the server sends until it closes, and whether it closed (false: 20 s passed first).
+  std::pair<std::string, bool> read_to_end() {
+    std::string out;
+    char buf[4096];
+    while (true) {
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n > 0) out.append(buf, static_cast<size_t>(n));
+      else if (n == 0) return {out, true};
+      else if (errno == EINTR) continue;
+      else return {out, errno != EAGAIN && errno != EWOULDBLOCK};
+    }
+  }
+
+ private:
+  int fd_;
+};
 
 using ServerTest = testing::ServeTest;
 
@@ -243,6 +291,96 @@ TEST_F(ServerTest, HealthzAnswers200) {
   EXPECT_EQ(status, 200);
   EXPECT_EQ(body, "OK\n");
   EXPECT_EQ(http_get(server->port(), "/other").first, 404);
+}
+
+// Issue 46 item 3: 64 sockets that sent nothing held every slot, and /healthz and clients got
+// 503 until they closed. Now connections still in their HTTP request have a budget of their
+// own, and a new one beyond it closes the oldest: /healthz and a real client get in at once.
+TEST_F(ServerTest, SilentConnectionsDoNotLockOutHealthzOrAClient) {
+  ServerOptions options;
+  options.max_pending = 4;
+  options.max_clients = 4;
+  options.handshake_timeout_s = 60;  // eviction, not the deadline, makes room here
+  auto server = testing::start_server(dir_, options);
+  std::vector<std::unique_ptr<RawConnection>> silent;
+  for (int i = 0; i < 10; ++i) silent.push_back(std::make_unique<RawConnection>(server->port()));
+  for (int i = 0; i < 2000 && server->stats().evicted < 6; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(server->stats().evicted, 6);  // the 5th to 10th each closed the oldest
+  const auto [data, closed] = silent.front()->read_to_end();
+  EXPECT_TRUE(closed) << "the oldest silent socket is still open";
+  EXPECT_TRUE(data.empty());
+  EXPECT_EQ(http_get(server->port(), "/healthz").first, 200);
+  TestObservation o;
+  Client client = Client::connect(url(*server));
+  expect_same_chunk(client.act(o.obs, 1), in_process(o.obs, 1)[0]);
+  EXPECT_EQ(server->stats().timed_out, 0);
+}
+
+TEST_F(ServerTest, ASilentConnectionIsClosedAtTheHandshakeDeadline) {
+  ServerOptions options;
+  options.handshake_timeout_s = 0.2;
+  auto server = testing::start_server(dir_, options);
+  RawConnection silent(server->port());
+  const auto [data, closed] = silent.read_to_end();
+  EXPECT_TRUE(closed) << "still open 20 s after a 0.2 s handshake deadline";
+  EXPECT_TRUE(data.empty());
+  EXPECT_EQ(server->stats().timed_out, 1);
+  // A request that trickles in but is still incomplete at the deadline is closed too.
+  RawConnection slow(server->port());
+  slow.send_all("GET /healthz HTTP/1.1\r\n");
+  EXPECT_TRUE(slow.read_to_end().second);
+  EXPECT_EQ(server->stats().timed_out, 2);
+}
+
+// A slot is a websocket client's: with every slot taken, /healthz still answers 200, a further
+// client gets 503 and the one connected is served on.
+TEST_F(ServerTest, HealthzIsAnsweredWhileEveryClientSlotIsTaken) {
+  ServerOptions options;
+  options.max_clients = 1;
+  auto server = testing::start_server(dir_, options);
+  Client first = Client::connect(url(*server));
+  EXPECT_EQ(http_get(server->port(), "/healthz").first, 200);
+  EXPECT_THROW(Client::connect(url(*server)), Error);
+  TestObservation o;
+  expect_same_chunk(first.act(o.obs, 1), in_process(o.obs, 1)[0]);
+  EXPECT_EQ(server->stats().connections, 1);
+}
+
+// Garbage, a 100 KB header and a TLS hello sent to the plain port: each answered 400 and
+// closed at once (they used to get neither until another client connected).
+TEST_F(ServerTest, MalformedRequestsAreAnswered400AndClosedAtOnce) {
+  auto server = testing::start_server(dir_);
+  const std::vector<std::string> requests = {
+      "garbage\r\n\r\n",
+      "GET /healthz HTTP/1.1\r\nX-Big: " + std::string(100000, 'a') + "\r\n\r\n",
+      std::string("\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03", 11),
+  };
+  for (const auto& request : requests) {
+    RawConnection raw(server->port());
+    raw.send_all(request);
+    const auto [reply, closed] = raw.read_to_end();
+    EXPECT_TRUE(closed) << "not closed: " << request.substr(0, 20);
+    EXPECT_EQ(reply.rfind("HTTP/1.1 400", 0), 0u) << reply.substr(0, 200);
+  }
+  EXPECT_EQ(server->stats().bad_requests, 3);
+  EXPECT_EQ(http_get(server->port(), "/healthz").first, 200);
+}
+
+// A websocket client silent past --idle-timeout is closed; one that keeps sending is not.
+TEST_F(ServerTest, AClientThatSendsNothingIsClosedAtTheIdleTimeout) {
+  ServerOptions options;
+  options.idle_timeout_s = 0.5;
+  auto server = testing::start_server(dir_, options);
+  TestObservation o;
+  Client busy = Client::connect(url(*server));
+  Client idle = Client::connect(url(*server));
+  for (int i = 0; i < 20; ++i) {  // >= 1 s of requests 50 ms apart
+    busy.act(o.obs, 1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_THROW(idle.act(o.obs, 1), Error);
+  expect_same_chunk(busy.act(o.obs, 1), in_process(o.obs, 1)[0]);
+  EXPECT_EQ(server->stats().timed_out, 1);
 }
 
 TEST_F(ServerTest, ApiKeyIsCheckedOnConnect) {

@@ -58,7 +58,7 @@ BenchRegistrar model_bench("model",
   app.add_flag("--compare", *compare,
                "the side-by-side harness's configurations (configs/bench/peer-small.yaml at batch 32, peer-paper.yaml "
                "at batch 4) and sim-small in one run, as one table (--preset, --batch and overrides do not apply)");
-  app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.head=flow3d)");
+  app.add_option("overrides", *overrides, "dotted overrides, key=value (e.g. model.world.lambda=0.5)");
   app.callback([=] {
     if (*compare && !json->empty()) throw UsageError("bench model: --json does not go with --compare");
     if (*compare) {

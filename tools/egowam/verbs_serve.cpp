@@ -28,7 +28,17 @@ VerbRegistrar serve_verb("serve", "serve a checkpoint's policy over openpi's web
   app.add_option("--seed", options->seed, "noise seed every connection starts at (a request's noise_seed restarts it)");
   app.add_option("--api-key", options->api_key, "require 'Authorization: Api-Key KEY' on connect");
   app.add_option("--max-message-mb", *max_message_mb, "largest accepted message (MiB)")->check(CLI::PositiveNumber);
-  app.add_option("--max-clients", options->max_clients, "connections served at once")->check(CLI::PositiveNumber);
+  app.add_option("--max-clients", options->max_clients, "websocket clients served at once (GET /healthz needs no slot)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--max-pending", options->max_pending,
+                 "connections still sending their HTTP request at once (beyond it the oldest is closed)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--handshake-timeout", options->handshake_timeout_s,
+                 "seconds from connect to a complete HTTP request")->check(CLI::Range(0.001, 3600.0));
+  app.add_option("--idle-timeout", options->idle_timeout_s, "seconds a client may send nothing (0: no limit)")
+      ->check(CLI::Range(0.0, 1e6));
+  app.add_option("--message-timeout", options->message_timeout_s, "seconds for the rest of a message once it began")
+      ->check(CLI::Range(0.001, 3600.0));
   app.callback([=] {
     options->max_message_bytes = static_cast<int64_t>(*max_message_mb * 1024 * 1024);
     // SIGINT / SIGTERM end the server: blocked in every thread, waited for here.

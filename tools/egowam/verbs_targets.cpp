@@ -26,39 +26,40 @@ void add_config_options(CLI::App& app, const std::shared_ptr<ConfigArgs>& args) 
   app.add_option("--set", args->overrides, "dotted config overrides, key=value (repeatable)");
 }
 
-void add_pretrain(const std::string& name, const std::string& help, bool dino) {
+// The kinds' names as a help text lists them ("a,b,c").
+std::string kind_list(const char* separator) {
+  std::string out;
+  for (const auto& k : targets::target_kinds()) out += (out.empty() ? "" : separator) + k;
+  return out;
+}
+
+void add_pretrain(const pipeline::Encoder& encoder) {
   static std::vector<std::unique_ptr<VerbRegistrar>> keep;
-  keep.push_back(std::make_unique<VerbRegistrar>(name, help, [dino](CLI::App& app) {
+  keep.push_back(std::make_unique<VerbRegistrar>("pretrain-" + encoder.name, encoder.help, [encoder](CLI::App& app) {
     auto args = std::make_shared<ConfigArgs>();
     auto datasets = std::make_shared<std::vector<std::string>>();
     auto out = std::make_shared<std::string>();
     app.add_option("datasets", *datasets, "dataset folders (manifest.json) whose ego frames to train on")->required();
     app.add_option("--out", *out, "output weights (.safetensors); the resolved config goes to <out>.yaml")->required();
     add_config_options(app, args);
-    app.callback([=] {
-      Config config = args->load();
-      if (dino) pipeline::pretrain_dino(config, *datasets, *out);
-      else pipeline::pretrain_vae(config, *datasets, *out);
-    });
+    app.callback([=] { encoder.pretrain(args->load(), *datasets, *out); });
   }));
 }
 
 struct Registrations {
   Registrations() {
-    add_pretrain("pretrain-vae", "train the pixel VAE (KL-regularised, 8x downsampling) on a dataset's ego frames",
-                 false);
-    add_pretrain("pretrain-dino", "DINO self-distillation of a small ViT on a dataset's ego frames", true);
+    for (const auto& encoder : pipeline::encoder_registry()) add_pretrain(encoder);
   }
 } registrations;
 
-VerbRegistrar prepare_verb("prepare", "compute world-target caches (flow3d, dino, pixel) under DATASET/targets/",
+VerbRegistrar prepare_verb("prepare", "compute world-target caches (" + kind_list(", ") + ") under DATASET/targets/",
                            [](CLI::App& app) {
   auto args = std::make_shared<ConfigArgs>();
   auto dataset = std::make_shared<std::string>();
-  auto kinds = std::make_shared<std::string>("flow3d");
+  auto kinds = std::make_shared<std::string>(targets::target_kinds().front());
   auto force = std::make_shared<bool>(false);
   app.add_option("dataset", *dataset, "dataset folder (manifest.json)")->required();
-  app.add_option("--targets", *kinds, "comma-separated kinds: flow3d,dino,pixel")->capture_default_str();
+  app.add_option("--targets", *kinds, "comma-separated kinds: " + kind_list(","))->capture_default_str();
   app.add_flag("--force", *force, "recompute up-to-date caches too");
   add_config_options(app, args);
   app.callback([=] {
@@ -66,7 +67,7 @@ VerbRegistrar prepare_verb("prepare", "compute world-target caches (flow3d, dino
   });
 });
 
-VerbRegistrar viz_verb("viz-targets", "write PNGs of an episode's world targets (flow arrows, DINO PCA, VAE recon)",
+VerbRegistrar viz_verb("viz-targets", "write PNGs of an episode's world targets, one per kind that draws one",
                        [](CLI::App& app) {
   auto args = std::make_shared<ConfigArgs>();
   auto episode = std::make_shared<std::string>();
@@ -82,10 +83,10 @@ VerbRegistrar viz_verb("viz-targets", "write PNGs of an episode's world targets 
 BenchRegistrar bench_targets("targets", "world targets per second of each kind on a dataset", [](CLI::App& app) {
   auto args = std::make_shared<ConfigArgs>();
   auto dataset = std::make_shared<std::string>();
-  auto kinds = std::make_shared<std::string>("flow3d");
+  auto kinds = std::make_shared<std::string>(targets::target_kinds().front());
   auto episodes = std::make_shared<int>(4);
   app.add_option("dataset", *dataset, "dataset folder (manifest.json)")->required();
-  app.add_option("--targets", *kinds, "comma-separated kinds: flow3d,dino,pixel")->capture_default_str();
+  app.add_option("--targets", *kinds, "comma-separated kinds: " + kind_list(","))->capture_default_str();
   app.add_option("--episodes", *episodes, "episodes to time")->capture_default_str();
   add_config_options(app, args);
   app.callback([=] { targets::bench_targets(args->load(), *dataset, targets::parse_target_kinds(*kinds), *episodes); });

@@ -40,11 +40,22 @@ struct DataType {
 /// naming `where` when unknown.
 DataType data_type(const std::string& name, const std::string& where);
 
+/// What reading one array may cost. Arrays are read whole, one stored chunk (or inner chunk of a
+/// shard) at a time: the shape is checked against `array_bytes` before anything is allocated
+/// (a number costs its stored bytes and the double or int64 it is read into, a
+/// variable-length item a string), decoded variable-length items count against it as they
+/// are decoded, and no chunk may be (or decompress to) more than `chunk_bytes`. Peak memory
+/// of a read is then about array_bytes + 2 x chunk_bytes, whatever the files declare.
+struct ReadLimits {
+  int64_t array_bytes = int64_t{1} << 30;  ///< 1 GiB
+  int64_t chunk_bytes = int64_t{1} << 28;  ///< 256 MiB
+};
+
 /// One array of a store, read whole.
 class Array {
  public:
-  /// Reads and validates `<dir>/zarr.json`.
-  static Array open(const std::string& dir);
+  /// Reads and validates `<dir>/zarr.json`; refuses a shape the limits cannot hold.
+  static Array open(const std::string& dir, const ReadLimits& limits = {});
 
   const std::string& dir() const { return dir_; }
   const std::vector<int64_t>& shape() const { return shape_; }
@@ -66,6 +77,7 @@ class Array {
   std::string dir_, meta_path_;
   std::vector<int64_t> shape_, chunk_shape_;
   DataType dtype_;
+  ReadLimits limits_;
   nlohmann::json fill_, codecs_, attributes_;
   std::string key_prefix_ = "c";  // default encoding: "c/0/1"; v2 encoding: "0.1"
   char separator_ = '/';

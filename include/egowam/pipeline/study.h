@@ -5,6 +5,7 @@
 // the id and ood splits, and write study/<name>/report.md with figures. Every stage leaves a
 // completion marker (a dataset manifest, a weights file, a finished checkpoint, an eval
 // summary), so a rerun skips what is complete and redoes only what is not. Torch-free header.
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,13 @@ struct StudyOptions {
   /// no split uses); writes pilot.md and pilot.json (variance components and the seeds x
   /// episodes a given effect needs) instead of the report. Its runs are the study's own.
   bool pilot = false;
+  /// Where the stages run: "local" (processes on this machine, --jobs at once) or "slurm" (each
+  /// stage one sbatch job with afterok dependencies, a last job writing the report;
+  /// docs/cluster.md). With slurm the command returns once everything is queued, unless `wait`.
+  std::string launcher = "local";
+  bool wait = false;
+  /// More sbatch arguments for every job (after the study.slurm.* ones).
+  std::vector<std::string> sbatch_args;
 };
 
 struct StudyResult {
@@ -92,5 +100,13 @@ struct StudyResult {
 
 /// Runs (or resumes) the study and writes its report.
 StudyResult run_study(const StudyOptions& options);
+
+/// `egowam study --status DIR`: every stage the study queued on SLURM with its state (done,
+/// pending, running, failed, cancelled, timeout), job id, elapsed time and log, as a table on
+/// `out`; true when all are done.
+bool study_status(const std::string& dir, std::ostream& out);
+/// `egowam study --cancel DIR`: scancel of every queued or running job of the study; returns
+/// how many.
+int study_cancel(const std::string& dir);
 
 }  // namespace egowam::pipeline

@@ -4,7 +4,7 @@
 // server's metadata) names its inputs the same way. The byte hash itself is core/fs.h's
 // hash_hex (64-bit FNV-1a, hex); what is hashed for each kind of artifact is decided here:
 //   file        its bytes (large files memoised by device, inode, size and times)
-//   dataset     its manifest's episode list, each episode file's size, its collect.json
+//   dataset     its manifest's episode list, each episode file's content, its collect.json
 //               (timings left out)
 //   checkpoint  weights.safetensors, "+" ema.safetensors where the folder has one
 //   folder      every regular file below it: relative path and content (an import's input)
@@ -17,7 +17,8 @@ namespace egowam::run {
 std::string code_version();
 
 /// A dataset folder's fingerprint: its manifest's episode list, its collect/import
-/// settings (collect.json, timings left out) and every episode file's size, hashed (hex).
+/// settings (collect.json, timings left out) and every episode file's content hash ("" for a
+/// missing file), hashed (hex). A same-size edit of any episode changes it.
 std::string dataset_fingerprint(const std::string& dir);
 
 /// A file's content hash (hex), "" when the file is absent.

@@ -23,8 +23,19 @@ struct ServerOptions {
   /// Largest accepted message; a longer one is drained without decoding and answered with an
   /// error. Default: 16 MiB.
   int64_t max_message_bytes = int64_t(16) << 20;
-  /// Connections served at once; further ones get HTTP 503.
+  /// Websocket clients served at once; a further upgrade gets HTTP 503 (GET /healthz does not
+  /// need a slot and is always answered).
   int max_clients = 64;
+  /// Connections still in their HTTP request (before the upgrade or the /healthz reply) at
+  /// once; a new one beyond it closes the oldest, so silent sockets cannot lock the server out.
+  int max_pending = 64;
+  /// From accept to the end of the HTTP request: a connection that has not sent a complete
+  /// request by then is closed. Seconds.
+  double handshake_timeout_s = 5.0;
+  /// A websocket client that sends nothing for this long is closed (0: never). Seconds.
+  double idle_timeout_s = 600.0;
+  /// Once a message has begun, the rest of it must arrive within this. Seconds.
+  double message_timeout_s = 10.0;
   /// Every connection's noise stream starts at this seed (a request's noise_seed restarts it).
   uint64_t seed = 0;
 };
@@ -36,6 +47,9 @@ struct ServerStats {
   int64_t replies = 0;      // action replies sent
   int64_t errors = 0;       // error replies sent
   int64_t open = 0;         // connections open now
+  int64_t timed_out = 0;    // connections closed at a deadline (handshake, idle, message)
+  int64_t evicted = 0;      // pending connections closed to make room for a new one
+  int64_t bad_requests = 0; // malformed HTTP requests answered 400
 };
 
 class Server {

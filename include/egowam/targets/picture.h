@@ -6,7 +6,14 @@
 
 #include <string>
 
+namespace egowam {
+struct CameraStream;
+}
+
 namespace egowam::targets {
+
+/// Frame t of a camera as a BGR image, each pixel repeated `scale` x `scale`.
+cv::Mat frame_bgr(const CameraStream& camera, int64_t t, int scale);
 
 /// [3, H, W] RGB in [0, 1] -> BGR image, each pixel repeated `scale` x `scale`.
 cv::Mat tensor_to_bgr(const torch::Tensor& chw01, int scale = 1);

@@ -51,6 +51,15 @@ struct PointQueryTarget {
 using PointQuerySampler = std::function<PointQueryTarget(const io::import::PointTracks& tracks, int64_t t,
                                                          int64_t t_future, int64_t queries, uint64_t seed)>;
 
+/// What a kind's picture is drawn from (`egowam viz-targets EPISODE --t T`).
+struct PictureInput {
+  const Episode* episode = nullptr;
+  const CameraStream* camera = nullptr;  ///< the episode's ego camera, images loaded
+  std::string episode_path, out_dir;
+  int64_t t = 0, t_future = 0;  ///< the frame and its future at the embodiment's horizon
+  int scale = 1;                ///< picture pixels per image pixel
+};
+
 struct TargetKind {
   std::string name;  ///< pixel | dino | flow3d (`egowam prepare --targets`)
   /// The cache array the loader reads for a cached kind ("latents", "features"); empty for
@@ -66,6 +75,14 @@ struct TargetKind {
   /// once; throws naming a bad key. Empty for cached kinds.
   int64_t point_dims = 0;
   std::function<PointQuerySampler(const Config& config)> point_sampler;
+  /// Cached kinds made by a trained encoder: its name (pipeline/pretrain.h's registry; the
+  /// study pretrains it once and writes its path to `weights_key`) and the config key the
+  /// computer reads the weights from. Empty for kinds without an encoder.
+  std::string encoder, weights_key;
+  /// The kind's pictures for `egowam viz-targets`, written under `in.out_dir`; returns the
+  /// files written (none, after a warning, when the config lacks what they need). Empty: the
+  /// kind draws none.
+  std::function<std::vector<std::string>(const Config& config, const PictureInput& in)> picture;
 };
 
 /// The kinds' entries, one function per kind file.

@@ -1,5 +1,6 @@
 #pragma once
-// Pictures of world targets for one episode (`egowam viz-targets EPISODE`):
+// Pictures of world targets for one episode (`egowam viz-targets EPISODE`), each drawn by its
+// kind (targets::TargetKind::picture), in registry order; today:
 //   flow3d.png   the ego frame at t with each query's stabilised 3D flow drawn as an arrow
 //                from X_t to X_t + s projected with K (static background stays a dot);
 //                unstabilised flow beside it for contrast

@@ -73,9 +73,9 @@ bool PointTracks::usable(int64_t t, int64_t i) const {
 }
 
 PointTracks tracks_from_episode(const Episode& episode, const std::string& source) {
-  if (!episode.tracks) fail(source, ": episode has no tracks/ (needed for flow3d targets)");
+  if (!episode.tracks) fail(source, ": episode has no tracks/ (needed for point-track targets)");
   auto cam = episode.cameras.find("ego");
-  if (cam == episode.cameras.end()) fail(source, ": episode has no camera/ego (needed for flow3d targets)");
+  if (cam == episode.cameras.end()) fail(source, ": episode has no camera/ego (needed for point-track targets)");
   PointTracks tracks;
   tracks.source = source;
   tracks.frame = TrackFrame::kWorld;

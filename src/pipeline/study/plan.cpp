@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
+#include <set>
 
 #include "egowam/core/error.h"
 #include "egowam/model/model_config.h"
@@ -42,6 +44,57 @@ const std::vector<StudyArm>& all_arms() {
       {"wam_flow3d_indomain", "WAM-3D-Flow + in-domain human", "flow3d", "indomain", false, 0, "", false, false, 1.0},
   };
   return arms;
+}
+
+const std::map<std::string, std::vector<std::string>>& named_arm_sets() {
+  static const std::map<std::string, std::vector<std::string>> named = {
+      {"core",
+       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_cobatch", "wam_flow3d_robot", "wam_flow3d_wild_world",
+        "bc_relabel"}},
+      {"heads",
+       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_cobatch", "wam_flow3d_robot", "wam_flow3d_wild_world",
+        "bc_relabel", "wam_pixel_wild", "wam_dino_wild", "wam_pixel_robot", "wam_dino_robot"}},
+      {"ablation", {"bc_robot", "bc_wild", "bc_unaligned", "wam_flow3d_unaligned"}},
+  };  return named;
+}
+
+const std::vector<StudyComparison>& all_comparisons() {
+  // a, b, the one factor they differ in, the paper's predicted sign (0: no claim) and claim.
+  static const std::vector<StudyComparison> all = {
+      {"wam_flow3d_wild", "bc_wild", "world head (3D flow, with its future tokens)", +1,
+       "WAM-3D-Flow co-trained with wild human data beats BC co-trained with it"},
+      {"wam_dino_wild", "bc_wild", "world head (DINO, with its future tokens)", +1,
+       "WAM-DINO co-trained with wild human data beats BC co-trained with it"},
+      {"wam_pixel_wild", "bc_wild", "world head (pixel VAE latents, with its future tokens)", 0, ""},
+      {"wam_pixelpt_wild", "wam_pixel_wild", "the pixel head's video-prediction pretraining", 0, ""},
+      {"wam_flow3d_wild", "wam_flow3d_robot", "wild human data added to the 3D-flow WAM", +1,
+       "wild human data helps a WAM (3D flow) over the same WAM on robot data alone"},
+      {"wam_dino_wild", "wam_dino_robot", "wild human data added to the DINO WAM", 0, ""},
+      {"wam_pixel_wild", "wam_pixel_robot", "wild human data added to the pixel WAM", 0, ""},
+      {"wam_flow3d_wild_world", "wam_flow3d_robot", "wild human data through the world head only (human action weight 0)",
+       +1, "the world channel alone carries transfer from wild human data"},
+      {"wam_flow3d_wild", "wam_flow3d_wild_world", "the human's action loss (weight 1 vs 0)", 0, ""},
+      {"bc_wild", "bc_robot_cobatch", "the human batch's share of each step's samples from wild humans, not the robot",
+       0, ""},
+      {"bc_wild", "bc_robot", "wild human data added to BC (a human batch beside the robot's)", 0, ""},
+      {"bc_robot_cobatch", "bc_robot", "robot batch = the co-trained arms' robot + human batch", 0, ""},
+      {"wam_flow3d_robot", "bc_robot", "world head (3D flow) on robot data alone", 0, ""},
+      {"wam_dino_robot", "bc_robot", "world head (DINO) on robot data alone", 0, ""},
+      {"wam_pixel_robot", "bc_robot", "world head (pixel) on robot data alone", 0, ""},
+      {"bc_relabel", "bc_robot", "as many more robot demos, as a 2nd embodiment (aligned-data ceiling)", 0, ""},
+      {"bc_unaligned", "bc_robot", "unaligned human data added to BC", -1,
+       "unaligned human data drags BC below robot-only BC"},
+      {"bc_unaligned", "bc_wild", "unaligned instead of aligned human behaviour", 0, ""},
+      {"wam_flow3d_unaligned", "bc_unaligned", "world head (3D flow) with unaligned human data", +1,
+       "a WAM (3D flow) withstands unaligned human data better than BC"},
+      {"bc_steady", "bc_wild", "the wearer's head kept on the task", 0, ""},
+      {"bc_indomain", "bc_robot", "in-domain human data added to BC", 0, ""},
+      {"wam_flow3d_indomain", "bc_indomain", "world head (3D flow) with in-domain human data", 0, ""},
+      {"wam_dino_indomain", "bc_indomain", "world head (DINO) with in-domain human data", 0, ""},
+      {"wam_pixel_indomain", "bc_indomain", "world head (pixel) with in-domain human data", 0, ""},
+      {"wam_flow3d_wild", "wam_flow2d_wild", "camera stabilisation of the flow target (3D, stabilised vs image plane)",
+       0, ""},
+  };  return all;
 }
 
 Plan make_plan(const StudyOptions& options) {
@@ -95,6 +148,15 @@ Plan make_plan(const StudyOptions& options) {
   for (const auto& name : p.blind_arms)
     check(std::any_of(all_arms().begin(), all_arms().end(), [&](const StudyArm& a) { return a.name == name; }),
           c.source(), ": study.blind_arms names arm '", name, "', which the study does not have");
+  // Each stage's job under --launcher slurm (docs/cluster.md).
+  p.slurm.partition = c.get<std::string>("study.slurm.partition", "");
+  p.slurm.account = c.get<std::string>("study.slurm.account", "");
+  p.slurm.time = c.get<std::string>("study.slurm.time", "");
+  p.slurm.mem = c.get<std::string>("study.slurm.mem", "");
+  p.slurm.gres = c.get<std::string>("study.slurm.gres", "");
+  p.slurm.cpus = c.get<int>("study.slurm.cpus", 1);
+  check(p.slurm.cpus >= 1 && p.slurm.cpus <= 1024, c.source(), ": study.slurm.cpus = ", p.slurm.cpus,
+        " must be 1..1024 (each stage's cores, and its --threads)");
   p.blind_seeds = c.get<int>("study.blind_seeds", p.blind_seeds);
   check(p.blind_seeds >= 0, c.source(), ": study.blind_seeds = ", p.blind_seeds, " must be >= 0");
   p.pilot_seeds = c.get<int>("study.pilot.seeds", p.pilot_seeds);
@@ -110,7 +172,7 @@ Plan make_plan(const StudyOptions& options) {
   p.embed_k = c.get<int>("study.embed_k", p.embed_k);
   p.world_samples = c.get<int>("study.world_samples", p.world_samples);
   p.train_steps = train::TrainerOptions::from_config(c).steps;
-  p.pixel_pretrain_steps = c.get<int64_t>("study.pixel_pretrain_steps", p.train_steps);
+  p.head_pretrain_steps = c.get<int64_t>("study.pixel_pretrain_steps", p.train_steps);
   check(p.heldout_episodes > 0, c.source(), ": study.heldout_episodes = ", p.heldout_episodes, " must be positive");
   const model::ModelConfig model = model::ModelConfig::from_config(c);
   p.loss_weighting = model.loss_weighting == model::LossWeighting::kSample ? "sample" : "embodiment";
@@ -121,6 +183,15 @@ Plan make_plan(const StudyOptions& options) {
   return p;
 }
 
+std::string Plan::target_encoder(const std::string& kind) const { return encoder(targets::target_kind(kind).encoder); }
+
+void set_encoder_weights(Config& config, const Plan& p, const std::string& head) {
+  const std::string& kind = model::world_head(head).target;
+  if (kind.empty()) return;
+  const targets::TargetKind& entry = targets::target_kind(kind);
+  if (!entry.encoder.empty()) config.set(entry.weights_key, p.encoder(entry.encoder));
+}
+
 std::string cached_kind(const std::string& head) {
   const std::string& kind = model::world_head(head).target;
   return !kind.empty() && !targets::target_kind(kind).cache_array.empty() ? kind : std::string();
@@ -128,16 +199,19 @@ std::string cached_kind(const std::string& head) {
 
 std::map<std::string, std::set<std::string>> target_needs(const std::vector<StudyArm>& arms) {
   std::map<std::string, std::set<std::string>> needs;
-  const bool pixel_pretrain = std::any_of(arms.begin(), arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
+  std::set<std::string> pretrained;  // the cached kinds of heads an arm's pretraining trains
+  for (const auto& a : arms)
+    if (a.pretrained_head && !cached_kind(a.head).empty()) pretrained.insert(cached_kind(a.head));
   for (const auto& a : arms) {
     const std::string kind = cached_kind(a.head);
     if (!kind.empty()) {
       needs[""].insert(kind);
       if (!a.human.empty()) needs[a.human].insert(kind);
     }
-    if (pixel_pretrain && !a.human.empty() && a.human != "relabel") needs[a.human].insert(cached_kind("pixel"));
+    if (!a.human.empty() && a.human != "relabel") needs[a.human].insert(pretrained.begin(), pretrained.end());
   }
-  if (pixel_pretrain) needs[""].insert(cached_kind("pixel"));
+  if (!pretrained.empty()) needs[""].insert(pretrained.begin(), pretrained.end());
+  for (auto it = needs.begin(); it != needs.end();) it = it->second.empty() ? needs.erase(it) : std::next(it);
   return needs;
 }
 

@@ -11,6 +11,7 @@
 #include "egowam/core/config.h"
 #include "egowam/core/fs.h"
 #include "egowam/pipeline/study.h"
+#include "pipeline/study/slurm.h"
 
 namespace egowam::pipeline::study {
 
@@ -41,13 +42,14 @@ struct Plan {
   int embed_k = 10;              // study.embed_k
   int world_samples = 4;         // study.world_samples
   int64_t train_steps = 0;       // train.steps (the trainer's default)
-  int64_t pixel_pretrain_steps = 0;  // study.pixel_pretrain_steps (default: train.steps)
+  int64_t head_pretrain_steps = 0;  // study.pixel_pretrain_steps (default: train.steps)
   // Shown in the report (read through their owners' parsers).
   std::string loss_weighting;
   int64_t robot_batch = 0, human_batch = 0;
   int64_t world_sampler_steps = 0;
   // Execution, not the study's definition.
   int eval_workers = 0;  // rollout threads per evaluation (0: every core)
+  SlurmResources slurm;  // study.slurm.*: each stage job's resources under --launcher slurm
 
   std::string dataset(const std::string& name) const { return fs::join(fs::join(dir, "data"), name); }
   /// The dataset of a second-embodiment regime: human_<regime>, or robot_relabel.
@@ -55,8 +57,10 @@ struct Plan {
     return dataset(regime == "relabel" ? "robot_relabel" : "human_" + regime);
   }
   std::string encoder(const std::string& name) const { return fs::join(fs::join(dir, "encoders"), name + ".safetensors"); }
-  /// The encoder whose outputs a cached world-target kind is: pixel -> the VAE, dino -> DINO.
-  std::string target_encoder(const std::string& kind) const { return encoder(kind == "pixel" ? "vae" : kind); }
+  /// The encoder whose outputs a cached world-target kind is (its registry entry names it).
+  std::string target_encoder(const std::string& kind) const;
+  /// The run a head's video-prediction pretraining writes (the Pixel-PT arm's start).
+  std::string head_pretrain_run(const std::string& head) const { return head + "_pretrain"; }
   std::string run(const std::string& arm) const { return fs::join(fs::join(dir, "runs"), arm); }
   std::string eval(const std::string& arm, const std::string& split, bool blind = false) const {
     return fs::join(fs::join(dir, "eval"), arm + "_" + split + (blind ? "_blind" : ""));
@@ -70,6 +74,13 @@ Plan make_plan(const StudyOptions& options);
 
 /// Every arm the study knows, in report order.
 const std::vector<StudyArm>& all_arms();
+/// The named selections of `--arms` (core, heads, ablation), each a list of arm names.
+const std::map<std::string, std::vector<std::string>>& named_arm_sets();
+/// Every comparison the report may make, each between two arms that differ in one factor.
+const std::vector<StudyComparison>& all_comparisons();
+/// Sets the weights key of the encoder `head`'s target kind reads to the study's encoder (no-op
+/// for heads whose kind has no encoder).
+void set_encoder_weights(Config& config, const Plan& p, const std::string& head);
 
 /// The cached world-target kind a head trains on ("" for none, and for kinds the loader
 /// computes from point tracks, like flow3d): the head's registry entry names it.
@@ -77,8 +88,8 @@ std::string cached_kind(const std::string& head);
 
 /// The cached target kinds each training dataset of `arms` needs, by regime ("" = the robot's
 /// data, else a second-embodiment regime; a regime that needs none is absent): every arm's kind
-/// on its own regime and on the robot's data, and with a Pixel-PT arm pixel on every dataset its
-/// pretraining reads, the robot's and the human regimes' (never the relabel control's, which
+/// on its own regime and on the robot's data, and with a pretrained-head arm (Pixel-PT) its
+/// head's kind on every dataset the pretraining reads, the robot's and the human regimes' (never the relabel control's, which
 /// trains no encoder targets and has no horizon of its own in the presets).
 std::map<std::string, std::set<std::string>> target_needs(const std::vector<StudyArm>& arms);
 

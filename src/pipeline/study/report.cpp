@@ -557,7 +557,7 @@ std::string write_report(const Plan& p, const std::vector<StudyArm>& bases, cons
       md << "\n![" << r.arm.name << " embeddings](" << r.analysis["embedding"]["figure"].get<std::string>() << ")\n";
   md << "\n## World-head samples\n\nTraining seed 0 of each WAM arm. Held-out variance explained: 1 - MSE / variance of the target, with the "
      << "mean of 4 samples as the prediction, over frames of study.heldout_episodes episodes no arm trained on "
-     << "(" << p.heldout_episodes << " per embodiment; robot: lab; human: wild default style, also for the unaligned arms; flow3d: known points only); 0 = no "
+     << "(" << p.heldout_episodes << " per embodiment; robot: lab; human: wild default style, also for the unaligned arms; point-track targets: known points only); 0 = no "
      << "better than predicting the mean target. Shuffled-token gap: the same frames with each sample's head given "
      << "the next sample's trunk tokens (its own queries and noise), (MSE shuffled - MSE) / variance with a 95 % "
      << "interval over frames: a head that reads the observation has a gap above 0, one that ignores it none. "

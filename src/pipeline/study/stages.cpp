@@ -219,8 +219,8 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
   // Only the encoder the arm's targets come from: a run records the fingerprints of the
   // encoders its config names, and a BC arm trained before the encoders exist (beside their
   // pretraining) must not look stale once they do.
-  if (arm.head == "pixel" || arm.head == "dino") c.set("targets." + arm.head + ".weights", p.target_encoder(arm.head));
-  if (arm.pretrained_head) c.set("model.world.init_from", run::latest_checkpoint(p.run("pixel_pretrain")));
+  set_encoder_weights(c, p, arm.head);
+  if (arm.pretrained_head) c.set("model.world.init_from", run::latest_checkpoint(p.run(p.head_pretrain_run(arm.head))));
   return c;
 }
 
@@ -260,9 +260,9 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
   record_stage(p, "train " + run, seconds_since(start));
 }
 
-void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
-  const int64_t steps = p.pixel_pretrain_steps;
-  ensure_run(p, "pixel_pretrain", steps, [&] {
+void ensure_head_pretrain(const Plan& p, const std::string& head, const std::set<std::string>& humans) {
+  const int64_t steps = p.head_pretrain_steps;
+  ensure_run(p, p.head_pretrain_run(head), steps, [&] {
     Config c = p.config;
     c.set("train.data.robot", p.dataset("robot"));
     YAML::Node human_dirs(YAML::NodeType::Sequence);
@@ -270,11 +270,11 @@ void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans) {
       if (h != "relabel") human_dirs.push_back(p.regime_dataset(h));
     if (human_dirs.size() > 0) c.set_node("train.data.human", human_dirs);
     c.set("train.steps", steps);
-    c.set("model.world.head", "pixel");
+    c.set("model.world.head", head);
     c.set("model.action_weight", 0.0);
-    c.set("targets.pixel.weights", p.encoder("vae"));
+    set_encoder_weights(c, p, head);
     return c;
-  }, "the pixel video-prediction pretraining for Pixel-PT");
+  }, "the " + head + " head's video-prediction pretraining");
 }
 
 namespace {

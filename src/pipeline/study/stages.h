@@ -38,7 +38,7 @@ void ensure_dataset(const Plan& p, const std::string& name, const std::string& e
 /// seeds, relabelled as embodiment 'relabel' (collected into robot_other, then copied).
 void ensure_relabel(const Plan& p);
 /// Whether encoders/<name>.safetensors exists and was pretrained under the plan's
-/// `section` (targets.pretrain_vae / _dino), seed and on these datasets as they are now
+/// `section` (the encoder's pretraining keys), seed and on these datasets as they are now
 /// (encoders/<name>.provenance.json); logs what changed when not.
 bool encoder_current(const Plan& p, const std::string& name, const std::string& section,
                      const std::vector<std::string>& datasets);
@@ -53,9 +53,10 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
                 const std::string& what);
 /// Whether runs/<run> holds `steps` steps trained under `want` (ensure_run would skip it).
 bool run_current(const Plan& p, const std::string& run, int64_t steps, const Config& want);
-/// Pixel-PT's video-prediction pretraining: the pixel head (with the trunk and stems) trained
-/// on the world loss alone over the robot data and every human regime of the study.
-void ensure_pixel_pretrain(const Plan& p, const std::set<std::string>& humans);
+/// A pretrained-head arm's start (Pixel-PT): `head` (with the trunk and stems) trained on the
+/// world loss alone over the robot data and every human regime of the study, into
+/// runs/<head>_pretrain.
+void ensure_head_pretrain(const Plan& p, const std::string& head, const std::set<std::string>& humans);
 /// Evaluates one arm on one split (blind: with black images, into eval/<arm>_<split>_blind)
 /// unless eval/<arm>_<split>/summary.json holds as many episodes as the plan asks for under the
 /// options it would use now; returns the summary.

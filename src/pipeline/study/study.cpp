@@ -12,22 +12,16 @@
 #include "egowam/io/dataset.h"
 #include "egowam/pipeline/pretrain.h"
 #include "egowam/targets/cache.h"
+#include "egowam/targets/target_kind.h"
 #include "pipeline/study/jobs.h"
 #include "pipeline/study/report.h"
+#include "pipeline/study/slurm.h"
 #include "pipeline/study/stages.h"
 
 namespace egowam::pipeline {
 
 std::vector<StudyArm> study_arms(const std::string& selection) {
-  static const std::map<std::string, std::vector<std::string>> named = {
-      {"core",
-       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_cobatch", "wam_flow3d_robot", "wam_flow3d_wild_world",
-        "bc_relabel"}},
-      {"heads",
-       {"bc_robot", "bc_wild", "wam_flow3d_wild", "bc_robot_cobatch", "wam_flow3d_robot", "wam_flow3d_wild_world",
-        "bc_relabel", "wam_pixel_wild", "wam_dino_wild", "wam_pixel_robot", "wam_dino_robot"}},
-      {"ablation", {"bc_robot", "bc_wild", "bc_unaligned", "wam_flow3d_unaligned"}},
-  };
+  const auto& named = study::named_arm_sets();
   if (selection == "all") return study::all_arms();
   std::vector<std::string> names;
   if (named.count(selection)) {
@@ -42,7 +36,9 @@ std::vector<StudyArm> study_arms(const std::string& selection) {
     if (it == study::all_arms().end()) {
       std::string known;
       for (const auto& a : study::all_arms()) known += " " + a.name;
-      fail("study: unknown arm '", name, "'; arms: core, heads, ablation, all,", known,
+      std::string sets;
+      for (const auto& [set, members] : named) sets += set + ", ";
+      fail("study: unknown arm '", name, "'; arms: ", sets, "all,", known,
            " (training seeds come from study.seeds, not from arm names)");
     }
     if (std::none_of(out.begin(), out.end(), [&](const StudyArm& a) { return a.name == name; })) out.push_back(*it);
@@ -70,40 +66,7 @@ std::vector<StudyArm> seed_instances(const std::vector<StudyArm>& arms, int seed
 }
 
 std::vector<StudyComparison> study_comparisons(const std::vector<StudyArm>& arms) {
-  // a, b, the one factor they differ in, the paper's predicted sign (0: no claim) and claim.
-  static const std::vector<StudyComparison> all = {
-      {"wam_flow3d_wild", "bc_wild", "world head (3D flow, with its future tokens)", +1,
-       "WAM-3D-Flow co-trained with wild human data beats BC co-trained with it"},
-      {"wam_dino_wild", "bc_wild", "world head (DINO, with its future tokens)", +1,
-       "WAM-DINO co-trained with wild human data beats BC co-trained with it"},
-      {"wam_pixel_wild", "bc_wild", "world head (pixel VAE latents, with its future tokens)", 0, ""},
-      {"wam_pixelpt_wild", "wam_pixel_wild", "the pixel head's video-prediction pretraining", 0, ""},
-      {"wam_flow3d_wild", "wam_flow3d_robot", "wild human data added to the 3D-flow WAM", +1,
-       "wild human data helps a WAM (3D flow) over the same WAM on robot data alone"},
-      {"wam_dino_wild", "wam_dino_robot", "wild human data added to the DINO WAM", 0, ""},
-      {"wam_pixel_wild", "wam_pixel_robot", "wild human data added to the pixel WAM", 0, ""},
-      {"wam_flow3d_wild_world", "wam_flow3d_robot", "wild human data through the world head only (human action weight 0)",
-       +1, "the world channel alone carries transfer from wild human data"},
-      {"wam_flow3d_wild", "wam_flow3d_wild_world", "the human's action loss (weight 1 vs 0)", 0, ""},
-      {"bc_wild", "bc_robot_cobatch", "the human batch's share of each step's samples from wild humans, not the robot",
-       0, ""},
-      {"bc_wild", "bc_robot", "wild human data added to BC (a human batch beside the robot's)", 0, ""},
-      {"bc_robot_cobatch", "bc_robot", "robot batch = the co-trained arms' robot + human batch", 0, ""},
-      {"wam_flow3d_robot", "bc_robot", "world head (3D flow) on robot data alone", 0, ""},
-      {"wam_dino_robot", "bc_robot", "world head (DINO) on robot data alone", 0, ""},
-      {"wam_pixel_robot", "bc_robot", "world head (pixel) on robot data alone", 0, ""},
-      {"bc_relabel", "bc_robot", "as many more robot demos, as a 2nd embodiment (aligned-data ceiling)", 0, ""},
-      {"bc_unaligned", "bc_robot", "unaligned human data added to BC", -1,
-       "unaligned human data drags BC below robot-only BC"},
-      {"bc_unaligned", "bc_wild", "unaligned instead of aligned human behaviour", 0, ""},
-      {"wam_flow3d_unaligned", "bc_unaligned", "world head (3D flow) with unaligned human data", +1,
-       "a WAM (3D flow) withstands unaligned human data better than BC"},
-      {"bc_steady", "bc_wild", "the wearer's head kept on the task", 0, ""},
-      {"bc_indomain", "bc_robot", "in-domain human data added to BC", 0, ""},
-      {"wam_flow3d_indomain", "bc_indomain", "world head (3D flow) with in-domain human data", 0, ""},
-      {"wam_dino_indomain", "bc_indomain", "world head (DINO) with in-domain human data", 0, ""},
-      {"wam_pixel_indomain", "bc_indomain", "world head (pixel) with in-domain human data", 0, ""},
-  };
+  const auto& all = study::all_comparisons();
   auto has = [&](const std::string& name) {
     return std::any_of(arms.begin(), arms.end(), [&](const StudyArm& a) { return a.name == name; });
   };
@@ -125,7 +88,8 @@ struct Context {
   std::set<std::string> humans;
   std::map<std::string, std::set<std::string>> target_needs;  // study::target_needs(arms)
   std::set<std::string> kinds_used;  // every kind any dataset needs: the robot's data needs them all
-  bool pixel_pretrain = false, any_head = false, pilot = false;
+  std::set<std::string> pretrained_heads;  // heads whose video-prediction pretraining an arm starts from
+  bool any_head = false, pilot = false;
 };
 
 using study::cached_kind;
@@ -151,7 +115,8 @@ Context make_context(const StudyOptions& options) {
     if (a.train_seed < c.p.blind_seeds && std::count(c.p.blind_arms.begin(), c.p.blind_arms.end(), base))
       c.blind.insert(a.name);
   }
-  c.pixel_pretrain = std::any_of(c.arms.begin(), c.arms.end(), [](const StudyArm& a) { return a.pretrained_head; });
+  for (const auto& a : c.arms)
+    if (a.pretrained_head) c.pretrained_heads.insert(a.head);
   for (const auto& a : c.arms)
     if (!a.human.empty()) c.humans.insert(a.human);
   c.target_needs = study::target_needs(c.arms);
@@ -192,23 +157,20 @@ void prepare_world(const Context& c) {
   std::vector<std::string> datasets{p.dataset("robot")};
   for (const auto& h : humans)
     if (h != "relabel") datasets.push_back(p.regime_dataset(h));  // the control trains no encoder targets
+  // Each encoder a used kind reads, in registry order, pretrained once on all of those frames.
   Config encoder_config = p.config;
-  if (kinds_used.count("pixel") && !study::encoder_current(p, "vae", "targets.pretrain_vae", datasets)) {
-    auto report =
-        timed(p, "pretrain vae", [&] { return pretrain_vae(encoder_config, datasets, p.encoder("vae")); });
-    study::record_encoder(p, "vae", "targets.pretrain_vae", datasets);
-    log_info("study: VAE loss ", report.first_loss(), " -> ", report.last_loss());
-  }
-  if (kinds_used.count("dino") && !study::encoder_current(p, "dino", "targets.pretrain_dino", datasets)) {
-    auto report =
-        timed(p, "pretrain dino", [&] { return pretrain_dino(encoder_config, datasets, p.encoder("dino")); });
-    study::record_encoder(p, "dino", "targets.pretrain_dino", datasets);
-    log_info("study: DINO loss ", report.first_loss(), " -> ", report.last_loss(),
-             report.collapse().empty() ? "" : "; the teacher collapsed (" + report.collapse() + ")");
+  for (const auto& encoder : encoder_registry()) {
+    const bool used = std::any_of(kinds_used.begin(), kinds_used.end(),
+                                  [&](const std::string& kind) { return targets::target_kind(kind).encoder == encoder.name; });
+    if (!used || study::encoder_current(p, encoder.name, encoder.options, datasets)) continue;
+    auto report = timed(p, "pretrain " + encoder.name,
+                        [&] { return encoder.pretrain(encoder_config, datasets, p.encoder(encoder.name)); });
+    study::record_encoder(p, encoder.name, encoder.options, datasets);
+    log_info("study: encoder ", encoder.name, ": ", report.summary());
   }
   Config target_config = p.config;
-  target_config.set("targets.pixel.weights", p.encoder("vae"));
-  target_config.set("targets.dino.weights", p.encoder("dino"));
+  for (const auto& kind : targets::target_kind_registry())
+    if (!kind.encoder.empty()) target_config.set(kind.weights_key, p.encoder(kind.encoder));
   // Encoder targets only where an arm trains on them, and on the held-out frames every kind.
   const auto& needs = c.target_needs;
   std::vector<std::string> regimes{""};  // "" = the robot's data
@@ -235,7 +197,12 @@ void prepare_world(const Context& c) {
   }
 }
 
-const std::string kPixelPretrainRun = "pixel_pretrain";
+// The head whose pretraining run `run` is ("" if none is).
+std::string pretrained_head_of(const Context& c, const std::string& run) {
+  for (const auto& head : c.pretrained_heads)
+    if (run == c.p.head_pretrain_run(head)) return head;
+  return "";
+}
 
 void train_arm(const Context& c, const StudyArm& arm) {
   ensure_run(c.p, arm.name, c.p.train_steps, [&] { return arm_config(c.p, arm); }, "arm " + arm.name + " (" + arm.label + ")");
@@ -247,16 +214,18 @@ const StudyArm& find_arm(const Context& c, const std::string& name, const std::s
   fail("study --stage '", stage, "': arm '", name, "' is not among --arms ", "(", c.arms.size(), " arms)");
 }
 
-// One stage in this process: "prepare", "train <arm>", "train pixel_pretrain", "eval <arm>/<split>",
+// One stage in this process: "prepare", "train <arm>", "train <head>_pretrain", "eval <arm>/<split>",
 // "eval <arm>/<split>/blind".
 void run_stage(const Context& c, const std::string& stage) {
   const size_t space = stage.find(' ');
   const std::string verb = stage.substr(0, space);
   const std::string what = space == std::string::npos ? "" : stage.substr(space + 1);
-  if (verb == "prepare" && what.empty()) {
+  if (verb == "collect" && what.empty()) {
+    collect_data(c);
+  } else if (verb == "prepare" && what.empty()) {
     prepare_world(c);
-  } else if (verb == "train" && what == kPixelPretrainRun) {
-    ensure_pixel_pretrain(c.p, c.humans);
+  } else if (verb == "train" && !pretrained_head_of(c, what).empty()) {
+    ensure_head_pretrain(c.p, pretrained_head_of(c, what), c.humans);
   } else if (verb == "train" && !what.empty()) {
     train_arm(c, find_arm(c, what, stage));
   } else if (verb == "eval" && what.find('/') != std::string::npos) {
@@ -281,7 +250,8 @@ std::vector<study::Job> pending_jobs(const Context& c) {
   std::vector<study::Job> jobs;
   const bool encoders = !c.kinds_used.empty();
   if (encoders) jobs.push_back({"prepare", {}, 0});
-  if (c.pixel_pretrain) jobs.push_back({"train " + kPixelPretrainRun, {"prepare"}, 1});  // checks itself
+  for (const auto& head : c.pretrained_heads)
+    jobs.push_back({"train " + p.head_pretrain_run(head), {"prepare"}, 1});  // checks itself
   auto listed = [&](const std::string& name) {
     return std::any_of(jobs.begin(), jobs.end(), [&](const study::Job& j) { return j.name == name; });
   };
@@ -291,7 +261,7 @@ std::vector<study::Job> pending_jobs(const Context& c) {
     const int cost = 1 + (arm.human.empty() ? 0 : 1) + (arm.head == "none" ? 0 : 1);
     std::vector<std::string> after;
     if (needs_encoders(arm) && encoders) after.push_back("prepare");
-    if (arm.pretrained_head) after.push_back("train " + kPixelPretrainRun);
+    if (arm.pretrained_head) after.push_back("train " + p.head_pretrain_run(arm.head));
     // A run's record names its encoders: checkable once they exist (were they pretrained anew
     // by the prepare stage, finish() retrains the arm in this process).
     const std::string kind = cached_kind(arm.head);
@@ -335,9 +305,52 @@ StudyResult finish(const Context& c, std::chrono::steady_clock::time_point start
 
 }  // namespace
 
+// The study's stages as SLURM jobs: collection first, every other stage after the ones it
+// reads, the report last (study/slurm.h). Returns once queued, or with `wait` once all ended.
+StudyResult run_on_slurm(const Context& c, const StudyOptions& options) {
+  const std::string dir = std::filesystem::absolute(c.p.dir).lexically_normal().string();
+  std::vector<study::Job> jobs = pending_jobs(c);
+  for (auto& j : jobs) j.after.push_back("collect");
+  jobs.insert(jobs.begin(), {"collect", {}, 0});
+  study::SlurmLauncher launcher;
+  launcher.study_dir = dir;
+  launcher.program = options.program.empty() ? std::filesystem::read_symlink("/proc/self/exe").string()
+                                             : std::filesystem::absolute(options.program).string();
+  launcher.resources = c.p.slurm;
+  launcher.resources.extra.insert(launcher.resources.extra.end(), options.sbatch_args.begin(), options.sbatch_args.end());
+  std::vector<std::string> study_args{"study", "--preset", options.preset, "--task", options.task, "--arms",
+                                      options.arms, "--out", dir};
+  if (options.pilot) study_args.push_back("--pilot");
+  launcher.args = options.program_args;
+  launcher.args.insert(launcher.args.end(), study_args.begin(), study_args.end());
+  launcher.overrides = options.overrides;
+  // The report: this study run locally in its own job, with every stage done.
+  std::vector<std::string> report = options.program_args;
+  report.insert(report.end(), study_args.begin(), study_args.end());
+  report.insert(report.end(), {"--jobs", "1"});
+  report.insert(report.end(), options.overrides.begin(), options.overrides.end());
+  const std::vector<std::string> ids = launcher.submit(jobs, report);
+  StudyResult result;
+  result.dir = c.p.dir;
+  if (!options.wait) {
+    log_info("study: ", ids.size(), " SLURM jobs queued; follow them with `egowam study --status ", dir,
+             "`, cancel them with --cancel; rerun this command to requeue what failed");
+    return result;
+  }
+  study::slurm_wait(dir, ids, 2.0);
+  result.report = fs::join(c.p.dir, c.pilot ? "pilot.md" : "report.md");
+  return result;
+}
+
+bool study_status(const std::string& dir, std::ostream& out) { return study::slurm_status(dir, out); }
+
+int study_cancel(const std::string& dir) { return study::slurm_cancel(dir); }
+
 StudyResult run_study(const StudyOptions& options) {
   auto start = std::chrono::steady_clock::now();
   check(options.jobs >= 0, "study: --jobs ", options.jobs, " must be 0 (one per core) or more");
+  check(options.launcher == "local" || options.launcher == "slurm", "study: --launcher '", options.launcher,
+        "' (expected local or slurm)");
   Context c = make_context(options);
   if (!options.stage.empty()) {  // one stage, started by a study running stages side by side
     c.p.eval_workers = runtime_threads();
@@ -346,14 +359,15 @@ StudyResult run_study(const StudyOptions& options) {
   }
   fs::ensure_dir(c.p.dir);
   c.p.config.save(fs::join(c.p.dir, "config.yaml"));
+  if (options.launcher == "slurm") return run_on_slurm(c, options);
   collect_data(c);  // the collectors already use every core
   const int jobs = resolve_workers(options.jobs);
   std::vector<study::Job> pending = jobs > 1 ? pending_jobs(c) : std::vector<study::Job>{};
-  // "prepare" and the pixel pretraining are listed whether or not they have work (they check
+  // "prepare" and the heads' pretraining are listed whether or not they have work (they check
   // themselves): with nothing else pending, run them here, and keep the schedule of the last
   // invocation that ran stages rather than one of a few no-ops.
-  const bool only_self_checking = std::all_of(pending.begin(), pending.end(), [](const study::Job& j) {
-    return j.name == "prepare" || j.name == "train " + kPixelPretrainRun;
+  const bool only_self_checking = std::all_of(pending.begin(), pending.end(), [&](const study::Job& j) {
+    return j.name == "prepare" || (j.name.rfind("train ", 0) == 0 && !pretrained_head_of(c, j.name.substr(6)).empty());
   });
   if (jobs > 1 && !only_self_checking) {
     // 2-4. The rest as concurrent stage processes, each on its share of the cores: several
@@ -375,7 +389,7 @@ StudyResult run_study(const StudyOptions& options) {
   } else {
     if (jobs <= 1) std::filesystem::remove(fs::join(c.p.dir, "schedule.json"));  // of an earlier invocation
     if (!c.kinds_used.empty()) prepare_world(c);
-    if (c.pixel_pretrain) ensure_pixel_pretrain(c.p, c.humans);
+    for (const auto& head : c.pretrained_heads) ensure_head_pretrain(c.p, head, c.humans);
   }
   return finish(c, start);
 }

@@ -5,9 +5,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgproc.hpp>
+
+#include "egowam/core/config.h"
 #include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/core/log.h"
 #include "egowam/io/import/point_tracks.h"
 #include "egowam/targets/flow3d.h"
+#include "egowam/targets/picture.h"
 #include "targets/kinds/computer_base.h"
 
 namespace egowam::targets {
@@ -57,6 +63,44 @@ class Flow3dComputer : public ComputerBase {
   Flow3dOptions options_;
 };
 
+void draw_flow(cv::Mat& canvas, const io::import::PointTracks& tracks, const Flow3dTarget& f, int scale,
+               const cv::Scalar& color) {
+  for (size_t q = 0; q < f.mask.size(); ++q) {
+    if (!f.mask[q]) continue;
+    const Eigen::Vector3d x(f.xyz_cam[q * 3], f.xyz_cam[q * 3 + 1], f.xyz_cam[q * 3 + 2]);
+    const Eigen::Vector3d s(f.flow[q * 3], f.flow[q * 3 + 1], f.flow[q * 3 + 2]);
+    const Eigen::Vector3d a = tracks.K * x, b = tracks.K * (x + s);
+    if (a.z() <= 0 || b.z() <= 0) continue;
+    cv::Point pa(static_cast<int>(a.x() / a.z() * scale), static_cast<int>(a.y() / a.z() * scale));
+    cv::Point pb(static_cast<int>(b.x() / b.z() * scale), static_cast<int>(b.y() / b.z() * scale));
+    cv::circle(canvas, pa, 1, color, -1);
+    if (s.norm() > 1e-3) cv::arrowedLine(canvas, pa, pb, color, 1, cv::LINE_AA, 0, 0.25);
+  }
+}
+
+// flow3d.png: the frame at t with each query's stabilised flow (green) as an arrow from X_t to
+// X_t + s projected with K (static background stays a dot), the unstabilised flow (red) beside.
+std::vector<std::string> flow3d_picture(const Config& config, const PictureInput& in) {
+  if (!in.episode->tracks) {
+    log_warn(in.episode_path, ": no tracks/, flow3d picture skipped");
+    return {};
+  }
+  io::import::PointTracks tracks = io::import::tracks_from_episode(*in.episode, in.episode_path);
+  Flow3dOptions opt;
+  opt.num_queries = config.get<int>("targets.flow3d.num_queries", 256);
+  opt.scene_only = flow3d_scene_only(config);
+  Flow3dTarget stabilised = compute_flow3d(tracks, in.t, in.t_future, opt);
+  opt.stabilise = false;
+  Flow3dTarget raw = compute_flow3d(tracks, in.t, in.t_future, opt);
+  cv::Mat left = frame_bgr(*in.camera, in.t, in.scale), right = frame_bgr(*in.camera, in.t, in.scale), both;
+  draw_flow(left, tracks, stabilised, in.scale, cv::Scalar(0, 255, 0));
+  draw_flow(right, tracks, raw, in.scale, cv::Scalar(0, 0, 255));
+  cv::hconcat(left, right, both);
+  const std::string path = fs::join(in.out_dir, "flow3d.png");
+  write_png(path, both);
+  return {path};
+}
+
 }  // namespace
 
 TargetKind flow3d_target_kind() {
@@ -65,6 +109,7 @@ TargetKind flow3d_target_kind() {
   k.cache_array = "";
   k.needs_images = false;
   k.computer = [](const Config& config) -> std::unique_ptr<TargetComputer> { return std::make_unique<Flow3dComputer>(config); };
+  k.picture = flow3d_picture;
   k.point_dims = 3;
   k.point_sampler = [](const Config& config) -> PointQuerySampler {
     const bool scene_only = flow3d_scene_only(config);  // targets.flow3d.points

@@ -4,9 +4,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgproc.hpp>
+
 #include "egowam/core/error.h"
+#include "egowam/core/fs.h"
+#include "egowam/core/log.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/run/identity.h"
+#include "egowam/targets/frames.h"
+#include "egowam/targets/picture.h"
 #include "egowam/targets/pixel_vae.h"
 #include "targets/kinds/computer_base.h"
 
@@ -54,6 +60,30 @@ class PixelComputer : public ComputerBase {
   Taehv taehv_ = nullptr;
 };
 
+// pixel.png: the frame at t+T next to the VAE's reconstruction.
+std::vector<std::string> pixel_picture(const Config& config, const PictureInput& in) {
+  const std::string weights = config.get<std::string>("targets.pixel.weights", "");
+  if (weights.empty() || config.get<std::string>("targets.pixel.encoder", "vae") != "vae") {
+    log_warn("targets.pixel.weights is empty (or not a pixel VAE), pixel picture skipped");
+    return {};
+  }
+  torch::NoGradGuard no_grad;
+  const CameraStream& cam = *in.camera;
+  const size_t frame_bytes = static_cast<size_t>(cam.height) * cam.width * 3;
+  PixelVae vae = load_pixel_vae(weights);
+  auto size = config.get<std::vector<int64_t>>("targets.pixel.image_size", {64, 64});
+  auto x = frame_to_tensor(cam.rgb.data() + in.t_future * frame_bytes, cam.height, cam.width, static_cast<int>(size[0]),
+                           static_cast<int>(size[1])).unsqueeze(0);
+  auto recon = (vae->decode(vae->latent(x * 2 - 1)) + 1) / 2;  // [1, 3, H, W]
+  cv::Mat input = tensor_to_bgr(x[0], 1), output = tensor_to_bgr(recon[0], 1), a, b, both;
+  cv::resize(input, a, cv::Size(cam.width * in.scale, cam.height * in.scale), 0, 0, cv::INTER_NEAREST);
+  cv::resize(output, b, a.size(), 0, 0, cv::INTER_NEAREST);
+  cv::hconcat(a, b, both);
+  const std::string path = fs::join(in.out_dir, "pixel.png");
+  write_png(path, both);
+  return {path};
+}
+
 }  // namespace
 
 TargetKind pixel_target_kind() {
@@ -62,6 +92,9 @@ TargetKind pixel_target_kind() {
   k.cache_array = "latents";
   k.needs_images = true;
   k.computer = [](const Config& config) -> std::unique_ptr<TargetComputer> { return std::make_unique<PixelComputer>(config); };
+  k.encoder = "vae";
+  k.weights_key = "targets.pixel.weights";
+  k.picture = pixel_picture;
   return k;
 }
 

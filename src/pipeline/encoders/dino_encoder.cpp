@@ -1,39 +1,26 @@
-#include "egowam/pipeline/pretrain.h"
-
+// The `dino` encoder: DINO self-distillation of a small ViT (targets/vit.h) on a dataset's ego
+// frames, student and EMA teacher, centring and sharpening, multi-crop; the `dino` target kind
+// reads its patch features.
 #include <torch/torch.h>
 
 #include <cmath>
-#include <numeric>
 #include <random>
 
 #include "egowam/core/config.h"
 #include "egowam/core/error.h"
 #include "egowam/core/log.h"
 #include "egowam/core/runtime.h"
+#include "egowam/core/schedule.h"
 #include "egowam/io/safetensors.h"
 #include "egowam/io/state_dict.h"
+#include "egowam/pipeline/pretrain.h"
 #include "egowam/targets/frames.h"
-#include "egowam/targets/pixel_vae.h"
+#include "egowam/targets/pixel_vae.h"  // load_state_strict
 #include "egowam/targets/vit.h"
-#include "egowam/core/schedule.h"
+#include "pipeline/encoders/encoder_base.h"
 
 namespace egowam::pipeline {
 namespace {
-
-double mean_of(const std::vector<double>& v, size_t begin, size_t end) {
-  if (end <= begin) return std::nan("");
-  return std::accumulate(v.begin() + begin, v.begin() + end, 0.0) / static_cast<double>(end - begin);
-}
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4f", v);
-  return buf;
-}
-
-void save_config_beside(const Config& config, const std::string& out_path) { config.save(out_path + ".yaml"); }
-
-// ---- DINO ----
 
 // Projection head: MLP -> L2-normalised bottleneck -> weight-normalised prototypes.
 class DinoHeadImpl : public torch::nn::Module {
@@ -89,71 +76,6 @@ torch::Tensor imagenet(const torch::Tensor& x) {  // [B, 3, H, W] in [0, 1]
 }
 
 }  // namespace
-
-double PretrainReport::first_loss() const {
-  const size_t n = std::max<size_t>(1, losses.size() / 10);
-  return mean_of(losses, 0, std::min(n, losses.size()));
-}
-
-double PretrainReport::last_loss() const {
-  const size_t n = std::max<size_t>(1, losses.size() / 10);
-  return mean_of(losses, losses.size() - std::min(n, losses.size()), losses.size());
-}
-
-std::string PretrainReport::collapse() const {
-  if (teacher_entropy.empty() || prototypes < 2) return "";
-  const size_t n = std::max<size_t>(1, teacher_entropy.size() / 10);
-  const size_t begin = teacher_entropy.size() - std::min(n, teacher_entropy.size());
-  const double h = mean_of(teacher_entropy, begin, teacher_entropy.size());
-  const double h_batch = mean_of(teacher_batch_entropy, begin, teacher_batch_entropy.size());
-  if (h > 0.9 * std::log(static_cast<double>(prototypes))) return "uniform";
-  if (h_batch < std::log(2.0)) return "one-hot";
-  return "";
-}
-
-PretrainReport pretrain_vae(const Config& config, const std::vector<std::string>& dataset_dirs,
-                            const std::string& out_path) {
-  const Config c = config.sub("targets.pretrain_vae");
-  const std::string src = config.source() + ": targets.pretrain_vae";
-  const int size = c.get<int>("image_size", 64);
-  const int64_t steps = c.get<int64_t>("steps", 300), batch = c.get<int64_t>("batch", 16);
-  const double lr = c.get<double>("lr", 1e-3), kl_weight = c.get<double>("kl_weight", 1e-3);
-  check(size % 8 == 0 && size > 0, src, ".image_size = ", size, " must be a positive multiple of 8");
-  check(steps > 0 && batch > 0, src, ": steps = ", steps, " and batch = ", batch, " must be positive");
-  seed_torch(derive_seed(c.get<uint64_t>("seed", 0), "pretrain-vae"));
-
-  torch::Tensor frames = targets::load_ego_frames(dataset_dirs, size, c.get<int64_t>("max_frames", 2000),
-                                         c.get<int>("frame_stride", 1));  // [F, 3, S, S] in [0, 1]
-  log_info("pretrain-vae: ", frames.size(0), " ego frames at ", size, "x", size);
-  targets::PixelVaeOptions opt;
-  opt.base_channels(c.get<int64_t>("base_channels", 32)).latent_channels(c.get<int64_t>("latent_channels", 8));
-  targets::PixelVae vae(opt);
-  guard_convolution_gradients();
-  torch::optim::Adam optimizer(vae->parameters(), torch::optim::AdamOptions(lr));
-
-  PretrainReport report;
-  report.weights_path = out_path;
-  Progress progress("pretrain-vae", steps, "step");
-  for (int64_t step = 0; step < steps; ++step) {
-    auto index = torch::randint(frames.size(0), {batch}, torch::kLong);
-    auto images = frames.index_select(0, index) * 2.0 - 1.0;  // [B, 3, S, S] in [-1, 1]
-    targets::VaeLoss loss = targets::vae_loss(vae, images, kl_weight);
-    optimizer.zero_grad();
-    loss.total.backward();
-    optimizer.step();
-    report.losses.push_back(loss.total.item<double>());
-    progress.tick(1, "loss " + fmt(report.losses.back()) + " rec " + fmt(loss.reconstruction.item<double>()) +
-                         " kl " + fmt(loss.kl.item<double>()));
-  }
-  progress.finish();
-  vae->eval();
-  auto meta = targets::vae_metadata(opt);
-  meta["image_size"] = std::to_string(size);
-  io::save_safetensors(out_path, io::module_state(*vae), meta);
-  save_config_beside(config, out_path);
-  log_info("pretrain-vae: loss ", fmt(report.first_loss()), " -> ", fmt(report.last_loss()), "; wrote ", out_path);
-  return report;
-}
 
 PretrainReport pretrain_dino(const Config& config, const std::vector<std::string>& dataset_dirs,
                              const std::string& out_path) {
@@ -276,8 +198,8 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
       center.mul_(center_momentum).add_(teacher_logits.mean(0, true), 1.0 - center_momentum);
     }
     report.losses.push_back(loss.item<double>());
-    progress.tick(1, "loss " + fmt(report.losses.back()) + " H " + fmt(report.teacher_entropy.back()) + " H(mean) " +
-                         fmt(report.teacher_batch_entropy.back()));
+    progress.tick(1, "loss " + format_loss(report.losses.back()) + " H " + format_loss(report.teacher_entropy.back()) + " H(mean) " +
+                         format_loss(report.teacher_batch_entropy.back()));
   }
   progress.finish();
   teacher->eval();
@@ -288,17 +210,26 @@ PretrainReport pretrain_dino(const Config& config, const std::vector<std::string
                         {"image_size", std::to_string(global_size)}});
   save_config_beside(config, out_path);
   const size_t tail = std::max<size_t>(1, report.teacher_entropy.size() / 10);
-  log_info("pretrain-dino: loss ", fmt(report.first_loss()), " -> ", fmt(report.last_loss()),
-           "; teacher entropy per image ", fmt(mean_of(report.teacher_entropy, report.teacher_entropy.size() - tail,
+  log_info("pretrain-dino: loss ", format_loss(report.first_loss()), " -> ", format_loss(report.last_loss()),
+           "; teacher entropy per image ", format_loss(mean_between(report.teacher_entropy, report.teacher_entropy.size() - tail,
                                                        report.teacher_entropy.size())),
-           " of ln K = ", fmt(std::log(double(out_dim))), ", of the batch mean ",
-           fmt(mean_of(report.teacher_batch_entropy, report.teacher_batch_entropy.size() - tail,
+           " of ln K = ", format_loss(std::log(double(out_dim))), ", of the batch mean ",
+           format_loss(mean_between(report.teacher_batch_entropy, report.teacher_batch_entropy.size() - tail,
                        report.teacher_batch_entropy.size())),
            "; wrote ", out_path);
   if (!report.collapse().empty())
     log_warn("pretrain-dino: the teacher has collapsed (", report.collapse(),
              "): its features carry little about the image; lower targets.pretrain_dino.lr or train longer");
   return report;
+}
+
+Encoder dino_encoder() {
+  Encoder e;
+  e.name = "dino";
+  e.options = "targets.pretrain_dino";
+  e.help = "DINO self-distillation of a small ViT on a dataset's ego frames";
+  e.pretrain = pretrain_dino;
+  return e;
 }
 
 }  // namespace egowam::pipeline

@@ -1,0 +1,2 @@
+// Fixture: an encoder's file may name its kind.
+const char* help = "train the pixel VAE";
