@@ -17,6 +17,7 @@ packages=(
   libzstd-dev python3-numcodecs python3-zstandard python3-crc32c python3-pil
   libboost-dev python3-websockets python3-msgpack
   libsnappy-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev ffmpeg
+  slurm-wlm munge
 )
 # The simulator renders through OSMesa where Mesa still has it (Debian 12; Mesa 25.1 removed it),
 # else through EGL (src/sim/gl_context.h): libosmesa6 where the archive carries it (asked again

@@ -6,4 +6,4 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/build.sh"
 build="${EGOWAM_BUILD_DIR:-$root/build}"
-ctest --test-dir "$build" -L '^(unit|integration)$' --output-on-failure -j "$(nproc)" "$@"
+ctest --test-dir "$build" -L '^(unit|integration|slurm)$' --output-on-failure -j "$(nproc)" "$@"

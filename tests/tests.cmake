@@ -173,3 +173,21 @@ add_test(NAME representation_names_catches_a_name
                  -P ${CMAKE_SOURCE_DIR}/cmake/check_representation_names.cmake)
 set_tests_properties(representation_names_catches_a_name PROPERTIES LABELS unit WILL_FAIL FALSE
                      PASS_REGULAR_EXPRESSION "stages.cpp:4: names 'pixel'.*stages.cpp:4: names 'vae'.*2 literal")
+
+# The study on a real one-node SLURM (issue 48): the fixture starts the project's own cluster
+# (scripts/local-slurm.sh, SLURM_CONF under the build folder) and stops it after; where none can
+# start here the tests skip saying why. One test at a time on the cluster.
+set(EGOWAM_SLURM_DIR ${CMAKE_BINARY_DIR}/slurm-cluster)
+add_test(NAME slurm_cluster_start COMMAND ${CMAKE_SOURCE_DIR}/scripts/local-slurm.sh start ${EGOWAM_SLURM_DIR})
+add_test(NAME slurm_cluster_stop COMMAND ${CMAKE_SOURCE_DIR}/scripts/local-slurm.sh stop ${EGOWAM_SLURM_DIR})
+set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm LABELS slurm)
+set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm)
+add_executable(egowam_test_slurm tests/pipeline/slurm_test.cpp)
+target_link_libraries(egowam_test_slurm PRIVATE egowam_pipeline egowam_test_main)
+target_include_directories(egowam_test_slurm PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+target_compile_definitions(egowam_test_slurm PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
+add_dependencies(egowam_test_slurm egowam_cli)
+set_target_properties(egowam_test_slurm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+gtest_discover_tests(egowam_test_slurm DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+                     PROPERTIES LABELS slurm TIMEOUT ${EGOWAM_TEST_TIMEOUT} FIXTURES_REQUIRED slurm
+                     RESOURCE_LOCK slurm ENVIRONMENT EGOWAM_SLURM_DIR=${EGOWAM_SLURM_DIR})

@@ -22,7 +22,7 @@
 namespace egowam::pipeline::study {
 namespace {
 
-using json = nlohmann::json;
+using json = nlohmann::ordered_json;
 
 std::string slurm_dir(const std::string& study_dir) { return fs::join(study_dir, "slurm"); }
 std::string jobs_path(const std::string& study_dir) { return fs::join(slurm_dir(study_dir), "jobs.json"); }
@@ -291,7 +291,8 @@ bool slurm_status(const std::string& study_dir, std::ostream& out) {
   for (const auto& [stage, entry] : record.items()) {
     const StageState s = stage_state(study_dir, stage, entry.value("job", ""), queued);
     ++counts[s.state];
-    out << "| " << stage << " | " << s.state << (s.exit > 0 ? " (exit " + std::to_string(s.exit) + ")" : "") << " | "
+    out << "| " << stage << " | " << s.state
+        << (s.state == "failed" && s.exit > 0 ? " (exit " + std::to_string(s.exit) + ")" : "") << " | "
         << s.job << " | " << format_elapsed(s.elapsed_s) << " | "
         << fs::join(fs::join(study_dir, "logs"), stage_log_name(stage)) << " |\n";
   }
