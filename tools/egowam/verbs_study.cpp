@@ -39,7 +39,10 @@ VerbRegistrar study_verb("study", "run (or resume) the BC vs WAM study on the si
   app.add_option("overrides", o->overrides, "dotted overrides, key=value");
   app.callback([=] {
     if (!status->empty()) {
-      if (!pipeline::study_status(*status, std::cout)) fail(*status, ": not every stage is done (see the table above)");
+      if (!pipeline::study_status(*status, std::cout)) {
+        std::cout.flush();  // the table before the error line
+        fail(*status, ": not every stage is done (see the table above)");
+      }
       return;
     }
     if (!cancel->empty()) {
