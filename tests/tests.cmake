@@ -184,7 +184,7 @@ set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm LABELS 
 set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm)
 add_executable(egowam_test_slurm tests/pipeline/slurm_test.cpp)
 target_link_libraries(egowam_test_slurm PRIVATE egowam_pipeline egowam_test_main)
-target_include_directories(egowam_test_slurm PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+target_include_directories(egowam_test_slurm PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/tests/..)
 target_compile_definitions(egowam_test_slurm PRIVATE EGOWAM_BINARY="$<TARGET_FILE:egowam_cli>")
 add_dependencies(egowam_test_slurm egowam_cli)
 set_target_properties(egowam_test_slurm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

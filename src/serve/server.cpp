@@ -183,8 +183,8 @@ struct Server::Impl {
         }
       if (pending >= options.max_pending && oldest) {
         oldest->closing = true;
+        count(&ServerStats::evicted);  // before the peer can see the close
         ::shutdown(oldest->fd, SHUT_RDWR);
-        count(&ServerStats::evicted);
       }
       Connection& c = connections.emplace_back(std::move(socket));
       c.set_deadline(options.handshake_timeout_s);
@@ -207,8 +207,8 @@ struct Server::Impl {
       for (auto& c : connections) {
         const int64_t deadline = c.deadline_ns;
         if (deadline != 0 && now >= deadline && !c.finished && !c.closing.exchange(true)) {
+          count(&ServerStats::timed_out);  // before the peer can see the close
           ::shutdown(c.fd, SHUT_RDWR);
-          count(&ServerStats::timed_out);
         }
       }
       reap();

@@ -258,7 +258,11 @@ void GlContext::release() {
     p.bind_opengl();
     p.egl_make_current(p.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   }
-  // OSMesa: a context may be made current on any thread while current on another; nothing to do.
+  // OSMesa too: no context stays current on this thread. A context left current here and then
+  // taken by another thread (a spare renderer's, sim/renderer.cpp) would be flushed from this
+  // thread the next time this thread makes another one current, while the other thread renders
+  // into it: an intermittent segfault in libOSMesa (session 27's note). (NULL, NULL) unbinds.
+  if (impl_->osmesa) p.osmesa_make_current(nullptr, nullptr, kGlUnsignedByte, 0, 0);
 }
 
 std::string GlContext::describe() {

@@ -46,6 +46,17 @@ int free_loopback_port() {
 
 }  // namespace
 
+std::string first_host(const std::string& nodelist) {
+  // "a[01-03,7],b" -> "a01"; "a,b" -> "a"; "a" -> "a".
+  const size_t comma = nodelist.find(',');
+  const size_t bracket = nodelist.find('[');
+  if (bracket == std::string::npos || (comma != std::string::npos && comma < bracket))
+    return nodelist.substr(0, comma);
+  const size_t end = nodelist.find_first_of("-,]", bracket + 1);
+  if (end == std::string::npos || end == bracket + 1) return "";
+  return nodelist.substr(0, bracket) + nodelist.substr(bracket + 1, end - bracket - 1);
+}
+
 WorldInfo world_from_environment(const std::function<const char*(const char*)>& getenv_fn) {
   auto get = [&](const char* name) -> const char* {
     const char* v = getenv_fn ? getenv_fn(name) : std::getenv(name);
@@ -79,8 +90,15 @@ WorldInfo world_from_environment(const std::function<const char*(const char*)>& 
   if (const char* addr = get("MASTER_ADDR")) {
     w.master_addr = addr;
   } else if (w.world_size > 1 && w.source == "slurm") {
-    fail("train: SLURM_NTASKS=", w.world_size, " but MASTER_ADDR is not set (set it to the first node's address, "
-         "e.g. $(scontrol show hostnames \"$SLURM_JOB_NODELIST\" | head -n1))");
+    // Under srun: task 0 runs on the step's first node (srun's default block distribution).
+    const char* nodes = get("SLURM_STEP_NODELIST") ? get("SLURM_STEP_NODELIST") : get("SLURM_JOB_NODELIST");
+    check(nodes, "train: SLURM_NTASKS=", w.world_size, " but neither MASTER_ADDR nor SLURM_JOB_NODELIST is set (set "
+          "MASTER_ADDR to the first node's address, e.g. $(scontrol show hostnames \"$SLURM_JOB_NODELIST\" | head -n1))");
+    w.master_addr = first_host(nodes);
+    check(!w.master_addr.empty(), "train: cannot read the first node of SLURM_JOB_NODELIST='", nodes,
+          "'; set MASTER_ADDR");
+    // A port of the job's own, so that two jobs sharing a node do not meet.
+    if (const char* job = get("SLURM_JOB_ID")) w.master_port = 20000 + static_cast<int>(parse_count("SLURM_JOB_ID", job, 0) % 20000);
   }
   if (const char* agent = get("TORCHELASTIC_USE_AGENT_STORE"))
     w.launcher_store = std::string(agent) == "True" || std::string(agent) == "true" || std::string(agent) == "1";

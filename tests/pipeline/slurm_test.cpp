@@ -17,8 +17,11 @@
 #include <sstream>
 
 #include "egowam/core/fs.h"
+#include "egowam/io/safetensors.h"
+#include "egowam/model/checkpoint.h"
 #include "egowam/pipeline/study.h"
 #include "shell.h"
+#include "train/tiny_dataset.h"
 
 namespace egowam::pipeline {
 namespace {
@@ -168,6 +171,63 @@ TEST_F(Slurm, ACancelledTrainingIsReportedAndTheRerunFinishesWithTheSameNumbers)
   ASSERT_FALSE(rerun.report.empty());
   EXPECT_EQ(effects(rerun.report), effects(expected.report));
   EXPECT_EQ(egowam("study --status " + dir("cut")).first, 0);
+}
+
+// `egowam train` of 6 steps on the tiny dataset, 1 thread per rank: its command line after the binary.
+std::string train_args(const std::string& data, const std::string& out) {
+  std::string args = "--threads 1 train smoke";
+  for (const std::string o : {"train.data.robot=" + data, "train.data.human=" + data, std::string("train.steps=6"),
+                              std::string("train.warmup_steps=2"), std::string("train.batch.robot=2"),
+                              std::string("train.batch.human=2"), std::string("train.checkpoint_every=3"),
+                              std::string("train.loader.workers=1"), std::string("train.dist.timeout_s=30"),
+                              std::string("model.world.head=flow3d"), std::string("model.world.flow3d.points=16")})
+    args += " '" + o + "'";
+  return args + " --out " + out;
+}
+
+// Issue 48 item 3: two srun tasks of one job find each other through SLURM's variables alone
+// (rank, world size, the first node as MASTER_ADDR, a port of the job's own) and end with the
+// weights of the local launcher's 2-rank run.
+TEST_F(Slurm, TwoSrunTasksTrainAsTheLocalTwoRankLaunch) {
+  const std::string data = fs::join(egowam::testing::write_tiny_training_dataset("egowam_slurm_srun"), "data");
+  const auto [local_rc, local_log] = run_command(std::string(EGOWAM_BINARY) + " " + train_args(data, dir("local")) +
+                                                 " --nproc 2");
+  ASSERT_EQ(local_rc, 0) << local_log;
+  const auto [srun_rc, srun_log] = run_command("srun --ntasks 2 --cpus-per-task 1 --kill-on-bad-exit=1 " +
+                                               std::string(EGOWAM_BINARY) + " " + train_args(data, dir("srun")));
+  ASSERT_EQ(srun_rc, 0) << srun_log;
+  EXPECT_NE(srun_log.find("of 2 joined"), std::string::npos) << srun_log;
+  EXPECT_NE(srun_log.find("(slurm; "), std::string::npos) << srun_log;
+  const std::string step = "checkpoints/step_0000006/" + std::string(model::kWeightsFile);
+  const auto a = io::load_safetensors(fs::join(dir("local"), step)), b = io::load_safetensors(fs::join(dir("srun"), step));
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0;
+  for (const auto& [name, t] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    const double scale = std::max(1e-12, t.abs().max().item<double>());
+    worst = std::max(worst, (t - b.at(name)).abs().max().item<double>() / scale);
+  }
+  EXPECT_LE(worst, 1e-5) << "largest relative difference between the runs' weights";
+  stdfs::remove_all(stdfs::path(data).parent_path());
+}
+
+// A task killed mid-run ends the step: srun names the task, the other rank stops instead of
+// waiting forever (the test's own bound: 3 minutes), and the command fails.
+TEST_F(Slurm, AKilledSrunTaskEndsTheStepNamingIt) {
+  const std::string data = fs::join(egowam::testing::write_tiny_training_dataset("egowam_slurm_kill"), "data");
+  const std::string out = dir("killed");
+  std::string args = train_args(data, out);
+  args = std::regex_replace(args, std::regex("train.steps=6"), "train.steps=100000");
+  // Task 1 is killed with SIGKILL 15 s in, while both train (100000 steps would take hours).
+  const std::string script = fs::join(root_, "task.sh");
+  fs::write_text_atomic(script, "#!/bin/bash\nif [ \"$SLURM_PROCID\" = 1 ]; then (sleep 15; kill -9 $$) & fi\nexec " +
+                                    std::string(EGOWAM_BINARY) + " " + args + "\n");
+  stdfs::permissions(script, stdfs::perms::owner_all, stdfs::perm_options::add);
+  const auto [rc, log] = run_command("timeout 180 srun --ntasks 2 --cpus-per-task 1 --kill-on-bad-exit=1 " + script);
+  EXPECT_NE(rc, 0) << log;
+  EXPECT_NE(rc, 124) << "the step did not end within 3 minutes of a task's death:\n" << log;
+  EXPECT_TRUE(std::regex_search(log, std::regex("task 1: (Killed|Exited)"))) << log;
+  stdfs::remove_all(stdfs::path(data).parent_path());
 }
 
 }  // namespace

@@ -75,7 +75,17 @@ TEST(WorldFromEnvironment, ReadsTorchrunAndSlurmNamesAndRejectsBadValues) {
   EXPECT_EQ(error({{"RANK", "0"}}), "train: environment sets RANK but not WORLD_SIZE (a launcher sets both)");
   EXPECT_EQ(error({{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "70000"}}),
             "train: environment MASTER_PORT=70000 is not a TCP port (1-65535)");
-  EXPECT_NE(error({{"SLURM_PROCID", "0"}, {"SLURM_NTASKS", "2"}}).find("MASTER_ADDR is not set"), std::string::npos);
+  EXPECT_NE(error({{"SLURM_PROCID", "0"}, {"SLURM_NTASKS", "2"}}).find("neither MASTER_ADDR nor SLURM_JOB_NODELIST"),
+            std::string::npos);
+  // Under srun with nothing set: the step's first node, and a port of the job's own.
+  auto srun = world({{"SLURM_PROCID", "1"}, {"SLURM_NTASKS", "2"}, {"SLURM_JOB_NODELIST", "gpu[03-05,9],cpu1"},
+                     {"SLURM_STEP_NODELIST", "gpu[04-05]"}, {"SLURM_JOB_ID", "123456"}});
+  EXPECT_EQ(srun.master_addr, "gpu04");
+  EXPECT_EQ(srun.master_port, 20000 + 123456 % 20000);
+  EXPECT_EQ(world({{"SLURM_PROCID", "0"}, {"SLURM_NTASKS", "2"}, {"SLURM_JOB_NODELIST", "vm"}}).master_addr, "vm");
+  EXPECT_EQ(first_host("a,b"), "a");
+  EXPECT_EQ(first_host("node[7]"), "node7");
+  EXPECT_EQ(first_host("n[]"), "");
 }
 
 // A tiny robot + human synthetic dataset with 3D tracks.

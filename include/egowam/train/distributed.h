@@ -10,7 +10,11 @@
 // Who is who comes from the launcher's environment, torchrun's names first, then SLURM's:
 //   RANK, WORLD_SIZE, LOCAL_RANK, MASTER_ADDR, MASTER_PORT      (torchrun, `egowam train --nproc`)
 //   SLURM_PROCID, SLURM_NTASKS, SLURM_LOCALID + MASTER_ADDR, MASTER_PORT  (srun)
-// Rank 0 serves the rendezvous (a c10d TCPStore) on MASTER_ADDR:MASTER_PORT.
+// Rank 0 serves the rendezvous (a c10d TCPStore) on MASTER_ADDR:MASTER_PORT. Under srun without
+// MASTER_ADDR, it is the step's first node (SLURM_STEP_NODELIST, else SLURM_JOB_NODELIST: task 0
+// runs there under srun's default distribution) and, without MASTER_PORT, the port is
+// 20000 + SLURM_JOB_ID mod 20000 (two jobs sharing a node do not meet): plain
+// `srun -n N egowam train ...` needs nothing set.
 //
 // Torch-free header: the CLI includes it.
 #include <functional>
@@ -37,6 +41,8 @@ bool nccl_available();
 /// The launcher's variables (above). A malformed or inconsistent value is a one-line error
 /// naming the variable and value. `getenv` is replaceable for tests.
 WorldInfo world_from_environment(const std::function<const char*(const char*)>& getenv = {});
+/// The first host of a SLURM node list ("gpu[03-05,9],cpu1" -> "gpu03"); "" when unreadable.
+std::string first_host(const std::string& nodelist);
 
 struct LaunchOptions {
   int nproc = 2;
