@@ -305,9 +305,13 @@ std::map<std::string, WorldFit> world_fit(const std::string& run_dir,
         const auto part_mean = (target * w).flatten(0, 1).sum(0) / w.flatten(0, 1).sum(0).clamp_min(1.0);  // [3]
         const double mse = ((mean - target).pow(2) * w).sum().item<double>() / count;
         const double variance = ((target - part_mean).pow(2) * w).sum().item<double>() / count;
-        f.part_explained[name] = variance > 0 ? 1.0 - mse / variance : std::numeric_limits<double>::quiet_NaN();
+        // A part that does not move has no variance to explain: "no motion" (NaN), also when
+        // rounding leaves a trace of one (image-plane flow of a fixed camera's static scene:
+        // ~1e-14 against a target variance of ~1e-3 gave an "explained" of -1e13).
+        const bool moves = variance > 1e-9 * f.variance && variance > 0;
+        f.part_explained[name] = moves ? 1.0 - mse / variance : std::numeric_limits<double>::quiet_NaN();
         f.part_mse[name] = mse;
-        f.part_elements[name] = static_cast<int64_t>(count / 3);
+        f.part_elements[name] = static_cast<int64_t>(count / static_cast<double>(target.size(-1)));  // points, not values
       }
     }
     // Per sample: its squared-error difference over its counted elements, in units of variance.

@@ -75,15 +75,20 @@ bool malformed_request(const beast::error_code& ec) {
          ec != http::error::end_of_stream && ec != http::error::partial_message;
 }
 
-void respond(tcp::socket& socket, http::status status, const std::string& body) {
+// A plain-text reply that closes the connection; `ec` says how writing it went.
+void write_reply(tcp::socket& socket, http::status status, const std::string& body, beast::error_code& ec) {
   http::response<http::string_body> res{status, 11};
   res.set(http::field::server, "egowam");
   res.set(http::field::content_type, "text/plain");
   res.keep_alive(false);
   res.body() = body;
   res.prepare_payload();
-  beast::error_code ec;
   http::write(socket, res, ec);
+}
+
+void respond(tcp::socket& socket, http::status status, const std::string& body) {
+  beast::error_code ec;
+  write_reply(socket, status, body, ec);
   socket.shutdown(tcp::socket::shutdown_both, ec);
 }
 
@@ -260,14 +265,8 @@ struct Server::Impl {
   // client still sends (up to 1 MiB, 1 s) before closing, so the reply is not lost to a reset.
   void respond_and_drain(Connection& c, http::status status, const std::string& body) {
     tcp::socket& socket = c.ws.next_layer();
-    http::response<http::string_body> res{status, 11};
-    res.set(http::field::server, "egowam");
-    res.set(http::field::content_type, "text/plain");
-    res.keep_alive(false);
-    res.body() = body;
-    res.prepare_payload();
     beast::error_code ec;
-    http::write(socket, res, ec);
+    write_reply(socket, status, body, ec);
     socket.shutdown(tcp::socket::shutdown_send, ec);
     c.set_deadline(1.0);
     char scratch[16384];

@@ -351,7 +351,7 @@ nlohmann::json analyse_arm(const Plan& p, const StudyArm& arm) {
   const std::string path = fs::join(fs::join(p.dir, "analysis"), arm.name + ".json");
   const std::string fingerprint = eval::checkpoint_fingerprint(run::latest_checkpoint(p.run(arm.name)));
   // Version 2: the world heads' shuffled-token gap; 3: flow3d's explained variance by part.
-  constexpr int kAnalysisVersion = 3;
+  constexpr int kAnalysisVersion = 4;  // 4: a part with a trace of variance is "no motion"; points per kind's dims
   if (fs::exists(path)) {
     auto j = nlohmann::json::parse(fs::read_text(path), nullptr, false);
     const bool same_checkpoint = j.is_object() && j.value("checkpoint_fingerprint", "") == fingerprint;
