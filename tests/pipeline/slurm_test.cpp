@@ -173,6 +173,25 @@ TEST_F(Slurm, ACancelledTrainingIsReportedAndTheRerunFinishesWithTheSameNumbers)
   EXPECT_EQ(egowam("study --status " + dir("cut")).first, 0);
 }
 
+// study.slurm.tasks = 2: each training stage's job asks for 2 tasks and trains data-parallel
+// under srun inside it (the ranks meet through SLURM's variables); evaluations and the
+// report follow as with one task.
+TEST_F(Slurm, ATrainingStageOfTwoTasksTrainsUnderSrun) {
+  StudyOptions o = smoke(dir("tasks"), "slurm");
+  o.arms = "bc_robot";
+  o.overrides = {"study.slurm.tasks=2"};
+  const StudyResult result = run_study(o);
+  ASSERT_FALSE(result.report.empty());
+  EXPECT_TRUE(fs::exists(result.report));
+  const std::string log = fs::read_text(fs::join(dir("tasks"), "logs/train_bc_robot.log"));
+  EXPECT_NE(log.find("as 2 srun tasks"), std::string::npos) << log;
+  EXPECT_NE(log.find("rank 0 of 2 joined"), std::string::npos) << log;  // rank 0 speaks for both
+  EXPECT_NE(log.find("(slurm; "), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(fs::join(dir("tasks"), "runs/bc_robot/checkpoints/latest")));
+  EXPECT_FALSE(fs::exists(fs::join(dir("tasks"), "runs/bc_robot.config.yaml")));
+  EXPECT_EQ(egowam("study --status " + dir("tasks")).first, 0);
+}
+
 // `egowam train` of 6 steps on the tiny dataset, 1 thread per rank: its command line after the binary.
 std::string train_args(const std::string& data, const std::string& out) {
   std::string args = "--threads 1 train smoke";

@@ -155,6 +155,9 @@ Plan make_plan(const StudyOptions& options) {
   p.slurm.mem = c.get<std::string>("study.slurm.mem", "");
   p.slurm.gres = c.get<std::string>("study.slurm.gres", "");
   p.slurm.cpus = c.get<int>("study.slurm.cpus", 1);
+  p.slurm.tasks = c.get<int>("study.slurm.tasks", 1);
+  check(p.slurm.tasks >= 1 && p.slurm.tasks <= 1024, c.source(), ": study.slurm.tasks = ", p.slurm.tasks,
+        " must be 1..1024 (data-parallel ranks of each training stage under srun)");
   check(p.slurm.cpus >= 1 && p.slurm.cpus <= 1024, c.source(), ": study.slurm.cpus = ", p.slurm.cpus,
         " must be 1..1024 (each stage's cores, and its --threads)");
   p.blind_seeds = c.get<int>("study.blind_seeds", p.blind_seeds);

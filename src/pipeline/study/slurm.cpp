@@ -14,6 +14,7 @@
 #include <sstream>
 #include <thread>
 
+#include "egowam/core/config.h"
 #include "egowam/core/error.h"
 #include "egowam/core/fs.h"
 #include "egowam/core/log.h"
@@ -209,6 +210,7 @@ std::vector<std::string> SlurmLauncher::submit(const std::vector<Job>& jobs,
     if (!resources.time.empty()) args.insert(args.end(), {"--time", resources.time});
     if (!resources.mem.empty()) args.insert(args.end(), {"--mem", resources.mem});
     if (!resources.gres.empty()) args.insert(args.end(), {"--gres", resources.gres});
+    if (resources.tasks > 1 && stage.rfind("train ", 0) == 0) args.insert(args.end(), {"--ntasks", std::to_string(resources.tasks)});
     std::string dependency;
     for (const auto& a : after)
       if (ids.count(a)) dependency += (dependency.empty() ? "afterok:" : ":") + ids.at(a);
@@ -328,6 +330,29 @@ void slurm_wait(const std::string& study_dir, const std::vector<std::string>& jo
          s.exit > 0 ? " with exit status " + std::to_string(s.exit) : std::string(), "; its log ", log, " ends: ",
          last_line(log));
   }
+}
+
+void train_under_srun(const std::string& run_dir, const SlurmResources& resources, const Config* config) {
+  SpawnOptions o;
+  o.program = tool("srun");
+  const std::string threads = std::to_string(resources.cpus);
+  o.args = {"--ntasks", std::to_string(resources.tasks), "--cpus-per-task", threads, "--kill-on-bad-exit=1",
+            std::filesystem::read_symlink("/proc/self/exe").string(), "--threads", threads, "train"};
+  if (config) {
+    const std::string yaml = run_dir + ".config.yaml";  // beside the run: the trainer makes the folder
+    config->save(yaml);
+    o.args.insert(o.args.end(), {yaml, "--out", run_dir});
+  } else {
+    o.args.insert(o.args.end(), {"--resume", run_dir, "train.stop_after=0"});
+  }
+  log_info("study: training ", run_dir, " as ", resources.tasks, " srun tasks");
+  const pid_t pid = spawn(o);  // its output goes to this stage's log
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (config) std::filesystem::remove(run_dir + ".config.yaml");
+  check(exited_cleanly(status), "study: training ", run_dir, " under srun (", resources.tasks, " tasks) ",
+        describe_exit(status), "; srun names the task above, in this stage's log");
 }
 
 int slurm_cancel(const std::string& study_dir) {

@@ -19,12 +19,19 @@
 
 #include "pipeline/study/jobs.h"
 
+namespace egowam {
+class Config;
+}
+
 namespace egowam::pipeline::study {
 
 /// A stage job's resources (study.slurm.*; `--sbatch-arg` adds anything else).
 struct SlurmResources {
   std::string partition, account, time, mem, gres;
   int cpus = 1;  ///< --cpus-per-task, and the stage's --threads (results do not depend on the node)
+  /// Tasks of each training stage (--ntasks): > 1 trains data-parallel, one rank per task,
+  /// through `srun ... egowam train` inside the stage's job (train.batch is per rank).
+  int tasks = 1;
   std::vector<std::string> extra;  ///< more sbatch arguments, as given
 };
 
@@ -53,5 +60,10 @@ void slurm_wait(const std::string& study_dir, const std::vector<std::string>& jo
 
 /// scancel of every recorded job of the study that is still queued or running; returns how many.
 int slurm_cancel(const std::string& study_dir);
+
+/// Inside a stage's SLURM job whose plan asks for more than one task per training: runs the
+/// training as `srun --ntasks T egowam --threads C train CONFIG --out DIR` (or `train --resume
+/// DIR` when `config` is null) and throws one line naming the run and srun's exit when it fails.
+void train_under_srun(const std::string& run_dir, const SlurmResources& resources, const Config* config);
 
 }  // namespace egowam::pipeline::study

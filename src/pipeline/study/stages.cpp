@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -224,6 +225,9 @@ Config arm_config(const Plan& p, const StudyArm& arm) {
   return c;
 }
 
+// A training of this plan runs as srun tasks: more than one asked for, and inside a SLURM job.
+static bool under_srun(const Plan& p) { return p.slurm.tasks > 1 && std::getenv("SLURM_JOB_ID") != nullptr; }
+
 bool run_current(const Plan& p, const std::string& run, int64_t steps, const Config& want) {
   const std::string dir = p.run(run);
   return fs::exists(fs::join(dir, "config.yaml")) && run_complete(p, run, steps) && run_changes(dir, want).empty();
@@ -251,11 +255,13 @@ void ensure_run(const Plan& p, const std::string& run, int64_t steps, const std:
   }
   const auto start = std::chrono::steady_clock::now();
   if (fs::exists(fs::join(run::checkpoints_dir(dir), "latest"))) {
-    train::resume(dir, {"train.stop_after=0"});
+    if (under_srun(p)) study::train_under_srun(dir, p.slurm, nullptr);
+    else train::resume(dir, {"train.stop_after=0"});
   } else {
     if (fs::exists(dir)) std::filesystem::remove_all(dir);  // started, no checkpoint
     log_info("study: training ", what);
-    train::train(made(), dir);
+    if (under_srun(p)) study::train_under_srun(dir, p.slurm, &made());
+    else train::train(made(), dir);
   }
   record_stage(p, "train " + run, seconds_since(start));
 }
