@@ -408,6 +408,10 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
     }
   }
   check(!episodes.empty(), o.root, ": the dataset lists no episodes");
+  // Issue 46 item 9: a duplicated episode line imported the episode twice.
+  std::set<int64_t> listed;
+  for (const auto& e : episodes)
+    check(listed.insert(e.index).second, o.root, ": episode ", e.index, " is listed twice in its episode metadata");
 
   const std::array<geo::SE3, 2> T_base_cam = egoverse::load_extrinsics(o.extrinsics);
   fs::check_output_apart(o.out, o.root);
@@ -447,6 +451,14 @@ LerobotSummary import_lerobot(const LerobotImportOptions& o) {
     for (int64_t r = first; r < first + ref.length; ++r)
       check(episode_index[static_cast<size_t>(r)] == ref.index, where, ": row ", r, " belongs to episode ",
             episode_index[static_cast<size_t>(r)]);
+    // Issue 46 item 9: a length shorter than the episode's rows cut it silently (253 frames to 100).
+    const int64_t next = first + ref.length;
+    if (next < f.rows() && episode_index[static_cast<size_t>(next)] == ref.index) {
+      int64_t rows = ref.length;
+      while (first + rows < f.rows() && episode_index[static_cast<size_t>(first + rows)] == ref.index) ++rows;
+      fail(where, ": the episode metadata says ", ref.length, " frames, the data file holds ", rows,
+           " rows of it");
+    }
     const int64_t T = ref.length;
     // A float column of the file, [rows x width]; this episode's frame t is row first + t.
     auto feature = [&](const std::string& name) -> const Feature& {

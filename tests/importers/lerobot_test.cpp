@@ -288,6 +288,20 @@ TEST(LerobotImport, MalformedDatasetsAreOneLineErrorsAndLeaveNoDataset) {
   fs::write_text_atomic(info_path, j.dump());
   import_error(info_path + ": key 'chunks_size' = \"1000\" has the wrong type");
   fs::write_text_atomic(info_path, info);
+  // Issue 46 item 9: a length shorter than the rows, and an episode listed twice, were imported.
+  const std::string episodes_path = fs::join(eo.out, "meta/episodes.jsonl");
+  const std::string episodes = fs::read_text(episodes_path);
+  const std::string first_line = episodes.substr(0, episodes.find('\n') + 1);
+  json first = json::parse(first_line);
+  const int64_t length = first["length"].get<int64_t>();
+  json shorter = first;
+  shorter["length"] = length - 3;
+  fs::write_text_atomic(episodes_path, shorter.dump() + "\n" + episodes.substr(first_line.size()));
+  import_error("the episode metadata says " + std::to_string(length - 3) + " frames, the data file holds " +
+               std::to_string(length) + " rows of it");
+  fs::write_text_atomic(episodes_path, episodes + first_line);
+  import_error("episode " + std::to_string(first["episode_index"].get<int64_t>()) + " is listed twice");
+  fs::write_text_atomic(episodes_path, episodes);
   const std::string video = fs::join(eo.out, "videos/chunk-000/observation.images.ego/episode_000001.mp4");
   stdfs::remove(video);
   import_error(video);
