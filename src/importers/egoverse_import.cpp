@@ -382,20 +382,6 @@ void hold_untracked(PoseList& poses, std::vector<float>& gripper, int side, cons
   }
 }
 
-Episode read_episode_from(const std::string& zarr_dir, const EgoverseImportOptions& options);
-
-}  // namespace
-
-Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportOptions& options) {
-  try {
-    return read_episode_from(zarr_dir, options);
-  } catch (const std::bad_alloc&) {
-    fail(zarr_dir, ": out of memory importing the episode (lower --width/--height, or import fewer frames)");
-  }
-}
-
-namespace {
-
 Episode read_episode_from(const std::string& zarr_dir, const EgoverseImportOptions& options) {
   const EpisodeSource src(zarr_dir, options);
   const int64_t T = src.frames();
@@ -493,6 +479,14 @@ Episode read_episode_from(const std::string& zarr_dir, const EgoverseImportOptio
 }
 
 }  // namespace
+
+Episode read_egoverse_episode(const std::string& zarr_dir, const EgoverseImportOptions& options) {
+  try {
+    return read_episode_from(zarr_dir, options);
+  } catch (const std::bad_alloc&) {
+    fail(zarr_dir, ": out of memory importing the episode (lower --width/--height, or import fewer frames)");
+  }
+}
 
 // ---- the batch import ----
 

@@ -47,6 +47,14 @@ std::string tool(const std::string& name) {
   fail("study --launcher slurm: no '", name, "' on PATH (is this a SLURM login node? Debian: slurm-client)");
 }
 
+// Waits for a child; its waitpid status.
+int wait_child(pid_t pid) {
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return status;
+}
+
 struct Output {
   int status = 0;
   std::string text;
@@ -59,10 +67,7 @@ Output run_tool(const std::string& study_dir, const std::string& name, const std
   o.program = tool(name);
   o.args = args;
   o.log = log;
-  const pid_t pid = spawn(o);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  const int status = wait_child(spawn(o));
   Output out;
   out.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   out.text = fs::exists(log) ? fs::read_text(log) : "";
@@ -132,7 +137,8 @@ StageState stage_state(const std::string& study_dir, const std::string& stage, c
   s.job = job;
   const auto [start_job, start] = read_marker(marker(study_dir, stage, ".start"));
   const auto [exit_text, end] = read_marker(marker(study_dir, stage, ".exit"));
-  const bool terminated = fs::exists(marker(study_dir, stage, ".term"));
+  const std::string term = read_marker(marker(study_dir, stage, ".term")).first;  // its first word is the time
+  const bool terminated = !term.empty();
   const bool started_here = start_job == job;  // markers of an earlier submission do not count
   auto it = queued.find(job);
   if (it != queued.end()) {
@@ -154,8 +160,7 @@ StageState stage_state(const std::string& study_dir, const std::string& stage, c
   else if (scheduler == "CANCELLED" || (started_here && terminated) || (!started_here && scheduler.empty()))
     s.state = "cancelled";
   else s.state = "failed";
-  const std::string term = read_marker(marker(study_dir, stage, ".term")).first;  // its first word is the time
-  if (started_here && s.elapsed_s < 0 && !term.empty()) s.elapsed_s = std::atof(term.c_str()) - start;
+  if (started_here && s.elapsed_s < 0 && terminated) s.elapsed_s = std::atof(term.c_str()) - start;
   return s;
 }
 
@@ -177,6 +182,12 @@ std::vector<std::string> SlurmLauncher::submit(const std::vector<Job>& jobs,
   std::map<std::string, std::string> ids;  // stage -> job id, of this submission or still queued
   std::vector<std::string> mine;
   const std::string study_name = std::filesystem::path(study_dir).filename().string();
+  // A job's argv after the program: its threads pinned to its CPUs, then `rest`.
+  auto with_threads = [&](const std::vector<std::string>& rest) {
+    std::vector<std::string> argv{"--threads", std::to_string(resources.cpus)};
+    argv.insert(argv.end(), rest.begin(), rest.end());
+    return argv;
+  };
 
   auto write_script = [&](const std::string& stage, const std::vector<std::string>& argv) {
     const std::string m = fs::join(slurm_dir(study_dir), stage_base(stage));
@@ -259,8 +270,7 @@ std::vector<std::string> SlurmLauncher::submit(const std::vector<Job>& jobs,
         continue;
       }
     }
-    std::vector<std::string> argv{"--threads", std::to_string(resources.cpus)};
-    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<std::string> argv = with_threads(args);
     argv.insert(argv.end(), {"--stage", j->name});
     argv.insert(argv.end(), overrides.begin(), overrides.end());
     sbatch(j->name, j->after, write_script(j->name, argv));
@@ -275,9 +285,7 @@ std::vector<std::string> SlurmLauncher::submit(const std::vector<Job>& jobs,
       if (queued.count(old)) run_tool(study_dir, "scancel", {old});  // it waits on jobs that are replaced
       std::vector<std::string> after;
       for (const Job* j : order) after.push_back(j->name);
-      std::vector<std::string> argv{"--threads", std::to_string(resources.cpus)};
-      argv.insert(argv.end(), report_args.begin(), report_args.end());
-      sbatch(report, after, write_script(report, argv));
+      sbatch(report, after, write_script(report, with_threads(report_args)));
     }
   }
   return mine;
@@ -346,10 +354,7 @@ void train_under_srun(const std::string& run_dir, const SlurmResources& resource
     o.args.insert(o.args.end(), {"--resume", run_dir, "train.stop_after=0"});
   }
   log_info("study: training ", run_dir, " as ", resources.tasks, " srun tasks");
-  const pid_t pid = spawn(o);  // its output goes to this stage's log
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  const int status = wait_child(spawn(o));  // its output goes to this stage's log
   if (config) std::filesystem::remove(run_dir + ".config.yaml");
   check(exited_cleanly(status), "study: training ", run_dir, " under srun (", resources.tasks, " tasks) ",
         describe_exit(status), "; srun names the task above, in this stage's log");

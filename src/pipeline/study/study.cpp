@@ -224,8 +224,8 @@ void run_stage(const Context& c, const std::string& stage) {
     collect_data(c);
   } else if (verb == "prepare" && what.empty()) {
     prepare_world(c);
-  } else if (verb == "train" && !pretrained_head_of(c, what).empty()) {
-    ensure_head_pretrain(c.p, pretrained_head_of(c, what), c.humans);
+  } else if (const std::string head = verb == "train" ? pretrained_head_of(c, what) : ""; !head.empty()) {
+    ensure_head_pretrain(c.p, head, c.humans);
   } else if (verb == "train" && !what.empty()) {
     train_arm(c, find_arm(c, what, stage));
   } else if (verb == "eval" && what.find('/') != std::string::npos) {
@@ -305,6 +305,15 @@ StudyResult finish(const Context& c, std::chrono::steady_clock::time_point start
 
 }  // namespace
 
+// A stage's argv after the program and its --threads: global options, the verb and the study's
+// own options (the local and the SLURM launcher add --stage S and the overrides).
+static std::vector<std::string> stage_args(const StudyOptions& options, const std::string& dir) {
+  std::vector<std::string> args = options.program_args;
+  args.insert(args.end(), {"study", "--preset", options.preset, "--task", options.task, "--arms", options.arms, "--out", dir});
+  if (options.pilot) args.push_back("--pilot");
+  return args;
+}
+
 // The study's stages as SLURM jobs: collection first, every other stage after the ones it
 // reads, the report last (study/slurm.h). Returns once queued, or with `wait` once all ended.
 StudyResult run_on_slurm(const Context& c, const StudyOptions& options) {
@@ -318,15 +327,10 @@ StudyResult run_on_slurm(const Context& c, const StudyOptions& options) {
                                              : std::filesystem::absolute(options.program).string();
   launcher.resources = c.p.slurm;
   launcher.resources.extra.insert(launcher.resources.extra.end(), options.sbatch_args.begin(), options.sbatch_args.end());
-  std::vector<std::string> study_args{"study", "--preset", options.preset, "--task", options.task, "--arms",
-                                      options.arms, "--out", dir};
-  if (options.pilot) study_args.push_back("--pilot");
-  launcher.args = options.program_args;
-  launcher.args.insert(launcher.args.end(), study_args.begin(), study_args.end());
+  launcher.args = stage_args(options, dir);
   launcher.overrides = options.overrides;
   // The report: this study run locally in its own job, with every stage done.
-  std::vector<std::string> report = options.program_args;
-  report.insert(report.end(), study_args.begin(), study_args.end());
+  std::vector<std::string> report = launcher.args;
   report.insert(report.end(), {"--jobs", "1"});
   report.insert(report.end(), options.overrides.begin(), options.overrides.end());
   const std::vector<std::string> ids = launcher.submit(jobs, report);
@@ -380,10 +384,7 @@ StudyResult run_study(const StudyOptions& options) {
     runner.schedule = fs::join(c.p.dir, "schedule.json");
     fs::ensure_dir(fs::join(c.p.dir, "figures"));
     runner.figure = fs::join(c.p.dir, "figures/schedule.png");
-    runner.args = options.program_args;
-    runner.args.insert(runner.args.end(), {"study", "--preset", options.preset, "--task", options.task, "--arms",
-                                           options.arms, "--out", c.p.dir});
-    if (options.pilot) runner.args.push_back("--pilot");
+    runner.args = stage_args(options, c.p.dir);
     runner.overrides = options.overrides;
     runner.run(pending);
   } else {
