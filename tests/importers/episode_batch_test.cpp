@@ -2,6 +2,8 @@
 #include "egowam/importers/episode_batch.h"
 
 #include <gtest/gtest.h>
+
+#include "dead_pid.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,13 +32,7 @@ data::SyntheticOptions tiny() {
   return options;
 }
 
-// A pid no process has: a child that has exited and been reaped.
-pid_t dead_pid() {
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  waitpid(child, nullptr, 0);
-  return child;
-}
+using egowam::testing::dead_pid;
 
 // An import removes the staging folders killed imports into the same folder left.
 TEST(EpisodeBatch, AnImportRemovesTheStagingFoldersOfKilledImports) {

@@ -1,6 +1,8 @@
 #include "egowam/io/dataset.h"
 
 #include <gtest/gtest.h>
+
+#include "dead_pid.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -296,13 +298,7 @@ TEST_F(DatasetTest, FullDiskIsAnErrorNamingTheFileAndLeavesNoTemporaries) {
   EXPECT_NE(std::find(result.leftovers.begin(), result.leftovers.end(), "ds/manifest.json"), result.leftovers.end());
 }
 
-// A pid no process has: a child that has exited and been reaped.
-pid_t dead_pid() {
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  waitpid(child, nullptr, 0);
-  return child;
-}
+using egowam::testing::dead_pid;
 
 // A new writer removes the temporaries killed writers left in and beside its folder (episode
 // files, import staging folders), keeps those of live writers, and counts a temporary older
